@@ -8,7 +8,7 @@
 //!   steps and plant steps with ideal actuators, as `octolink run scenarios/seed/ex5-geometric.toml`
 //!   does), without recording. Real-time factor = 20 s / reported time; the throughput line gives
 //!   controller steps per second (real-time factor = that / 1000).
-//! - `ex5_run_scenario_20s`: the same flight through `sitl::runner::run_scenario`, i.e. with the
+//! - `ex5_run_scenario_20s`: the same flight through `sitl::headless::runner::run_scenario`, i.e. with the
 //!   recorder (statistics of every step, one row kept in ten): the difference is the recording.
 //!
 //! Run: `cargo bench -p sitl --bench controller -- --warm-up-time 1 --measurement-time 3`.
@@ -23,9 +23,9 @@ use firmware::so3::rot_from_euler_zyx;
 use firmware::state::VehicleState;
 use firmware::trajectory::{LineTrajectory, TimeLaw};
 use firmware::{Mat3, Vec3};
-use sitl::plant::{Plant, PlantParams};
-use sitl::runner::{initial_state, run_scenario, Reference};
-use sitl::scenario::Scenario;
+use sitl::headless::runner::{initial_state, run_scenario, Reference};
+use sitl::headless::scenario::Scenario;
+use sitl::physics::plant::{Plant, PlantParams};
 
 fn seed_params() -> GeometricParams {
     GeometricParams {
@@ -98,7 +98,7 @@ fn bench_step(c: &mut Criterion) {
     }
 }
 
-/// The Ex. 5 loop of `sitl::runner::run_scenario` without the recorder: returns the final position
+/// The Ex. 5 loop of `sitl::headless::runner::run_scenario` without the recorder: returns the final position
 /// error (so that nothing is optimised away).
 fn ex5_closed_loop(sc: &Scenario) -> f64 {
     let inertia = Mat3::from_diagonal(&Vec3::from(sc.vehicle.inertia_kgm2));

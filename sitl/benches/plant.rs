@@ -3,8 +3,8 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use firmware::airframe::{Airframe, MAX_ROTORS};
 use firmware::state::{VehicleState, Wrench};
 use firmware::{Mat3, Vec3};
-use sitl::environment::{BoxSurface, Environment};
-use sitl::plant::{Plant, PlantParams};
+use sitl::physics::environment::{BoxSurface, Environment};
+use sitl::physics::plant::{Plant, PlantParams};
 
 fn quad_x_plant() -> Plant {
     let inertia = Mat3::from_diagonal(&Vec3::new(0.029125, 0.029125, 0.055225));

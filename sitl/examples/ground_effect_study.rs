@@ -13,13 +13,13 @@ use firmware::so3::{euler_zyx, rot_from_euler_zyx};
 use firmware::state::VehicleState;
 use firmware::{Mat3, Vec3};
 use plotters::prelude::*;
-use sitl::environment::{
+use sitl::headless::output::Summary;
+use sitl::headless::runner::run_scenario;
+use sitl::headless::scenario::Scenario;
+use sitl::physics::environment::{
     ceiling_effect_gain, ground_effect_gain, BoxSurface, Environment, DEFAULT_CEILING_K1,
 };
-use sitl::output::Summary;
-use sitl::plant::{Plant, PlantParams};
-use sitl::runner::run_scenario;
-use sitl::scenario::Scenario;
+use sitl::physics::plant::{Plant, PlantParams};
 
 const M: f64 = 1.5;
 const WEIGHT_N: f64 = M * 9.81;
@@ -36,7 +36,7 @@ fn scenario(name: &str) -> Scenario {
     Scenario::from_file(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-fn run(sc: &Scenario) -> (Summary, sitl::output::Recorder) {
+fn run(sc: &Scenario) -> (Summary, sitl::headless::output::Recorder) {
     let r = run_scenario(sc).unwrap_or_else(|e| panic!("{e}"));
     (r.summary, r.recorder)
 }

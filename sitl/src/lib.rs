@@ -1,19 +1,19 @@
-//! Octolink SITL: plant and environment, headless scenario runner, MAVLink link, bridge and
-//! telemetry, mission protocol, and the real-time loop behind the `octolink` CLI.
-pub mod airframe_json;
-pub mod battery;
-pub mod bridge;
-pub mod compare;
-pub mod control;
-pub mod environment;
-pub mod figures;
-pub mod geo;
-pub mod link;
-pub mod mission_link;
-pub mod output;
-pub mod plant;
-pub mod runner;
-pub mod scenario;
-pub mod sim;
-pub mod sweep;
-pub mod telemetry;
+//! Octolink SITL: the simulated world around the `firmware` controller core.
+//!
+//! The crate is four wings; each may use only the wings below it (see `docs/architecture.md`):
+//!
+//! ```text
+//! main (CLI) -> realtime -> { mavlink, headless } -> physics -> firmware
+//! ```
+//!
+//! - [`physics`]: the plant (rigid body, rotors, contact), the environment (ground and ceiling
+//!   effect), the battery. Knows nothing of MAVLink, clocks or files.
+//! - [`mavlink`]: everything that knows MAVLink: wire types, UDP transport, the bridge that maps
+//!   messages to firmware requests, telemetry, the parameter and mission protocols, geodesy.
+//! - [`headless`]: scenario files, the faster-than-real-time runner, recorder, summary, CSV, plots
+//!   and the studies (`compare`, `sweep`).
+//! - [`realtime`]: the SITL vehicle (plant + firmware + bridge) and the lockstep real-time loop.
+pub mod headless;
+pub mod mavlink;
+pub mod physics;
+pub mod realtime;

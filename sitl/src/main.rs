@@ -18,9 +18,9 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
-use sitl::airframe_json::airframe_json;
-use sitl::output::OutputError;
-use sitl::scenario::{load_airframe, Scenario};
+use sitl::headless::airframe_json::airframe_json;
+use sitl::headless::output::OutputError;
+use sitl::headless::scenario::{load_airframe, Scenario};
 
 /// Octolink: a MAVLink-compatible multirotor flight-controller emulator.
 #[derive(Debug, Parser)]
@@ -54,10 +54,10 @@ enum Command {
         #[arg(long, short, default_value = "out/sweep")]
         out: PathBuf,
         /// Orders r, comma separated.
-        #[arg(long, value_delimiter = ',', default_values_t = sitl::sweep::ORDERS)]
+        #[arg(long, value_delimiter = ',', default_values_t = sitl::headless::sweep::ORDERS)]
         orders: Vec<u32>,
         /// Poles p (rad/s), comma separated.
-        #[arg(long, value_delimiter = ',', default_values_t = sitl::sweep::POLES)]
+        #[arg(long, value_delimiter = ',', default_values_t = sitl::headless::sweep::POLES)]
         poles: Vec<f64>,
     },
     /// Compare the geometric, hierarchical and passivity-based controllers (seed Ex. 2) on the
@@ -131,7 +131,7 @@ fn parse_speed_factor(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Options of `octolink sitl` (the lead maps these onto `sitl::sim`).
+/// Options of `octolink sitl` (the lead maps these onto `sitl::realtime::vehicle`).
 #[derive(Clone, Debug, Args)]
 struct SitlArgs {
     /// Airframe preset name or airframe TOML file.
@@ -236,13 +236,13 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         8 => 14,
         _ => 2,
     };
-    let opts = sitl::sim::SitlOptions {
+    let opts = sitl::realtime::vehicle::SitlOptions {
         airframe,
         mav_type,
         instance: args.instance,
         vehicles: args.vehicles,
         speed_factor: args.speed_factor,
-        home: sitl::geo::GeoOrigin {
+        home: sitl::mavlink::geo::GeoOrigin {
             lat_deg: home.lat_deg,
             lon_deg: home.lon_deg,
             alt_amsl_m: home.alt_m_amsl,
@@ -256,7 +256,7 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         stats: args.stats,
         params: firmware::params::Params::new(),
     };
-    match sitl::sim::run_sitl(&opts) {
+    match sitl::realtime::vehicle::run_sitl(&opts) {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("octolink: error: {e}");
@@ -276,32 +276,35 @@ fn cmd_sweep(scenario: Option<&Path>, out: &Path, orders: &[u32], poles: &[f64])
             return ExitCode::from(2);
         }
     };
-    let runs = match sitl::sweep::run_sweep(&base, orders, poles) {
+    let runs = match sitl::headless::sweep::run_sweep(&base, orders, poles) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("octolink: error: sweep: {e}");
             return ExitCode::from(2);
         }
     };
-    if let Err(e) = sitl::sweep::write_outputs(out, &runs) {
+    if let Err(e) = sitl::headless::sweep::write_outputs(out, &runs) {
         eprintln!("octolink: error: writing results: {e}");
         return ExitCode::from(1);
     }
     let step = out.join("step_response.png");
-    if let Err(e) =
-        sitl::sweep::write_step_response_figure(&step, &base, &[(1, 50.0), (3, 50.0)], 0.3)
-    {
+    if let Err(e) = sitl::headless::sweep::write_step_response_figure(
+        &step,
+        &base,
+        &[(1, 50.0), (3, 50.0)],
+        0.3,
+    ) {
         eprintln!("octolink: error: writing {}: {e}", step.display());
         return ExitCode::from(1);
     }
     let results: Vec<_> = runs.into_iter().map(|r| r.result).collect();
-    print!("{}", sitl::sweep::table_markdown(&results));
+    print!("{}", sitl::headless::sweep::table_markdown(&results));
     ExitCode::SUCCESS
 }
 
 fn cmd_compare(out: &Path) -> ExitCode {
-    let both = sitl::compare::run_compare()
-        .and_then(|runs| sitl::compare::run_components().map(|c| (runs, c)));
+    let both = sitl::headless::compare::run_compare()
+        .and_then(|runs| sitl::headless::compare::run_components().map(|c| (runs, c)));
     let (runs, components) = match both {
         Ok(r) => r,
         Err(e) => {
@@ -309,15 +312,15 @@ fn cmd_compare(out: &Path) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    if let Err(e) = sitl::compare::write_outputs(out, &runs, &components) {
+    if let Err(e) = sitl::headless::compare::write_outputs(out, &runs, &components) {
         eprintln!("octolink: error: writing results: {e}");
         return ExitCode::from(1);
     }
     let results: Vec<_> = runs.into_iter().map(|r| r.result).collect();
-    print!("{}", sitl::compare::table_markdown(&results));
+    print!("{}", sitl::headless::compare::table_markdown(&results));
     let components: Vec<_> = components.into_iter().map(|r| r.result).collect();
     println!();
-    print!("{}", sitl::compare::table_markdown(&components));
+    print!("{}", sitl::headless::compare::table_markdown(&components));
     ExitCode::SUCCESS
 }
 
@@ -355,7 +358,7 @@ fn cmd_run(path: &Path, out: Option<&Path>) -> ExitCode {
         .map(Path::to_path_buf)
         .unwrap_or_else(|| default_out_dir(path));
     let started = Instant::now();
-    let result = match sitl::runner::run_scenario(&scenario) {
+    let result = match sitl::headless::runner::run_scenario(&scenario) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("octolink: error: run {}: {e}", path.display());

@@ -4,8 +4,8 @@
 use firmware::airframe::{Airframe, MAX_ROTORS};
 use firmware::state::{VehicleState, Wrench};
 use firmware::{Mat3, Vec3};
-use sitl::environment::{BoxSurface, Environment};
-use sitl::plant::{Plant, PlantParams};
+use sitl::physics::environment::{BoxSurface, Environment};
+use sitl::physics::plant::{Plant, PlantParams};
 
 const G: f64 = 9.81;
 const M: f64 = 1.5;

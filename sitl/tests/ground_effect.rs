@@ -8,13 +8,13 @@ use firmware::airframe::{Airframe, MAX_ROTORS};
 use firmware::so3::rot_from_euler_zyx;
 use firmware::state::VehicleState;
 use firmware::{Mat3, Vec3};
-use sitl::environment::{
+use sitl::headless::output::Summary;
+use sitl::headless::runner::run_scenario;
+use sitl::headless::scenario::Scenario;
+use sitl::physics::environment::{
     ceiling_effect_gain, ground_effect_gain, BoxSurface, Environment, DEFAULT_CEILING_K1,
 };
-use sitl::output::Summary;
-use sitl::plant::{Plant, PlantParams};
-use sitl::runner::run_scenario;
-use sitl::scenario::Scenario;
+use sitl::physics::plant::{Plant, PlantParams};
 
 const M: f64 = 1.5;
 const WEIGHT_N: f64 = M * 9.81;
@@ -419,6 +419,10 @@ fn octolink_run_writes_the_effect_columns_and_plot() {
     for line in text.lines().skip(1) {
         assert_eq!(line.split(',').count(), header.len());
     }
-    let png = std::fs::read(dir.path().join(sitl::output::ENVIRONMENT_PLOT_FILE)).unwrap();
+    let png = std::fs::read(
+        dir.path()
+            .join(sitl::headless::output::ENVIRONMENT_PLOT_FILE),
+    )
+    .unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }

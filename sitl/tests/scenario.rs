@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use sitl::scenario::{
+use sitl::headless::scenario::{
     load_airframe, ControllerKind, Scenario, ScenarioErrorKind, TimeLaw, TrajectoryKind,
 };
 

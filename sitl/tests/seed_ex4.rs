@@ -8,9 +8,9 @@
 
 use std::path::PathBuf;
 
-use sitl::output::Row;
-use sitl::scenario::ControllerKind;
-use sitl::sweep;
+use sitl::headless::output::Row;
+use sitl::headless::scenario::ControllerKind;
+use sitl::headless::sweep;
 
 mod common;
 use common::{norm, run, scenario};

@@ -6,7 +6,7 @@
 //! 1.57e-5 m, max ||e_R|| 7.0e-5, final ||e_p|| 8.5e-8 m; septic 7.4e-8 m and 4.7e-8; recovery
 //! final 2.2e-5 m after 30 s; real rotors max 1.6e-2 m (rotor spin-up at t = 0), 5.3e-5 m after 1 s.
 
-use sitl::output::Summary;
+use sitl::headless::output::Summary;
 
 /// m g of the seed vehicle, N.
 const WEIGHT_N: f64 = 1.5 * 9.81;
@@ -104,7 +104,7 @@ fn ex5_septic_tracks_within_a_micrometre_the_whole_flight() {
     let sc = scenario("seed/ex5-geometric-septic.toml");
     assert_eq!(
         sc.trajectory.time_law,
-        sitl::scenario::TimeLaw::Septic,
+        sitl::headless::scenario::TimeLaw::Septic,
         "the file must select the septic law"
     );
     let r = run(&sc);
@@ -141,7 +141,10 @@ fn recovers_from_150_deg_and_1_m_initial_error() {
     assert_eq!(p.initial_attitude_error_deg, 150.0);
     assert_eq!(p.initial_attitude_error_axis[2], 0.0, "horizontal axis");
     assert!((norm(&p.initial_position_error_ned_m) - 1.0).abs() < 1e-12);
-    assert_eq!(sc.trajectory.kind, sitl::scenario::TrajectoryKind::Hover);
+    assert_eq!(
+        sc.trajectory.kind,
+        sitl::headless::scenario::TrajectoryKind::Hover
+    );
     let r = run(&sc);
     let s = &r.summary;
     assert!(s.stable, "{}", s.to_json_pretty());

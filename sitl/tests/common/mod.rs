@@ -1,8 +1,8 @@
 //! Helpers shared by the closed-loop integration tests.
 #![allow(dead_code)]
 
-use sitl::runner::{run_scenario, RunResult};
-use sitl::scenario::Scenario;
+use sitl::headless::runner::{run_scenario, RunResult};
+use sitl::headless::scenario::Scenario;
 use std::path::PathBuf;
 
 /// A shipped scenario, `rel` relative to `scenarios/`.

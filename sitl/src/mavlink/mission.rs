@@ -41,8 +41,8 @@
 // ground stations (and pymavlink's waypoint loader) still send them; PX4 answers them.
 #![allow(deprecated)]
 
-use crate::geo::GeoOrigin;
-use crate::link::{Dest, Inbound, OutMsg, Outbound};
+use crate::mavlink::geo::GeoOrigin;
+use crate::mavlink::transport::{Dest, Inbound, OutMsg, Outbound};
 use firmware::commander::{FlightMode, Refusal, Request};
 use firmware::mission::{
     ItemError, ItemFrame, ItemInput, MissionEvent, MissionItem, MissionPlan, MISSION_CAPACITY,

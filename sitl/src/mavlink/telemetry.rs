@@ -2,8 +2,8 @@
 //! schedules them at PX4-like default rates (changeable with SET_MESSAGE_INTERVAL).
 //! Wire units: lat/lon 1e-7 deg, altitudes mm, velocities cm/s, headings cdeg.
 
-use crate::battery::Battery;
-use crate::geo::GeoOrigin;
+use crate::mavlink::geo::GeoOrigin;
+use crate::physics::battery::Battery;
 use firmware::commander::{FlightMode, LandedState};
 use firmware::so3::euler_zyx;
 use firmware::state::VehicleState;
@@ -232,7 +232,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 hdg: heading_cdeg(rpy.z),
             })
         }
-        42 => crate::mission_link::mission_current(s.vehicle),
+        42 => crate::mavlink::mission::mission_current(s.vehicle),
         74 => {
             let v = st.vel_ned_m_s;
             let (_, _, alt_mm) = geodetic(s);

@@ -12,10 +12,10 @@
 // MAVProxy still send them.
 #![allow(deprecated)]
 
-use crate::geo::GeoOrigin;
-use crate::link::{Dest, InMsg, Inbound, OutMsg, Outbound};
-use crate::mission_link::MissionLink;
-use crate::telemetry::{self, Scheduler, Snapshot};
+use crate::mavlink::geo::GeoOrigin;
+use crate::mavlink::mission::MissionLink;
+use crate::mavlink::telemetry::{self, Scheduler, Snapshot};
+use crate::mavlink::transport::{Dest, InMsg, Inbound, OutMsg, Outbound};
 use firmware::commander::{
     AttitudeSetpoint, FlightMode, LocalSetpoint, ManualInput, OffboardSetpoint, RatesSetpoint,
     Refusal, Request,
@@ -705,7 +705,7 @@ impl Bridge {
 /// What the bridge needs to build replies outside the vehicle: battery, origin, type, acceleration.
 pub struct SnapExtra {
     /// Battery (a copy of this tick's state).
-    pub battery: crate::battery::Battery,
+    pub battery: crate::physics::battery::Battery,
     /// Local origin.
     pub origin: GeoOrigin,
     /// MAV_TYPE.

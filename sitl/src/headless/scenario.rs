@@ -127,7 +127,7 @@ pub struct PlantConfig {
     /// Angle of the initial attitude error about that axis, deg. Default 0.
     pub initial_attitude_error_deg: f64,
     /// Height of the centre of mass above the landing gear's lowest point, m, >= 0 (ground
-    /// contact, see `sitl::plant`). Default 0.
+    /// contact, see `sitl::physics::plant`). Default 0.
     pub landing_gear_height_m: f64,
     /// Height of the vehicle's top (propeller tips) above the centre of mass, m, >= 0: what
     /// touches a ceiling. Default 0.
@@ -155,7 +155,7 @@ impl Default for PlantConfig {
 }
 
 /// `[environment]`: contact planes and boxes, and the ground/ceiling effect on rotors near them
-/// (`sitl::environment`). Boxes are `[[environment.box]]` tables.
+/// (`sitl::physics::environment`). Boxes are `[[environment.box]]` tables.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EnvironmentConfig {
@@ -190,9 +190,9 @@ impl Default for EnvironmentConfig {
             boxes: Vec::new(),
             rotor_effects: true,
             rotor_radius_m: None,
-            ceiling_k1: crate::environment::DEFAULT_CEILING_K1,
+            ceiling_k1: crate::physics::environment::DEFAULT_CEILING_K1,
             ceiling_k2_m: None,
-            friction_coefficient: crate::environment::DEFAULT_FRICTION_COEFFICIENT,
+            friction_coefficient: crate::physics::environment::DEFAULT_FRICTION_COEFFICIENT,
         }
     }
 }
@@ -209,9 +209,9 @@ pub struct BoxConfig {
 }
 
 impl EnvironmentConfig {
-    /// The plant's [`crate::environment::Environment`] for this table.
-    pub fn to_environment(&self) -> crate::environment::Environment {
-        use crate::environment::{BoxSurface, Environment, RotorEffects};
+    /// The plant's [`crate::physics::environment::Environment`] for this table.
+    pub fn to_environment(&self) -> crate::physics::environment::Environment {
+        use crate::physics::environment::{BoxSurface, Environment, RotorEffects};
         Environment {
             ground: self.ground,
             ceiling_ned_m: self.ceiling_ned_m,

@@ -7,12 +7,12 @@
 //! (the link runs on its own thread), so MAVLink load cannot stretch its period. Period statistics
 //! (mean, p99, max, overruns) are kept and printed with `--stats`.
 
-use crate::battery::Battery;
-use crate::bridge::{Bridge, SnapExtra};
-use crate::environment::Environment;
-use crate::geo::GeoOrigin;
-use crate::link::{self, EndpointConfig, LinkHandle};
-use crate::plant::{Plant, PlantParams};
+use crate::mavlink::bridge::{Bridge, SnapExtra};
+use crate::mavlink::geo::GeoOrigin;
+use crate::mavlink::transport::{self as link, EndpointConfig, LinkHandle};
+use crate::physics::battery::Battery;
+use crate::physics::environment::Environment;
+use crate::physics::plant::{Plant, PlantParams};
 use firmware::airframe::Airframe;
 use firmware::commander::Event;
 use firmware::params::Params;

@@ -1,10 +1,10 @@
 //! Overlay figures for `octolink sweep` and `octolink compare`: a grid of charts, each with
-//! several labelled lines against time, drawn with the embedded font of [`crate::output`].
+//! several labelled lines against time, drawn with the embedded font of [`crate::headless::output`].
 //! Non-finite points break a line instead of spoiling the axis range.
 
 use std::path::Path;
 
-use crate::output::{ensure_font, FONT};
+use crate::headless::output::{ensure_font, FONT};
 
 /// One labelled line: (x, y) points in order of x.
 #[derive(Clone, Debug, Default)]

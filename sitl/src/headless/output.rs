@@ -821,7 +821,7 @@ fn csv_line(out: &mut String, r: &Row, rotors: usize, env: bool) {
 // Plots
 
 /// The embedded font (no system fonts are needed or used).
-static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 /// Font family registered by [`ensure_font`] (the embedded DejaVu Sans).
 pub(crate) const FONT: &str = "sans-serif";
 

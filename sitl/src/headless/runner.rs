@@ -5,10 +5,10 @@
 //! the seed's Simulink model does), and hold that command for `physics_substeps` plant steps. The row
 //! recorded at time t holds the state and controller output at t.
 
-use crate::control::{ControlStack, SETTLING_BAND};
-use crate::output::{EnvSample, Recorder, Row, RunInfo, Summary};
-use crate::plant::{Plant, PlantParams};
-use crate::scenario::{Scenario, TimeLaw, TrajectoryKind};
+use crate::headless::control::{ControlStack, SETTLING_BAND};
+use crate::headless::output::{EnvSample, Recorder, Row, RunInfo, Summary};
+use crate::headless::scenario::{Scenario, TimeLaw, TrajectoryKind};
+use crate::physics::plant::{Plant, PlantParams};
 use firmware::allocation::Allocator;
 use firmware::so3::{euler_zyx, rot_from_axis_angle, rot_from_euler_zyx};
 use firmware::state::{VehicleState, Wrench};
@@ -119,7 +119,7 @@ pub fn run_scenario(sc: &Scenario) -> Result<RunResult, String> {
 pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResult, String> {
     let nominal = sc.vehicle_airframe().map_err(|e| e.to_string())?;
     let true_airframe = sc.plant_airframe().map_err(|e| e.to_string())?;
-    // Controller (controller.kind) and momentum-based estimator (sitl::control).
+    // Controller (controller.kind) and momentum-based estimator (sitl::headless::control).
     let mut stack = ControlStack::from_scenario(sc)?;
     let mut failure: Option<String> = None;
     let allocator = Allocator::new(&nominal);

@@ -51,7 +51,7 @@ pub enum InMsg {
     /// deserves a MISSION_ACK UNSUPPORTED rather than silence).
     UndecodedMissionItem {
         /// The item, as far as it could be read.
-        item: crate::mission_link::UndecodedItem,
+        item: crate::mavlink::mission::UndecodedItem,
         /// Its target system.
         target_system: u8,
     },
@@ -217,7 +217,7 @@ pub fn decode_datagram(datagram: &[u8]) -> (Vec<(MavHeader, InMsg)>, u64) {
                 frames.push((
                     header,
                     InMsg::UndecodedMissionItem {
-                        item: crate::mission_link::UndecodedItem {
+                        item: crate::mavlink::mission::UndecodedItem {
                             seq: u16::from_le_bytes([p[28], p[29]]),
                             command: u16::from_le_bytes([p[30], p[31]]),
                             frame: p[34],

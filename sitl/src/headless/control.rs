@@ -24,7 +24,7 @@ use firmware::state::{VehicleState, Wrench};
 use firmware::trajectory::FlatOutput;
 use firmware::{Mat3, Vec3};
 
-use crate::scenario::{ControllerKind, Scenario};
+use crate::headless::scenario::{ControllerKind, Scenario};
 
 /// The selected controller.
 #[derive(Clone, Copy, Debug)]

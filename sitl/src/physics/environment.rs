@@ -1,7 +1,7 @@
 //! The world around the vehicle: the ground plane, an optional ceiling plane and axis-aligned
 //! boxes (tables, shelves, beams), and what they do to the rotors (ground and ceiling effect,
 //! seed Exercise 3, eq. 26-27). Ground *contact* (the vehicle resting on a surface) is solved by
-//! the plant ([`crate::plant`]) against the support surfaces this module describes.
+//! the plant ([`crate::physics::plant`]) against the support surfaces this module describes.
 //!
 //! # Surfaces (world NED, z down, m)
 //! - Ground plane `z = 0` ([`Environment::ground`]).

@@ -28,10 +28,10 @@ use std::path::{Path, PathBuf};
 use firmware::trajectory::{FlatOutput, TimeLaw};
 use firmware::{Vec3, GRAVITY_M_S2};
 
-use crate::figures::{draw_grid, Chart, Line};
-use crate::output::Row;
-use crate::runner::{run_scenario_with, Reference};
-use crate::scenario::{ControllerKind, Scenario, TrajectoryKind};
+use crate::headless::figures::{draw_grid, Chart, Line};
+use crate::headless::output::Row;
+use crate::headless::runner::{run_scenario_with, Reference};
+use crate::headless::scenario::{ControllerKind, Scenario, TrajectoryKind};
 
 /// Radius of the `circle` case, m.
 pub const CIRCLE_RADIUS_M: f64 = 2.0;

@@ -32,7 +32,7 @@
 //! sub-steps.
 //!
 //! # Environment: ground and ceiling effect
-//! With [`PlantParams::environment`] holding surfaces (see [`crate::environment`]), each rotor's
+//! With [`PlantParams::environment`] holding surfaces (see [`crate::physics::environment`]), each rotor's
 //! thrust gain is `k_i = k_user,i * k_env(p_i)`: the user gain of
 //! [`Plant::set_rotor_thrust_gains`] times the ground/ceiling-effect gain at the rotor hub's world
 //! position `p_i = p + R r_i`, evaluated at every RK4 stage (so it is part of the dynamics, not a
@@ -67,7 +67,7 @@
 //! to a ceiling by the ceiling effect stays there, [`Plant::touching_ceiling`]). Not modelled:
 //! box sides (walls), bouncing, tipping over.
 
-use crate::environment::{Environment, EnvironmentError};
+use crate::physics::environment::{Environment, EnvironmentError};
 use firmware::airframe::{Airframe, MAX_ROTORS};
 use firmware::state::{VehicleState, Wrench};
 use firmware::{Mat3, Real, Vec3, GRAVITY_M_S2};
@@ -77,7 +77,7 @@ use nalgebra::{Quaternion, Rotation3, Unit, UnitQuaternion};
 // uses must therefore be f64 too, i.e. `firmware` without its `f32` feature.
 const _: () = assert!(
     core::mem::size_of::<Real>() == 8,
-    "sitl::plant needs firmware::Real = f64 (build firmware without the `f32` feature)"
+    "sitl::physics::plant needs firmware::Real = f64 (build firmware without the `f32` feature)"
 );
 
 /// Longest RK4 step, s; a longer `dt` is split into equal sub-steps no longer than this.
@@ -456,7 +456,7 @@ impl Plant {
     }
 
     /// Per-rotor ground/ceiling-effect gains at the current state (1 without surfaces and at and
-    /// beyond the rotor count), see [`crate::environment`].
+    /// beyond the rotor count), see [`crate::physics::environment`].
     pub fn proximity_gains(&self) -> [f64; MAX_ROTORS] {
         let mut k = [1.0; MAX_ROTORS];
         let env = &self.params.environment;

@@ -21,10 +21,10 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::figures::{draw_grid, Chart, Line};
-use crate::output::Row;
-use crate::runner::run_scenario;
-use crate::scenario::Scenario;
+use crate::headless::figures::{draw_grid, Chart, Line};
+use crate::headless::output::Row;
+use crate::headless::runner::run_scenario;
+use crate::headless::scenario::Scenario;
 use firmware::GRAVITY_M_S2;
 
 /// Orders of the sweep (seed Figs. 4, 6-9).

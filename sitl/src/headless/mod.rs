@@ -1,0 +1,13 @@
+//! Headless wing: scenario files run faster than real time, and the studies built on them.
+//!
+//! Owns the scenario schema and validation, the runner, the recorder, `summary.json`, the CSV, the
+//! plots, the airframe JSON of `octolink airframe`, and the studies (`compare`, `sweep`). May use
+//! [`crate::physics`] and `firmware`; never MAVLink or the real-time loop.
+pub mod airframe_json;
+pub mod compare;
+pub mod control;
+pub mod figures;
+pub mod output;
+pub mod runner;
+pub mod scenario;
+pub mod sweep;

@@ -1,0 +1,8 @@
+//! Physics wing: the simulated vehicle and world.
+//!
+//! Owns the 6-DOF plant (rigid body, rotors with motor lag, ground contact), the environment
+//! (per-rotor ground and ceiling effect) and the battery. May use `firmware` only; never MAVLink,
+//! clocks, sockets or files. Units SI, world frame NED, body frame FRD.
+pub mod battery;
+pub mod environment;
+pub mod plant;
