@@ -28,8 +28,9 @@ use std::path::{Path, PathBuf};
 use firmware::trajectory::{FlatOutput, TimeLaw};
 use firmware::{Vec3, GRAVITY_M_S2};
 
-use crate::headless::figures::{draw_grid, Chart, Line};
-use crate::headless::output::Row;
+use crate::headless::error::RunError;
+use crate::headless::output::{norm, Row};
+use crate::headless::plot::{draw_grid, Chart, Line};
 use crate::headless::runner::{run_scenario_with, Reference};
 use crate::headless::scenario::{ControllerKind, Scenario, TrajectoryKind};
 
@@ -299,14 +300,14 @@ pub struct CompareRun {
     pub rows: Vec<Row>,
 }
 
-fn norm(v: &[f64; 3]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-}
-
 /// Run one controller on one case.
-pub fn run_one(kind: ControllerKind, case: Case, dist: Disturbance) -> Result<CompareRun, String> {
+pub fn run_one(
+    kind: ControllerKind,
+    case: Case,
+    dist: Disturbance,
+) -> Result<CompareRun, RunError> {
     let (sc, reference) = scenario_for(kind, case, dist);
-    sc.validate().map_err(|e| e.to_string())?;
+    sc.validate()?;
     let run = run_scenario_with(&sc, reference)?;
     let rows: Vec<Row> = run.recorder.output_rows().copied().collect();
     let n = rows.len().max(1) as f64;
@@ -337,7 +338,7 @@ pub fn run_one(kind: ControllerKind, case: Case, dist: Disturbance) -> Result<Co
 }
 
 /// Every controller on every case and disturbance.
-pub fn run_compare() -> Result<Vec<CompareRun>, String> {
+pub fn run_compare() -> Result<Vec<CompareRun>, RunError> {
     let mut out = Vec::new();
     for case in Case::ALL {
         for dist in Disturbance::ALL {
@@ -377,7 +378,7 @@ fn stable_text(r: &CompareResult) -> String {
 
 /// The compensated circle with one Ex. 4 disturbance at a time, for every controller: which part
 /// of the disturbance compensation leaves behind (the mass error; docs/controller-comparison.md).
-pub fn run_components() -> Result<Vec<CompareRun>, String> {
+pub fn run_components() -> Result<Vec<CompareRun>, RunError> {
     let mut out = Vec::new();
     for dist in [
         Disturbance::MassOnlyCompensated,
@@ -452,21 +453,21 @@ pub fn write_outputs(
     dir: &Path,
     runs: &[CompareRun],
     components: &[CompareRun],
-) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+) -> Result<Vec<PathBuf>, RunError> {
+    std::fs::create_dir_all(dir).map_err(|e| RunError::io(&dir, e))?;
     let results: Vec<CompareResult> = runs.iter().map(|r| r.result.clone()).collect();
     let mut written = Vec::new();
     let md = dir.join("comparison.md");
-    std::fs::write(&md, table_markdown(&results)).map_err(|e| format!("{}: {e}", md.display()))?;
+    std::fs::write(&md, table_markdown(&results)).map_err(|e| RunError::io(&md, e))?;
     written.push(md);
     if !components.is_empty() {
         let c: Vec<CompareResult> = components.iter().map(|r| r.result.clone()).collect();
         let md = dir.join("comparison_components.md");
-        std::fs::write(&md, table_markdown(&c)).map_err(|e| format!("{}: {e}", md.display()))?;
+        std::fs::write(&md, table_markdown(&c)).map_err(|e| RunError::io(&md, e))?;
         written.push(md);
     }
     let c = dir.join("comparison.csv");
-    std::fs::write(&c, csv(&results)).map_err(|e| format!("{}: {e}", c.display()))?;
+    std::fs::write(&c, csv(&results)).map_err(|e| RunError::io(&c, e))?;
     written.push(c);
     for case in Case::ALL {
         let mut charts = Vec::new();
@@ -492,6 +493,7 @@ pub fn write_outputs(
                                 .iter()
                                 .map(|x| (x.time_s, f(x).max(1e-12).log10()))
                                 .collect(),
+                            ..Line::default()
                         }
                     })
                     .collect();

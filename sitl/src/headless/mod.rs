@@ -6,8 +6,9 @@
 pub mod airframe_json;
 pub mod compare;
 pub mod control;
-pub mod figures;
+pub mod error;
 pub mod output;
+pub mod plot;
 pub mod runner;
 pub mod scenario;
 pub mod sweep;

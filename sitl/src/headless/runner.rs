@@ -6,14 +6,15 @@
 //! recorded at time t holds the state and controller output at t.
 
 use crate::headless::control::{ControlStack, SETTLING_BAND};
+use crate::headless::error::RunError;
 use crate::headless::output::{EnvSample, Recorder, Row, RunInfo, Summary};
 use crate::headless::scenario::{Scenario, TimeLaw, TrajectoryKind};
-use crate::physics::plant::{Plant, PlantParams};
+use crate::physics::plant::Plant;
 use firmware::allocation::Allocator;
 use firmware::so3::{euler_zyx, rot_from_axis_angle, rot_from_euler_zyx};
 use firmware::state::{VehicleState, Wrench};
 use firmware::trajectory::{FlatOutput, LineTrajectory, TimeLaw as FwTimeLaw};
-use firmware::{Mat3, Vec3};
+use firmware::Vec3;
 use std::time::Instant;
 
 /// A run is declared diverged (and stopped) when the position error exceeds this, m.
@@ -110,34 +111,23 @@ pub fn env_sample(plant: &Plant) -> EnvSample {
 }
 
 /// Run `scenario` to completion (or until it diverges).
-pub fn run_scenario(sc: &Scenario) -> Result<RunResult, String> {
+pub fn run_scenario(sc: &Scenario) -> Result<RunResult, RunError> {
     run_scenario_with(sc, Reference::from_scenario(sc))
 }
 
 /// Run `scenario` with `reference` instead of its `[trajectory]` (the initial state is still the
 /// reference's start displaced by the scenario's initial errors).
-pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResult, String> {
-    let nominal = sc.vehicle_airframe().map_err(|e| e.to_string())?;
-    let true_airframe = sc.plant_airframe().map_err(|e| e.to_string())?;
+pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResult, RunError> {
+    let nominal = sc.vehicle_airframe()?;
     // Controller (controller.kind) and momentum-based estimator (sitl::headless::control).
-    let mut stack = ControlStack::from_scenario(sc)?;
+    let mut stack = ControlStack::from_scenario(sc).map_err(RunError::Control)?;
     let mut failure: Option<String> = None;
     let allocator = Allocator::new(&nominal);
-    let mut params = PlantParams::new(
-        true_airframe,
-        sc.plant_mass_kg(),
-        Mat3::from_diagonal(&Vec3::from(sc.plant_inertia_kgm2())),
-    );
-    params.motor_time_constant_s = sc.plant.motor_time_constant_s;
-    params.force_ned_n = Vec3::from(sc.plant.force_ned_n);
-    params.torque_frd_nm = Vec3::from(sc.plant.torque_frd_nm);
-    params.landing_gear_height_m = sc.plant.landing_gear_height_m;
-    params.top_height_m = sc.plant.top_height_m;
-    params.environment = sc.environment.to_environment();
+    let params = sc.plant_params()?;
     let record_env = params.environment.has_surfaces();
 
     let x0 = initial_state(sc, &reference.sample(0.0));
-    let mut plant = Plant::new(params, x0).map_err(|e| format!("plant: {e:?}"))?;
+    let mut plant = Plant::new(params, x0)?;
     let dt_c = sc.controller_dt_s();
     let dt_p = sc.physics_dt_s();
     let substeps = sc.physics_substeps();

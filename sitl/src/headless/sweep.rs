@@ -21,8 +21,9 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::headless::figures::{draw_grid, Chart, Line};
+use crate::headless::error::RunError;
 use crate::headless::output::Row;
+use crate::headless::plot::{draw_grid, Chart, Line};
 use crate::headless::runner::run_scenario;
 use crate::headless::scenario::Scenario;
 use firmware::GRAVITY_M_S2;
@@ -112,11 +113,6 @@ pub fn expected_wrench(sc: &Scenario, last: &Row) -> [f64; 6] {
         &firmware::Vec3::from(sc.plant.torque_frd_nm),
     );
     [f[0], f[1], f[2] + dm * GRAVITY_M_S2, tau.x, tau.y, tau.z]
-}
-
-fn est6(r: &Row) -> [f64; 6] {
-    let (f, t) = (r.est_force_n, r.est_torque_nm);
-    [f[0], f[1], f[2], t[0], t[1], t[2]]
 }
 
 /// P(Poisson(x) >= r) = the step response of p^r/(s+p)^r at t = x/p.
@@ -215,7 +211,7 @@ pub fn rounding_gain(order: u32, pole: f64, dt_s: f64, steps: usize) -> f64 {
 pub fn evaluate(order: u32, pole: f64, dt_s: f64, rows: &[Row], expected: [f64; 6]) -> SweepResult {
     let scale = expected.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let stable = rows.iter().all(|r| {
-        est6(r)
+        r.est6()
             .iter()
             .all(|v| v.is_finite() && v.abs() <= 100.0 * scale)
     });
@@ -225,7 +221,7 @@ pub fn evaluate(order: u32, pole: f64, dt_s: f64, rows: &[Row], expected: [f64; 
         .map(|(k, e)| (0.02 * e.abs()).max(if k < 3 { 0.01 } else { 0.001 }))
         .collect();
     let inside = |r: &Row| {
-        est6(r)
+        r.est6()
             .iter()
             .zip(expected.iter().zip(band.iter()))
             .all(|(v, (e, b))| (v - e).abs() <= *b)
@@ -250,7 +246,7 @@ pub fn evaluate(order: u32, pole: f64, dt_s: f64, rows: &[Row], expected: [f64; 
                 continue;
             }
             for r in rows {
-                let v = est6(r)[k];
+                let v = r.est6()[k];
                 worst = worst.max((v * e.signum() - e.abs()) / e.abs());
             }
         }
@@ -267,7 +263,7 @@ pub fn evaluate(order: u32, pole: f64, dt_s: f64, rows: &[Row], expected: [f64; 
         rows.iter()
             .filter(|r| r.time_s >= 0.8 * t_end)
             .flat_map(|r| {
-                est6(r).into_iter().zip(expected).map(|(v, e)| {
+                r.est6().into_iter().zip(expected).map(|(v, e)| {
                     if v.is_finite() {
                         (v - e).abs()
                     } else {
@@ -300,7 +296,7 @@ pub fn evaluate(order: u32, pole: f64, dt_s: f64, rows: &[Row], expected: [f64; 
 }
 
 /// Run one case on `base` (the Ex. 4 scenario) with order r and pole p.
-pub fn run_case(base: &Scenario, order: u32, pole: f64) -> Result<SweepRun, String> {
+pub fn run_case(base: &Scenario, order: u32, pole: f64) -> Result<SweepRun, RunError> {
     let mut sc = base.clone();
     sc.estimator.enabled = true;
     sc.estimator.compensate = false;
@@ -318,10 +314,10 @@ pub fn run_case(base: &Scenario, order: u32, pole: f64) -> Result<SweepRun, Stri
             .unwrap_or(1)
     };
     sc.name = Some(format!("sweep-r{order}-p{pole}"));
-    sc.validate().map_err(|e| e.to_string())?;
+    sc.validate()?;
     let run = run_scenario(&sc)?;
     let rows: Vec<Row> = run.recorder.output_rows().copied().collect();
-    let last = rows.last().ok_or("no samples")?;
+    let last = rows.last().ok_or(RunError::NoSamples)?;
     // The truth at the end: the vehicle's final attitude (a diverged estimate does not move the
     // vehicle, the estimator is not fed back).
     let expected = expected_wrench(&sc, last);
@@ -332,7 +328,11 @@ pub fn run_case(base: &Scenario, order: u32, pole: f64) -> Result<SweepRun, Stri
 }
 
 /// Every (r, p) of `orders` x `poles` on `base`.
-pub fn run_sweep(base: &Scenario, orders: &[u32], poles: &[f64]) -> Result<Vec<SweepRun>, String> {
+pub fn run_sweep(
+    base: &Scenario,
+    orders: &[u32],
+    poles: &[f64],
+) -> Result<Vec<SweepRun>, RunError> {
     let mut out = Vec::new();
     for &p in poles {
         for &r in orders {
@@ -416,7 +416,8 @@ fn wrench_charts(runs: &[&SweepRun], label: impl Fn(&SweepResult) -> String) -> 
                 .iter()
                 .map(|run| Line {
                     label: label(&run.result),
-                    points: run.rows.iter().map(|r| (r.time_s, est6(r)[k])).collect(),
+                    points: run.rows.iter().map(|r| (r.time_s, r.est6()[k])).collect(),
+                    ..Line::default()
                 })
                 .collect();
             if let Some(first) = runs.first() {
@@ -427,6 +428,7 @@ fn wrench_charts(runs: &[&SweepRun], label: impl Fn(&SweepResult) -> String) -> 
                     points: (0..=400)
                         .map(|i| (t_end * f64::from(i) / 400.0, e))
                         .collect(),
+                    ..Line::default()
                 });
             }
             let e = runs.first().map_or(1.0, |r| r.result.expected[k]);
@@ -443,15 +445,15 @@ fn wrench_charts(runs: &[&SweepRun], label: impl Fn(&SweepResult) -> String) -> 
 }
 
 /// Write `sweep.md`, `sweep.csv` and the figures into `dir` (created if missing).
-pub fn write_outputs(dir: &Path, runs: &[SweepRun]) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+pub fn write_outputs(dir: &Path, runs: &[SweepRun]) -> Result<Vec<PathBuf>, RunError> {
+    std::fs::create_dir_all(dir).map_err(|e| RunError::io(&dir, e))?;
     let mut written = Vec::new();
     let results: Vec<SweepResult> = runs.iter().map(|r| r.result.clone()).collect();
     let md = dir.join("sweep.md");
-    std::fs::write(&md, table_markdown(&results)).map_err(|e| format!("{}: {e}", md.display()))?;
+    std::fs::write(&md, table_markdown(&results)).map_err(|e| RunError::io(&md, e))?;
     written.push(md);
     let c = dir.join("sweep.csv");
-    std::fs::write(&c, csv(&results)).map_err(|e| format!("{}: {e}", c.display()))?;
+    std::fs::write(&c, csv(&results)).map_err(|e| RunError::io(&c, e))?;
     written.push(c);
 
     let mut poles: Vec<f64> = results.iter().map(|r| r.pole).collect();
@@ -520,7 +522,7 @@ pub fn step_response(
     order: u32,
     pole: f64,
     duration_s: f64,
-) -> Result<Vec<(f64, f64)>, String> {
+) -> Result<Vec<(f64, f64)>, RunError> {
     let mut sc = base.clone();
     sc.plant.mass_kg = None;
     sc.plant.inertia_kgm2 = None;
@@ -535,7 +537,7 @@ pub fn step_response(
     sc.estimator.pole = pole;
     sc.duration_s = duration_s;
     sc.output.record_rate_hz = sc.controller.rate_hz;
-    sc.validate().map_err(|e| e.to_string())?;
+    sc.validate()?;
     let run = run_scenario(&sc)?;
     Ok(run
         .recorder
@@ -550,7 +552,7 @@ pub fn write_step_response_figure(
     base: &Scenario,
     cases: &[(u32, f64)],
     duration_s: f64,
-) -> Result<(), String> {
+) -> Result<(), RunError> {
     let mut lines = Vec::new();
     for &(r, p) in cases {
         let sim = step_response(base, r, p, duration_s)?;
@@ -561,10 +563,12 @@ pub fn write_step_response_figure(
         lines.push(Line {
             label: format!("simulated r = {r}, p = {p}"),
             points: sim,
+            ..Line::default()
         });
         lines.push(Line {
             label: format!("p^r/(s+p)^r, r = {r}"),
             points: analytic,
+            ..Line::default()
         });
     }
     draw_grid(
@@ -579,6 +583,7 @@ pub fn write_step_response_figure(
         (0.0, duration_s),
         "time [s]",
     )
+    .map_err(RunError::from)
 }
 
 #[cfg(test)]

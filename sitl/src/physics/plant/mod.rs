@@ -267,7 +267,13 @@ impl Plant {
             return [1.0; MAX_ROTORS];
         }
         let r = self.att_frd_to_ned.to_rotation_matrix().into_inner();
-        rotors::effect_gains(env, &self.params.airframe, &self.pos_ned_m, &r, [1.0; MAX_ROTORS])
+        rotors::effect_gains(
+            env,
+            &self.params.airframe,
+            &self.pos_ned_m,
+            &r,
+            [1.0; MAX_ROTORS],
+        )
     }
 
     /// Per-rotor user thrust gains `k_user,i` (default 1) multiplying `T_i` on top of the ground
