@@ -12,8 +12,9 @@ use firmware::airframe::{Airframe, MAX_ROTORS};
 use firmware::so3::{euler_zyx, rot_from_euler_zyx};
 use firmware::state::VehicleState;
 use firmware::{Mat3, Vec3};
-use plotters::prelude::*;
+use plotters::style::RGBColor;
 use sitl::headless::output::Summary;
+use sitl::headless::plot::{draw_figure, Chart, FigureStyle, Line, PANEL_STYLE};
 use sitl::headless::runner::run_scenario;
 use sitl::headless::scenario::Scenario;
 use sitl::physics::environment::{
@@ -24,8 +25,6 @@ use sitl::physics::plant::{Plant, PlantParams};
 const M: f64 = 1.5;
 const WEIGHT_N: f64 = M * 9.81;
 const RHO: f64 = 0.12;
-const FONT: &str = "sans-serif";
-static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -57,69 +56,36 @@ fn hover_speeds() -> [f64; MAX_ROTORS] {
     [(WEIGHT_N / (4.0 * Airframe::quad_x().rotors()[0].c_t)).sqrt(); MAX_ROTORS]
 }
 
-struct Line {
-    label: String,
-    points: Vec<(f64, f64)>,
-    color: RGBColor,
-    markers: bool,
-}
+/// The study's figure layout: one 1000 x 620 px chart.
+const STUDY_STYLE: FigureStyle = FigureStyle {
+    chart_px: (1000, 620),
+    y_label_area: 80,
+    tick_labels: false,
+    ..PANEL_STYLE
+};
 
 fn plot(path: &Path, title: &str, x_desc: &str, y_desc: &str, lines: &[Line]) {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for l in lines {
-        for (x, y) in &l.points {
-            x0 = x0.min(*x);
-            x1 = x1.max(*x);
-            y0 = y0.min(*y);
-            y1 = y1.max(*y);
-        }
+    let (mut x0, mut x1) = (f64::MAX, f64::MIN);
+    for (x, _) in lines.iter().flat_map(|l| &l.points) {
+        x0 = x0.min(*x);
+        x1 = x1.max(*x);
     }
-    let pad = 0.05 * (y1 - y0).max(1e-9);
-    let root = BitMapBackend::new(path, (1000, 620)).into_drawing_area();
-    root.fill(&WHITE).unwrap();
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FONT, 24))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-        .unwrap();
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .label_style((FONT, 15))
-        .axis_desc_style((FONT, 18))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .unwrap();
-    for l in lines {
-        let c = l.color;
-        if l.markers {
-            chart
-                .draw_series(l.points.iter().map(|p| Circle::new(*p, 5, c.filled())))
-                .unwrap()
-                .label(l.label.as_str())
-                .legend(move |(x, y)| Circle::new((x + 12, y), 5, c.filled()));
-        } else {
-            chart
-                .draw_series(LineSeries::new(l.points.clone(), c.stroke_width(2)))
-                .unwrap()
-                .label(l.label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
-                });
-        }
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FONT, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .unwrap();
-    root.present().unwrap();
+    let chart = Chart {
+        title: title.to_string(),
+        y_label: y_desc.to_string(),
+        lines: lines.to_vec(),
+        y_range: None,
+    };
+    draw_figure(
+        path,
+        &[chart],
+        1,
+        (x0, x1),
+        x_desc,
+        &STUDY_STYLE,
+        usize::MAX,
+    )
+    .unwrap();
     println!("wrote {}", path.display());
 }
 
@@ -129,9 +95,6 @@ const GREEN: RGBColor = RGBColor(44, 160, 44);
 const ORANGE: RGBColor = RGBColor(255, 127, 14);
 
 fn main() {
-    plotters::style::register_font(FONT, plotters::style::FontStyle::Normal, FONT_BYTES)
-        .map_err(|_| "font")
-        .unwrap();
     let img = root().join("docs/img/ground-effect");
     std::fs::create_dir_all(&img).unwrap();
     let k2 = 0.5 * RHO;
@@ -152,7 +115,7 @@ fn main() {
             Line {
                 label: "ground, eq. (26) unclamped".into(),
                 points: raw_ground,
-                color: ORANGE,
+                color: Some(ORANGE),
                 markers: false,
             },
             Line {
@@ -161,7 +124,7 @@ fn main() {
                     .iter()
                     .map(|x| (*x, ground_effect_gain(x * RHO, RHO)))
                     .collect(),
-                color: RED,
+                color: Some(RED),
                 markers: false,
             },
             Line {
@@ -175,7 +138,7 @@ fn main() {
                         )
                     })
                     .collect(),
-                color: BLUE,
+                color: Some(BLUE),
                 markers: false,
             },
         ],
@@ -238,13 +201,13 @@ fn main() {
                     .iter()
                     .map(|x| (*x, 1.0 / ground_effect_gain(x * RHO, RHO)))
                     .collect(),
-                color: RED,
+                color: Some(RED),
                 markers: false,
             },
             Line {
                 label: "ground: simulated hover".into(),
                 points: ground_pts,
-                color: RED,
+                color: Some(RED),
                 markers: true,
             },
             Line {
@@ -258,13 +221,13 @@ fn main() {
                         )
                     })
                     .collect(),
-                color: BLUE,
+                color: Some(BLUE),
                 markers: false,
             },
             Line {
                 label: "ceiling: simulated hover".into(),
                 points: ceiling_pts,
-                color: BLUE,
+                color: Some(BLUE),
                 markers: true,
             },
         ],
@@ -312,13 +275,13 @@ fn main() {
             Line {
                 label: "near the ground: opposes the tilt (stabilising)".into(),
                 points: mg,
-                color: RED,
+                color: Some(RED),
                 markers: false,
             },
             Line {
                 label: "near a ceiling: follows the tilt (destabilising)".into(),
                 points: mc,
-                color: BLUE,
+                color: Some(BLUE),
                 markers: false,
             },
         ],
@@ -361,19 +324,19 @@ fn main() {
             Line {
                 label: "ground (rotors 0.12 m up)".into(),
                 points: g,
-                color: RED,
+                color: Some(RED),
                 markers: false,
             },
             Line {
                 label: "free air".into(),
                 points: f,
-                color: GREEN,
+                color: Some(GREEN),
                 markers: false,
             },
             Line {
                 label: "ceiling (rotors 0.12 m below)".into(),
                 points: c,
-                color: BLUE,
+                color: Some(BLUE),
                 markers: false,
             },
         ],
@@ -417,19 +380,19 @@ fn main() {
             Line {
                 label: "k - 1, front rotors (1, 3)".into(),
                 points: kf,
-                color: RED,
+                color: Some(RED),
                 markers: false,
             },
             Line {
                 label: "k - 1, rear rotors (2, 4)".into(),
                 points: kr,
-                color: GREEN,
+                color: Some(GREEN),
                 markers: false,
             },
             Line {
                 label: "M_y (nose up > 0)".into(),
                 points: my,
-                color: BLUE,
+                color: Some(BLUE),
                 markers: false,
             },
         ],
@@ -457,7 +420,7 @@ fn main() {
                     .iter()
                     .map(|r| (r.time_s, r.euler_rpy_rad[1].to_degrees()))
                     .collect(),
-                color: RED,
+                color: Some(RED),
                 markers: false,
             },
             Line {
@@ -471,7 +434,7 @@ fn main() {
                         )
                     })
                     .collect(),
-                color: BLUE,
+                color: Some(BLUE),
                 markers: false,
             },
             Line {
@@ -480,7 +443,7 @@ fn main() {
                     .iter()
                     .map(|r| (r.time_s, 100.0 * r.pos_err_m[0]))
                     .collect(),
-                color: GREEN,
+                color: Some(GREEN),
                 markers: false,
             },
         ],

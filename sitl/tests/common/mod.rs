@@ -18,7 +18,6 @@ pub fn run(sc: &Scenario) -> RunResult {
     run_scenario(sc).unwrap_or_else(|e| panic!("run: {e}"))
 }
 
-/// Euclidean norm of a 3-array.
-pub fn norm(v: &[f64; 3]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-}
+/// Euclidean norm of a 3-array (the library's, re-exported for the tests).
+#[allow(unused_imports)]
+pub use sitl::headless::output::norm;
