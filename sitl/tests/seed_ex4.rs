@@ -276,11 +276,7 @@ fn sweep_and_compare_commands_write_their_outputs() {
         .arg(dir.path().join("sweep"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::assert_success(&out);
     let table = String::from_utf8_lossy(&out.stdout);
     assert_eq!(
         table.lines().filter(|l| l.starts_with("| ")).count(),
@@ -302,11 +298,7 @@ fn sweep_and_compare_commands_write_their_outputs() {
         .arg(dir.path().join("compare"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::assert_success(&out);
     let md = std::fs::read_to_string(dir.path().join("compare/comparison.md")).unwrap();
     // 5 cases x 3 disturbances x 3 controllers, plus the header.
     assert_eq!(md.lines().filter(|l| l.starts_with("| ")).count(), 46);

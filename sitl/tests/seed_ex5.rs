@@ -256,22 +256,7 @@ fn ex5_summary_is_stable_finite_and_complete() {
     assert!(s.rms_position_error_m <= s.max_position_error_m);
     assert!(s.final_position_error_m <= s.max_position_error_m);
     let json: serde_json::Value = serde_json::from_str(&s.to_json_pretty()).expect("JSON");
-    for key in [
-        "max_position_error_m",
-        "rms_position_error_m",
-        "final_position_error_m",
-        "max_attitude_error",
-        "max_velocity_error_m_s",
-        "estimated_force_n",
-        "estimated_torque_nm",
-        "estimated_mass_kg",
-        "estimator_settling_time_s",
-        "sim_time_s",
-        "wall_time_s",
-        "real_time_factor",
-        "hover_thrust_n",
-        "stable",
-    ] {
+    for key in sitl::headless::output::CONTRACT_KEYS {
         let v = json
             .get(key)
             .unwrap_or_else(|| panic!("summary.json lacks {key}"));

@@ -21,3 +21,12 @@ pub fn run(sc: &Scenario) -> RunResult {
 /// Euclidean norm of a 3-array (the library's, re-exported for the tests).
 #[allow(unused_imports)]
 pub use sitl::headless::output::norm;
+
+/// Assert that a finished `octolink` command succeeded, showing its stderr otherwise.
+pub fn assert_success(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

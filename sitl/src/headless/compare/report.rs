@@ -101,7 +101,7 @@ pub fn write_outputs(
     runs: &[CompareRun],
     components: &[CompareRun],
 ) -> Result<Vec<PathBuf>, RunError> {
-    std::fs::create_dir_all(dir).map_err(|e| RunError::io(&dir, e))?;
+    std::fs::create_dir_all(dir).map_err(|e| RunError::io(dir, e))?;
     let results: Vec<CompareResult> = runs.iter().map(|r| r.result.clone()).collect();
     let mut written = Vec::new();
     let md = dir.join("comparison.md");

@@ -20,7 +20,7 @@ mod tests;
 pub use plots::{ENVIRONMENT_PLOT_FILE, PLOT_FILES};
 pub use recorder::{Recorder, HOVER_WINDOW_S};
 pub use row::{norm, EnvSample, Row};
-pub use summary::{EnvironmentSummary, RunInfo, Summary};
+pub use summary::{EnvironmentSummary, RunInfo, Summary, CONTRACT_KEYS};
 
 use std::fmt;
 use std::path::{Path, PathBuf};

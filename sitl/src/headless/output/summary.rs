@@ -52,6 +52,24 @@ pub struct RunInfo {
     pub estimator_settling_time_s: Option<f64>,
 }
 
+/// The `summary.json` keys of the design.md contract, in order (never rename or drop one).
+pub const CONTRACT_KEYS: [&str; 14] = [
+    "max_position_error_m",
+    "rms_position_error_m",
+    "final_position_error_m",
+    "max_attitude_error",
+    "max_velocity_error_m_s",
+    "estimated_force_n",
+    "estimated_torque_nm",
+    "estimated_mass_kg",
+    "estimator_settling_time_s",
+    "sim_time_s",
+    "wall_time_s",
+    "real_time_factor",
+    "hover_thrust_n",
+    "stable",
+];
+
 /// `summary.json`. The fields up to `stable` are the design.md contract; the rest are extras.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {

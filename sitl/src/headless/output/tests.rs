@@ -121,22 +121,7 @@ fn summary_json_has_contract_fields() {
         ..RunInfo::default()
     });
     let json: serde_json::Value = serde_json::to_value(&s).unwrap();
-    for key in [
-        "max_position_error_m",
-        "rms_position_error_m",
-        "final_position_error_m",
-        "max_attitude_error",
-        "max_velocity_error_m_s",
-        "estimated_force_n",
-        "estimated_torque_nm",
-        "estimated_mass_kg",
-        "estimator_settling_time_s",
-        "sim_time_s",
-        "wall_time_s",
-        "real_time_factor",
-        "hover_thrust_n",
-        "stable",
-    ] {
+    for key in CONTRACT_KEYS {
         assert!(json.get(key).is_some(), "missing {key}");
     }
     assert_eq!(json["estimated_force_n"].as_array().unwrap().len(), 3);

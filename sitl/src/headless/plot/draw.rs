@@ -73,8 +73,74 @@ pub fn draw_figure(
     max_points: usize,
 ) -> Result<(), PlotError> {
     ensure_font().map_err(|m| PlotError::new(path, m))?;
-    draw(path, charts, cols, x_range, x_label, style, max_points)
-        .map_err(|m| PlotError::new(path, m))
+    let draw = || -> Result<(), String> {
+        use plotters::prelude::*;
+        let cols = cols.max(1);
+        let rows = charts.len().div_ceil(cols).max(1);
+        let (w, h) = style.chart_px;
+        let root = BitMapBackend::new(path, (w * cols as u32, h * rows as u32)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let areas = root.split_evenly((rows, cols));
+        for (area, chart) in areas.iter().zip(charts) {
+            let (lo, hi) = chart
+                .y_range
+                .unwrap_or_else(|| fit_range(chart.lines.iter().flat_map(|l| &l.points), x_range));
+            let mut c = ChartBuilder::on(area)
+                .caption(&chart.title, (FONT, style.caption))
+                .margin(style.margin)
+                .x_label_area_size(style.x_label_area)
+                .y_label_area_size(style.y_label_area)
+                .build_cartesian_2d(x_range.0..x_range.1, lo..hi)
+                .map_err(|e| e.to_string())?;
+            let fmt = tick_format(lo, hi);
+            let mut mesh = c.configure_mesh();
+            mesh.x_desc(x_label)
+                .y_desc(chart.y_label.as_str())
+                .label_style((FONT, style.label))
+                .axis_desc_style((FONT, style.axis_desc))
+                .light_line_style(style.light_line);
+            if style.tick_labels {
+                mesh.y_label_formatter(&fmt);
+            }
+            mesh.draw().map_err(|e| e.to_string())?;
+            let n = chart.lines.len();
+            for (i, line) in chart.lines.iter().enumerate() {
+                let color = line.color.unwrap_or_else(|| series_color(i, n));
+                let legend = style.legend_px;
+                if line.markers {
+                    let pts = line.points.iter().filter(|(_, y)| y.is_finite());
+                    c.draw_series(pts.map(|p| Circle::new(*p, 5, color.filled())))
+                        .map_err(|e| e.to_string())?
+                        .label(line.label.as_str())
+                        .legend(move |(x, y)| Circle::new((x + legend / 2, y), 5, color.filled()));
+                    continue;
+                }
+                let mut labelled = false;
+                for seg in segments(line, x_range, lo, hi, max_points) {
+                    let drawn = c
+                        .draw_series(LineSeries::new(seg, color.stroke_width(2)))
+                        .map_err(|e| e.to_string())?;
+                    if !labelled {
+                        drawn.label(line.label.as_str()).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + legend, y)], color.stroke_width(3))
+                        });
+                        labelled = true;
+                    }
+                }
+            }
+            if n > 0 {
+                c.configure_series_labels()
+                    .position(SeriesLabelPosition::UpperRight)
+                    .label_font((FONT, style.label))
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .draw()
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        root.present().map_err(|e| e.to_string())
+    };
+    draw().map_err(|m| PlotError::new(path, m))
 }
 
 /// The points of `line` drawn in `x_range` with the y range `lo..hi`, split into segments at
@@ -106,82 +172,6 @@ fn segments(
     }
     segments.retain(|s| !s.is_empty());
     segments
-}
-
-fn draw(
-    path: &Path,
-    charts: &[Chart],
-    cols: usize,
-    x_range: (f64, f64),
-    x_label: &str,
-    style: &FigureStyle,
-    max_points: usize,
-) -> Result<(), String> {
-    use plotters::prelude::*;
-    let cols = cols.max(1);
-    let rows = charts.len().div_ceil(cols).max(1);
-    let (w, h) = style.chart_px;
-    let root = BitMapBackend::new(path, (w * cols as u32, h * rows as u32)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let areas = root.split_evenly((rows, cols));
-    for (area, chart) in areas.iter().zip(charts) {
-        let (lo, hi) = chart
-            .y_range
-            .unwrap_or_else(|| fit_range(chart.lines.iter().flat_map(|l| &l.points), x_range));
-        let mut c = ChartBuilder::on(area)
-            .caption(&chart.title, (FONT, style.caption))
-            .margin(style.margin)
-            .x_label_area_size(style.x_label_area)
-            .y_label_area_size(style.y_label_area)
-            .build_cartesian_2d(x_range.0..x_range.1, lo..hi)
-            .map_err(|e| e.to_string())?;
-        let fmt = tick_format(lo, hi);
-        let mut mesh = c.configure_mesh();
-        mesh.x_desc(x_label)
-            .y_desc(chart.y_label.as_str())
-            .label_style((FONT, style.label))
-            .axis_desc_style((FONT, style.axis_desc))
-            .light_line_style(style.light_line);
-        if style.tick_labels {
-            mesh.y_label_formatter(&fmt);
-        }
-        mesh.draw().map_err(|e| e.to_string())?;
-        let n = chart.lines.len();
-        for (i, line) in chart.lines.iter().enumerate() {
-            let color = line.color.unwrap_or_else(|| series_color(i, n));
-            let legend = style.legend_px;
-            if line.markers {
-                let pts = line.points.iter().filter(|(_, y)| y.is_finite());
-                c.draw_series(pts.map(|p| Circle::new(*p, 5, color.filled())))
-                    .map_err(|e| e.to_string())?
-                    .label(line.label.as_str())
-                    .legend(move |(x, y)| Circle::new((x + legend / 2, y), 5, color.filled()));
-                continue;
-            }
-            let mut labelled = false;
-            for seg in segments(line, x_range, lo, hi, max_points) {
-                let drawn = c
-                    .draw_series(LineSeries::new(seg, color.stroke_width(2)))
-                    .map_err(|e| e.to_string())?;
-                if !labelled {
-                    drawn.label(line.label.as_str()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + legend, y)], color.stroke_width(3))
-                    });
-                    labelled = true;
-                }
-            }
-        }
-        if n > 0 {
-            c.configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font((FONT, style.label))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| e.to_string())?;
-        }
-    }
-    root.present().map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -118,7 +118,7 @@ fn wrench_charts(runs: &[&SweepRun], label: impl Fn(&SweepResult) -> String) -> 
 
 /// Write `sweep.md`, `sweep.csv` and the figures into `dir` (created if missing).
 pub fn write_outputs(dir: &Path, runs: &[SweepRun]) -> Result<Vec<PathBuf>, RunError> {
-    std::fs::create_dir_all(dir).map_err(|e| RunError::io(&dir, e))?;
+    std::fs::create_dir_all(dir).map_err(|e| RunError::io(dir, e))?;
     let mut written = Vec::new();
     let results: Vec<SweepResult> = runs.iter().map(|r| r.result.clone()).collect();
     let md = dir.join("sweep.md");
