@@ -1,7 +1,9 @@
 //! Headless wing: scenario files run faster than real time, and the studies built on them.
 //!
 //! Owns the scenario schema and validation, the runner, the recorder, `summary.json`, the CSV, the
-//! plots, the airframe JSON of `octolink airframe`, and the studies (`compare`, `sweep`). May use
+//! plots (drawn by [`plot`], the one module that draws PNGs), the airframe JSON of
+//! `octolink airframe`, the studies (`compare`, `sweep`) and their error type
+//! ([`error::RunError`]). May use
 //! [`crate::physics`] and `firmware`; never MAVLink or the real-time loop.
 pub mod airframe_json;
 pub mod compare;

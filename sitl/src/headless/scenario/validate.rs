@@ -5,7 +5,7 @@
 //! resolve airframes), and `firmware` only.
 
 use super::error::ScenarioError;
-use super::schema::*;
+use super::schema::Scenario;
 
 type Check = Result<(), ScenarioError>;
 
