@@ -95,7 +95,7 @@ fn csv(results: &[CompareResult]) -> String {
 }
 
 /// Write `comparison.md`, `comparison.csv` and `compare_<case>.png` into `dir`, and
-/// `comparison_components.md` for `components` ([`run_components`]) when not empty.
+/// `comparison_components.md` for `components` ([`super::run_components`]) when not empty.
 pub fn write_outputs(
     dir: &Path,
     runs: &[CompareRun],

@@ -12,7 +12,7 @@ use super::recorder::Recorder;
 use super::row::Row;
 use super::OutputError;
 
-/// Extra plot [`Recorder::write_plots`] writes when the rows carry [`EnvSample`]s: per-rotor
+/// Extra plot [`Recorder::write_plots`] writes when the rows carry [`super::EnvSample`]s: per-rotor
 /// ground/ceiling-effect gains and the effect's thrust and moment.
 pub const ENVIRONMENT_PLOT_FILE: &str = "ground_effect.png";
 

@@ -17,7 +17,7 @@
 //! Rotor `i` at `r_i` (FRD) turning at `w_i` produces the thrust `T_i = k_i c_T w_i^2` along body -z
 //! (`k_i` is the per-rotor thrust gain, 1 by default, the hook for ground and ceiling effect) and the
 //! torque `r_i x (0, 0, -T_i) + spin_i c_Q w_i^2 e3`. With all gains 1 the rotor wrench is
-//! `G w^2`, `G` = [`Airframe::effectiveness`]. The gain scales the thrust only, not the drag torque.
+//! `G w^2`, `G` = [`firmware::airframe::Airframe::effectiveness`]. The gain scales the thrust only, not the drag torque.
 //!
 //! Rotor speed commands are clamped to `[omega_min, omega_max]` of the airframe (a non-finite command
 //! counts as `omega_min`) and held constant over a step (zero-order hold). The motors follow them
@@ -43,8 +43,9 @@
 //! # Ground contact
 //! The landing gear is modelled as the vehicle's lowest point at [`PlantParams::landing_gear_height_m`]
 //! below the centre of mass (world vertical; the vehicle sits level on its gear). Support surfaces
-//! are the ground plane and box tops under the centre of mass ([`Environment::support_below`]; a box
-//! top supports only a vehicle that was above it). Contact is a projection (complementarity)
+//! are the ground plane and box tops under the centre of mass
+//! ([`crate::physics::environment::Environment::support_below`]; a box top supports only a vehicle
+//! that was above it). Contact is a projection (complementarity)
 //! step after each RK4 sub-step rather than a stiff spring, so it is exact and stable at any rate:
 //! - gear below the surface: the centre of mass is put back at `surface - gear height`;
 //!   a downward velocity is removed (perfectly inelastic: no bounce);
@@ -68,7 +69,7 @@
 //! box sides (walls), bouncing, tipping over.
 //!
 //! # Submodules
-//! [`params`] (true parameters and their errors), `rigid_body` (derivative and RK4), `rotors`
+//! `params` (true parameters and their errors), `rigid_body` (derivative and RK4), `rotors`
 //! (thrust, drag torque, speed limits, motor lag, effect gains), `contact` (projection, friction,
 //! levelling). This module owns [`Plant`] and its public API; it may use `firmware` and
 //! [`crate::physics::environment`] only.
