@@ -1,11 +1,11 @@
 //! Octolink controller core.
 //!
-//! The "flight software" of Octolink: control allocation, reference generation, the geometric
-//! SE(3) controller, and (in later modules) the RPY controllers, the momentum-based wrench estimator
-//! and the flight-mode commander. It is `#![no_std]`, allocates nothing, and never reads a clock:
+//! The "flight software" of Octolink: control allocation, reference generation, the control stack
+//! ([`control`]: geometric SE(3) and RPY controllers, momentum-based wrench estimator), the
+//! flight-mode commander, missions, parameters, and [`vehicle::Vehicle`] tying them together. It is `#![no_std]`, allocates nothing, and never reads a clock:
 //! callers pass `now`/`dt`. It knows nothing of MAVLink or sockets.
 //!
-//! Conventions (see `docs/conventions.md`): world frame NED (z down), body frame FRD, SI units.
+//! Conventions (see `docs/architecture.md`): world frame NED (z down), body frame FRD, SI units.
 //! `R` ("rot_frd_to_ned") maps body-frame vectors to world-frame vectors. Names carry frame and unit.
 #![no_std]
 #![forbid(unsafe_code)]
@@ -28,14 +28,14 @@ pub const GRAVITY_M_S2: Real = 9.81;
 pub mod airframe;
 pub mod allocation;
 pub mod commander;
-pub mod estimator;
-pub mod geometric;
-pub mod hierarchical;
+pub mod control;
 pub mod mission;
 pub mod params;
-pub mod passivity;
-pub mod rpy;
 pub mod so3;
 pub mod state;
 pub mod trajectory;
 pub mod vehicle;
+
+// The controllers and the estimator moved to [`control`]; their old paths stay valid for the
+// SITL's call sites (`firmware::geometric::...`, `firmware::estimator::MAX_ORDER`, ...).
+pub use control::{estimator, geometric, hierarchical, passivity, rpy};

@@ -1,7 +1,7 @@
 //! Missions: storage without heap, validation at upload time, and the executor that flies them
 //! through the commander (AUTO.MISSION).
 //!
-//! The link (`sitl::mission_link`) speaks the MAVLink mission protocol; it converts each item's
+//! The link (`sitl::mavlink::mission`) speaks the MAVLink mission protocol; it converts each item's
 //! wire coordinates (lat/lon 1e-7 deg, altitude frame) into an [`ItemInput`] in the local NED
 //! frame, [`MissionItem::parse`] validates it, and the link collects the items in a
 //! [`MissionPlan`] that replaces the executor's plan only once the whole upload succeeded (so a

@@ -1,4 +1,4 @@
-//! The parameter table: one typed list that drives the MAVLink parameter protocol (in `sitl::link`),
+//! The parameter table: one typed list that drives the MAVLink parameter protocol (in `sitl::mavlink::bridge`),
 //! validation and the parameter docs.
 //!
 //! Every parameter has a name of at most 16 characters (the MAVLink `param_id` width), a wire type

@@ -1,4 +1,7 @@
-//! The flight software as one object: commander -> reference -> controller -> allocation.
+//! The flight software as one object: commander -> reference -> control stack -> allocation.
+//!
+//! The control stack is [`ControlStack`] with the SITL's default configuration: the geometric
+//! controller (seed Ex. 5), no estimator (the OCT_EST_* parameters come back with a later issue).
 //!
 //! `Vehicle::step(now, state, sensors)` is what a flight controller's main loop calls at its control
 //! rate. The caller (SITL or a real board's glue) passes time, the state estimate and a few sensor
@@ -12,7 +15,7 @@ use crate::commander::{
     AttitudeSetpoint, Commander, Context, Event, Guidance, ManualInput, OffboardSetpoint, Refusal,
     Request,
 };
-use crate::geometric::{GeometricController, GeometricGains, GeometricParams};
+use crate::control::{ControlStack, ControllerKind, ControllerParams};
 use crate::mission::Mission;
 use crate::params::{ParamError, ParamType, Params};
 use crate::state::{VehicleState, Wrench};
@@ -69,35 +72,36 @@ pub struct Vehicle {
     commander: Commander,
     mission: Mission,
     allocator: Allocator,
-    controller: GeometricController,
+    control: ControlStack,
     last_thrust_n: Real,
 }
 
 impl Vehicle {
     /// Flight software for `model` with parameters `params`.
     pub fn new(model: VehicleModel, params: Params) -> Self {
-        let controller = GeometricController::new(Self::controller_params(&model, &params));
+        let control = ControlStack::without_estimator(
+            ControllerKind::Geometric,
+            Self::controller_params(&model, &params),
+        );
         Self {
             allocator: Allocator::new(&model.airframe),
             model,
             params,
             commander: Commander::new(),
             mission: Mission::new(),
-            controller,
+            control,
             last_thrust_n: 0.0,
         }
     }
 
-    fn controller_params(model: &VehicleModel, p: &Params) -> GeometricParams {
-        GeometricParams {
+    fn controller_params(model: &VehicleModel, p: &Params) -> ControllerParams {
+        ControllerParams {
             mass_kg: model.mass_kg,
             inertia_frd_kgm2: model.inertia_frd_kgm2,
-            gains: GeometricGains {
-                kp: p.oct_kp(),
-                kv: p.oct_kv(),
-                kr: p.oct_kr(),
-                kw: p.oct_kw(),
-            },
+            kp: p.oct_kp(),
+            kv: p.oct_kv(),
+            kr: p.oct_kr(),
+            kw: p.oct_kw(),
             max_tilt_rad: Some(p.mpc_tiltmax_air_rad()),
         }
     }
@@ -115,7 +119,8 @@ impl Vehicle {
     /// Set a parameter; gains take effect at the next step. Unchanged on error.
     pub fn set_param(&mut self, name: &str, value: f64, ty: ParamType) -> Result<f64, ParamError> {
         let v = self.params.set(name, value, ty)?;
-        self.controller.params = Self::controller_params(&self.model, &self.params);
+        self.control
+            .set_params(Self::controller_params(&self.model, &self.params));
         Ok(v)
     }
 
@@ -199,23 +204,19 @@ impl Vehicle {
         ctx.mission_valid |= self.mission.is_valid();
         self.mission.update(now_s, &mut self.commander, &ctx);
         let guidance = self.commander.update(now_s, &ctx);
-        let zero = Vec3::zeros();
         let (commanded, reference, att_err, idle) = match guidance {
             Guidance::Idle => (Wrench::default(), None, 0.0, Some(0.0)),
             Guidance::SpoolIdle => (Wrench::default(), None, 0.0, Some(IDLE_SPEED_FRACTION)),
             Guidance::Track(reference) => {
-                let out = self.controller.update(state, &reference, &zero, &zero);
-                (out.wrench, Some(reference), out.att_err.norm(), None)
+                let (w, e) = self.track(state, &reference);
+                (w, Some(reference), e, None)
             }
             Guidance::Attitude(sp) | Guidance::Offboard(OffboardSetpoint::Attitude(sp)) => {
                 let (w, e) = self.attitude_wrench(state, &sp);
                 (w, None, e, None)
             }
             Guidance::Offboard(OffboardSetpoint::Rates(sp)) => {
-                let kw = self.controller.params.gains.kw;
-                let inertia = self.model.inertia_frd_kgm2;
-                let w = state.rate_frd_rad_s;
-                let tau = -kw.component_mul(&(w - sp.rate_frd_rad_s)) + w.cross(&(inertia * w));
+                let tau = self.control.rate_torque(state, &sp.rate_frd_rad_s);
                 let thrust = sp.thrust.clamp(0.0, 1.0) * self.model.airframe.max_thrust_n();
                 (
                     Wrench {
@@ -233,8 +234,8 @@ impl Vehicle {
                     state.pos_ned_m,
                     crate::so3::euler_zyx(&state.rot_frd_to_ned).z,
                 );
-                let out = self.controller.update(state, &hold, &zero, &zero);
-                (out.wrench, Some(hold), out.att_err.norm(), None)
+                let (w, e) = self.track(state, &hold);
+                (w, Some(hold), e, None)
             }
         };
         let allocation = match idle {
@@ -269,16 +270,22 @@ impl Vehicle {
         }
     }
 
+    /// Track `reference` through the control stack: (wrench, ||e_R||). The geometric controller
+    /// cannot fail; an RPY controller at its singularity commands zero wrench (the commander's
+    /// failsafes take over).
+    fn track(&mut self, state: &VehicleState, reference: &FlatOutput) -> (Wrench, Real) {
+        match self.control.step(state, reference) {
+            Ok(out) => (out.wrench, out.att_err.norm()),
+            Err(_) => (Wrench::default(), 0.0),
+        }
+    }
+
     fn attitude_wrench(&self, state: &VehicleState, sp: &AttitudeSetpoint) -> (Wrench, Real) {
         // Heading-rate feed-forward about world down, expressed in the desired body frame.
         let w_d = sp.rot_frd_to_ned.transpose() * Vec3::z() * sp.yaw_rate_rad_s;
-        let (tau, e_r, _) = self.controller.attitude_control(
-            state,
-            &sp.rot_frd_to_ned,
-            &w_d,
-            &Vec3::zeros(),
-            &Vec3::zeros(),
-        );
+        let (tau, e_r) = self
+            .control
+            .attitude_torque(state, &sp.rot_frd_to_ned, &w_d);
         let thrust = sp.thrust.clamp(0.0, 1.0) * self.model.airframe.max_thrust_n();
         (
             Wrench {

@@ -3,7 +3,7 @@
 //!
 //! A plain struct with no clock and no heap: the caller passes `now_s` (s, any epoch, monotonic)
 //! and a [`Context`] (vehicle state, parameters, health) on every call. It knows nothing of MAVLink:
-//! `sitl::link` maps commands to [`Request`]s, [`Refusal::reason`] and [`Event::text`] to STATUSTEXT,
+//! `sitl::mavlink::bridge` maps commands to [`Request`]s, [`Refusal::reason`] and [`Event::text`] to STATUSTEXT,
 //! and the mode to PX4's `custom_mode` with [`FlightMode::px4_custom_mode`].
 //!
 //! # Use, once per control step

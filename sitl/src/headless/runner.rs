@@ -5,7 +5,7 @@
 //! the seed's Simulink model does), and hold that command for `physics_substeps` plant steps. The row
 //! recorded at time t holds the state and controller output at t.
 
-use crate::headless::control::{ControlStack, SETTLING_BAND};
+use crate::headless::control::{stack_from_scenario, SETTLING_BAND};
 use crate::headless::output::{EnvSample, Recorder, Row, RunInfo, Summary};
 use crate::headless::scenario::{Scenario, TimeLaw, TrajectoryKind};
 use crate::physics::plant::{Plant, PlantParams};
@@ -119,8 +119,8 @@ pub fn run_scenario(sc: &Scenario) -> Result<RunResult, String> {
 pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResult, String> {
     let nominal = sc.vehicle_airframe().map_err(|e| e.to_string())?;
     let true_airframe = sc.plant_airframe().map_err(|e| e.to_string())?;
-    // Controller (controller.kind) and momentum-based estimator (sitl::headless::control).
-    let mut stack = ControlStack::from_scenario(sc)?;
+    // Controller (controller.kind) and momentum-based estimator: firmware::control::ControlStack.
+    let mut stack = stack_from_scenario(sc)?;
     let mut failure: Option<String> = None;
     let allocator = Allocator::new(&nominal);
     let mut params = PlantParams::new(

@@ -2,7 +2,7 @@
 //! passivity-based scheme of Ruggiero's FSR lectures, after the Slotine-Li robot controller).
 //!
 //! The position loop and the flat-output conversion to u_T and (phi_d, theta_d) are the ones of
-//! the hierarchical controller ([`crate::hierarchical::position_loop`], seed eq. 16, 18). The
+//! the hierarchical controller ([`crate::control::hierarchical::position_loop`], seed eq. 16, 18). The
 //! attitude part does not cancel the dynamics; it shapes them with a reference velocity:
 //!
 //! ```text
@@ -12,7 +12,7 @@
 //!   tau_b = Q^-T ( M eta_ddot_r + C eta_dot_r - tau_e_hat - D_o v_eta - K_o e_eta )     (eq. 15)
 //! ```
 //!
-//! (M = M(eta), C = C(eta, eta_dot) of [`crate::rpy`]). The closed loop is
+//! (M = M(eta), C = C(eta, eta_dot) of [`crate::control::rpy`]). The closed loop is
 //! `M v_dot + (C + D_o) v + K_o e = tau_e - tau_e_hat` (seed eq. 25); with `M_dot - 2C` skew, a
 //! Lyapunov function built on `1/2 v^T M v + 1/2 e^T K_o e` proves convergence (Lyapunov
 //! theory rather than a Hurwitz matrix, since v is not the derivative of e). Near hover (M = I_b) the linearised
@@ -20,8 +20,12 @@
 //!
 //! Everything that needs `Q^-1` returns [`RpyError`] at theta = +-pi/2.
 
-use crate::hierarchical::{finish, inner_errors, position_loop, PositionLoopParams, RpyOutput};
-use crate::rpy::{body_torque_from_generalized, coriolis_matrix, inertia_matrix, RpyError};
+use crate::control::hierarchical::{
+    finish, inner_errors, position_loop, PositionLoopParams, RpyOutput,
+};
+use crate::control::rpy::{
+    body_torque_from_generalized, coriolis_matrix, inertia_matrix, RpyError,
+};
 use crate::state::VehicleState;
 use crate::trajectory::FlatOutput;
 use crate::{Mat3, Real, Vec3};
@@ -102,8 +106,8 @@ impl PassivityController {
 #[cfg(all(test, not(feature = "f32")))]
 mod tests {
     use super::*;
-    use crate::hierarchical::RpyReference;
-    use crate::rpy::q_matrix;
+    use crate::control::hierarchical::RpyReference;
+    use crate::control::rpy::q_matrix;
     use crate::so3::rot_from_euler_zyx;
     use crate::trajectory::{LineTrajectory, TimeLaw};
     use crate::GRAVITY_M_S2;

@@ -2,7 +2,7 @@
 //! after the generalized-momentum observers of De Luca et al. and Ruggiero et al. for UAVs).
 //!
 //! # Model (seed eq. 17, 28)
-//! Position in the world frame NED, attitude as ZYX angles eta ([`crate::rpy`]):
+//! Position in the world frame NED, attitude as ZYX angles eta ([`crate::control::rpy`]):
 //!
 //! ```text
 //!   m p_ddot      = m g e3 - u_T R_b e3 + f_e                      (f_e: N, NED)
@@ -11,7 +11,7 @@
 //!   q_dot = [m g e3 - u_T R_b e3; C^T eta_dot + Q^T tau_b] + [f_e; tau_e]
 //! ```
 //!
-//! (the second line of `q_dot` uses `M_dot = C + C^T`, see [`crate::rpy::coriolis_matrix`]).
+//! (the second line of `q_dot` uses `M_dot = C + C^T`, see [`crate::control::rpy::coriolis_matrix`]).
 //! The estimate obeys `[f_e_hat; tau_e_hat] = G(s) [f_e; tau_e]` with, per component,
 //! `G_i(s) = c_0 / (s^r + c_{r-1} s^{r-1} + ... + c_0)` (eq. 29). Here all r poles are at -p
 //! (eq. 31-33): `G_i(s) = p^r / (s + p)^r`, unit static gain, no overshoot for a step.
@@ -50,7 +50,7 @@
 //! No heap: the state is `[Vec6; N]` for a const-generic maximum order `N` (default
 //! [`MAX_ORDER`] = 150, 7.2 kB in f64); one update costs O(r) 6-vector operations.
 
-use crate::rpy::{coriolis_matrix, inertia_matrix, q_matrix, RpyError, RpyState};
+use crate::control::rpy::{coriolis_matrix, inertia_matrix, q_matrix, RpyError, RpyState};
 use crate::so3::rot_from_euler_zyx;
 use crate::state::{VehicleState, Wrench};
 use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
@@ -195,7 +195,7 @@ impl WrenchEstimate {
     /// tau_e_hat as a body torque (FRD, N m): `Q^-T tau_e_hat` at attitude `eta_rad`
     /// (what the geometric controller subtracts). An error at the RPY singularity.
     pub fn torque_frd_nm(&self, eta_rad: &Vec3) -> Result<Vec3, RpyError> {
-        crate::rpy::body_torque_from_generalized(eta_rad, &self.torque_rpy_nm)
+        crate::control::rpy::body_torque_from_generalized(eta_rad, &self.torque_rpy_nm)
     }
 
     /// [f; tau] as a 6-vector.

@@ -1,9 +1,9 @@
 //! Hierarchical controller on the RPY model (seed Ex. 2, eq. 13, 14, 16, 18; the hierarchical
 //! scheme of the aerial-robotics chapter of Siciliano et al., "Springer Handbook of Robotics", and
 //! of Ruggiero's FSR lectures), plus the position loop it shares with the passivity-based
-//! controller ([`crate::passivity`]).
+//! controller ([`crate::control::passivity`]).
 //!
-//! NED world, FRD body, eta = [roll, pitch, yaw] ZYX ([`crate::rpy`]).
+//! NED world, FRD body, eta = [roll, pitch, yaw] ZYX ([`crate::control::rpy`]).
 //!
 //! # Outer loop (shared), seed eq. 16 and 18
 //! A PD+ law with the reference acceleration as feed-forward gives the desired acceleration
@@ -42,7 +42,7 @@
 //! Everything that needs `Q^-1` returns [`RpyError`] at the singularity theta = +-pi/2 instead of a
 //! NaN.
 
-use crate::rpy::{
+use crate::control::rpy::{
     body_torque_from_generalized, coriolis_matrix, q_matrix, wrap_pi, RpyError, RpyState,
 };
 use crate::so3::{attitude_error, rot_from_euler_zyx};
@@ -344,7 +344,7 @@ impl HierarchicalController {
     }
 
     /// One step. `ext_force_ned_n` (N, NED) and `ext_torque_rpy_nm` (generalized torque conjugate
-    /// to eta, N m, as [`crate::estimator::WrenchEstimate::torque_rpy_nm`]) are the estimates to
+    /// to eta, N m, as [`crate::control::estimator::WrenchEstimate::torque_rpy_nm`]) are the estimates to
     /// compensate, zero without estimator feedback. An error at the RPY singularity (of the
     /// vehicle's attitude).
     pub fn update(
@@ -488,7 +488,7 @@ mod tests {
         // The torque makes eta_ddot = eta_ddot_d through the RPY model.
         let j = c.params.inertia_frd_kgm2;
         let eta = d.eta_rad;
-        let m = crate::rpy::inertia_matrix(&eta, &j);
+        let m = crate::control::rpy::inertia_matrix(&eta, &j);
         let cc = coriolis_matrix(&eta, &d.eta_dot_rad_s, &j);
         let eta_ddot = m.try_inverse().unwrap()
             * (q_matrix(&eta).transpose() * out.wrench.torque_frd_nm - cc * d.eta_dot_rad_s);
