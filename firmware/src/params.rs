@@ -286,13 +286,6 @@ param_table! {
         "Angular velocity gain k_W, roll and pitch.";
     OctKwZ = "OCT_KW_Z", F32, "N m s", [0.0001, 100.0], 0.40,
         "Angular velocity gain k_W, yaw.";
-    // --- Octolink wrench estimator -----------------------------------------------------------------
-    OctEstOrder = "OCT_EST_ORDER", I32, "", [1.0, 8.0], 1.0,
-        "Order r of the momentum-based wrench estimator.";
-    OctEstPole = "OCT_EST_POLE", F32, "rad/s", [0.1, 1000.0], 50.0,
-        "Estimator pole p: all r poles at -p.";
-    OctEstComp = "OCT_EST_COMP", I32, "", [0.0, 1.0], 0.0,
-        "Feed the estimated wrench back into the controller: 0 no (estimate only), 1 yes.";
     // --- Simulation (SITL only) --------------------------------------------------------------------
     SimBatDrain = "SIM_BAT_DRAIN", F32, "s", [0.0, 86400.0], 0.0,
         "SITL battery: a hovering vehicle empties a full pack in this time (current still follows thrust); 0 = the physical 5000 mAh pack.";
@@ -658,18 +651,6 @@ impl Params {
         let (xy, z) = (self.real(ParamId::OctKwXy), self.real(ParamId::OctKwZ));
         crate::Vec3::new(xy, xy, z)
     }
-    /// OCT_EST_ORDER, 1..=8.
-    pub fn oct_est_order(&self) -> usize {
-        self.int(ParamId::OctEstOrder).clamp(1, 8) as usize
-    }
-    /// OCT_EST_POLE, rad/s.
-    pub fn oct_est_pole_rad_s(&self) -> Real {
-        self.real(ParamId::OctEstPole)
-    }
-    /// OCT_EST_COMP != 0.
-    pub fn oct_est_compensate(&self) -> bool {
-        self.int(ParamId::OctEstComp) != 0
-    }
     /// SIM_BAT_DRAIN, s: hover time that empties a full pack in the SITL; 0 = physical.
     pub fn sim_bat_drain_s(&self) -> Real {
         self.real(ParamId::SimBatDrain)
@@ -751,7 +732,6 @@ mod tests {
         assert!((p.mpc_tiltmax_air_rad() - 45.0_f64.to_radians() as Real).abs() < 1e-6);
         assert!((p.mpc_land_speed_m_s() - 0.7).abs() < 1e-6);
         assert_eq!(p.mav_sys_id(), 1);
-        assert_eq!(p.oct_est_order(), 1);
     }
 
     #[test]
