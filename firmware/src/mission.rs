@@ -38,6 +38,7 @@
 //! mode again after completion restarts at item 0.
 
 use crate::commander::{Commander, Context, FlightMode, NavTarget, Request};
+use crate::so3;
 use crate::{Real, Vec3};
 use nalgebra::ComplexField;
 
@@ -251,8 +252,7 @@ impl ItemError {
 }
 
 fn opt_yaw(deg: Real) -> Option<Real> {
-    deg.is_finite()
-        .then(|| crate::commander::wrap_pi(deg * (core::f64::consts::PI as Real) / 180.0))
+    deg.is_finite().then(|| so3::wrap_pi(deg * so3::PI / 180.0))
 }
 
 fn nonneg_time(t: Real, param: u8) -> Result<Real, ItemError> {

@@ -1,8 +1,35 @@
 //! SO(3) helpers: hat/vee, attitude construction from a body z-axis and yaw, attitude error,
-//! ZYX Euler angles. All matrices are rotation matrices R mapping body (FRD) to world (NED).
+//! ZYX Euler angles, heading ([`yaw_of`]) and angle wrapping ([`wrap_pi`], [`PI`]). All matrices
+//! are rotation matrices R mapping body (FRD) to world (NED). The one home of these helpers in the
+//! firmware.
 
 use crate::{Mat3, Real, Vec3};
 use nalgebra::ComplexField;
+
+/// pi as a [`Real`] (the one definition in the firmware).
+pub const PI: Real = core::f64::consts::PI as Real;
+
+/// Wrap an angle into (-pi, pi], rad. NaN rule: a non-finite input (NaN, +-inf) gives NaN; callers
+/// that need a finite heading decide what to do with it (the commander uses 0).
+///
+/// `angle_rad % 2 pi` is exact, so the result is the exact remainder (for |angle| <= 4 pi it equals
+/// `angle - 2 pi k` rounded once).
+pub fn wrap_pi(angle_rad: Real) -> Real {
+    let two_pi = 2.0 * PI;
+    let mut a = angle_rad % two_pi;
+    if a > PI {
+        a -= two_pi;
+    } else if a <= -PI {
+        a += two_pi;
+    }
+    a
+}
+
+/// Heading of an attitude: the yaw of R = Rz(yaw) Ry(pitch) Rx(roll), rad, in [-pi, pi]; the
+/// same as `euler_zyx(rot).z`. NaN for a non-finite R.
+pub fn yaw_of(rot: &Mat3) -> Real {
+    RealFieldExt::atan2(rot[(1, 0)], rot[(0, 0)])
+}
 
 /// Skew-symmetric matrix S(v) with S(v) w = v x w (seed eq. 55).
 pub fn hat(v: &Vec3) -> Mat3 {
@@ -41,7 +68,7 @@ pub fn attitude_error(rot_desired: &Mat3, rot: &Mat3) -> Vec3 {
 pub fn euler_zyx(rot: &Mat3) -> Vec3 {
     let pitch = ComplexField::asin((-rot[(2, 0)]).clamp(-1.0, 1.0));
     let roll = RealFieldExt::atan2(rot[(2, 1)], rot[(2, 2)]);
-    let yaw = RealFieldExt::atan2(rot[(1, 0)], rot[(0, 0)]);
+    let yaw = yaw_of(rot);
     Vec3::new(roll, pitch, yaw)
 }
 
@@ -82,6 +109,30 @@ impl RealFieldExt {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wrap_pi_range_and_nan_rule() {
+        let pi = PI;
+        assert!((wrap_pi(3.0 * pi / 2.0) + pi / 2.0).abs() < 1e-12);
+        assert!((wrap_pi(-3.0 * pi / 2.0) - pi / 2.0).abs() < 1e-12);
+        assert!((wrap_pi(pi) - pi).abs() < 1e-12);
+        assert!((wrap_pi(-pi) - pi).abs() < 1e-12);
+        assert!((wrap_pi(0.1) - 0.1).abs() < 1e-15);
+        for k in -20..20 {
+            let a = k as Real * 0.7;
+            let w = wrap_pi(a);
+            assert!(w > -PI - 1e-6 && w <= PI + 1e-6);
+            assert!(ComplexField::abs(ComplexField::sin(w) - ComplexField::sin(a)) < 1e-4);
+        }
+        assert!(wrap_pi(Real::NAN).is_nan());
+        assert!(wrap_pi(Real::INFINITY).is_nan());
+    }
+
+    #[test]
+    fn yaw_of_is_the_euler_yaw() {
+        let r = rot_from_euler_zyx(0.2, -0.4, 1.1);
+        assert_eq!(yaw_of(&r), euler_zyx(&r).z);
+    }
 
     #[test]
     fn hat_vee_roundtrip_and_cross() {

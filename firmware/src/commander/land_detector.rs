@@ -1,10 +1,8 @@
-//! The multicopter land detector.
+//! The multicopter land detector: ground contact from velocity, ground distance and thrust, and
+//! the landed verdict after it persisted.
 
-use super::*;
-
-// ------------------------------------------------------------------------------------------------
-// Land detector
-// ------------------------------------------------------------------------------------------------
+use crate::{Real, Vec3};
+use nalgebra::ComplexField;
 
 /// Inputs of the [`LandDetector`].
 #[derive(Clone, Copy, Debug, PartialEq)]

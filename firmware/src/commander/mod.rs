@@ -6,6 +6,12 @@
 //! `sitl::mavlink::bridge` maps commands to [`Request`]s, [`Refusal::reason`] and [`Event::text`] to STATUSTEXT,
 //! and the mode to PX4's `custom_mode` with [`FlightMode::px4_custom_mode`].
 //!
+//! # Modules
+//! [`FlightMode`] and the mode transitions in `modes`; [`Request`] and [`Refusal`] in `requests`;
+//! [`Event`] in `events`; setpoints and [`Context`] in `inputs`; the failsafes and their latched
+//! state in `failsafe`; [`Guidance`] in `guidance`, through the reference shaper in `shaper`;
+//! the [`LandDetector`] in `land_detector`. Everything the SITL uses is re-exported here.
+//!
 //! # Use, once per control step
 //! 1. feed inputs as they arrive: [`Commander::set_offboard_setpoint`],
 //!    [`Commander::set_manual_input`], [`Commander::set_mission_target`], and commands with
@@ -67,24 +73,37 @@
 //! while landing this leash pushes the reference into the ground, the thrust drops and the land
 //! detector sees it.
 
-use crate::params::Params;
-use crate::so3;
-use crate::state::VehicleState;
-use crate::trajectory::FlatOutput;
-use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
-use nalgebra::{ComplexField, Vector2};
+use crate::so3::PI;
+use crate::{Real, Vec3};
+use nalgebra::Vector2;
 
+mod events;
+mod failsafe;
+mod guidance;
+mod inputs;
 mod land_detector;
+mod modes;
+mod requests;
 mod shaper;
-mod types;
 
-pub use land_detector::*;
-pub use shaper::*;
-pub use types::*;
+pub use events::{DisarmReason, Event, Severity};
+pub use guidance::Guidance;
+pub use inputs::{
+    AttitudeSetpoint, Context, LocalSetpoint, ManualInput, NavTarget, OffboardSetpoint,
+    RatesSetpoint,
+};
+pub use land_detector::{LandDetector, LandDetectorInput};
+pub use modes::{FlightMode, LandedState, RtlPhase, SystemStatus};
+pub use requests::{Refusal, Request};
+pub use shaper::{LEASH_XY_M, LEASH_Z_M};
 
+use events::EventQueue;
+use failsafe::FailsafeState;
+use inputs::vec_finite;
+use shaper::Shaper;
+
+/// A horizontal (north, east) vector, NED, m or m/s.
 type Vec2 = Vector2<Real>;
-
-const PI: Real = core::f64::consts::PI as Real;
 
 /// Takeoff is done within this distance of the target altitude, m.
 pub const TAKEOFF_ALT_TOLERANCE_M: Real = 0.2;
@@ -94,20 +113,8 @@ pub const TAKEOFF_VZ_TOLERANCE_M_S: Real = 0.3;
 pub const ARM_MAX_TILT_RAD: Real = PI / 6.0;
 /// Longest time step the reference generator integrates; longer gaps are treated as this, s.
 pub const MAX_DT_S: Real = 0.1;
-/// Leash of the reference to the vehicle in velocity-commanded horizontal channels, m.
-pub const LEASH_XY_M: Real = 2.0;
-/// Leash of the reference to the vehicle in velocity-commanded vertical channels, m.
-pub const LEASH_Z_M: Real = 1.0;
-/// Gain of the linear final approach of the reference to its goal, 1/s.
-const K_APPROACH: Real = 2.0;
-/// Gain of the yaw reference towards its goal, 1/s.
-const K_YAW: Real = 2.0;
-/// Capacity of the event queue.
+/// Capacity of the event queue ([`Commander::pop_event`]); when full the oldest is dropped.
 pub const EVENT_QUEUE_LEN: usize = 8;
-
-// ------------------------------------------------------------------------------------------------
-// Commander
-// ------------------------------------------------------------------------------------------------
 
 /// Goal of the auto modes (Takeoff, Hold, Mission, Return before landing).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -118,35 +125,6 @@ struct AutoGoal {
     climb: Real,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum FailsafeAction {
-    None,
-    Hold,
-    PosCtl,
-    AltCtl,
-    Manual,
-    Rtl,
-    Land,
-    Terminate,
-}
-
-impl FailsafeAction {
-    /// Severity, PX4's failsafe order: none < Position < Altitude < Stabilized < Hold < Return <
-    /// Land < Terminate.
-    fn severity(self) -> u8 {
-        match self {
-            FailsafeAction::None => 0,
-            FailsafeAction::PosCtl => 1,
-            FailsafeAction::AltCtl => 2,
-            FailsafeAction::Manual => 3,
-            FailsafeAction::Hold => 4,
-            FailsafeAction::Rtl => 5,
-            FailsafeAction::Land => 6,
-            FailsafeAction::Terminate => 7,
-        }
-    }
-}
-
 /// The flight-mode state machine. See the module docs for the rules. `Clone` (snapshots for
 /// tests and replays) but deliberately not `Copy`.
 #[derive(Clone, Debug, PartialEq)]
@@ -154,9 +132,8 @@ pub struct Commander {
     armed: bool,
     mode: FlightMode,
     mode_after_disarm: FlightMode,
-    failsafe: bool,
-    /// [`FailsafeAction::severity`] of the action in effect while `failsafe`.
-    failsafe_severity: u8,
+    /// Latched failsafe conditions and the failsafe action in effect.
+    failsafe: FailsafeState,
     home: Option<Vec3>,
     armed_at_s: Real,
     has_taken_off: bool,
@@ -176,14 +153,8 @@ pub struct Commander {
     land_xy: Vec2,
     land_yaw: Real,
     rtl_phase: RtlPhase,
-    shaper: Shaper,
-    shaper_valid: bool,
-    manual_lost: bool,
-    dl_lost: bool,
-    bat_low: bool,
-    bat_crit: bool,
-    bat_emerg: bool,
-    gf_breach: bool,
+    /// The reference generator while it is live (tracking modes); `None` otherwise.
+    shaper: Option<Shaper>,
     events: EventQueue,
 }
 
@@ -200,8 +171,7 @@ impl Commander {
             armed: false,
             mode: FlightMode::Hold,
             mode_after_disarm: FlightMode::Hold,
-            failsafe: false,
-            failsafe_severity: 0,
+            failsafe: FailsafeState::default(),
             home: None,
             armed_at_s: 0.0,
             has_taken_off: false,
@@ -226,38 +196,26 @@ impl Commander {
             land_xy: Vec2::zeros(),
             land_yaw: 0.0,
             rtl_phase: RtlPhase::Climb,
-            shaper: Shaper {
-                pos: Vec3::zeros(),
-                vel: Vec3::zeros(),
-                acc: Vec3::zeros(),
-                yaw: 0.0,
-                yaw_rate: 0.0,
-            },
-            shaper_valid: false,
-            manual_lost: false,
-            dl_lost: false,
-            bat_low: false,
-            bat_crit: false,
-            bat_emerg: false,
-            gf_breach: false,
+            shaper: None,
             events: EventQueue::new(),
         }
     }
-
-    // --- getters ---------------------------------------------------------------------------------
 
     /// Armed.
     pub fn armed(&self) -> bool {
         self.armed
     }
+
     /// Current mode.
     pub fn mode(&self) -> FlightMode {
         self.mode
     }
+
     /// Landed (the land detector's verdict).
     pub fn landed(&self) -> bool {
         self.land.landed()
     }
+
     /// Landed state for EXTENDED_SYS_STATE.
     pub fn landed_state(&self) -> LandedState {
         if self.land.landed() {
@@ -272,28 +230,33 @@ impl Commander {
             _ => LandedState::InAir,
         }
     }
+
     /// Home, NED, m (`None` until a valid position was seen).
     pub fn home_ned_m(&self) -> Option<Vec3> {
         self.home
     }
+
     /// Standby / Active / Critical.
     pub fn system_status(&self) -> SystemStatus {
         if !self.armed {
             SystemStatus::Standby
-        } else if self.failsafe || self.bat_crit {
+        } else if self.failsafe.action.is_some() || self.failsafe.bat_crit {
             SystemStatus::Critical
         } else {
             SystemStatus::Active
         }
     }
+
     /// A failsafe action is in effect.
     pub fn failsafe_active(&self) -> bool {
-        self.failsafe
+        self.failsafe.action.is_some()
     }
+
     /// Phase of Return mode (`None` in other modes).
     pub fn rtl_phase(&self) -> Option<RtlPhase> {
         (self.mode == FlightMode::Rtl).then_some(self.rtl_phase)
     }
+
     /// Goal of the auto modes (takeoff target, hold position, ...), NED, m; `None` in other modes.
     pub fn auto_goal_ned_m(&self) -> Option<Vec3> {
         matches!(
@@ -302,408 +265,26 @@ impl Commander {
         )
         .then_some(self.auto.pos)
     }
+
     /// The mission executor's current target.
     pub fn mission_target(&self) -> Option<NavTarget> {
         self.mission_target
     }
+
     /// Age of the last offboard setpoint at `now_s`, s.
     pub fn offboard_setpoint_age_s(&self, now_s: Real) -> Option<Real> {
         self.offboard.map(|(t, _)| now_s - t)
     }
+
     /// Next event, oldest first.
     pub fn pop_event(&mut self) -> Option<Event> {
         self.events.pop()
     }
+
     /// Events dropped because the queue was full.
     pub fn events_dropped(&self) -> u32 {
         self.events.dropped
     }
-
-    // --- inputs ----------------------------------------------------------------------------------
-
-    /// Store an offboard setpoint received at `now_s`. Invalid setpoints are ignored (as PX4
-    /// ignores a setpoint with a non-finite value in a used field).
-    pub fn set_offboard_setpoint(
-        &mut self,
-        now_s: Real,
-        setpoint: OffboardSetpoint,
-    ) -> Result<(), Refusal> {
-        if !now_s.is_finite() || !setpoint.is_valid() {
-            return Err(Refusal::InvalidSetpoint);
-        }
-        self.offboard = Some((now_s, setpoint));
-        Ok(())
-    }
-
-    /// Store manual input received at `now_s` (clamped into range; non-finite refused).
-    pub fn set_manual_input(&mut self, now_s: Real, input: ManualInput) -> Result<(), Refusal> {
-        let input = input.sanitized().ok_or(Refusal::InvalidSetpoint)?;
-        if !now_s.is_finite() {
-            return Err(Refusal::InvalidSetpoint);
-        }
-        self.manual = Some((now_s, input));
-        Ok(())
-    }
-
-    /// Set the target Mission mode flies to (`None`: hold at the last one). Non-finite refused.
-    pub fn set_mission_target(&mut self, target: Option<NavTarget>) -> Result<(), Refusal> {
-        if let Some(t) = &target {
-            let ok = vec_finite(&t.pos_ned_m)
-                && opt_ok(t.yaw_rad)
-                && t.speed_m_s.is_none_or(|s| s.is_finite() && s > 0.0);
-            if !ok {
-                return Err(Refusal::InvalidParameter);
-            }
-        }
-        if target != self.mission_target {
-            self.mission_target = target;
-            self.mission_dirty = true;
-        }
-        Ok(())
-    }
-
-    /// The current mission target (not a landing) is reached: within NAV_ACC_RAD horizontally and
-    /// NAV_MC_ALT_RAD vertically.
-    pub fn mission_target_reached(&self, ctx: &Context) -> bool {
-        match self.mission_target {
-            Some(t) if !t.land => {
-                let d = ctx.state.pos_ned_m - t.pos_ned_m;
-                xy(&d).norm() <= ctx.params.nav_acc_rad_m()
-                    && ComplexField::abs(d.z) <= ctx.params.nav_mc_alt_rad_m()
-            }
-            _ => false,
-        }
-    }
-
-    fn manual_fresh(&self, now_s: Real, p: &Params) -> Option<ManualInput> {
-        match self.manual {
-            Some((t, m)) if now_s - t <= p.com_rc_loss_t_s() => Some(m),
-            _ => None,
-        }
-    }
-
-    fn offboard_fresh(&self, now_s: Real, p: &Params) -> Option<OffboardSetpoint> {
-        match self.offboard {
-            Some((t, sp)) if now_s - t <= p.com_of_loss_t_s() => Some(sp),
-            _ => None,
-        }
-    }
-
-    // --- requests --------------------------------------------------------------------------------
-
-    /// Handle a request. On `Err` nothing changed.
-    pub fn request(&mut self, now_s: Real, req: Request, ctx: &Context) -> Result<(), Refusal> {
-        match req {
-            Request::Arm { force } => self.try_arm(now_s, force, ctx),
-            Request::Disarm { force } => {
-                if !self.armed {
-                    return Err(Refusal::AlreadyDisarmed);
-                }
-                if !force && !self.land.landed() {
-                    return Err(Refusal::DisarmNotLanded);
-                }
-                self.disarm(
-                    if force {
-                        DisarmReason::Forced
-                    } else {
-                        DisarmReason::Command
-                    },
-                    ctx,
-                );
-                Ok(())
-            }
-            Request::Takeoff {
-                altitude_above_home_m,
-            } => {
-                if let Some(a) = altitude_above_home_m {
-                    if !(a.is_finite() && (0.0..=10_000.0).contains(&a)) {
-                        return Err(Refusal::InvalidParameter);
-                    }
-                }
-                if !self.armed {
-                    return Err(Refusal::TakeoffNotArmed);
-                }
-                self.check_mode(FlightMode::Takeoff, now_s, ctx)?;
-                self.takeoff_alt_req = altitude_above_home_m;
-                if self.mode == FlightMode::Takeoff {
-                    self.failsafe = false;
-                    self.start_takeoff(ctx);
-                } else {
-                    self.set_mode(FlightMode::Takeoff, false, ctx);
-                }
-                Ok(())
-            }
-            Request::Land => self.user_mode(FlightMode::Land, now_s, ctx),
-            Request::ReturnToLaunch => self.user_mode(FlightMode::Rtl, now_s, ctx),
-            Request::SetMode(m) => self.user_mode(m, now_s, ctx),
-            Request::Reposition {
-                pos_ned_m,
-                yaw_rad,
-                speed_m_s,
-            } => {
-                if !vec_finite(&pos_ned_m)
-                    || !opt_ok(yaw_rad)
-                    || !speed_m_s.is_none_or(|s| s.is_finite() && s > 0.0)
-                {
-                    return Err(Refusal::InvalidParameter);
-                }
-                if !self.armed || self.land.landed() {
-                    return Err(Refusal::RepositionNotFlying);
-                }
-                self.check_mode(FlightMode::Hold, now_s, ctx)?;
-                if self.mode != FlightMode::Hold {
-                    self.set_mode(FlightMode::Hold, false, ctx);
-                }
-                self.failsafe = false;
-                let p = ctx.params;
-                self.auto = AutoGoal {
-                    pos: pos_ned_m,
-                    yaw: yaw_rad.map(wrap_pi).unwrap_or(self.auto.yaw),
-                    speed_xy: speed_m_s.unwrap_or(p.mpc_xy_cruise_m_s()),
-                    climb: p.mpc_z_vel_max_up_m_s(),
-                };
-                Ok(())
-            }
-            Request::SetHome { pos_ned_m } => {
-                let home = match pos_ned_m {
-                    Some(h) if vec_finite(&h) => h,
-                    Some(_) => return Err(Refusal::InvalidParameter),
-                    None if ctx.position_valid && vec_finite(&ctx.state.pos_ned_m) => {
-                        ctx.state.pos_ned_m
-                    }
-                    None => return Err(Refusal::NoPositionEstimate),
-                };
-                self.home = Some(home);
-                self.events.push(Event::HomeSet);
-                Ok(())
-            }
-        }
-    }
-
-    fn check_mode(&self, m: FlightMode, now_s: Real, ctx: &Context) -> Result<(), Refusal> {
-        let p = ctx.params;
-        if m.needs_position() && !ctx.position_valid {
-            return Err(Refusal::NoPosition(m));
-        }
-        if m.uses_manual_input() && self.manual_fresh(now_s, p).is_none() {
-            return Err(Refusal::NoManualControl(m));
-        }
-        match m {
-            FlightMode::Offboard if self.offboard_fresh(now_s, p).is_none() => {
-                Err(Refusal::NoOffboardSetpoint)
-            }
-            FlightMode::Mission if !ctx.mission_valid => Err(Refusal::NoMission),
-            FlightMode::Rtl if self.home.is_none() => Err(Refusal::NoHome),
-            _ => Ok(()),
-        }
-    }
-
-    fn user_mode(&mut self, m: FlightMode, now_s: Real, ctx: &Context) -> Result<(), Refusal> {
-        if m == self.mode {
-            // Same mode: accepted, nothing changes (PX4: TRANSITION_NOT_CHANGED), except that the
-            // user has taken over from a failsafe.
-            self.failsafe = false;
-            return Ok(());
-        }
-        self.check_mode(m, now_s, ctx)?;
-        if m == FlightMode::Takeoff {
-            self.takeoff_alt_req = None;
-        }
-        self.set_mode(m, false, ctx);
-        Ok(())
-    }
-
-    fn try_arm(&mut self, now_s: Real, force: bool, ctx: &Context) -> Result<(), Refusal> {
-        if self.armed {
-            return Err(Refusal::AlreadyArmed);
-        }
-        let s = ctx.state;
-        if !force {
-            let finite = vec_finite(&s.pos_ned_m)
-                && vec_finite(&s.vel_ned_m_s)
-                && vec_finite(&s.rate_frd_rad_s)
-                && s.rot_frd_to_ned.iter().all(|c| c.is_finite());
-            if !finite {
-                return Err(Refusal::ArmInvalidState);
-            }
-            if !self.land.landed() {
-                return Err(Refusal::ArmNotLanded);
-            }
-            if s.rot_frd_to_ned[(2, 2)] < ComplexField::cos(ARM_MAX_TILT_RAD) {
-                return Err(Refusal::ArmNotLevel);
-            }
-            if let Some(b) = ctx.battery_remaining {
-                if b.is_nan() || b <= ctx.params.bat_low_thr() {
-                    return Err(Refusal::ArmBatteryLow);
-                }
-            }
-            if self.mode.prevents_arming() {
-                return Err(Refusal::ArmModePrevents(self.mode));
-            }
-            self.check_mode(self.mode, now_s, ctx)
-                .map_err(|e| match e {
-                    Refusal::NoPosition(_) => Refusal::ArmNoPosition,
-                    Refusal::NoManualControl(_) => Refusal::ArmNoManualControl,
-                    Refusal::NoOffboardSetpoint => Refusal::ArmNoOffboardSetpoint,
-                    Refusal::NoMission => Refusal::ArmNoMission,
-                    other => other,
-                })?;
-        }
-        self.armed = true;
-        self.armed_at_s = now_s;
-        self.has_taken_off = !self.land.landed();
-        self.landed_since_s = now_s;
-        self.failsafe = false;
-        self.manual_lost = false;
-        self.gf_breach = false;
-        self.shaper_valid = false;
-        self.events.push(Event::Armed { forced: force });
-        if self.land.landed() && ctx.position_valid && vec_finite(&s.pos_ned_m) {
-            self.home = Some(s.pos_ned_m);
-            self.events.push(Event::HomeSet);
-        }
-        self.on_enter(self.mode, ctx);
-        Ok(())
-    }
-
-    fn disarm(&mut self, reason: DisarmReason, ctx: &Context) {
-        self.armed = false;
-        self.has_taken_off = false;
-        self.failsafe = false;
-        self.shaper_valid = false;
-        self.takeoff_alt_req = None;
-        self.events.push(Event::Disarmed(reason));
-        if self.mode != self.mode_after_disarm {
-            let m = self.mode_after_disarm;
-            self.set_mode(m, false, ctx);
-        }
-    }
-
-    // --- mode changes ----------------------------------------------------------------------------
-
-    fn set_mode(&mut self, m: FlightMode, failsafe: bool, ctx: &Context) {
-        let from = self.mode;
-        self.mode = m;
-        self.failsafe = failsafe;
-        if !m.prevents_arming() {
-            self.mode_after_disarm = m;
-        }
-        self.on_enter(m, ctx);
-        if from != m {
-            self.events.push(Event::ModeChanged {
-                from,
-                to: m,
-                failsafe,
-            });
-        }
-    }
-
-    /// Reference position/velocity/yaw to start from: the reference when it is live, else the
-    /// vehicle.
-    fn current(&self, ctx: &Context) -> (Vec3, Vec3, Real) {
-        if self.shaper_valid {
-            (self.shaper.pos, self.shaper.vel, self.shaper.yaw)
-        } else {
-            let s = Shaper::at(ctx.state);
-            (s.pos, s.vel, s.yaw)
-        }
-    }
-
-    /// Where the vehicle stops when braking now at the acceleration limits.
-    fn stop_point(&self, ctx: &Context) -> Vec3 {
-        let (pos, vel, _) = self.current(ctx);
-        if self.land.landed() {
-            return pos;
-        }
-        let lim = Limits::of(ctx.params);
-        let v_xy = xy(&vel);
-        let b_xy = v_xy * (v_xy.norm() / (2.0 * lim.acc_xy));
-        let b_z = if vel.z < 0.0 {
-            -vel.z * vel.z / (2.0 * lim.acc_down)
-        } else {
-            vel.z * vel.z / (2.0 * lim.acc_up)
-        };
-        pos + Vec3::new(b_xy.x, b_xy.y, b_z)
-    }
-
-    fn on_enter(&mut self, m: FlightMode, ctx: &Context) {
-        let p = ctx.params;
-        let (_, _, yaw) = self.current(ctx);
-        match m {
-            FlightMode::Hold | FlightMode::Mission => {
-                self.auto = AutoGoal {
-                    pos: self.stop_point(ctx),
-                    yaw,
-                    speed_xy: p.mpc_xy_cruise_m_s(),
-                    climb: p.mpc_z_vel_max_up_m_s(),
-                };
-                self.mission_dirty = m == FlightMode::Mission && self.mission_target.is_some();
-                self.mission_landing = false;
-                self.mission_climb = false;
-            }
-            FlightMode::Takeoff => {
-                if self.armed {
-                    self.start_takeoff(ctx);
-                }
-            }
-            FlightMode::Land => {
-                self.land_xy = xy(&self.stop_point(ctx));
-                self.land_yaw = yaw;
-            }
-            FlightMode::Rtl => self.start_rtl(ctx),
-            FlightMode::Manual | FlightMode::Stabilized => {
-                self.att_yaw = wrap_pi(yaw_of(&ctx.state.rot_frd_to_ned))
-            }
-            FlightMode::Offboard => self.offboard_yaw = wrap_pi(yaw_of(&ctx.state.rot_frd_to_ned)),
-            FlightMode::PosCtl | FlightMode::AltCtl => {}
-        }
-    }
-
-    fn home_z(&self, ctx: &Context) -> Real {
-        self.home.map(|h| h.z).unwrap_or(ctx.state.pos_ned_m.z)
-    }
-
-    fn start_takeoff(&mut self, ctx: &Context) {
-        let p = ctx.params;
-        let alt = self.takeoff_alt_req.unwrap_or(p.mis_takeoff_alt_m());
-        let z_target = self.home_z(ctx) - alt;
-        let (pos, _, yaw) = self.current(ctx);
-        let (start_xy, z) = if self.land.landed() {
-            (xy(&ctx.state.pos_ned_m), z_target)
-        } else {
-            // In the air: never descend.
-            (xy(&self.stop_point(ctx)), z_target.min(pos.z))
-        };
-        self.auto = AutoGoal {
-            pos: Vec3::new(start_xy.x, start_xy.y, z),
-            yaw,
-            speed_xy: p.mpc_xy_cruise_m_s(),
-            climb: p.mpc_tko_speed_m_s(),
-        };
-    }
-
-    fn start_rtl(&mut self, ctx: &Context) {
-        let p = ctx.params;
-        let (pos, _, yaw) = self.current(ctx);
-        let home = self.home.unwrap_or(pos);
-        if self.land.landed() {
-            self.rtl_phase = RtlPhase::Land;
-            self.land_xy = xy(&pos);
-            self.land_yaw = yaw;
-            return;
-        }
-        let z_ret = (home.z - p.rtl_return_alt_m()).min(pos.z);
-        let stop = self.stop_point(ctx);
-        self.rtl_phase = RtlPhase::Climb;
-        self.auto = AutoGoal {
-            pos: Vec3::new(stop.x, stop.y, z_ret),
-            yaw,
-            speed_xy: p.mpc_xy_cruise_m_s(),
-            climb: p.mpc_z_vel_max_up_m_s(),
-        };
-    }
-
-    // --- periodic --------------------------------------------------------------------------------
 
     /// Advance the state machine to `now_s` and return what the controller must do.
     #[must_use]
@@ -748,270 +329,6 @@ impl Commander {
         self.guidance(now_s, dt, ctx)
     }
 
-    /// Mode-internal transitions: takeoff done, Return phases, mission target handling.
-    fn progress(&mut self, ctx: &Context) {
-        let p = ctx.params;
-        let s = ctx.state;
-        let pos = s.pos_ned_m;
-        match self.mode {
-            FlightMode::Takeoff
-                if self.armed
-                    && !self.land.landed()
-                    && ComplexField::abs(pos.z - self.auto.pos.z) <= TAKEOFF_ALT_TOLERANCE_M
-                    && ComplexField::abs(s.vel_ned_m_s.z) <= TAKEOFF_VZ_TOLERANCE_M_S =>
-            {
-                let goal = self.auto;
-                self.events.push(Event::TakeoffDone);
-                self.set_mode(FlightMode::Hold, false, ctx);
-                self.auto = goal;
-                self.auto.climb = p.mpc_z_vel_max_up_m_s();
-            }
-            FlightMode::Rtl if self.armed => {
-                let home = self.home.unwrap_or(pos);
-                let near_z = ComplexField::abs(pos.z - self.auto.pos.z) <= p.nav_mc_alt_rad_m();
-                let near_xy = (xy(&pos) - xy(&self.auto.pos)).norm() <= p.nav_acc_rad_m();
-                match self.rtl_phase {
-                    RtlPhase::Climb if near_z => {
-                        self.rtl_phase = RtlPhase::Return;
-                        self.auto.pos = Vec3::new(home.x, home.y, self.auto.pos.z);
-                    }
-                    RtlPhase::Return if near_xy && near_z => {
-                        self.rtl_phase = RtlPhase::Descend;
-                        let z_desc = home.z - p.rtl_descend_alt_m();
-                        self.auto.pos.z = z_desc.max(self.auto.pos.z);
-                    }
-                    RtlPhase::Descend if near_xy && near_z => {
-                        self.rtl_phase = RtlPhase::Land;
-                        self.land_xy = xy(&self.auto.pos);
-                        self.land_yaw = self.auto.yaw;
-                    }
-                    _ => {}
-                }
-            }
-            FlightMode::Mission => {
-                if self.mission_dirty {
-                    self.mission_dirty = false;
-                    self.mission_landing = false;
-                    if let Some(t) = self.mission_target {
-                        let (cur, _, yaw) = self.current(ctx);
-                        self.auto = AutoGoal {
-                            pos: if t.land {
-                                Vec3::new(t.pos_ned_m.x, t.pos_ned_m.y, cur.z)
-                            } else {
-                                t.pos_ned_m
-                            },
-                            yaw: t.yaw_rad.map(wrap_pi).unwrap_or(yaw),
-                            speed_xy: t.speed_m_s.unwrap_or(p.mpc_xy_cruise_m_s()),
-                            climb: p.mpc_z_vel_max_up_m_s(),
-                        };
-                        // From the ground, climb vertically first.
-                        self.mission_climb = self.armed
-                            && self.land.landed()
-                            && !t.land
-                            && t.pos_ned_m.z < pos.z - 0.5;
-                    }
-                }
-                if let Some(t) = self.mission_target {
-                    if t.land
-                        && !self.mission_landing
-                        && (xy(&pos) - xy(&t.pos_ned_m)).norm() <= p.nav_acc_rad_m()
-                    {
-                        self.mission_landing = true;
-                        self.land_xy = xy(&t.pos_ned_m);
-                        self.land_yaw = self.auto.yaw;
-                    }
-                    if self.mission_climb
-                        && ComplexField::abs(pos.z - self.auto.pos.z) <= p.nav_mc_alt_rad_m()
-                    {
-                        self.mission_climb = false;
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-
-    fn failsafes(&mut self, now_s: Real, ctx: &Context) {
-        let p = ctx.params;
-        let in_air = self.armed && !self.land.landed();
-
-        // Offboard loss.
-        if self.mode == FlightMode::Offboard && self.offboard_fresh(now_s, p).is_none() {
-            if self.armed {
-                self.events.push(Event::OffboardLost);
-                let action = match p.com_obl_rc_act() {
-                    0 => FailsafeAction::PosCtl,
-                    1 => FailsafeAction::AltCtl,
-                    2 => FailsafeAction::Manual,
-                    3 => FailsafeAction::Rtl,
-                    4 => FailsafeAction::Land,
-                    6 | 7 => FailsafeAction::Terminate,
-                    _ => FailsafeAction::Hold,
-                };
-                self.apply(action, now_s, ctx);
-            } else {
-                // Disarmed: quietly fall back to Hold (no failsafe).
-                self.set_mode(FlightMode::Hold, false, ctx);
-            }
-        }
-
-        // Manual control loss in manual modes.
-        let manual_ok = self.manual_fresh(now_s, p).is_some();
-        if manual_ok {
-            self.manual_lost = false;
-        } else if self.armed && self.mode.uses_manual_input() && !self.manual_lost {
-            self.manual_lost = true;
-            self.events.push(Event::ManualControlLost);
-            let action = Self::nav_action(p.nav_rcl_act());
-            self.apply(action, now_s, ctx);
-        }
-
-        // Position estimate loss.
-        if self.armed && !ctx.position_valid && self.mode.needs_position() {
-            self.events.push(Event::PositionLost);
-            let action = if self.mode == FlightMode::PosCtl {
-                FailsafeAction::AltCtl
-            } else {
-                FailsafeAction::Land
-            };
-            self.apply(action, now_s, ctx);
-        }
-
-        // Data link loss.
-        if let Some(t) = ctx.gcs_heartbeat_s {
-            let lost = now_s - t > p.com_dl_loss_t_s();
-            if lost && !self.dl_lost {
-                self.dl_lost = true;
-                self.events.push(Event::DataLinkLost);
-                if in_air {
-                    self.apply(Self::nav_action(p.nav_dll_act()), now_s, ctx);
-                }
-            } else if !lost && self.dl_lost {
-                self.dl_lost = false;
-                self.events.push(Event::DataLinkRegained);
-            }
-        }
-
-        // Battery.
-        if let Some(b) = ctx.battery_remaining.filter(|b| b.is_finite()) {
-            if b > p.bat_low_thr() + 0.05 {
-                self.bat_low = false;
-                self.bat_crit = false;
-                self.bat_emerg = false;
-            }
-            if b <= p.bat_low_thr() && !self.bat_low {
-                self.bat_low = true;
-                self.events.push(Event::BatteryLow);
-            }
-            let act = p.com_low_bat_act();
-            if b <= p.bat_crit_thr() && !self.bat_crit {
-                self.bat_crit = true;
-                self.events.push(Event::BatteryCritical);
-                if in_air {
-                    let a = match act {
-                        1 | 3 => FailsafeAction::Rtl,
-                        2 => FailsafeAction::Land,
-                        _ => FailsafeAction::None,
-                    };
-                    self.apply(a, now_s, ctx);
-                }
-            }
-            if b <= p.bat_emergen_thr() && !self.bat_emerg {
-                self.bat_emerg = true;
-                self.events.push(Event::BatteryEmergency);
-                if in_air && act != 0 {
-                    self.apply(FailsafeAction::Land, now_s, ctx);
-                }
-            }
-        }
-
-        // Geofence.
-        if let Some(home) = self.home {
-            let d = ctx.state.pos_ned_m - home;
-            let (hor, ver) = (p.gf_max_hor_dist_m(), p.gf_max_ver_dist_m());
-            let breach = (hor > 0.0 && xy(&d).norm() > hor) || (ver > 0.0 && -d.z > ver);
-            if !breach {
-                self.gf_breach = false;
-            } else if in_air && !self.gf_breach {
-                self.gf_breach = true;
-                self.events.push(Event::GeofenceBreach);
-                let a = match p.gf_action() {
-                    2 => FailsafeAction::Hold,
-                    3 => FailsafeAction::Rtl,
-                    4 => FailsafeAction::Terminate,
-                    5 => FailsafeAction::Land,
-                    _ => FailsafeAction::None,
-                };
-                self.apply(a, now_s, ctx);
-            }
-        }
-    }
-
-    /// NAV_RCL_ACT / NAV_DLL_ACT values: 1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Lockdown.
-    fn nav_action(v: i32) -> FailsafeAction {
-        match v {
-            1 => FailsafeAction::Hold,
-            2 => FailsafeAction::Rtl,
-            3 => FailsafeAction::Land,
-            5 | 6 => FailsafeAction::Terminate,
-            _ => FailsafeAction::None,
-        }
-    }
-
-    fn apply(&mut self, action: FailsafeAction, now_s: Real, ctx: &Context) {
-        let manual_ok = self.manual_fresh(now_s, ctx.params).is_some();
-        let mut a = action;
-        // Fall back to what can run: manual modes need input, Hold and Return a position.
-        if matches!(
-            a,
-            FailsafeAction::PosCtl | FailsafeAction::AltCtl | FailsafeAction::Manual
-        ) && !manual_ok
-        {
-            a = FailsafeAction::Hold;
-        }
-        if a == FailsafeAction::PosCtl && !ctx.position_valid {
-            a = FailsafeAction::AltCtl;
-        }
-        if a == FailsafeAction::Rtl && (self.home.is_none() || !ctx.position_valid) {
-            a = FailsafeAction::Land;
-        }
-        if a == FailsafeAction::Hold && !ctx.position_valid {
-            a = FailsafeAction::Land;
-        }
-        // Most severe action wins: while a failsafe action is in effect, a milder one is not
-        // applied (its event is still reported).
-        if self.failsafe && a.severity() < self.failsafe_severity {
-            return;
-        }
-        if a != FailsafeAction::None {
-            self.failsafe_severity = a.severity();
-        }
-        let mode = match a {
-            FailsafeAction::None => return,
-            FailsafeAction::Terminate => {
-                if self.armed {
-                    self.disarm(DisarmReason::Failsafe, ctx);
-                }
-                return;
-            }
-            FailsafeAction::Hold => FlightMode::Hold,
-            FailsafeAction::PosCtl => FlightMode::PosCtl,
-            FailsafeAction::AltCtl => FlightMode::AltCtl,
-            FailsafeAction::Manual => FlightMode::Stabilized,
-            FailsafeAction::Rtl => FlightMode::Rtl,
-            FailsafeAction::Land => FlightMode::Land,
-        };
-        if mode == self.mode {
-            if mode == FlightMode::Hold {
-                // Stop where the vehicle is (e.g. a reposition towards a geofence).
-                self.on_enter(mode, ctx);
-            }
-            self.failsafe = true;
-        } else {
-            self.set_mode(mode, true, ctx);
-        }
-    }
-
     fn auto_disarm(&mut self, now_s: Real, ctx: &Context) {
         if !self.armed || !self.land.landed() {
             return;
@@ -1024,309 +341,5 @@ impl Commander {
         {
             self.disarm(DisarmReason::AutoLanded, ctx);
         }
-    }
-
-    // --- guidance --------------------------------------------------------------------------------
-
-    fn guidance(&mut self, now_s: Real, dt: Real, ctx: &Context) -> Guidance {
-        let g = if self.armed {
-            self.armed_guidance(now_s, dt, ctx)
-        } else {
-            Guidance::Idle
-        };
-        if !matches!(g, Guidance::Track(_)) {
-            self.shaper_valid = false;
-        }
-        g
-    }
-
-    fn landing_speed(&self, ctx: &Context) -> Real {
-        let p = ctx.params;
-        let alt = self.home_z(ctx) - ctx.state.pos_ned_m.z;
-        let (slow, fast) = (
-            p.mpc_land_speed_m_s(),
-            p.mpc_z_vel_max_dn_m_s().max(p.mpc_land_speed_m_s()),
-        );
-        let (a1, a2) = (p.mpc_land_alt1_m(), p.mpc_land_alt2_m());
-        if alt <= a2 {
-            slow
-        } else if alt >= a1 || a1 <= a2 {
-            fast
-        } else {
-            slow + (fast - slow) * (alt - a2) / (a1 - a2)
-        }
-    }
-
-    fn armed_guidance(&mut self, now_s: Real, dt: Real, ctx: &Context) -> Guidance {
-        let p = ctx.params;
-        let landed = self.land.landed();
-        let lim = Limits::of(p);
-        let goal_xy = |g: &AutoGoal| XyCmd::Goal {
-            xy: xy(&g.pos),
-            speed: g.speed_xy.min(p.mpc_xy_vel_max_m_s()),
-        };
-        let goal_z = |g: &AutoGoal| ZCmd::Goal {
-            z: g.pos.z,
-            up: g.climb,
-            down: p.mpc_z_vel_max_dn_m_s(),
-        };
-        match self.mode {
-            FlightMode::Manual | FlightMode::Stabilized => {
-                let m = self.manual_fresh(now_s, p).unwrap_or(ManualInput::CENTERED);
-                Guidance::Attitude(self.manual_attitude(m, dt, ctx))
-            }
-            FlightMode::Offboard => match self.offboard_fresh(now_s, p) {
-                Some(OffboardSetpoint::Local(l)) => self.offboard_track(&l, &lim, dt, ctx),
-                Some(sp) => Guidance::Offboard(sp),
-                None => {
-                    // Unreachable after the failsafe check; hold where the vehicle stops.
-                    let g = AutoGoal {
-                        pos: self.stop_point(ctx),
-                        ..self.auto
-                    };
-                    self.track(
-                        goal_xy(&g),
-                        goal_z(&g),
-                        YawCmd::Goal(self.offboard_yaw),
-                        &lim,
-                        dt,
-                        ctx,
-                    )
-                }
-            },
-            FlightMode::PosCtl | FlightMode::AltCtl => {
-                let m = self.manual_fresh(now_s, p).unwrap_or(ManualInput::CENTERED);
-                let dz = p.mpc_hold_dz();
-                let climb = deadzone((m.z - 0.5) * 2.0, dz);
-                if landed && climb <= 0.0 {
-                    return Guidance::SpoolIdle;
-                }
-                let vz = if climb > 0.0 {
-                    -climb * p.mpc_z_vel_max_up_m_s()
-                } else {
-                    -climb * p.mpc_z_vel_max_dn_m_s()
-                };
-                let yaw_rate = deadzone(m.r, dz) * p.mpc_man_y_max_rad_s();
-                let (_, _, yaw) = self.current(ctx);
-                let (sn, cs) = (ComplexField::sin(yaw), ComplexField::cos(yaw));
-                let stick = clamp_norm(Vec2::new(m.x, m.y), 1.0);
-                let n = stick.norm();
-                let stick = if n > dz && n > 0.0 {
-                    stick * ((n - dz) / (1.0 - dz).max(1e-3) / n)
-                } else {
-                    Vec2::zeros()
-                };
-                let stick = if landed { Vec2::zeros() } else { stick };
-                let ned = Vec2::new(cs * stick.x - sn * stick.y, sn * stick.x + cs * stick.y);
-                let xy_cmd = if self.mode == FlightMode::PosCtl {
-                    XyCmd::Velocity(ned * p.mpc_vel_manual_m_s().min(p.mpc_xy_vel_max_m_s()))
-                } else {
-                    XyCmd::Free(
-                        ned * (GRAVITY_M_S2 * ComplexField::tan(p.mpc_man_tilt_max_rad().min(1.4))),
-                    )
-                };
-                self.track(
-                    xy_cmd,
-                    ZCmd::Velocity(vz),
-                    YawCmd::Rate(yaw_rate),
-                    &lim,
-                    dt,
-                    ctx,
-                )
-            }
-            FlightMode::Takeoff => {
-                let g = self.auto;
-                self.track(goal_xy(&g), goal_z(&g), YawCmd::Goal(g.yaw), &lim, dt, ctx)
-            }
-            FlightMode::Hold => {
-                if landed {
-                    return Guidance::SpoolIdle;
-                }
-                let g = self.auto;
-                self.track(goal_xy(&g), goal_z(&g), YawCmd::Goal(g.yaw), &lim, dt, ctx)
-            }
-            FlightMode::Mission => {
-                let g = self.auto;
-                if self.mission_landing {
-                    if landed {
-                        return Guidance::SpoolIdle;
-                    }
-                    return self.landing_track(&lim, dt, ctx);
-                }
-                if self.mission_climb {
-                    let here = xy(&ctx.state.pos_ned_m);
-                    let xy_cmd = if self.shaper_valid {
-                        XyCmd::Goal {
-                            xy: xy(&self.shaper.pos),
-                            speed: 0.0,
-                        }
-                    } else {
-                        XyCmd::Goal {
-                            xy: here,
-                            speed: 0.0,
-                        }
-                    };
-                    let z_cmd = ZCmd::Goal {
-                        z: g.pos.z,
-                        up: p.mpc_tko_speed_m_s(),
-                        down: p.mpc_z_vel_max_dn_m_s(),
-                    };
-                    return self.track(xy_cmd, z_cmd, YawCmd::Goal(g.yaw), &lim, dt, ctx);
-                }
-                if landed && g.pos.z >= ctx.state.pos_ned_m.z - 0.5 {
-                    return Guidance::SpoolIdle;
-                }
-                self.track(goal_xy(&g), goal_z(&g), YawCmd::Goal(g.yaw), &lim, dt, ctx)
-            }
-            FlightMode::Rtl => {
-                if landed {
-                    return Guidance::SpoolIdle;
-                }
-                if self.rtl_phase == RtlPhase::Land {
-                    return self.landing_track(&lim, dt, ctx);
-                }
-                let g = self.auto;
-                // Climb first: no horizontal motion until the return altitude.
-                let xy_cmd = if self.rtl_phase == RtlPhase::Climb {
-                    XyCmd::Goal {
-                        xy: xy(&g.pos),
-                        speed: 0.0,
-                    }
-                } else {
-                    goal_xy(&g)
-                };
-                self.track(xy_cmd, goal_z(&g), YawCmd::Goal(g.yaw), &lim, dt, ctx)
-            }
-            FlightMode::Land => {
-                if landed {
-                    return Guidance::SpoolIdle;
-                }
-                self.landing_track(&lim, dt, ctx)
-            }
-        }
-    }
-
-    /// Offboard position / velocity / acceleration setpoints go through the same shaper as the auto
-    /// modes, so that a setpoint far away is flown at MPC_XY_CRUISE and the Z velocity limits, with
-    /// the acceleration limits, rather than as a step (PX4 limits velocity in its position
-    /// controller; we also limit acceleration). Position wins over velocity, velocity over
-    /// acceleration, per axis group (horizontal, vertical).
-    fn offboard_track(
-        &mut self,
-        l: &LocalSetpoint,
-        lim: &Limits,
-        dt: Real,
-        ctx: &Context,
-    ) -> Guidance {
-        let p = ctx.params;
-        let yaw_cmd = match (l.yaw_rad, l.yaw_rate_rad_s) {
-            (Some(y), _) => {
-                self.offboard_yaw = wrap_pi(y);
-                YawCmd::Goal(self.offboard_yaw)
-            }
-            (None, Some(r)) => {
-                self.offboard_yaw = wrap_pi(yaw_of(&ctx.state.rot_frd_to_ned));
-                YawCmd::Rate(r.clamp(-lim.yaw_rate, lim.yaw_rate))
-            }
-            (None, None) => YawCmd::Goal(self.offboard_yaw),
-        };
-        let vmax_xy = p.mpc_xy_vel_max_m_s();
-        let xy_cmd = match (l.pos_ned_m, l.vel_ned_m_s, l.acc_ned_m_s2) {
-            (Some(pos), _, _) => XyCmd::Goal {
-                xy: xy(&pos),
-                speed: p.mpc_xy_cruise_m_s().min(vmax_xy),
-            },
-            (None, Some(v), _) => XyCmd::Velocity(clamp_norm(xy(&v), vmax_xy)),
-            (None, None, Some(a)) => XyCmd::Free(clamp_norm(xy(&a), lim.acc_xy)),
-            (None, None, None) => XyCmd::Velocity(Vec2::zeros()),
-        };
-        let (up, down) = (p.mpc_z_vel_max_up_m_s(), p.mpc_z_vel_max_dn_m_s());
-        let z_cmd = match (l.pos_ned_m, l.vel_ned_m_s, l.acc_ned_m_s2) {
-            (Some(pos), _, _) => ZCmd::Goal { z: pos.z, up, down },
-            (None, Some(v), _) => ZCmd::Velocity(v.z.clamp(-up, down)),
-            (None, None, Some(a)) => {
-                let vz = if self.shaper_valid {
-                    self.shaper.vel.z
-                } else {
-                    ctx.state.vel_ned_m_s.z
-                };
-                ZCmd::Velocity((vz + a.z.clamp(-lim.acc_up, lim.acc_down) * dt).clamp(-up, down))
-            }
-            (None, None, None) => ZCmd::Velocity(0.0),
-        };
-        self.track(xy_cmd, z_cmd, yaw_cmd, lim, dt, ctx)
-    }
-
-    fn landing_track(&mut self, lim: &Limits, dt: Real, ctx: &Context) -> Guidance {
-        let p = ctx.params;
-        let xy_cmd = XyCmd::Goal {
-            xy: self.land_xy,
-            speed: p.mpc_xy_cruise_m_s().min(p.mpc_xy_vel_max_m_s()),
-        };
-        let vz = self.landing_speed(ctx);
-        self.track(
-            xy_cmd,
-            ZCmd::Velocity(vz),
-            YawCmd::Goal(self.land_yaw),
-            lim,
-            dt,
-            ctx,
-        )
-    }
-
-    fn track(
-        &mut self,
-        xy_cmd: XyCmd,
-        z_cmd: ZCmd,
-        yaw: YawCmd,
-        lim: &Limits,
-        dt: Real,
-        ctx: &Context,
-    ) -> Guidance {
-        if !self.shaper_valid {
-            self.shaper = Shaper::at(ctx.state);
-            self.shaper_valid = true;
-        }
-        self.shaper.step(xy_cmd, z_cmd, yaw, lim, ctx.state, dt);
-        Guidance::Track(self.shaper.output())
-    }
-
-    fn manual_attitude(&mut self, m: ManualInput, dt: Real, ctx: &Context) -> AttitudeSetpoint {
-        let p = ctx.params;
-        let tilt = p.mpc_man_tilt_max_rad();
-        let stick = clamp_norm(Vec2::new(m.x, m.y), 1.0);
-        let roll = stick.y * tilt;
-        let pitch = -stick.x * tilt;
-        let yaw_rate = deadzone(m.r, p.mpc_hold_dz()) * p.mpc_man_y_max_rad_s();
-        if self.land.landed() {
-            self.att_yaw = wrap_pi(yaw_of(&ctx.state.rot_frd_to_ned));
-        } else {
-            self.att_yaw = wrap_pi(self.att_yaw + yaw_rate * dt);
-        }
-        let hover = if ctx.hover_thrust.is_finite() {
-            ctx.hover_thrust.clamp(0.05, 0.95)
-        } else {
-            0.5
-        };
-        let thrust = if m.z <= 0.5 {
-            2.0 * m.z * hover
-        } else {
-            hover + (m.z - 0.5) * 2.0 * (1.0 - hover)
-        };
-        AttitudeSetpoint {
-            rot_frd_to_ned: so3::rot_from_euler_zyx(roll, pitch, self.att_yaw),
-            yaw_rate_rad_s: yaw_rate,
-            thrust: thrust.clamp(0.0, 1.0),
-        }
-    }
-}
-
-/// Stick deadzone: 0 inside |u| <= dz, rescaled to reach +-1 at full stick.
-fn deadzone(u: Real, dz: Real) -> Real {
-    let a = ComplexField::abs(u);
-    if a <= dz || dz >= 1.0 {
-        0.0
-    } else {
-        u.signum() * (a - dz) / (1.0 - dz)
     }
 }

@@ -1,10 +1,46 @@
-//! The reference generator ("shaper") behind [`Guidance::Track`].
+//! The reference generator ("shaper") behind [`super::Guidance::Track`]: a velocity- and
+//! acceleration-limited "square-root" approach to a goal (time-optimal braking, linear final
+//! approach), velocity following on a leash of the vehicle, and yaw tracking. It owns its gains
+//! ([`ShaperGains`]); the limits come from the parameters each step ([`Limits`]).
+//!
+//! NED world, m, m/s, m/s^2; yaw in rad, (-pi, pi].
 
-use super::*;
+use super::inputs::vec_finite;
+use super::Vec2;
+use crate::params::Params;
+use crate::so3;
+use crate::state::VehicleState;
+use crate::trajectory::FlatOutput;
+use crate::{Real, Vec3};
+use nalgebra::ComplexField;
 
-// ------------------------------------------------------------------------------------------------
-// Reference generator
-// ------------------------------------------------------------------------------------------------
+/// Leash of the reference to the vehicle in velocity-commanded horizontal channels, m.
+pub const LEASH_XY_M: Real = 2.0;
+/// Leash of the reference to the vehicle in velocity-commanded vertical channels, m.
+pub const LEASH_Z_M: Real = 1.0;
+
+/// Gains of the shaper.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct ShaperGains {
+    /// Gain of the linear final approach to a goal, 1/s, > 0.
+    pub(super) approach_1_s: Real,
+    /// Yaw tracking gain (yaw rate per rad of heading error), 1/s, > 0.
+    pub(super) yaw_1_s: Real,
+    /// Horizontal leash in velocity-commanded channels, m.
+    pub(super) leash_xy_m: Real,
+    /// Vertical leash in velocity-commanded channels, m.
+    pub(super) leash_z_m: Real,
+}
+
+impl ShaperGains {
+    /// 2 1/s approach and yaw gains, [`LEASH_XY_M`], [`LEASH_Z_M`].
+    pub(super) const DEFAULT: Self = Self {
+        approach_1_s: 2.0,
+        yaw_1_s: 2.0,
+        leash_xy_m: LEASH_XY_M,
+        leash_z_m: LEASH_Z_M,
+    };
+}
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) enum XyCmd {
@@ -68,22 +104,15 @@ pub(super) fn clamp_norm(v: Vec2, max: Real) -> Vec2 {
     }
 }
 
-/// Wrap an angle into (-pi, pi]; non-finite -> 0.
-pub fn wrap_pi(a: Real) -> Real {
-    if !a.is_finite() {
-        return 0.0;
-    }
-    let two_pi = 2.0 * PI;
-    let w = a - two_pi * ComplexField::floor((a + PI) / two_pi);
-    if w <= -PI {
-        w + two_pi
+/// The commander's headings: [`so3::wrap_pi`], except that a non-finite angle (NaN from a
+/// non-finite attitude or setpoint) becomes 0, so that references and setpoints stay finite.
+pub(super) fn wrap_yaw_or_zero(a: Real) -> Real {
+    let w = so3::wrap_pi(a);
+    if w.is_nan() {
+        0.0
     } else {
         w
     }
-}
-
-pub(super) fn yaw_of(rot: &Mat3) -> Real {
-    nalgebra::RealField::atan2(rot[(1, 0)], rot[(0, 0)])
 }
 
 pub(super) fn xy(v: &Vec3) -> Vec2 {
@@ -97,6 +126,7 @@ pub(super) struct Shaper {
     pub(super) acc: Vec3,
     pub(super) yaw: Real,
     pub(super) yaw_rate: Real,
+    pub(super) gains: ShaperGains,
 }
 
 impl Shaper {
@@ -106,8 +136,9 @@ impl Shaper {
             pos: fin(&state.pos_ned_m),
             vel: fin(&state.vel_ned_m_s),
             acc: Vec3::zeros(),
-            yaw: wrap_pi(yaw_of(&state.rot_frd_to_ned)),
+            yaw: wrap_yaw_or_zero(so3::yaw_of(&state.rot_frd_to_ned)),
             yaw_rate: 0.0,
+            gains: ShaperGains::DEFAULT,
         }
     }
 
@@ -121,6 +152,7 @@ impl Shaper {
         veh: &VehicleState,
         dt: Real,
     ) {
+        let k = self.gains;
         let inv_dt = if dt > 0.0 { 1.0 / dt } else { 0.0 };
         // Horizontal.
         let p = xy(&self.pos);
@@ -130,7 +162,7 @@ impl Shaper {
                 let e = goal - p;
                 let d = e.norm();
                 let v_des = if d > 1e-9 {
-                    e * (approach_speed(d, lim.acc_xy, K_APPROACH).min(speed.max(0.0)) / d)
+                    e * (approach_speed(d, lim.acc_xy, k.approach_1_s).min(speed.max(0.0)) / d)
                 } else {
                     Vec2::zeros()
                 };
@@ -148,8 +180,8 @@ impl Shaper {
                 let v1 = v + dv;
                 let mut p1 = p + v1 * dt;
                 let off = p1 - xy(&veh.pos_ned_m);
-                if off.norm() > LEASH_XY_M {
-                    p1 = xy(&veh.pos_ned_m) + clamp_norm(off, LEASH_XY_M);
+                if off.norm() > k.leash_xy_m {
+                    p1 = xy(&veh.pos_ned_m) + clamp_norm(off, k.leash_xy_m);
                 }
                 (p1, v1, dv * inv_dt)
             }
@@ -161,9 +193,9 @@ impl Shaper {
             ZCmd::Goal { z: goal, up, down } => {
                 let e = goal - z;
                 let v_des = if e < 0.0 {
-                    -approach_speed(-e, lim.acc_down, K_APPROACH).min(up.max(0.0))
+                    -approach_speed(-e, lim.acc_down, k.approach_1_s).min(up.max(0.0))
                 } else {
-                    approach_speed(e, lim.acc_up, K_APPROACH).min(down.max(0.0))
+                    approach_speed(e, lim.acc_up, k.approach_1_s).min(down.max(0.0))
                 };
                 (v_des, false)
             }
@@ -179,14 +211,16 @@ impl Shaper {
             }
         }
         if leash {
-            z1 = z1.clamp(veh.pos_ned_m.z - LEASH_Z_M, veh.pos_ned_m.z + LEASH_Z_M);
+            z1 = z1.clamp(veh.pos_ned_m.z - k.leash_z_m, veh.pos_ned_m.z + k.leash_z_m);
         }
         // Yaw.
         let rate = match yaw_cmd {
-            YawCmd::Goal(g) => (K_YAW * wrap_pi(g - self.yaw)).clamp(-lim.yaw_rate, lim.yaw_rate),
+            YawCmd::Goal(g) => {
+                (k.yaw_1_s * wrap_yaw_or_zero(g - self.yaw)).clamp(-lim.yaw_rate, lim.yaw_rate)
+            }
             YawCmd::Rate(r) => r,
         };
-        self.yaw = wrap_pi(self.yaw + rate * dt);
+        self.yaw = wrap_yaw_or_zero(self.yaw + rate * dt);
         self.yaw_rate = rate;
         self.pos = Vec3::new(p_new.x, p_new.y, z1);
         self.vel = Vec3::new(v_new.x, v_new.y, vz1);
@@ -207,19 +241,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn wrap_pi_range() {
-        for k in -20..20 {
-            let a = k as Real * 0.7;
-            let w = wrap_pi(a);
-            assert!(w > -PI - 1e-6 && w <= PI + 1e-6);
-            assert!(ComplexField::abs(ComplexField::sin(w) - ComplexField::sin(a)) < 1e-4);
-        }
-        assert_eq!(wrap_pi(Real::NAN), 0.0);
+    fn commander_headings_are_finite() {
+        assert_eq!(wrap_yaw_or_zero(Real::NAN), 0.0);
+        assert_eq!(wrap_yaw_or_zero(Real::INFINITY), 0.0);
+        assert_eq!(wrap_yaw_or_zero(0.5), 0.5);
     }
 
     #[test]
     fn approach_speed_is_continuous() {
-        let (a, k) = (3.0, K_APPROACH);
+        let (a, k) = (3.0, ShaperGains::DEFAULT.approach_1_s);
         let d = a / (k * k);
         assert!(
             ComplexField::abs(approach_speed(d - 1e-6, a, k) - approach_speed(d + 1e-6, a, k))

@@ -43,9 +43,9 @@
 //! NaN.
 
 use crate::control::rpy::{
-    body_torque_from_generalized, coriolis_matrix, q_matrix, wrap_pi, RpyError, RpyState,
+    body_torque_from_generalized, coriolis_matrix, q_matrix, RpyError, RpyState,
 };
-use crate::so3::{attitude_error, rot_from_euler_zyx};
+use crate::so3::{attitude_error, rot_from_euler_zyx, wrap_pi};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
 use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};

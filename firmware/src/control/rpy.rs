@@ -169,19 +169,6 @@ pub fn generalized_from_body_torque(eta_rad: &Vec3, tau_frd_nm: &Vec3) -> Vec3 {
     q_matrix(eta_rad).transpose() * tau_frd_nm
 }
 
-/// Wrap an angle into (-pi, pi], rad.
-pub fn wrap_pi(angle_rad: Real) -> Real {
-    let two_pi = 2.0 * core::f64::consts::PI as Real;
-    let pi = core::f64::consts::PI as Real;
-    let mut a = angle_rad % two_pi;
-    if a > pi {
-        a -= two_pi;
-    } else if a <= -pi {
-        a += two_pi;
-    }
-    a
-}
-
 /// The attitude of a vehicle state in RPY coordinates: eta and eta_dot.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RpyState {
@@ -301,15 +288,5 @@ mod tests {
         // Just inside the accepted region the result is finite.
         let ok = Vec3::new(0.0, ComplexField::acos(1.1 * MIN_COS_PITCH), 0.0);
         assert!(q_inverse(&ok).unwrap().iter().all(|x| x.is_finite()));
-    }
-
-    #[test]
-    fn wrap() {
-        let pi = core::f64::consts::PI;
-        assert!((wrap_pi(3.0 * pi / 2.0) + pi / 2.0).abs() < 1e-12);
-        assert!((wrap_pi(-3.0 * pi / 2.0) - pi / 2.0).abs() < 1e-12);
-        assert!((wrap_pi(pi) - pi).abs() < 1e-12);
-        assert!((wrap_pi(-pi) - pi).abs() < 1e-12);
-        assert!((wrap_pi(0.1) - 0.1).abs() < 1e-15);
     }
 }

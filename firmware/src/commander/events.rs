@@ -1,0 +1,206 @@
+//! What the commander reports: events (STATUSTEXT), their severities, disarm reasons, and the
+//! fixed-size event queue.
+
+use super::modes::{per_mode, FlightMode};
+use super::EVENT_QUEUE_LEN;
+
+/// Why the vehicle disarmed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DisarmReason {
+    /// Disarm request, landed.
+    Command,
+    /// Forced disarm request (kill; possibly in the air).
+    Forced,
+    /// COM_DISARM_PRFLT: no takeoff after arming.
+    AutoPreflight,
+    /// COM_DISARM_LAND: landed after a flight.
+    AutoLanded,
+    /// A failsafe with action Terminate or Lockdown.
+    Failsafe,
+}
+
+/// STATUSTEXT severity (syslog / MAVLink MAV_SEVERITY order, 0 most severe).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Severity {
+    /// 0.
+    Emergency,
+    /// 1.
+    Alert,
+    /// 2.
+    Critical,
+    /// 3.
+    Error,
+    /// 4.
+    Warning,
+    /// 5.
+    Notice,
+    /// 6.
+    Info,
+}
+
+impl Severity {
+    /// Numeric level, 0 (emergency) .. 6 (info), as MAV_SEVERITY.
+    pub fn level(self) -> u8 {
+        self as u8
+    }
+}
+
+/// A notice for the operator (the link turns those with a text into STATUSTEXT).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Event {
+    /// Mode changed; `failsafe` when the commander itself switched.
+    ModeChanged {
+        /// Previous mode.
+        from: FlightMode,
+        /// New mode.
+        to: FlightMode,
+        /// Switched by a failsafe.
+        failsafe: bool,
+    },
+    /// Armed.
+    Armed {
+        /// Pre-arm checks were skipped.
+        forced: bool,
+    },
+    /// Disarmed.
+    Disarmed(DisarmReason),
+    /// The land detector saw the vehicle leave the ground.
+    TakeoffDetected,
+    /// Takeoff altitude reached (mode becomes Hold).
+    TakeoffDone,
+    /// The land detector saw the vehicle land.
+    Landed,
+    /// Offboard setpoints stopped for COM_OF_LOSS_T.
+    OffboardLost,
+    /// Manual input stopped for COM_RC_LOSS_T in a manual mode while armed.
+    ManualControlLost,
+    /// The position estimate became invalid in a mode that needs it.
+    PositionLost,
+    /// No GCS heartbeat for COM_DL_LOSS_T.
+    DataLinkLost,
+    /// GCS heartbeats again.
+    DataLinkRegained,
+    /// Battery at or below BAT_LOW_THR.
+    BatteryLow,
+    /// Battery at or below BAT_CRIT_THR.
+    BatteryCritical,
+    /// Battery at or below BAT_EMERGEN_THR.
+    BatteryEmergency,
+    /// Outside GF_MAX_HOR_DIST / GF_MAX_VER_DIST.
+    GeofenceBreach,
+    /// Home changed (the link sends HOME_POSITION).
+    HomeSet,
+}
+
+impl Event {
+    /// STATUSTEXT text (at most 50 characters); `None` for events the link reports otherwise
+    /// (plain mode changes go out in HEARTBEAT, home in HOME_POSITION).
+    pub fn text(&self) -> Option<&'static str> {
+        Some(match self {
+            Event::ModeChanged {
+                to, failsafe: true, ..
+            } => {
+                per_mode!(*to, "Failsafe activated: switching to ", "")
+            }
+            Event::ModeChanged { .. } | Event::HomeSet => return None,
+            Event::Armed { forced: false } => "Armed by external command",
+            Event::Armed { forced: true } => "Armed by external command (forced)",
+            Event::Disarmed(DisarmReason::Command) => "Disarmed by external command",
+            Event::Disarmed(DisarmReason::Forced) => "Disarmed by external command (forced)",
+            Event::Disarmed(DisarmReason::AutoPreflight) => "Disarmed by auto preflight disarming",
+            Event::Disarmed(DisarmReason::AutoLanded) => "Disarmed by landing",
+            Event::Disarmed(DisarmReason::Failsafe) => "Disarmed by failsafe",
+            Event::TakeoffDetected => "Takeoff detected",
+            Event::TakeoffDone => "Takeoff altitude reached",
+            Event::Landed => "Landing detected",
+            Event::OffboardLost => "Failsafe: offboard control lost",
+            Event::ManualControlLost => "Failsafe: manual control lost",
+            Event::PositionLost => "Failsafe: position estimate lost",
+            Event::DataLinkLost => "Connection to ground station lost",
+            Event::DataLinkRegained => "Connection to ground station regained",
+            Event::BatteryLow => "Low battery level",
+            Event::BatteryCritical => "Critical battery level",
+            Event::BatteryEmergency => "Emergency battery level, land now",
+            Event::GeofenceBreach => "Geofence exceeded",
+        })
+    }
+
+    /// Severity for STATUSTEXT.
+    pub fn severity(&self) -> Severity {
+        match self {
+            Event::ModeChanged { failsafe: true, .. }
+            | Event::OffboardLost
+            | Event::ManualControlLost
+            | Event::PositionLost
+            | Event::BatteryCritical
+            | Event::GeofenceBreach
+            | Event::Disarmed(DisarmReason::Failsafe) => Severity::Critical,
+            Event::BatteryEmergency => Severity::Emergency,
+            Event::DataLinkLost | Event::BatteryLow => Severity::Warning,
+            Event::Disarmed(DisarmReason::Forced) => Severity::Warning,
+            _ => Severity::Info,
+        }
+    }
+}
+
+/// Fixed-size FIFO of events; when full the oldest is dropped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct EventQueue {
+    pub(super) buf: [Option<Event>; EVENT_QUEUE_LEN],
+    pub(super) head: usize,
+    pub(super) len: usize,
+    pub(super) dropped: u32,
+}
+
+impl EventQueue {
+    pub(super) const fn new() -> Self {
+        Self {
+            buf: [None; EVENT_QUEUE_LEN],
+            head: 0,
+            len: 0,
+            dropped: 0,
+        }
+    }
+    pub(super) fn push(&mut self, e: Event) {
+        if self.len == EVENT_QUEUE_LEN {
+            self.buf[self.head] = None;
+            self.head = (self.head + 1) % EVENT_QUEUE_LEN;
+            self.len -= 1;
+            self.dropped = self.dropped.saturating_add(1);
+        }
+        self.buf[(self.head + self.len) % EVENT_QUEUE_LEN] = Some(e);
+        self.len += 1;
+    }
+    pub(super) fn pop(&mut self) -> Option<Event> {
+        if self.len == 0 {
+            return None;
+        }
+        let e = self.buf[self.head].take();
+        self.head = (self.head + 1) % EVENT_QUEUE_LEN;
+        self.len -= 1;
+        e
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn queue_drops_oldest() {
+        let mut q = EventQueue::new();
+        for _ in 0..EVENT_QUEUE_LEN {
+            q.push(Event::Landed);
+        }
+        q.push(Event::TakeoffDone);
+        assert_eq!(q.dropped, 1);
+        let mut n = 0;
+        let mut last = None;
+        while let Some(e) = q.pop() {
+            n += 1;
+            last = Some(e);
+        }
+        assert_eq!(n, EVENT_QUEUE_LEN);
+        assert_eq!(last, Some(Event::TakeoffDone));
+    }
+}
