@@ -1,0 +1,201 @@
+//! Typed access: one accessor per parameter the firmware reads, in SI units (angles in rad; the
+//! table stores PX4's degrees).
+
+use super::{ParamId, Params};
+use crate::{Real, Vec3};
+
+impl Params {
+    fn real(&self, id: ParamId) -> Real {
+        self.values[id as usize] as Real
+    }
+
+    fn int(&self, id: ParamId) -> i32 {
+        // Stored I32 values are integral and within i32 (checked on set and at compile time).
+        self.values[id as usize] as i32
+    }
+
+    fn rad(&self, id: ParamId) -> Real {
+        (self.values[id as usize] * (core::f64::consts::PI / 180.0)) as Real
+    }
+
+    /// MIS_TAKEOFF_ALT, m above home.
+    pub fn mis_takeoff_alt_m(&self) -> Real {
+        self.real(ParamId::MisTakeoffAlt)
+    }
+    /// MPC_XY_CRUISE, m/s.
+    pub fn mpc_xy_cruise_m_s(&self) -> Real {
+        self.real(ParamId::MpcXyCruise)
+    }
+    /// MPC_XY_VEL_MAX, m/s.
+    pub fn mpc_xy_vel_max_m_s(&self) -> Real {
+        self.real(ParamId::MpcXyVelMax)
+    }
+    /// MPC_VEL_MANUAL, m/s.
+    pub fn mpc_vel_manual_m_s(&self) -> Real {
+        self.real(ParamId::MpcVelManual)
+    }
+    /// MPC_Z_VEL_MAX_UP, m/s (positive = up).
+    pub fn mpc_z_vel_max_up_m_s(&self) -> Real {
+        self.real(ParamId::MpcZVelMaxUp)
+    }
+    /// MPC_Z_VEL_MAX_DN, m/s (positive = down).
+    pub fn mpc_z_vel_max_dn_m_s(&self) -> Real {
+        self.real(ParamId::MpcZVelMaxDn)
+    }
+    /// MPC_ACC_HOR, m/s^2.
+    pub fn mpc_acc_hor_m_s2(&self) -> Real {
+        self.real(ParamId::MpcAccHor)
+    }
+    /// MPC_ACC_UP_MAX, m/s^2.
+    pub fn mpc_acc_up_max_m_s2(&self) -> Real {
+        self.real(ParamId::MpcAccUpMax)
+    }
+    /// MPC_ACC_DOWN_MAX, m/s^2.
+    pub fn mpc_acc_down_max_m_s2(&self) -> Real {
+        self.real(ParamId::MpcAccDownMax)
+    }
+    /// MPC_TILTMAX_AIR converted to rad.
+    pub fn mpc_tiltmax_air_rad(&self) -> Real {
+        self.rad(ParamId::MpcTiltmaxAir)
+    }
+    /// MPC_MAN_TILT_MAX converted to rad.
+    pub fn mpc_man_tilt_max_rad(&self) -> Real {
+        self.rad(ParamId::MpcManTiltMax)
+    }
+    /// MPC_MAN_Y_MAX converted to rad/s.
+    pub fn mpc_man_y_max_rad_s(&self) -> Real {
+        self.rad(ParamId::MpcManYMax)
+    }
+    /// MPC_YAWRAUTO_MAX converted to rad/s.
+    pub fn mpc_yawrauto_max_rad_s(&self) -> Real {
+        self.rad(ParamId::MpcYawrautoMax)
+    }
+    /// MPC_HOLD_DZ, fraction of full stick.
+    pub fn mpc_hold_dz(&self) -> Real {
+        self.real(ParamId::MpcHoldDz)
+    }
+    /// MPC_LAND_SPEED, m/s (down).
+    pub fn mpc_land_speed_m_s(&self) -> Real {
+        self.real(ParamId::MpcLandSpeed)
+    }
+    /// MPC_LAND_ALT1, m above home.
+    pub fn mpc_land_alt1_m(&self) -> Real {
+        self.real(ParamId::MpcLandAlt1)
+    }
+    /// MPC_LAND_ALT2, m above home.
+    pub fn mpc_land_alt2_m(&self) -> Real {
+        self.real(ParamId::MpcLandAlt2)
+    }
+    /// MPC_TKO_SPEED, m/s (up).
+    pub fn mpc_tko_speed_m_s(&self) -> Real {
+        self.real(ParamId::MpcTkoSpeed)
+    }
+    /// COM_OF_LOSS_T, s.
+    pub fn com_of_loss_t_s(&self) -> Real {
+        self.real(ParamId::ComOfLossT)
+    }
+    /// COM_OBL_RC_ACT (see its description for the values).
+    pub fn com_obl_rc_act(&self) -> i32 {
+        self.int(ParamId::ComOblRcAct)
+    }
+    /// COM_RC_LOSS_T, s.
+    pub fn com_rc_loss_t_s(&self) -> Real {
+        self.real(ParamId::ComRcLossT)
+    }
+    /// NAV_RCL_ACT (see its description for the values).
+    pub fn nav_rcl_act(&self) -> i32 {
+        self.int(ParamId::NavRclAct)
+    }
+    /// COM_DISARM_LAND, s; <= 0 disables.
+    pub fn com_disarm_land_s(&self) -> Real {
+        self.real(ParamId::ComDisarmLand)
+    }
+    /// COM_DISARM_PRFLT, s; <= 0 disables.
+    pub fn com_disarm_prflt_s(&self) -> Real {
+        self.real(ParamId::ComDisarmPrflt)
+    }
+    /// COM_DL_LOSS_T, s.
+    pub fn com_dl_loss_t_s(&self) -> Real {
+        self.real(ParamId::ComDlLossT)
+    }
+    /// NAV_DLL_ACT (see its description for the values).
+    pub fn nav_dll_act(&self) -> i32 {
+        self.int(ParamId::NavDllAct)
+    }
+    /// COM_LOW_BAT_ACT (see its description for the values).
+    pub fn com_low_bat_act(&self) -> i32 {
+        self.int(ParamId::ComLowBatAct)
+    }
+    /// RTL_RETURN_ALT, m above home.
+    pub fn rtl_return_alt_m(&self) -> Real {
+        self.real(ParamId::RtlReturnAlt)
+    }
+    /// RTL_DESCEND_ALT, m above home.
+    pub fn rtl_descend_alt_m(&self) -> Real {
+        self.real(ParamId::RtlDescendAlt)
+    }
+    /// NAV_ACC_RAD, m.
+    pub fn nav_acc_rad_m(&self) -> Real {
+        self.real(ParamId::NavAccRad)
+    }
+    /// NAV_MC_ALT_RAD, m.
+    pub fn nav_mc_alt_rad_m(&self) -> Real {
+        self.real(ParamId::NavMcAltRad)
+    }
+    /// BAT_LOW_THR, fraction 0..1 of capacity.
+    pub fn bat_low_thr(&self) -> Real {
+        self.real(ParamId::BatLowThr)
+    }
+    /// BAT_CRIT_THR, fraction 0..1 of capacity.
+    pub fn bat_crit_thr(&self) -> Real {
+        self.real(ParamId::BatCritThr)
+    }
+    /// BAT_EMERGEN_THR, fraction 0..1 of capacity.
+    pub fn bat_emergen_thr(&self) -> Real {
+        self.real(ParamId::BatEmergenThr)
+    }
+    /// GF_ACTION (see its description for the values).
+    pub fn gf_action(&self) -> i32 {
+        self.int(ParamId::GfAction)
+    }
+    /// GF_MAX_HOR_DIST, m; 0 disables.
+    pub fn gf_max_hor_dist_m(&self) -> Real {
+        self.real(ParamId::GfMaxHorDist)
+    }
+    /// GF_MAX_VER_DIST, m; 0 disables.
+    pub fn gf_max_ver_dist_m(&self) -> Real {
+        self.real(ParamId::GfMaxVerDist)
+    }
+    /// MAV_SYS_ID, 1..=255.
+    pub fn mav_sys_id(&self) -> u8 {
+        self.int(ParamId::MavSysId).clamp(1, 255) as u8
+    }
+    /// MAV_TYPE, 0..=255.
+    pub fn mav_type(&self) -> u8 {
+        self.int(ParamId::MavType).clamp(0, 255) as u8
+    }
+    /// Position gain diag(OCT_KP_XY, OCT_KP_XY, OCT_KP_Z), N/m, NED axes.
+    pub fn oct_kp(&self) -> Vec3 {
+        let (xy, z) = (self.real(ParamId::OctKpXy), self.real(ParamId::OctKpZ));
+        Vec3::new(xy, xy, z)
+    }
+    /// Velocity gain diag(OCT_KV_XY, OCT_KV_XY, OCT_KV_Z), N s/m, NED axes.
+    pub fn oct_kv(&self) -> Vec3 {
+        let (xy, z) = (self.real(ParamId::OctKvXy), self.real(ParamId::OctKvZ));
+        Vec3::new(xy, xy, z)
+    }
+    /// Attitude gain diag(OCT_KR_XY, OCT_KR_XY, OCT_KR_Z), N m, FRD axes.
+    pub fn oct_kr(&self) -> Vec3 {
+        let (xy, z) = (self.real(ParamId::OctKrXy), self.real(ParamId::OctKrZ));
+        Vec3::new(xy, xy, z)
+    }
+    /// Angular velocity gain diag(OCT_KW_XY, OCT_KW_XY, OCT_KW_Z), N m s, FRD axes.
+    pub fn oct_kw(&self) -> Vec3 {
+        let (xy, z) = (self.real(ParamId::OctKwXy), self.real(ParamId::OctKwZ));
+        Vec3::new(xy, xy, z)
+    }
+    /// SIM_BAT_DRAIN, s: hover time that empties a full pack in the SITL; 0 = physical.
+    pub fn sim_bat_drain_s(&self) -> Real {
+        self.real(ParamId::SimBatDrain)
+    }
+}

@@ -1,0 +1,229 @@
+//! The parameter table: one row per parameter (name, wire type, unit, range, default,
+//! description), the typed handle [`ParamId`], and the compile-time checks of the table.
+
+use super::def::{ParamDef, ParamType};
+
+macro_rules! param_table {
+    ($( $id:ident = $name:literal, $ty:ident, $unit:literal, [$min:expr, $max:expr], $default:expr,
+        $desc:literal; )*) => {
+        /// Typed handle of a parameter; `id as usize` is its index in [`PARAM_DEFS`].
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        #[repr(u8)]
+        pub enum ParamId {
+            $( #[doc = $name] #[doc = ": "] #[doc = $desc] $id, )*
+        }
+
+        impl ParamId {
+            /// Every parameter, in table order.
+            pub const ALL: [ParamId; PARAM_COUNT] = [$( ParamId::$id ),*];
+        }
+
+        /// Number of parameters (MAVLink `param_count`).
+        pub const PARAM_COUNT: usize = [$( ParamId::$id ),*].len();
+
+        const PARAM_TABLE: [ParamDef; PARAM_COUNT] = [$(
+            ParamDef {
+                name: $name,
+                ty: ParamType::$ty,
+                unit: $unit,
+                min: $min,
+                max: $max,
+                default: $default,
+                description: $desc,
+            },
+        )*];
+    };
+}
+
+param_table! {
+    // --- Mission / takeoff ---------------------------------------------------------------------
+    MisTakeoffAlt = "MIS_TAKEOFF_ALT", F32, "m", [0.0, 80.0], 2.5,
+        "Takeoff altitude above home (NAV_TAKEOFF without altitude, AUTO.TAKEOFF).";
+    // --- Multicopter position control ------------------------------------------------------------
+    MpcXyCruise = "MPC_XY_CRUISE", F32, "m/s", [3.0, 20.0], 5.0,
+        "Default horizontal speed in auto modes (Hold reposition, RTL, mission).";
+    MpcXyVelMax = "MPC_XY_VEL_MAX", F32, "m/s", [0.0, 20.0], 12.0,
+        "Maximum horizontal speed in any mode.";
+    MpcVelManual = "MPC_VEL_MANUAL", F32, "m/s", [3.0, 20.0], 10.0,
+        "Horizontal speed at full stick in Position mode.";
+    MpcZVelMaxUp = "MPC_Z_VEL_MAX_UP", F32, "m/s", [0.5, 8.0], 3.0,
+        "Maximum climb rate (auto modes and full stick).";
+    MpcZVelMaxDn = "MPC_Z_VEL_MAX_DN", F32, "m/s", [0.5, 4.0], 1.5,
+        "Maximum descent rate (auto modes and full stick).";
+    MpcAccHor = "MPC_ACC_HOR", F32, "m/s^2", [2.0, 15.0], 3.0,
+        "Horizontal acceleration limit of the reference in auto and Position modes.";
+    MpcAccUpMax = "MPC_ACC_UP_MAX", F32, "m/s^2", [1.0, 15.0], 4.0,
+        "Upward acceleration limit of the reference.";
+    MpcAccDownMax = "MPC_ACC_DOWN_MAX", F32, "m/s^2", [1.0, 15.0], 3.0,
+        "Downward acceleration limit of the reference.";
+    MpcTiltmaxAir = "MPC_TILTMAX_AIR", F32, "deg", [20.0, 89.0], 45.0,
+        "Maximum tilt of the thrust axis the position controller may command.";
+    MpcManTiltMax = "MPC_MAN_TILT_MAX", F32, "deg", [1.0, 90.0], 35.0,
+        "Tilt at full stick in Stabilized/Manual and Altitude modes.";
+    MpcManYMax = "MPC_MAN_Y_MAX", F32, "deg/s", [0.0, 400.0], 150.0,
+        "Yaw rate at full stick in manual modes.";
+    MpcYawrautoMax = "MPC_YAWRAUTO_MAX", F32, "deg/s", [5.0, 360.0], 45.0,
+        "Maximum yaw rate of the reference in auto modes.";
+    MpcHoldDz = "MPC_HOLD_DZ", F32, "norm", [0.0, 1.0], 0.1,
+        "Stick deadzone (fraction of full deflection) in Position and Altitude modes.";
+    MpcLandSpeed = "MPC_LAND_SPEED", F32, "m/s", [0.6, 4.0], 0.7,
+        "Descent rate below MPC_LAND_ALT2 when landing.";
+    MpcLandAlt1 = "MPC_LAND_ALT1", F32, "m", [0.0, 122.0], 10.0,
+        "Above this altitude over home, land at MPC_Z_VEL_MAX_DN.";
+    MpcLandAlt2 = "MPC_LAND_ALT2", F32, "m", [0.0, 122.0], 5.0,
+        "Below this altitude over home, land at MPC_LAND_SPEED (linear in between).";
+    MpcTkoSpeed = "MPC_TKO_SPEED", F32, "m/s", [1.0, 5.0], 1.5,
+        "Climb rate in Takeoff mode.";
+    // --- Commander -------------------------------------------------------------------------------
+    ComOfLossT = "COM_OF_LOSS_T", F32, "s", [0.0, 60.0], 1.0,
+        "Offboard setpoint timeout: older setpoints count as lost.";
+    ComOblRcAct = "COM_OBL_RC_ACT", I32, "", [0.0, 7.0], 0.0,
+        "Offboard loss action: 0 Position, 1 Altitude, 2 Manual, 3 Return, 4 Land, 5 Hold, 6 Terminate, 7 Lockdown (manual modes fall back to Hold without manual input).";
+    ComRcLossT = "COM_RC_LOSS_T", F32, "s", [0.0, 35.0], 0.5,
+        "Manual control (MANUAL_CONTROL) timeout.";
+    NavRclAct = "NAV_RCL_ACT", I32, "", [0.0, 6.0], 2.0,
+        "Manual control loss action in manual modes: 0 Disabled, 1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Lockdown.";
+    ComDisarmLand = "COM_DISARM_LAND", F32, "s", [-1.0, 20.0], 2.0,
+        "Auto-disarm this long after landing is detected; <= 0 disables.";
+    ComDisarmPrflt = "COM_DISARM_PRFLT", F32, "s", [-1.0, 20.0], 10.0,
+        "Auto-disarm this long after arming when no takeoff happened; <= 0 disables.";
+    ComDlLossT = "COM_DL_LOSS_T", I32, "s", [5.0, 300.0], 10.0,
+        "GCS heartbeat timeout before the data link counts as lost.";
+    NavDllAct = "NAV_DLL_ACT", I32, "", [0.0, 6.0], 0.0,
+        "Data link loss action: 0 Disabled, 1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Lockdown.";
+    ComLowBatAct = "COM_LOW_BAT_ACT", I32, "", [0.0, 3.0], 0.0,
+        "Battery failsafe: 0 Warning, 2 Land at critical, 3 Return at critical and Land at emergency.";
+    // --- Return mode -----------------------------------------------------------------------------
+    RtlReturnAlt = "RTL_RETURN_ALT", F32, "m", [0.0, 150.0], 60.0,
+        "Return altitude above home (the current altitude if higher).";
+    RtlDescendAlt = "RTL_DESCEND_ALT", F32, "m", [2.0, 100.0], 30.0,
+        "Altitude above home to descend to over home before landing.";
+    // --- Navigator -------------------------------------------------------------------------------
+    NavAccRad = "NAV_ACC_RAD", F32, "m", [0.05, 200.0], 2.0,
+        "Horizontal acceptance radius of a target (waypoint, return home).";
+    NavMcAltRad = "NAV_MC_ALT_RAD", F32, "m", [0.05, 200.0], 0.8,
+        "Vertical acceptance radius of a target.";
+    // --- Battery ---------------------------------------------------------------------------------
+    BatLowThr = "BAT_LOW_THR", F32, "norm", [0.12, 0.5], 0.15,
+        "Low battery: warning, and arming is refused at or below it.";
+    BatCritThr = "BAT_CRIT_THR", F32, "norm", [0.05, 0.25], 0.07,
+        "Critical battery: COM_LOW_BAT_ACT applies.";
+    BatEmergenThr = "BAT_EMERGEN_THR", F32, "norm", [0.03, 0.1], 0.05,
+        "Emergency battery: land (when COM_LOW_BAT_ACT is not 0).";
+    // --- Geofence --------------------------------------------------------------------------------
+    GfAction = "GF_ACTION", I32, "", [0.0, 5.0], 2.0,
+        "Geofence breach action: 0 None, 1 Warning, 2 Hold, 3 Return, 4 Terminate, 5 Land.";
+    GfMaxHorDist = "GF_MAX_HOR_DIST", F32, "m", [0.0, 10000.0], 0.0,
+        "Maximum horizontal distance from home; 0 disables.";
+    GfMaxVerDist = "GF_MAX_VER_DIST", F32, "m", [0.0, 10000.0], 0.0,
+        "Maximum altitude above home; 0 disables.";
+    // --- MAVLink ---------------------------------------------------------------------------------
+    MavSysId = "MAV_SYS_ID", I32, "", [1.0, 255.0], 1.0,
+        "MAVLink system id (the SITL sets 1 + instance).";
+    MavType = "MAV_TYPE", I32, "", [0.0, 255.0], 2.0,
+        "MAVLink vehicle type: 2 quadrotor, 13 hexarotor, 14 octorotor.";
+    // --- Octolink controller gains (geometric controller, see module docs) ---------------------
+    OctKpXy = "OCT_KP_XY", F32, "N/m", [0.01, 1000.0], 6.0,
+        "Position gain k_x, north and east.";
+    OctKpZ = "OCT_KP_Z", F32, "N/m", [0.01, 1000.0], 9.0,
+        "Position gain k_x, down.";
+    OctKvXy = "OCT_KV_XY", F32, "N s/m", [0.01, 500.0], 5.4,
+        "Velocity gain k_v, north and east.";
+    OctKvZ = "OCT_KV_Z", F32, "N s/m", [0.01, 500.0], 6.6,
+        "Velocity gain k_v, down.";
+    OctKrXy = "OCT_KR_XY", F32, "N m", [0.001, 1000.0], 2.9,
+        "Attitude gain k_R, roll and pitch (per unit e_R).";
+    OctKrZ = "OCT_KR_Z", F32, "N m", [0.001, 1000.0], 0.88,
+        "Attitude gain k_R, yaw (per unit e_R).";
+    OctKwXy = "OCT_KW_XY", F32, "N m s", [0.0001, 100.0], 0.52,
+        "Angular velocity gain k_W, roll and pitch.";
+    OctKwZ = "OCT_KW_Z", F32, "N m s", [0.0001, 100.0], 0.40,
+        "Angular velocity gain k_W, yaw.";
+    // --- Simulation (SITL only) --------------------------------------------------------------------
+    SimBatDrain = "SIM_BAT_DRAIN", F32, "s", [0.0, 86400.0], 0.0,
+        "SITL battery: a hovering vehicle empties a full pack in this time (current still follows thrust); 0 = the physical 5000 mAh pack.";
+}
+
+/// The table itself, in index order (MAVLink `param_index`).
+pub static PARAM_DEFS: [ParamDef; PARAM_COUNT] = PARAM_TABLE;
+
+const fn str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+// Compile-time checks of the table: a bad row does not build.
+const _: () = {
+    assert!(PARAM_COUNT <= u8::MAX as usize);
+    let mut i = 0;
+    while i < PARAM_COUNT {
+        let d = &PARAM_TABLE[i];
+        assert!(
+            !d.name.is_empty() && d.name.len() <= 16,
+            "parameter name longer than 16"
+        );
+        let bytes = d.name.as_bytes();
+        let mut k = 0;
+        while k < bytes.len() {
+            let c = bytes[k];
+            assert!(
+                c.is_ascii_uppercase() || c.is_ascii_digit() || c == b'_',
+                "bad name"
+            );
+            k += 1;
+        }
+        assert!(
+            d.min <= d.default && d.default <= d.max,
+            "default out of range"
+        );
+        if let ParamType::I32 = d.ty {
+            assert!(
+                (d.default as i64) as f64 == d.default,
+                "I32 default not integral"
+            );
+            assert!((d.min as i64) as f64 == d.min && (d.max as i64) as f64 == d.max);
+            assert!(d.min >= i32::MIN as f64 && d.max <= i32::MAX as f64);
+        }
+        let mut j = i + 1;
+        while j < PARAM_COUNT {
+            assert!(
+                !str_eq(d.name, PARAM_TABLE[j].name),
+                "duplicate parameter name"
+            );
+            j += 1;
+        }
+        i += 1;
+    }
+};
+
+impl ParamId {
+    /// This parameter's row of the table.
+    pub fn def(self) -> &'static ParamDef {
+        &PARAM_DEFS[self as usize]
+    }
+    /// Index in [`PARAM_DEFS`] (MAVLink `param_index`).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+    /// The parameter at `index`, if any.
+    pub fn from_index(index: usize) -> Option<ParamId> {
+        ParamId::ALL.get(index).copied()
+    }
+    /// The parameter called `name` (exact, case-sensitive, as PX4).
+    pub fn from_name(name: &str) -> Option<ParamId> {
+        ParamId::ALL
+            .iter()
+            .copied()
+            .find(|id| id.def().name == name)
+    }
+}
