@@ -1,0 +1,473 @@
+//! The mission executor ([`Mission`]): flies a [`MissionPlan`] item by item through the
+//! commander (AUTO.MISSION), reports its progress ([`MissionEvent`]) and MISSION_STATE.
+
+use super::items::{Altitude, ItemError, MissionItem, SpeedChange};
+use super::plan::MissionPlan;
+use super::{MISSION_CAPACITY, MISSION_EVENT_QUEUE_LEN};
+use crate::commander::{Commander, Context, FlightMode, NavTarget, Request};
+use crate::{Real, Vec3};
+use nalgebra::ComplexField;
+
+/// MAVLink MISSION_STATE.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MissionState {
+    /// No mission on the vehicle (1).
+    NoMission,
+    /// Loaded, never flown since the upload (2).
+    NotStarted,
+    /// Being flown in Mission mode (3).
+    Active,
+    /// Started, then Mission mode was left before the end (4).
+    Paused,
+    /// The last item is done, or the mission handed over to Return (5).
+    Complete,
+}
+
+impl MissionState {
+    /// MISSION_STATE value: 1 no mission, 2 not started, 3 active, 4 paused, 5 complete.
+    pub fn mav_mission_state(self) -> u8 {
+        match self {
+            MissionState::NoMission => 1,
+            MissionState::NotStarted => 2,
+            MissionState::Active => 3,
+            MissionState::Paused => 4,
+            MissionState::Complete => 5,
+        }
+    }
+}
+
+/// Progress notices for the link (MISSION_CURRENT, MISSION_ITEM_REACHED, STATUSTEXT).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MissionEvent {
+    /// The current item changed to this index.
+    Current(u16),
+    /// This item is done.
+    Reached(u16),
+    /// The mission is complete (last item done, or handed over to Return).
+    Finished,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Phase {
+    /// Flying to the current item's target (or waiting for its condition).
+    Approach,
+    /// Target reached at this time; waiting for the hold / loiter time.
+    Holding(Real),
+    /// Done, autocontinue off: stay until told otherwise.
+    Stopped,
+}
+
+/// The mission executor: the plan, the current item, and what it is doing about it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mission {
+    plan: MissionPlan,
+    jumps_done: [u16; MISSION_CAPACITY],
+    current: usize,
+    state: MissionState,
+    phase: Phase,
+    item_start_s: Real,
+    /// Where the vehicle was when the current item started (for "here" positions), NED, m.
+    here_ned_m: Vec3,
+    speed_m_s: Option<Real>,
+    in_mission: bool,
+    restart_item: bool,
+    opaque_id: u32,
+    events: [Option<MissionEvent>; MISSION_EVENT_QUEUE_LEN],
+    ev_head: usize,
+    ev_len: usize,
+}
+
+impl Default for Mission {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Most item transitions handled per update (DO items and jumps run at once; a loop of jumps
+/// without a navigation item in between is cut here and continues at the next update).
+const MAX_TRANSITIONS_PER_UPDATE: usize = 2 * MISSION_CAPACITY;
+
+impl Mission {
+    /// No mission.
+    pub const fn new() -> Self {
+        Self {
+            plan: MissionPlan::new(),
+            jumps_done: [0; MISSION_CAPACITY],
+            current: 0,
+            state: MissionState::NoMission,
+            phase: Phase::Approach,
+            item_start_s: 0.0,
+            here_ned_m: Vec3::new(0.0, 0.0, 0.0),
+            speed_m_s: None,
+            in_mission: false,
+            restart_item: false,
+            opaque_id: 0,
+            events: [None; MISSION_EVENT_QUEUE_LEN],
+            ev_head: 0,
+            ev_len: 0,
+        }
+    }
+
+    // --- getters ---------------------------------------------------------------------------------
+
+    /// The plan.
+    pub fn plan(&self) -> &MissionPlan {
+        &self.plan
+    }
+    /// A mission is loaded (Mission mode may be entered).
+    pub fn is_valid(&self) -> bool {
+        !self.plan.is_empty()
+    }
+    /// Number of items.
+    pub fn len(&self) -> usize {
+        self.plan.len()
+    }
+    /// No items.
+    pub fn is_empty(&self) -> bool {
+        self.plan.is_empty()
+    }
+    /// Index of the current item (0 without a mission).
+    pub fn current_seq(&self) -> u16 {
+        self.current as u16
+    }
+    /// MISSION_STATE.
+    pub fn state(&self) -> MissionState {
+        self.state
+    }
+    /// Identifier of the loaded mission given by the uploader (MAVLink opaque_id / mission_id).
+    pub fn opaque_id(&self) -> u32 {
+        self.opaque_id
+    }
+    /// Horizontal speed set by DO_CHANGE_SPEED, m/s (`None`: MPC_XY_CRUISE).
+    pub fn speed_m_s(&self) -> Option<Real> {
+        self.speed_m_s
+    }
+    /// Next progress event, oldest first.
+    pub fn pop_event(&mut self) -> Option<MissionEvent> {
+        if self.ev_len == 0 {
+            return None;
+        }
+        let e = self.events[self.ev_head].take();
+        self.ev_head = (self.ev_head + 1) % MISSION_EVENT_QUEUE_LEN;
+        self.ev_len -= 1;
+        e
+    }
+
+    fn push_event(&mut self, e: MissionEvent) {
+        if self.ev_len == MISSION_EVENT_QUEUE_LEN {
+            self.events[self.ev_head] = None;
+            self.ev_head = (self.ev_head + 1) % MISSION_EVENT_QUEUE_LEN;
+            self.ev_len -= 1;
+        }
+        self.events[(self.ev_head + self.ev_len) % MISSION_EVENT_QUEUE_LEN] = Some(e);
+        self.ev_len += 1;
+    }
+
+    // --- changes from the link -------------------------------------------------------------------
+
+    /// Replace the mission (an upload succeeded; the plan must have passed
+    /// [`MissionPlan::validate`]). Starts at item 0; if Mission mode is flying, the new mission
+    /// is flown from item 0 at the next update.
+    pub fn replace(&mut self, plan: &MissionPlan, opaque_id: u32) {
+        self.plan.clone_from(plan);
+        self.opaque_id = opaque_id;
+        self.reset_progress();
+        self.push_event(MissionEvent::Current(0));
+    }
+
+    /// Remove the mission (MISSION_CLEAR_ALL, an upload of 0 items). Mission mode, if flying,
+    /// falls back to Hold at the next update.
+    pub fn clear(&mut self) {
+        self.plan.clear();
+        self.opaque_id = 0;
+        self.reset_progress();
+        self.state = MissionState::NoMission;
+    }
+
+    fn reset_progress(&mut self) {
+        self.jumps_done = [0; MISSION_CAPACITY];
+        self.current = 0;
+        self.phase = Phase::Approach;
+        self.speed_m_s = None;
+        self.state = if self.plan.is_empty() {
+            MissionState::NoMission
+        } else {
+            MissionState::NotStarted
+        };
+        self.restart_item = true;
+    }
+
+    /// Make item `seq` current (MISSION_SET_CURRENT, DO_SET_MISSION_CURRENT, MISSION_START p1).
+    /// `reset_jumps` also resets the DO_JUMP counters. Out of range: InvalidSequence, nothing
+    /// changes. A completed mission becomes paused (or not started for item 0).
+    pub fn set_current(&mut self, seq: u16, reset_jumps: bool) -> Result<(), ItemError> {
+        let seq = usize::from(seq);
+        if seq >= self.plan.len() {
+            return Err(ItemError::InvalidSequence);
+        }
+        if reset_jumps {
+            self.jumps_done = [0; MISSION_CAPACITY];
+        }
+        self.current = seq;
+        self.phase = Phase::Approach;
+        self.restart_item = true;
+        if self.state == MissionState::Complete {
+            self.state = if seq == 0 {
+                MissionState::NotStarted
+            } else {
+                MissionState::Paused
+            };
+        }
+        self.push_event(MissionEvent::Current(seq as u16));
+        Ok(())
+    }
+
+    // --- periodic --------------------------------------------------------------------------------
+
+    /// Run the executor for this control step: call before [`Commander::update`] with the same
+    /// `now_s` and context. Flies only in Mission mode while armed; otherwise it keeps its place.
+    pub fn update(&mut self, now_s: Real, commander: &mut Commander, ctx: &Context) {
+        let flying = commander.mode() == FlightMode::Mission && commander.armed();
+        if self.plan.is_empty() {
+            self.state = MissionState::NoMission;
+            self.in_mission = false;
+            if flying {
+                // The mission was cleared in flight: hold (PX4 loiters).
+                let _ = commander.set_mission_target(None);
+                let _ = commander.request(now_s, Request::SetMode(FlightMode::Hold), ctx);
+            }
+            return;
+        }
+        if !flying {
+            if self.in_mission {
+                self.in_mission = false;
+                if self.state == MissionState::Active {
+                    self.state = MissionState::Paused;
+                }
+            }
+            return;
+        }
+        if !self.in_mission {
+            // Entering Mission mode: resume the current item, or restart a completed mission.
+            self.in_mission = true;
+            if self.state == MissionState::Complete {
+                self.jumps_done = [0; MISSION_CAPACITY];
+                self.current = 0;
+                self.speed_m_s = None;
+                self.push_event(MissionEvent::Current(0));
+            }
+            self.restart_item = true;
+        }
+        if self.state == MissionState::Complete && !self.restart_item {
+            // Finished in Mission mode: hold at the last target.
+            return;
+        }
+        self.state = MissionState::Active;
+        if self.restart_item {
+            self.restart_item = false;
+            self.start_item(now_s, commander, ctx);
+        }
+        for _ in 0..MAX_TRANSITIONS_PER_UPDATE {
+            if self.state != MissionState::Active || !self.step_item(now_s, commander, ctx) {
+                break;
+            }
+        }
+    }
+
+    /// Begin the current item: remember where the vehicle is, send its target.
+    fn start_item(&mut self, now_s: Real, commander: &mut Commander, ctx: &Context) {
+        self.phase = Phase::Approach;
+        self.item_start_s = now_s;
+        self.here_ned_m = ctx.state.pos_ned_m;
+        if let Some(t) = self.target(commander, ctx) {
+            // Targets are built from validated, finite items; a refusal cannot happen.
+            let _ = commander.set_mission_target(Some(t));
+        } else if matches!(self.plan.get(self.current), Some(MissionItem::Delay { .. })) {
+            // Hold at the last target.
+            let _ = commander.set_mission_target(None);
+        }
+    }
+
+    fn home_z(commander: &Commander, ctx: &Context) -> Real {
+        commander
+            .home_ned_m()
+            .map(|h| h.z)
+            .unwrap_or(ctx.state.pos_ned_m.z)
+    }
+
+    fn resolve(&self, alt: Altitude, commander: &Commander, ctx: &Context) -> Real {
+        match alt {
+            Altitude::Ned(z) => z,
+            Altitude::AboveHome(a) => Self::home_z(commander, ctx) - a,
+        }
+    }
+
+    fn ne_or_here(&self, ne: Option<[Real; 2]>) -> [Real; 2] {
+        ne.unwrap_or([self.here_ned_m.x, self.here_ned_m.y])
+    }
+
+    /// The commander target of the current item (`None` for items without one).
+    fn target(&self, commander: &Commander, ctx: &Context) -> Option<NavTarget> {
+        let item = *self.plan.get(self.current)?;
+        let mk = |ne: [Real; 2], z: Real, yaw: Option<Real>, land: bool| NavTarget {
+            pos_ned_m: Vec3::new(ne[0], ne[1], z),
+            yaw_rad: yaw,
+            speed_m_s: self.speed_m_s,
+            land,
+        };
+        match item {
+            MissionItem::Waypoint {
+                ne_m, alt, yaw_rad, ..
+            } => Some(mk(ne_m, self.resolve(alt, commander, ctx), yaw_rad, false)),
+            MissionItem::Takeoff { ne_m, alt, yaw_rad } => {
+                // Never descend to a takeoff altitude below the vehicle.
+                let z = self.resolve(alt, commander, ctx).min(self.here_ned_m.z);
+                Some(mk(self.ne_or_here(ne_m), z, yaw_rad, false))
+            }
+            MissionItem::Land { ne_m, yaw_rad } => {
+                Some(mk(self.ne_or_here(ne_m), self.here_ned_m.z, yaw_rad, true))
+            }
+            MissionItem::LoiterTime { ne_m, alt, .. } => {
+                let z = alt
+                    .map(|a| self.resolve(a, commander, ctx))
+                    .unwrap_or(self.here_ned_m.z);
+                Some(mk(self.ne_or_here(ne_m), z, None, false))
+            }
+            _ => None,
+        }
+    }
+
+    /// Handle the current item; returns true when it moved on to another item (so that DO items
+    /// chain within one update).
+    fn step_item(&mut self, now_s: Real, commander: &mut Commander, ctx: &Context) -> bool {
+        let Some(item) = self.plan.get(self.current).copied() else {
+            return false;
+        };
+        let p = ctx.params;
+        let pos = ctx.state.pos_ned_m;
+        match item {
+            MissionItem::Payload { .. } => {
+                self.done(now_s, commander, ctx, true);
+                true
+            }
+            MissionItem::ChangeSpeed(c) => {
+                match c {
+                    SpeedChange::Set(v) => self.speed_m_s = Some(v),
+                    SpeedChange::Default => self.speed_m_s = None,
+                    SpeedChange::Unchanged => {}
+                }
+                self.done(now_s, commander, ctx, true);
+                true
+            }
+            MissionItem::Jump { target, repeat } => {
+                let k = self.current;
+                let go = repeat.is_none_or(|r| self.jumps_done[k] < r);
+                if go {
+                    self.jumps_done[k] = self.jumps_done[k].saturating_add(1);
+                    self.current = usize::from(target);
+                    self.push_event(MissionEvent::Current(target));
+                    self.start_item(now_s, commander, ctx);
+                } else {
+                    self.done(now_s, commander, ctx, false);
+                }
+                true
+            }
+            MissionItem::ReturnToLaunch => {
+                // As PX4: the RTL item hands over to Return mode; no "reached" for it.
+                let r = commander.request(now_s, Request::ReturnToLaunch, ctx);
+                if r.is_err() {
+                    let _ = commander.request(now_s, Request::Land, ctx);
+                }
+                self.state = MissionState::Complete;
+                self.push_event(MissionEvent::Finished);
+                false
+            }
+            _ => {
+                if self.phase == Phase::Stopped {
+                    return false;
+                }
+                let reached = match item {
+                    MissionItem::Waypoint {
+                        accept_radius_m, ..
+                    } => self.position_reached(accept_radius_m, commander, ctx),
+                    MissionItem::LoiterTime { .. } => self.position_reached(None, commander, ctx),
+                    MissionItem::Takeoff { .. } => {
+                        let z = self.target(commander, ctx).map_or(pos.z, |t| t.pos_ned_m.z);
+                        !commander.landed() && ComplexField::abs(pos.z - z) <= p.nav_mc_alt_rad_m()
+                    }
+                    MissionItem::Land { .. } => commander.landed(),
+                    MissionItem::Delay { .. } => true,
+                    _ => true,
+                };
+                if !reached {
+                    return false;
+                }
+                let wait = match item {
+                    MissionItem::Waypoint { hold_s, .. } => hold_s,
+                    MissionItem::LoiterTime { time_s, .. } | MissionItem::Delay { time_s } => {
+                        time_s
+                    }
+                    _ => 0.0,
+                };
+                let since = match self.phase {
+                    Phase::Holding(t) => t,
+                    _ => {
+                        let t = if matches!(item, MissionItem::Delay { .. }) {
+                            self.item_start_s
+                        } else {
+                            now_s
+                        };
+                        self.phase = Phase::Holding(t);
+                        t
+                    }
+                };
+                if now_s - since + 1e-6 < wait {
+                    return false;
+                }
+                self.done(now_s, commander, ctx, true)
+            }
+        }
+    }
+
+    fn position_reached(&self, radius: Option<Real>, commander: &Commander, ctx: &Context) -> bool {
+        let Some(t) = self.target(commander, ctx) else {
+            return true;
+        };
+        let p = ctx.params;
+        let d = ctx.state.pos_ned_m - t.pos_ned_m;
+        let r = radius.unwrap_or(p.nav_acc_rad_m());
+        ComplexField::sqrt(d.x * d.x + d.y * d.y) <= r
+            && ComplexField::abs(d.z) <= p.nav_mc_alt_rad_m()
+    }
+
+    /// The current item is done: report it, then move on (or stop). Returns true when the
+    /// current item changed.
+    fn done(
+        &mut self,
+        now_s: Real,
+        commander: &mut Commander,
+        ctx: &Context,
+        report: bool,
+    ) -> bool {
+        let k = self.current;
+        if report {
+            self.push_event(MissionEvent::Reached(k as u16));
+        }
+        if !self.plan.autocontinue(k) && self.plan.get(k).is_some_and(|i| i.is_nav()) {
+            self.phase = Phase::Stopped;
+            return false;
+        }
+        if k + 1 < self.plan.len() {
+            self.current = k + 1;
+            self.push_event(MissionEvent::Current(self.current as u16));
+            self.start_item(now_s, commander, ctx);
+            true
+        } else {
+            // Last item done: hold at its target (PX4 multicopters loiter in Mission mode).
+            self.phase = Phase::Stopped;
+            self.state = MissionState::Complete;
+            self.push_event(MissionEvent::Finished);
+            false
+        }
+    }
+}

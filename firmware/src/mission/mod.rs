@@ -1,0 +1,82 @@
+//! Missions: storage without heap, validation at upload time, and the executor that flies them
+//! through the commander (AUTO.MISSION).
+//!
+//! The link (`sitl::mavlink::mission`) speaks the MAVLink mission protocol; it converts each item's
+//! wire coordinates (lat/lon 1e-7 deg, altitude frame) into an [`ItemInput`] in the local NED
+//! frame, [`MissionItem::parse`] validates it, and the link collects the items in a
+//! [`MissionPlan`] that replaces the executor's plan only once the whole upload succeeded (so a
+//! failed or cancelled upload leaves the old mission flying). Nothing here knows MAVLink framing;
+//! command ids are MAV_CMD numbers (as PX4's `NAV_CMD`) and errors map to `MAV_MISSION_RESULT`
+//! with [`ItemError::mav_mission_result`].
+//!
+//! # Items (PX4 multicopter semantics unless said otherwise)
+//! | MAV_CMD | Meaning | Done when |
+//! |---|---|---|
+//! | 16 NAV_WAYPOINT | fly to the position (p1 hold time s, p2 acceptance radius m, > 0 overrides NAV_ACC_RAD; p4 yaw deg, NaN keeps the heading) | within the radius horizontally and NAV_MC_ALT_RAD vertically, then held p1 s |
+//! | 22 NAV_TAKEOFF | climb vertically to the altitude (lat/lon 0: where the vehicle is) | altitude within NAV_MC_ALT_RAD |
+//! | 21 NAV_LAND | fly to the position at the current altitude, then land (lat/lon 0: here) | the land detector says landed |
+//! | 19 NAV_LOITER_TIME | fly to the position (lat/lon 0: here; z NaN: current altitude), hold p1 s | position reached, then p1 s |
+//! | 93 NAV_DELAY | hold where the vehicle is for p1 s (MAVSDK's `loiter_time_s`; p1 < 0, time of day, is unsupported) | p1 s |
+//! | 20 NAV_RETURN_TO_LAUNCH | switch to Return (AUTO.RTL), as PX4 does; the mission is complete | (the mode change) |
+//! | 178 DO_CHANGE_SPEED | p1 speed type (0 air, 1 ground: horizontal speed; 2/3 climb/descent: ignored), p2 speed m/s (-1 no change, -2 default MPC_XY_CRUISE) | at once |
+//! | 177 DO_JUMP | p1 target seq, p2 repeat count (-1 forever): jump p2 times, then continue | at once |
+//! | payload ([`cmd::PAYLOAD`]: camera, gimbal, ROI) | nothing (no payload in the SITL), as PX4 SITL without a camera | at once |
+//!
+//! A mission started on the ground climbs vertically to the first target's altitude first (the
+//! commander's mission climb), so a mission without NAV_TAKEOFF works, as on PX4. Legs join
+//! smoothly: the commander's reference shaper carries position and velocity across target
+//! changes, within MPC_XY_CRUISE (or the DO_CHANGE_SPEED speed), MPC_Z_VEL_MAX_* and MPC_ACC_*.
+//! An item with autocontinue 0 is held once reached until MISSION_SET_CURRENT or a mode change.
+//!
+//! # Progress
+//! [`Mission::pop_event`] gives [`MissionEvent::Current`] whenever the current item changes and
+//! [`MissionEvent::Reached`] when a navigation item, DO_CHANGE_SPEED or a payload command is done
+//! (PX4 sends MISSION_ITEM_REACHED for those; not for DO_JUMP, and not for NAV_RETURN_TO_LAUNCH, whose
+//! flight belongs to Return mode — MAVSDK's `is_mission_finished` counts on exactly that).
+//! [`Mission::state`] is MAVLink's MISSION_STATE: no mission, not started, active, paused (left
+//! Mission mode part-way), complete (last item done, or handed over to Return). Entering Mission
+//! mode again after completion restarts at item 0.
+
+mod executor;
+mod items;
+mod plan;
+
+pub use executor::{Mission, MissionEvent, MissionState};
+pub use items::{Altitude, ItemError, ItemFrame, ItemInput, MissionItem, SpeedChange};
+pub use plan::MissionPlan;
+
+/// Most items a mission can hold (MAVLink MISSION_COUNT above it: MAV_MISSION_NO_SPACE).
+pub const MISSION_CAPACITY: usize = 128;
+/// Capacity of the progress event queue (oldest dropped when full).
+pub const MISSION_EVENT_QUEUE_LEN: usize = 16;
+
+/// MAV_CMD ids of the commands the executor flies.
+pub mod cmd {
+    /// MAV_CMD_NAV_WAYPOINT.
+    pub const NAV_WAYPOINT: u16 = 16;
+    /// MAV_CMD_NAV_LOITER_TIME.
+    pub const NAV_LOITER_TIME: u16 = 19;
+    /// MAV_CMD_NAV_RETURN_TO_LAUNCH.
+    pub const NAV_RETURN_TO_LAUNCH: u16 = 20;
+    /// MAV_CMD_NAV_LAND.
+    pub const NAV_LAND: u16 = 21;
+    /// MAV_CMD_NAV_TAKEOFF.
+    pub const NAV_TAKEOFF: u16 = 22;
+    /// MAV_CMD_NAV_DELAY.
+    pub const NAV_DELAY: u16 = 93;
+    /// MAV_CMD_DO_JUMP.
+    pub const DO_JUMP: u16 = 177;
+    /// MAV_CMD_DO_CHANGE_SPEED.
+    pub const DO_CHANGE_SPEED: u16 = 178;
+
+    /// Payload commands (camera, gimbal, region of interest) a SITL without payload accepts and
+    /// completes at once, as PX4 SITL without a camera does, so that QGroundControl surveys and
+    /// MAVSDK camera/gimbal actions upload and fly: DO_DIGICAM_CONTROL 203, DO_MOUNT_CONFIGURE 204,
+    /// DO_MOUNT_CONTROL 205, DO_SET_CAM_TRIGG_DIST 206, DO_SET_ROI 201, DO_SET_CAM_TRIGG_INTERVAL
+    /// 214, SET_CAMERA_MODE 530, DO_GIMBAL_MANAGER_PITCHYAW 1000, DO_GIMBAL_MANAGER_CONFIGURE 1001,
+    /// IMAGE_START_CAPTURE 2000, IMAGE_STOP_CAPTURE 2001, VIDEO_START_CAPTURE 2500,
+    /// VIDEO_STOP_CAPTURE 2501.
+    pub const PAYLOAD: [u16; 13] = [
+        201, 203, 204, 205, 206, 214, 530, 1000, 1001, 2000, 2001, 2500, 2501,
+    ];
+}
