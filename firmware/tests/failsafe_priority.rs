@@ -1,13 +1,13 @@
 //! Failsafe priorities: the most severe action wins, and nothing acts while disarmed.
-//! Synthetic vehicle that follows the guidance perfectly (as in `tests/commander.rs`).
+//! Synthetic vehicle that follows the guidance perfectly (`tests/common::follow_track`).
 
 use firmware::commander::*;
 use firmware::params::{ParamId, Params};
-use firmware::so3;
 use firmware::state::VehicleState;
-use firmware::{Real, Vec3, GRAVITY_M_S2};
+use firmware::{Real, Vec3};
 
-const DT: Real = 0.02;
+mod common;
+use common::{follow_track, params_with as params, DT};
 
 struct Sim {
     c: Commander,
@@ -59,18 +59,10 @@ impl Sim {
         while let Some(e) = self.c.pop_event() {
             self.events.push(e);
         }
-        let s = &mut self.state;
         if let Guidance::Track(f) = g {
-            s.pos_ned_m = f.pos_ned_m;
-            s.vel_ned_m_s = f.vel_ned_m_s;
-            s.rot_frd_to_ned = so3::rot_from_euler_zyx(0.0, 0.0, f.yaw_rad);
-            self.thrust = 1.0 - f.acc_ned_m_s2.z / GRAVITY_M_S2;
-            if s.pos_ned_m.z >= 0.0 {
-                s.pos_ned_m.z = 0.0;
-                s.vel_ned_m_s = Vec3::zeros();
-                self.thrust = 0.2;
-            }
+            self.thrust = follow_track(&mut self.state, &f);
         } else {
+            // Not tracking: idle thrust, the vehicle stays where it is.
             self.thrust = 0.05;
         }
         self.t += DT;
@@ -102,14 +94,6 @@ impl Sim {
         self.run_with_gcs(15.0);
         assert_eq!(self.c.mode(), FlightMode::Hold);
     }
-}
-
-fn params(pairs: &[(ParamId, f64)]) -> Params {
-    let mut p = Params::new();
-    for (id, v) in pairs {
-        p.set_id(*id, *v).unwrap();
-    }
-    p
 }
 
 #[test]

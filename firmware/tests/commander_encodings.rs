@@ -1,0 +1,131 @@
+//! Commander tests: the PX4 mode and state encodings, the land detector and the event queue.
+
+use firmware::commander::*;
+use firmware::{Real, Vec3};
+
+mod common;
+use common::commander_sim::Sim;
+
+#[test]
+fn px4_custom_mode_table() {
+    let table: [(FlightMode, u32); 10] = [
+        (FlightMode::Manual, 65536),
+        (FlightMode::AltCtl, 131072),
+        (FlightMode::PosCtl, 196608),
+        (FlightMode::Takeoff, 33816576),
+        (FlightMode::Hold, 50593792),
+        (FlightMode::Mission, 67371008),
+        (FlightMode::Rtl, 84148224),
+        (FlightMode::Land, 100925440),
+        (FlightMode::Offboard, 393216),
+        (FlightMode::Stabilized, 458752),
+    ];
+    for (m, cm) in table {
+        assert_eq!(m.px4_custom_mode(), cm, "{m:?}");
+        let (main, sub) = m.px4_main_sub();
+        assert_eq!(FlightMode::from_px4(main, sub), Some(m));
+        assert_eq!(FlightMode::from_px4_custom_mode(cm), Some(m));
+        assert_eq!(FlightMode::from_name(m.name()), Some(m));
+        assert_eq!(FlightMode::from_name(m.px4_name()), Some(m));
+    }
+    assert_eq!(
+        FlightMode::from_px4(4, 0),
+        Some(FlightMode::Mission),
+        "PX4: AUTO sub 0 is Mission"
+    );
+    assert_eq!(
+        FlightMode::from_px4(3, 1),
+        Some(FlightMode::PosCtl),
+        "sub ignored for non-auto"
+    );
+    assert_eq!(FlightMode::from_px4(5, 0), None, "ACRO");
+    assert_eq!(FlightMode::from_px4(4, 1), None, "AUTO.READY");
+    assert_eq!(FlightMode::from_px4(4, 8), None, "FOLLOW_TARGET");
+    assert_eq!(FlightMode::from_px4(0, 0), None);
+    assert_eq!(FlightMode::from_name("loiter"), Some(FlightMode::Hold));
+    assert_eq!(FlightMode::from_name("RTL"), Some(FlightMode::Rtl));
+    assert_eq!(FlightMode::from_name("nonsense"), None);
+}
+
+#[test]
+fn state_encodings() {
+    assert_eq!(LandedState::OnGround.mav_landed_state(), 1);
+    assert_eq!(LandedState::InAir.mav_landed_state(), 2);
+    assert_eq!(LandedState::Takeoff.mav_landed_state(), 3);
+    assert_eq!(LandedState::Landing.mav_landed_state(), 4);
+    assert_eq!(SystemStatus::Standby.mav_state(), 3);
+    assert_eq!(SystemStatus::Active.mav_state(), 4);
+    assert_eq!(SystemStatus::Critical.mav_state(), 5);
+    assert_eq!(Severity::Emergency.level(), 0);
+    assert_eq!(Severity::Info.level(), 6);
+}
+
+#[test]
+fn land_detector_thrust_only() {
+    let mut d = LandDetector::new();
+    let hover = LandDetectorInput {
+        vel_ned_m_s: Vec3::zeros(),
+        alt_above_ground_m: None,
+        thrust_to_weight: 1.0,
+    };
+    let resting = LandDetectorInput {
+        thrust_to_weight: 0.1,
+        ..hover
+    };
+    assert!(d.landed());
+    assert!(!d.update(0.0, &hover), "hovering still: in the air");
+    assert!(!d.update(0.1, &resting));
+    assert!(!d.update(0.5, &resting));
+    assert!(
+        d.update(0.6, &resting),
+        "landed after 0.5 s of ground contact"
+    );
+    let moving = LandDetectorInput {
+        vel_ned_m_s: Vec3::new(0.0, 0.0, 0.5),
+        ..resting
+    };
+    assert!(!d.update(0.7, &moving));
+    let unknown = LandDetectorInput {
+        thrust_to_weight: Real::NAN,
+        ..hover
+    };
+    assert!(
+        !LandDetector::ground_contact(&unknown),
+        "unknown thrust and height: not landed"
+    );
+    let on_ground = LandDetectorInput {
+        alt_above_ground_m: Some(0.0),
+        ..unknown
+    };
+    assert!(LandDetector::ground_contact(&on_ground));
+    let hovering_low = LandDetectorInput {
+        alt_above_ground_m: Some(0.1),
+        ..hover
+    };
+    assert!(
+        !LandDetector::ground_contact(&hovering_low),
+        "full thrust near the ground: flying"
+    );
+}
+
+#[test]
+fn event_queue_keeps_the_newest() {
+    let mut s = Sim::new();
+    s.drain();
+    let mut c = s.c.clone();
+    let ctx = s.ctx();
+    for _ in 0..6 {
+        c.request(s.t, Request::Arm { force: false }, &ctx).unwrap();
+        c.request(s.t, Request::Disarm { force: false }, &ctx)
+            .unwrap();
+    }
+    assert!(c.events_dropped() > 0);
+    let mut n = 0;
+    let mut last = None;
+    while let Some(e) = c.pop_event() {
+        n += 1;
+        last = Some(e);
+    }
+    assert_eq!(n, EVENT_QUEUE_LEN);
+    assert_eq!(last, Some(Event::Disarmed(DisarmReason::Command)));
+}
