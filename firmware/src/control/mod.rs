@@ -9,6 +9,7 @@ pub mod estimator;
 pub mod geometric;
 pub mod hierarchical;
 pub mod passivity;
+pub mod position_loop;
 pub mod rpy;
 pub mod stack;
 

@@ -2,7 +2,7 @@
 //! passivity-based scheme of Ruggiero's FSR lectures, after the Slotine-Li robot controller).
 //!
 //! The position loop and the flat-output conversion to u_T and (phi_d, theta_d) are the ones of
-//! the hierarchical controller ([`crate::control::hierarchical::position_loop`], seed eq. 16, 18). The
+//! the hierarchical controller ([`crate::control::position_loop::position_loop`], seed eq. 16, 18). The
 //! attitude part does not cancel the dynamics; it shapes them with a reference velocity:
 //!
 //! ```text
@@ -20,9 +20,8 @@
 //!
 //! Everything that needs `Q^-1` returns [`RpyError`] at theta = +-pi/2.
 
-use crate::control::hierarchical::{
-    finish, inner_errors, position_loop, PositionLoopParams, RpyOutput,
-};
+use crate::control::hierarchical::{finish, inner_errors, RpyOutput};
+use crate::control::position_loop::{position_loop, PositionLoopParams};
 use crate::control::rpy::{
     body_torque_from_generalized, coriolis_matrix, inertia_matrix, RpyError,
 };
@@ -106,7 +105,7 @@ impl PassivityController {
 #[cfg(all(test, not(feature = "f32")))]
 mod tests {
     use super::*;
-    use crate::control::hierarchical::RpyReference;
+    use crate::control::position_loop::RpyReference;
     use crate::control::rpy::q_matrix;
     use crate::so3::rot_from_euler_zyx;
     use crate::trajectory::{LineTrajectory, TimeLaw};

@@ -19,9 +19,10 @@ use super::estimator::{
 };
 use super::geometric::{GeometricController, GeometricGains, GeometricParams};
 use super::hierarchical::{
-    HierarchicalController, HierarchicalGains, HierarchicalParams, PositionLoopParams, RpyOutput,
+    HierarchicalController, HierarchicalGains, HierarchicalParams, RpyOutput,
 };
 use super::passivity::{PassivityController, PassivityGains, PassivityParams};
+use super::position_loop::PositionLoopParams;
 use super::rpy::RpyError;
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
