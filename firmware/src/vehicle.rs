@@ -11,6 +11,9 @@
 
 use crate::airframe::{Airframe, MAX_ROTORS};
 use crate::allocation::{Allocation, Allocator};
+/// The sensor facts of a step: the commander's [`Sensors`] (`Context::sensors`), re-exported here
+/// for the board's glue.
+pub use crate::commander::Sensors;
 use crate::commander::{
     AttitudeSetpoint, Commander, Context, Event, Guidance, ManualInput, OffboardSetpoint, Refusal,
     Request,
@@ -34,19 +37,6 @@ pub struct VehicleModel {
     pub mass_kg: Real,
     /// Nominal inertia, FRD, kg m^2.
     pub inertia_frd_kgm2: Mat3,
-}
-
-/// Facts from sensors the commander needs beyond the state estimate.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Sensors {
-    /// Height of the landing gear above the surface below, m (`None` = unknown).
-    pub alt_above_ground_m: Option<Real>,
-    /// Remaining battery, 0..1 (`None` = no battery monitoring).
-    pub battery_remaining: Option<Real>,
-    /// Time of the last GCS heartbeat, s, same clock as `now_s`.
-    pub gcs_heartbeat_s: Option<Real>,
-    /// A valid mission is loaded.
-    pub mission_valid: bool,
 }
 
 /// What one step decided.
@@ -174,7 +164,7 @@ impl Vehicle {
             state,
             sensors,
         );
-        ctx.mission_valid |= self.mission.is_valid();
+        ctx.sensors.mission_valid |= self.mission.is_valid();
         self.commander.request(now_s, req, &ctx)
     }
 
@@ -201,7 +191,7 @@ impl Vehicle {
             state,
             sensors,
         );
-        ctx.mission_valid |= self.mission.is_valid();
+        ctx.sensors.mission_valid |= self.mission.is_valid();
         self.mission.update(now_s, &mut self.commander, &ctx);
         let guidance = self.commander.update(now_s, &ctx);
         let (commanded, reference, att_err, idle) = match guidance {
@@ -306,11 +296,8 @@ fn context<'a>(
 ) -> Context<'a> {
     let mut ctx = Context::new(state, params);
     ctx.position_valid = true;
-    ctx.alt_above_ground_m = sensors.alt_above_ground_m;
     ctx.thrust_to_weight = last_thrust_n / (model.mass_kg * GRAVITY_M_S2);
     ctx.hover_thrust = Vehicle::hover_fraction(model);
-    ctx.battery_remaining = sensors.battery_remaining;
-    ctx.gcs_heartbeat_s = sensors.gcs_heartbeat_s;
-    ctx.mission_valid = sensors.mission_valid;
+    ctx.sensors = *sensors;
     ctx
 }

@@ -23,10 +23,13 @@ struct Sim {
 macro_rules! ctx {
     ($s:expr) => {
         Context {
-            alt_above_ground_m: Some(-$s.state.pos_ned_m.z),
             thrust_to_weight: $s.thrust,
-            battery_remaining: $s.battery,
-            gcs_heartbeat_s: $s.gcs_heartbeat_s,
+            sensors: Sensors {
+                alt_above_ground_m: Some(-$s.state.pos_ned_m.z),
+                battery_remaining: $s.battery,
+                gcs_heartbeat_s: $s.gcs_heartbeat_s,
+                ..Sensors::default()
+            },
             ..Context::new(&$s.state, &$s.params)
         }
     };

@@ -106,7 +106,7 @@ impl Commander {
         }
 
         // Data link loss.
-        if let Some(t) = ctx.gcs_heartbeat_s {
+        if let Some(t) = ctx.sensors.gcs_heartbeat_s {
             let lost = now_s - t > p.com_dl_loss_t_s();
             if lost && !self.failsafe.dl_lost {
                 self.failsafe.dl_lost = true;
@@ -121,7 +121,7 @@ impl Commander {
         }
 
         // Battery.
-        if let Some(b) = ctx.battery_remaining.filter(|b| b.is_finite()) {
+        if let Some(b) = ctx.sensors.battery_remaining.filter(|b| b.is_finite()) {
             if b > p.bat_low_thr() + 0.05 {
                 self.failsafe.bat_low = false;
                 self.failsafe.bat_crit = false;

@@ -150,6 +150,21 @@ pub struct NavTarget {
     pub land: bool,
 }
 
+/// Facts from sensors and the link the commander needs beyond the state estimate; the board's
+/// (or the SITL's) glue fills them in each step (`firmware::vehicle::Vehicle::step`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sensors {
+    /// Height of the landing gear above the surface below, m (SITL with ground plane: -z);
+    /// `None` = unknown, then the land detector relies on thrust.
+    pub alt_above_ground_m: Option<Real>,
+    /// Remaining battery, 0..1 (`None` = no battery monitoring).
+    pub battery_remaining: Option<Real>,
+    /// Time of the last GCS heartbeat, s, same clock as `now_s` (`None` = never seen one).
+    pub gcs_heartbeat_s: Option<Real>,
+    /// A valid mission is loaded (Mission mode may be entered).
+    pub mission_valid: bool,
+}
+
 /// What the commander needs to know about the vehicle this step.
 #[derive(Clone, Copy, Debug)]
 pub struct Context<'a> {
@@ -159,20 +174,13 @@ pub struct Context<'a> {
     pub params: &'a Params,
     /// The position estimate is usable (GPS/EKF healthy); SITL: true.
     pub position_valid: bool,
-    /// Distance to the ground below, m, when known (SITL with ground plane: -z); `None` = unknown,
-    /// then the land detector relies on thrust.
-    pub alt_above_ground_m: Option<Real>,
     /// Last commanded collective thrust divided by the nominal weight m g (1 = hover); NaN unknown.
     pub thrust_to_weight: Real,
     /// Collective thrust needed to hover as a fraction of the maximum, 0..1 (manual throttle
     /// curve: stick 0.5 = hover).
     pub hover_thrust: Real,
-    /// Remaining battery, 0..1; `None` = no battery model.
-    pub battery_remaining: Option<Real>,
-    /// Time (same clock as `now_s`) of the last GCS heartbeat; `None` = never seen one.
-    pub gcs_heartbeat_s: Option<Real>,
-    /// A mission is loaded and valid (Mission mode may be entered).
-    pub mission_valid: bool,
+    /// Ground distance, battery, GCS link and mission facts ([`Sensors`]).
+    pub sensors: Sensors,
 }
 
 impl<'a> Context<'a> {
@@ -183,12 +191,9 @@ impl<'a> Context<'a> {
             state,
             params,
             position_valid: true,
-            alt_above_ground_m: None,
             thrust_to_weight: Real::NAN,
             hover_thrust: 0.5,
-            battery_remaining: None,
-            gcs_heartbeat_s: None,
-            mission_valid: false,
+            sensors: Sensors::default(),
         }
     }
 }

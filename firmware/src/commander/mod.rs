@@ -90,7 +90,7 @@ pub use events::{DisarmReason, Event, Severity};
 pub use guidance::Guidance;
 pub use inputs::{
     AttitudeSetpoint, Context, LocalSetpoint, ManualInput, NavTarget, OffboardSetpoint,
-    RatesSetpoint,
+    RatesSetpoint, Sensors,
 };
 pub use land_detector::{LandDetector, LandDetectorInput};
 pub use modes::{FlightMode, LandedState, RtlPhase, SystemStatus};
@@ -308,7 +308,7 @@ impl Commander {
             now_s,
             &LandDetectorInput {
                 vel_ned_m_s: s.vel_ned_m_s,
-                alt_above_ground_m: ctx.alt_above_ground_m,
+                alt_above_ground_m: ctx.sensors.alt_above_ground_m,
                 thrust_to_weight: ctx.thrust_to_weight,
             },
         );

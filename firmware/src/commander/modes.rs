@@ -285,7 +285,7 @@ impl Commander {
             FlightMode::Offboard if self.offboard_fresh(now_s, p).is_none() => {
                 Err(Refusal::NoOffboardSetpoint)
             }
-            FlightMode::Mission if !ctx.mission_valid => Err(Refusal::NoMission),
+            FlightMode::Mission if !ctx.sensors.mission_valid => Err(Refusal::NoMission),
             FlightMode::Rtl if self.home.is_none() => Err(Refusal::NoHome),
             _ => Ok(()),
         }

@@ -257,7 +257,7 @@ impl Commander {
             if s.rot_frd_to_ned[(2, 2)] < ComplexField::cos(ARM_MAX_TILT_RAD) {
                 return Err(Refusal::ArmNotLevel);
             }
-            if let Some(b) = ctx.battery_remaining {
+            if let Some(b) = ctx.sensors.battery_remaining {
                 if b.is_nan() || b <= ctx.params.bat_low_thr() {
                     return Err(Refusal::ArmBatteryLow);
                 }

@@ -5,7 +5,7 @@
 use super::{follow_track, DT};
 use firmware::commander::{
     Commander, Context, Event, FlightMode, Guidance, ManualInput, OffboardSetpoint, Refusal,
-    Request,
+    Request, Sensors,
 };
 use firmware::params::Params;
 use firmware::state::VehicleState;
@@ -15,12 +15,14 @@ use firmware::{Real, Vec3, GRAVITY_M_S2};
 macro_rules! ctx {
     ($s:expr) => {
         Context {
-            alt_above_ground_m: Some(-$s.state.pos_ned_m.z),
             thrust_to_weight: $s.thrust,
-            battery_remaining: $s.battery,
             position_valid: $s.position_valid,
-            mission_valid: $s.mission_valid,
-            gcs_heartbeat_s: $s.gcs_heartbeat_s,
+            sensors: Sensors {
+                alt_above_ground_m: Some(-$s.state.pos_ned_m.z),
+                battery_remaining: $s.battery,
+                gcs_heartbeat_s: $s.gcs_heartbeat_s,
+                mission_valid: $s.mission_valid,
+            },
             ..Context::new(&$s.state, &$s.params)
         }
     };

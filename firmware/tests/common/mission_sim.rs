@@ -2,7 +2,7 @@
 //! references perfectly and otherwise settles at rest on the ground; item builders.
 
 use super::{follow_track, params_with, DT};
-use firmware::commander::{Commander, Context, FlightMode, Guidance, Refusal, Request};
+use firmware::commander::{Commander, Context, FlightMode, Guidance, Refusal, Request, Sensors};
 use firmware::mission::{
     cmd, ItemFrame, ItemInput, Mission, MissionEvent, MissionItem, MissionPlan,
 };
@@ -28,9 +28,12 @@ pub struct Sim {
 macro_rules! ctx {
     ($s:expr) => {
         Context {
-            alt_above_ground_m: Some(-$s.state.pos_ned_m.z),
             thrust_to_weight: $s.thrust,
-            mission_valid: $s.m.is_valid(),
+            sensors: Sensors {
+                alt_above_ground_m: Some(-$s.state.pos_ned_m.z),
+                mission_valid: $s.m.is_valid(),
+                ..Sensors::default()
+            },
             ..Context::new(&$s.state, &$s.params)
         }
     };
