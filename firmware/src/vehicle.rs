@@ -1,4 +1,7 @@
-//! The flight software as one object: commander -> reference -> controller -> allocation.
+//! The flight software as one object: commander -> reference -> control stack -> allocation.
+//!
+//! The control stack is [`ControlStack`] with the SITL's default configuration: the geometric
+//! controller (seed Ex. 5), no estimator (the OCT_EST_* parameters come back with a later issue).
 //!
 //! `Vehicle::step(now, state, sensors)` is what a flight controller's main loop calls at its control
 //! rate. The caller (SITL or a real board's glue) passes time, the state estimate and a few sensor
@@ -8,11 +11,14 @@
 
 use crate::airframe::{Airframe, MAX_ROTORS};
 use crate::allocation::{Allocation, Allocator};
+/// The sensor facts of a step: the commander's [`Sensors`] (`Context::sensors`), re-exported here
+/// for the board's glue.
+pub use crate::commander::Sensors;
 use crate::commander::{
     AttitudeSetpoint, Commander, Context, Event, Guidance, ManualInput, OffboardSetpoint, Refusal,
     Request,
 };
-use crate::geometric::{GeometricController, GeometricGains, GeometricParams};
+use crate::control::{ControlStack, ControllerKind, ControllerParams};
 use crate::mission::Mission;
 use crate::params::{ParamError, ParamType, Params};
 use crate::state::{VehicleState, Wrench};
@@ -31,19 +37,6 @@ pub struct VehicleModel {
     pub mass_kg: Real,
     /// Nominal inertia, FRD, kg m^2.
     pub inertia_frd_kgm2: Mat3,
-}
-
-/// Facts from sensors the commander needs beyond the state estimate.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Sensors {
-    /// Height of the landing gear above the surface below, m (`None` = unknown).
-    pub alt_above_ground_m: Option<Real>,
-    /// Remaining battery, 0..1 (`None` = no battery monitoring).
-    pub battery_remaining: Option<Real>,
-    /// Time of the last GCS heartbeat, s, same clock as `now_s`.
-    pub gcs_heartbeat_s: Option<Real>,
-    /// A valid mission is loaded.
-    pub mission_valid: bool,
 }
 
 /// What one step decided.
@@ -69,35 +62,36 @@ pub struct Vehicle {
     commander: Commander,
     mission: Mission,
     allocator: Allocator,
-    controller: GeometricController,
+    control: ControlStack,
     last_thrust_n: Real,
 }
 
 impl Vehicle {
     /// Flight software for `model` with parameters `params`.
     pub fn new(model: VehicleModel, params: Params) -> Self {
-        let controller = GeometricController::new(Self::controller_params(&model, &params));
+        let control = ControlStack::without_estimator(
+            ControllerKind::Geometric,
+            Self::controller_params(&model, &params),
+        );
         Self {
             allocator: Allocator::new(&model.airframe),
             model,
             params,
             commander: Commander::new(),
             mission: Mission::new(),
-            controller,
+            control,
             last_thrust_n: 0.0,
         }
     }
 
-    fn controller_params(model: &VehicleModel, p: &Params) -> GeometricParams {
-        GeometricParams {
+    fn controller_params(model: &VehicleModel, p: &Params) -> ControllerParams {
+        ControllerParams {
             mass_kg: model.mass_kg,
             inertia_frd_kgm2: model.inertia_frd_kgm2,
-            gains: GeometricGains {
-                kp: p.oct_kp(),
-                kv: p.oct_kv(),
-                kr: p.oct_kr(),
-                kw: p.oct_kw(),
-            },
+            kp: p.oct_kp(),
+            kv: p.oct_kv(),
+            kr: p.oct_kr(),
+            kw: p.oct_kw(),
             max_tilt_rad: Some(p.mpc_tiltmax_air_rad()),
         }
     }
@@ -115,7 +109,8 @@ impl Vehicle {
     /// Set a parameter; gains take effect at the next step. Unchanged on error.
     pub fn set_param(&mut self, name: &str, value: f64, ty: ParamType) -> Result<f64, ParamError> {
         let v = self.params.set(name, value, ty)?;
-        self.controller.params = Self::controller_params(&self.model, &self.params);
+        self.control
+            .set_params(Self::controller_params(&self.model, &self.params));
         Ok(v)
     }
 
@@ -169,7 +164,7 @@ impl Vehicle {
             state,
             sensors,
         );
-        ctx.mission_valid |= self.mission.is_valid();
+        ctx.sensors.mission_valid |= self.mission.is_valid();
         self.commander.request(now_s, req, &ctx)
     }
 
@@ -196,26 +191,22 @@ impl Vehicle {
             state,
             sensors,
         );
-        ctx.mission_valid |= self.mission.is_valid();
+        ctx.sensors.mission_valid |= self.mission.is_valid();
         self.mission.update(now_s, &mut self.commander, &ctx);
         let guidance = self.commander.update(now_s, &ctx);
-        let zero = Vec3::zeros();
         let (commanded, reference, att_err, idle) = match guidance {
             Guidance::Idle => (Wrench::default(), None, 0.0, Some(0.0)),
             Guidance::SpoolIdle => (Wrench::default(), None, 0.0, Some(IDLE_SPEED_FRACTION)),
             Guidance::Track(reference) => {
-                let out = self.controller.update(state, &reference, &zero, &zero);
-                (out.wrench, Some(reference), out.att_err.norm(), None)
+                let (w, e) = self.track(state, &reference);
+                (w, Some(reference), e, None)
             }
             Guidance::Attitude(sp) | Guidance::Offboard(OffboardSetpoint::Attitude(sp)) => {
                 let (w, e) = self.attitude_wrench(state, &sp);
                 (w, None, e, None)
             }
             Guidance::Offboard(OffboardSetpoint::Rates(sp)) => {
-                let kw = self.controller.params.gains.kw;
-                let inertia = self.model.inertia_frd_kgm2;
-                let w = state.rate_frd_rad_s;
-                let tau = -kw.component_mul(&(w - sp.rate_frd_rad_s)) + w.cross(&(inertia * w));
+                let tau = self.control.rate_torque(state, &sp.rate_frd_rad_s);
                 let thrust = sp.thrust.clamp(0.0, 1.0) * self.model.airframe.max_thrust_n();
                 (
                     Wrench {
@@ -233,8 +224,8 @@ impl Vehicle {
                     state.pos_ned_m,
                     crate::so3::euler_zyx(&state.rot_frd_to_ned).z,
                 );
-                let out = self.controller.update(state, &hold, &zero, &zero);
-                (out.wrench, Some(hold), out.att_err.norm(), None)
+                let (w, e) = self.track(state, &hold);
+                (w, Some(hold), e, None)
             }
         };
         let allocation = match idle {
@@ -269,16 +260,22 @@ impl Vehicle {
         }
     }
 
+    /// Track `reference` through the control stack: (wrench, ||e_R||). The geometric controller
+    /// cannot fail; an RPY controller at its singularity commands zero wrench (the commander's
+    /// failsafes take over).
+    fn track(&mut self, state: &VehicleState, reference: &FlatOutput) -> (Wrench, Real) {
+        match self.control.step(state, reference) {
+            Ok(out) => (out.wrench, out.att_err.norm()),
+            Err(_) => (Wrench::default(), 0.0),
+        }
+    }
+
     fn attitude_wrench(&self, state: &VehicleState, sp: &AttitudeSetpoint) -> (Wrench, Real) {
         // Heading-rate feed-forward about world down, expressed in the desired body frame.
         let w_d = sp.rot_frd_to_ned.transpose() * Vec3::z() * sp.yaw_rate_rad_s;
-        let (tau, e_r, _) = self.controller.attitude_control(
-            state,
-            &sp.rot_frd_to_ned,
-            &w_d,
-            &Vec3::zeros(),
-            &Vec3::zeros(),
-        );
+        let (tau, e_r) = self
+            .control
+            .attitude_torque(state, &sp.rot_frd_to_ned, &w_d);
         let thrust = sp.thrust.clamp(0.0, 1.0) * self.model.airframe.max_thrust_n();
         (
             Wrench {
@@ -299,11 +296,8 @@ fn context<'a>(
 ) -> Context<'a> {
     let mut ctx = Context::new(state, params);
     ctx.position_valid = true;
-    ctx.alt_above_ground_m = sensors.alt_above_ground_m;
     ctx.thrust_to_weight = last_thrust_n / (model.mass_kg * GRAVITY_M_S2);
     ctx.hover_thrust = Vehicle::hover_fraction(model);
-    ctx.battery_remaining = sensors.battery_remaining;
-    ctx.gcs_heartbeat_s = sensors.gcs_heartbeat_s;
-    ctx.mission_valid = sensors.mission_valid;
+    ctx.sensors = *sensors;
     ctx
 }

@@ -5,7 +5,7 @@
 //! the seed's Simulink model does), and hold that command for `physics_substeps` plant steps. The row
 //! recorded at time t holds the state and controller output at t.
 
-use crate::headless::control::{ControlStack, SETTLING_BAND};
+use crate::headless::control::{stack_from_scenario, SETTLING_BAND};
 use crate::headless::error::RunError;
 use crate::headless::output::{EnvSample, Recorder, Row, RunInfo, Summary};
 use crate::headless::scenario::{Scenario, TimeLaw, TrajectoryKind};
@@ -119,8 +119,8 @@ pub fn run_scenario(sc: &Scenario) -> Result<RunResult, RunError> {
 /// reference's start displaced by the scenario's initial errors).
 pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResult, RunError> {
     let nominal = sc.vehicle_airframe()?;
-    // Controller (controller.kind) and momentum-based estimator (sitl::headless::control).
-    let mut stack = ControlStack::from_scenario(sc).map_err(RunError::Control)?;
+    // Controller (controller.kind) and momentum-based estimator: firmware::control::ControlStack.
+    let mut stack = stack_from_scenario(sc).map_err(RunError::Control)?;
     let mut failure: Option<String> = None;
     let allocator = Allocator::new(&nominal);
     let params = sc.plant_params()?;
