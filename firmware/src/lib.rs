@@ -35,7 +35,3 @@ pub mod so3;
 pub mod state;
 pub mod trajectory;
 pub mod vehicle;
-
-// The controllers and the estimator moved to [`control`]; their old paths stay valid for the
-// SITL's call sites (`firmware::geometric::...`, `firmware::estimator::MAX_ORDER`, ...).
-pub use control::{estimator, geometric, hierarchical, passivity, rpy};

@@ -18,7 +18,7 @@ use std::time::Instant;
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use firmware::airframe::Airframe;
 use firmware::allocation::Allocator;
-use firmware::geometric::{GeometricController, GeometricGains, GeometricParams};
+use firmware::control::geometric::{GeometricController, GeometricGains, GeometricParams};
 use firmware::so3::rot_from_euler_zyx;
 use firmware::state::VehicleState;
 use firmware::trajectory::{LineTrajectory, TimeLaw};

@@ -1,4 +1,4 @@
-//! The `octolink` binary's CLI contract (docs/design.md).
+//! The `octolink` binary's CLI contract (docs/architecture.md).
 
 use std::process::Command;
 

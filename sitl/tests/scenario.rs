@@ -6,7 +6,7 @@ use sitl::headless::scenario::{
     load_airframe, ControllerKind, Scenario, ScenarioErrorKind, TimeLaw, TrajectoryKind,
 };
 
-/// The example of docs/design.md ("Scenario files"), verbatim.
+/// The example of docs/architecture.md ("Scenario files"), verbatim.
 const DESIGN_EXAMPLE: &str = r#"
 duration_s = 25.0
 [vehicle]                       # the nominal model the controller knows

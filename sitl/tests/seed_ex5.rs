@@ -237,7 +237,7 @@ fn ex5_with_real_rotors_and_motor_lag_stays_bounded() {
 }
 
 /// (d) The estimator-free Ex. 5 run: stable, every number finite, the estimator fields null, and
-/// the design.md keys present in summary.json.
+/// the contract keys present in summary.json.
 #[test]
 fn ex5_summary_is_stable_finite_and_complete() {
     let sc = scenario("seed/ex5-geometric.toml");

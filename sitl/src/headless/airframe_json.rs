@@ -1,5 +1,5 @@
 //! JSON description of an airframe for `octolink airframe NAME|FILE` (contract in
-//! `docs/design.md`): geometry per rotor, speed limits and the effectiveness matrix G
+//! `docs/architecture.md`): geometry per rotor, speed limits and the effectiveness matrix G
 //! (4 rows [u_T, tau_x, tau_y, tau_z], one column per rotor, mapping w_i^2 to N and N m).
 
 use firmware::airframe::Airframe;

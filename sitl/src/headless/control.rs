@@ -2,6 +2,7 @@
 //! `[estimator]` tables as the firmware's [`ControlStack`] (`firmware::control::stack`, which owns
 //! the control law, the estimator and its compensation).
 
+use firmware::control::estimator::EstimatorError;
 use firmware::control::{ControlStack, ControllerKind, ControllerParams, EstimatorConfig};
 use firmware::{Mat3, Vec3};
 
@@ -32,7 +33,7 @@ pub fn controller_params(sc: &Scenario) -> ControllerParams {
 
 /// The control stack of a validated scenario; the estimator runs when `estimator.enabled` or
 /// `compensate`. The stack is boxed: its estimator holds up to `MAX_ORDER` states inline.
-pub fn stack_from_scenario(sc: &Scenario) -> Result<Box<ControlStack>, String> {
+pub fn stack_from_scenario(sc: &Scenario) -> Result<Box<ControlStack>, EstimatorError> {
     let e = &sc.estimator;
     let estimator = e.active().then_some(EstimatorConfig {
         order: e.order as usize,
@@ -46,7 +47,6 @@ pub fn stack_from_scenario(sc: &Scenario) -> Result<Box<ControlStack>, String> {
         sc.controller_dt_s(),
     )
     .map(Box::new)
-    .map_err(|err| format!("estimator: {err}"))
 }
 
 /// Settling band of `estimator_settling_time_s` in `summary.json`: 2 % of each component's final

@@ -2,7 +2,7 @@
 //!
 //! Owns the error type and its messages (the CLI prints them after `octolink: error: `, see
 //! `sitl/src/main.rs`). May use the error types of [`crate::headless::scenario`],
-//! [`crate::headless::plot`] and [`crate::physics::plant`] only.
+//! [`crate::headless::plot`], [`crate::physics::plant`] and the firmware's estimator only.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use crate::headless::plot::PlotError;
 use crate::headless::scenario::ScenarioError;
 use crate::physics::plant::PlantError;
+use firmware::control::estimator::EstimatorError;
 
 /// Why a headless run, sweep or comparison failed.
 #[derive(Debug)]
@@ -18,8 +19,8 @@ pub enum RunError {
     Scenario(ScenarioError),
     /// The plant refused the scenario's parameters or initial state.
     Plant(PlantError),
-    /// The control stack could not be built (e.g. invalid estimator parameters).
-    Control(String),
+    /// The control stack could not be built (invalid estimator parameters).
+    Control(EstimatorError),
     /// Creating a directory or writing a file failed.
     Io {
         /// The file or directory.
@@ -48,7 +49,7 @@ impl fmt::Display for RunError {
         match self {
             Self::Scenario(e) => write!(f, "{e}"),
             Self::Plant(e) => write!(f, "plant: {e:?}"),
-            Self::Control(m) => f.write_str(m),
+            Self::Control(e) => write!(f, "estimator: {e}"),
             Self::Io { path, source } => write!(f, "{}: {source}", path.display()),
             Self::Plot(e) => write!(f, "{e}"),
             Self::NoSamples => f.write_str("no samples"),

@@ -1,5 +1,5 @@
 //! Results of a headless run: the per-sample [`Recorder`], the time-series CSV, PNG plots like the
-//! seed's figures, and `summary.json` ([`Summary`], contract in `docs/design.md`).
+//! seed's figures, and `summary.json` ([`Summary`], contract in `docs/architecture.md`).
 //!
 //! The runner pushes one [`Row`] per controller step. Statistics (max, RMS, final, hover thrust)
 //! use every pushed row; the CSV and the plots use every `decimation`-th row (plus the last one).

@@ -9,7 +9,7 @@ use firmware::airframe::MAX_ROTORS;
 
 use super::row::{norm, EnvSample, Row};
 
-/// Window over which `hover_thrust_n` averages the commanded thrust, s (design.md).
+/// Window over which `hover_thrust_n` averages the commanded thrust, s (docs/architecture.md).
 pub const HOVER_WINDOW_S: f64 = 2.0;
 
 /// Collects rows; keeps every `decimation`-th for CSV and plots, and running statistics of all.

@@ -1,4 +1,4 @@
-//! `summary.json`: [`Summary`] (its keys are a contract, see `docs/design.md`: never rename or
+//! `summary.json`: [`Summary`] (its keys are a contract, see `docs/architecture.md`: never rename or
 //! drop one), [`EnvironmentSummary`], what the caller adds ([`RunInfo`]), and
 //! [`Recorder::summary`] that combines them with the recorder's statistics.
 //!
@@ -52,7 +52,7 @@ pub struct RunInfo {
     pub estimator_settling_time_s: Option<f64>,
 }
 
-/// The `summary.json` keys of the design.md contract, in order (never rename or drop one).
+/// The `summary.json` keys of the docs/architecture.md contract, in order (never rename or drop one).
 pub const CONTRACT_KEYS: [&str; 14] = [
     "max_position_error_m",
     "rms_position_error_m",
@@ -70,7 +70,7 @@ pub const CONTRACT_KEYS: [&str; 14] = [
     "stable",
 ];
 
-/// `summary.json`. The fields up to `stable` are the design.md contract; the rest are extras.
+/// `summary.json`. The fields up to `stable` are the docs/architecture.md contract; the rest are extras.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Scenario name.

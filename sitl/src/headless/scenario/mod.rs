@@ -1,7 +1,7 @@
 //! Headless scenario files (TOML): the nominal vehicle the controller knows, the true plant and
 //! world, the controller, the wrench estimator and the reference trajectory.
 //!
-//! The format is the contract of `docs/design.md` ("Scenario files"). Every table carries
+//! The format is the contract of `docs/architecture.md` ("Scenario files"). Every table carries
 //! `#[serde(deny_unknown_fields, default)]`: a misspelt key is an error that names the key and its
 //! line, and every key may be left out. Loading ([`Scenario::from_file`], [`Scenario::from_toml_str`])
 //! parses *and* validates, so a [`Scenario`] obtained from a file is always runnable; a scenario

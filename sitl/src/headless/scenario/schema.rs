@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-/// Seed vehicle inertia diag(Ixx, Iyy, Izz), kg m^2 (design.md "The seed vehicle").
+/// Seed vehicle inertia diag(Ixx, Iyy, Izz), kg m^2 (docs/architecture.md, "Conventions").
 pub const SEED_INERTIA_KGM2: [f64; 3] = [1.2416, 1.2416, 2.4832];
 
 /// A whole scenario file.
@@ -242,7 +242,7 @@ impl Default for ControllerConfig {
 }
 
 /// `[estimator]`: r-th order momentum-based wrench estimator, all r poles at -p (seed Ex. 4;
-/// `firmware::estimator`). It runs when `enabled` or `compensate` is true; otherwise the
+/// `firmware::control::estimator`). It runs when `enabled` or `compensate` is true; otherwise the
 /// summary's `estimated_*` fields are null.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

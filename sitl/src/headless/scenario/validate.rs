@@ -153,12 +153,12 @@ impl Scenario {
             ));
         }
         positive("estimator.pole", e.pole)?;
-        if e.order as usize > firmware::estimator::MAX_ORDER {
+        if e.order as usize > firmware::control::estimator::MAX_ORDER {
             return Err(ScenarioError::invalid(
                 "estimator.order",
                 format!(
                     "must be <= {}, got {}",
-                    firmware::estimator::MAX_ORDER,
+                    firmware::control::estimator::MAX_ORDER,
                     e.order
                 ),
             ));

@@ -45,7 +45,7 @@ pub fn analytic_delay_s(order: u32, pole: f64) -> f64 {
 pub fn recursion_spectral_radius(order: u32, pole: f64, dt_s: f64) -> f64 {
     let r = order as usize;
     let mut k = vec![0.0; r];
-    firmware::estimator::gains_all_poles_at(pole, &mut k);
+    firmware::control::estimator::gains_all_poles_at(pole, &mut k);
     let mut a = nalgebra::DMatrix::<f64>::identity(r, r);
     for i in 0..r {
         a[(i, r - 1)] -= k[i] * dt_s;
@@ -67,7 +67,7 @@ pub fn recursion_spectral_radius(order: u32, pole: f64, dt_s: f64) -> f64 {
 pub fn rounding_gain(order: u32, pole: f64, dt_s: f64, steps: usize) -> f64 {
     let r = order as usize;
     let mut k = vec![0.0; r];
-    firmware::estimator::gains_all_poles_at(pole, &mut k);
+    firmware::control::estimator::gains_all_poles_at(pole, &mut k);
     let mut worst: f64 = 0.0;
     let mut g = vec![0.0; r];
     let n_starts = r.min(32);

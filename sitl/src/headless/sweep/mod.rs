@@ -118,7 +118,7 @@ pub fn expected_wrench(sc: &Scenario, last: &Row) -> [f64; 6] {
     let f = sc.plant.force_ned_n;
     let dm = sc.plant_mass_kg() - sc.vehicle.mass_kg;
     let eta = firmware::Vec3::from(last.euler_rpy_rad);
-    let tau = firmware::rpy::generalized_from_body_torque(
+    let tau = firmware::control::rpy::generalized_from_body_torque(
         &eta,
         &firmware::Vec3::from(sc.plant.torque_frd_nm),
     );

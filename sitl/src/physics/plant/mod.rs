@@ -5,7 +5,7 @@
 //! the differences are the model errors of a scenario.
 //!
 //! # Model
-//! World frame NED (z down), body frame FRD, SI units (see `docs/conventions.md`). With
+//! World frame NED (z down), body frame FRD, SI units (see `docs/architecture.md`). With
 //! `R` mapping body to world, `e3 = (0, 0, 1)`, the seed's eq. (19) plus disturbances:
 //!
 //! ```text
