@@ -21,6 +21,7 @@ use clap::{Args, Parser, Subcommand};
 use sitl::headless::airframe_json::airframe_json;
 use sitl::headless::output::OutputError;
 use sitl::headless::scenario::{load_airframe, Scenario};
+use sitl::mavlink::geo::GeoOrigin;
 
 /// Octolink: a MAVLink-compatible multirotor flight-controller emulator.
 #[derive(Debug, Parser)]
@@ -75,29 +76,9 @@ enum Command {
     },
 }
 
-/// Home position of the simulated vehicle (WGS-84).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Home {
-    /// Latitude, deg, [-90, 90].
-    pub lat_deg: f64,
-    /// Longitude, deg, [-180, 180].
-    pub lon_deg: f64,
-    /// Altitude above mean sea level, m.
-    pub alt_m_amsl: f64,
-}
-
-impl Default for Home {
-    /// PX4's default SITL home (design.md).
-    fn default() -> Self {
-        Self {
-            lat_deg: 47.397742,
-            lon_deg: 8.545594,
-            alt_m_amsl: 488.0,
-        }
-    }
-}
-
-fn parse_home(s: &str) -> Result<Home, String> {
+/// `--home LAT,LON,ALT` (deg, deg, m AMSL). Errors are strings because clap's value parser
+/// prints them.
+fn parse_home(s: &str) -> Result<GeoOrigin, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
         return Err(format!(
@@ -110,10 +91,10 @@ fn parse_home(s: &str) -> Result<Home, String> {
             .filter(|x| x.is_finite())
             .ok_or_else(|| format!("{name} must be a finite number, got {v:?}"))
     };
-    let home = Home {
+    let home = GeoOrigin {
         lat_deg: num("LAT", parts[0])?,
         lon_deg: num("LON", parts[1])?,
-        alt_m_amsl: num("ALT", parts[2])?,
+        alt_amsl_m: num("ALT", parts[2])?,
     };
     if !(-90.0..=90.0).contains(&home.lat_deg) {
         return Err(format!("LAT must be in [-90, 90], got {}", home.lat_deg));
@@ -131,7 +112,7 @@ fn parse_speed_factor(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Options of `octolink sitl` (the lead maps these onto `sitl::realtime::vehicle`).
+/// Options of `octolink sitl` (mapped onto `sitl::realtime::SitlOptions`).
 #[derive(Clone, Debug, Args)]
 struct SitlArgs {
     /// Airframe preset name or airframe TOML file.
@@ -145,7 +126,7 @@ struct SitlArgs {
     speed_factor: f64,
     /// Home position LAT,LON,ALT (deg, deg, m AMSL) [default: 47.397742,8.545594,488.0].
     #[arg(long, value_parser = parse_home, allow_hyphen_values = true)]
-    home: Option<Home>,
+    home: Option<GeoOrigin>,
     /// Number of vehicles in this process (instances i..i+N-1).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=64))]
     vehicles: u16,
@@ -216,7 +197,7 @@ fn main() -> ExitCode {
 }
 
 fn cmd_sitl(args: &SitlArgs) -> ExitCode {
-    let home = args.home.unwrap_or_default();
+    let home = args.home.unwrap_or(GeoOrigin::PX4_DEFAULT);
     let airframe = match load_airframe(&args.airframe, None) {
         Ok((_, a)) => a,
         Err(e) => {
@@ -236,17 +217,13 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         8 => 14,
         _ => 2,
     };
-    let opts = sitl::realtime::vehicle::SitlOptions {
+    let opts = sitl::realtime::SitlOptions {
         airframe,
         mav_type,
         instance: args.instance,
         vehicles: args.vehicles,
         speed_factor: args.speed_factor,
-        home: sitl::mavlink::geo::GeoOrigin {
-            lat_deg: home.lat_deg,
-            lon_deg: home.lon_deg,
-            alt_amsl_m: home.alt_m_amsl,
-        },
+        home,
         rate_hz: args.rate_hz,
         gcs_port: args.gcs_port,
         api_port: args.api_port,
@@ -256,7 +233,7 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         stats: args.stats,
         params: firmware::params::Params::new(),
     };
-    match sitl::realtime::vehicle::run_sitl(&opts) {
+    match sitl::realtime::run_sitl(&opts) {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("octolink: error: {e}");
@@ -408,7 +385,7 @@ mod tests {
     #[test]
     fn home_parses_and_checks() {
         let h = parse_home("47.397742,8.545594,488.0").unwrap();
-        assert_eq!(h, Home::default());
+        assert_eq!(h, GeoOrigin::PX4_DEFAULT);
         assert!(parse_home("-33.9, 151.2, -5").is_ok());
         assert!(parse_home("91,0,0").is_err());
         assert!(parse_home("1,2").is_err());

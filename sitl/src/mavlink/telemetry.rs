@@ -1,14 +1,16 @@
 //! Telemetry: builds the MAVLink messages a PX4 autopilot streams, from the simulated vehicle, and
 //! schedules them at PX4-like default rates (changeable with SET_MESSAGE_INTERVAL).
 //! Wire units: lat/lon 1e-7 deg, altitudes mm, velocities cm/s, headings cdeg.
+//!
+//! May use `context` (the [`Snapshot`] it reads), `px4` (mode, state and landed-state encodings), the mission module (for
+//! MISSION_CURRENT), [`crate::physics`] (battery) and `firmware`.
 
-use crate::mavlink::geo::GeoOrigin;
-use crate::physics::battery::Battery;
-use firmware::commander::{FlightMode, LandedState};
+use crate::mavlink::context::Snapshot;
+use crate::mavlink::px4;
+use ::mavlink::dialects::common::*;
+use firmware::commander::FlightMode;
 use firmware::so3::euler_zyx;
 use firmware::state::VehicleState;
-use firmware::vehicle::Vehicle;
-use mavlink::dialects::common::*;
 use nalgebra::{Rotation3, UnitQuaternion};
 use num_traits::FromPrimitive;
 
@@ -37,24 +39,18 @@ pub const DEFAULT_STREAMS: [(u32, f64); 14] = [
 /// Message ids that can be requested once with REQUEST_MESSAGE (streamed ones plus these).
 pub const ON_REQUEST: [u32; 1] = [148];
 
-/// Everything telemetry reads, at one instant.
-pub struct Snapshot<'a> {
-    /// Simulation time since boot, s.
-    pub now_s: f64,
-    /// True state (SITL reports ground truth as the estimate).
-    pub state: &'a VehicleState,
-    /// Acceleration, NED, m/s^2 (for HIL_STATE_QUATERNION).
-    pub accel_ned_m_s2: [f64; 3],
-    /// The flight software.
-    pub vehicle: &'a Vehicle,
-    /// Battery.
-    pub battery: &'a Battery,
-    /// Geodetic origin of the local frame (NED origin on the ground at home).
-    pub origin: &'a GeoOrigin,
-    /// MAV_TYPE to report (2 quad, 13 hexa, 14 octo).
-    pub mav_type: u8,
-    /// System id (for targets).
-    pub system_id: u8,
+/// Message ids of a REQUEST_DATA_STREAM stream id (MAV_DATA_STREAM: 0 all, 2 extended status,
+/// 6 position, 10 extra1, 11 extra2, 12 extra3); empty for others.
+pub fn data_stream_ids(stream_id: u8) -> &'static [u32] {
+    match stream_id {
+        0 => &[1, 24, 30, 31, 32, 33, 74, 141, 147, 245],
+        2 => &[1, 24, 245],
+        6 => &[32, 33],
+        10 => &[30, 31],
+        11 => &[74],
+        12 => &[147, 141],
+        _ => &[],
+    }
 }
 
 /// HEARTBEAT base_mode for a mode and armed state (PX4's mapping).
@@ -122,12 +118,11 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
     let w = st.rate_frd_rad_s;
     Some(match id {
         0 => MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: c.mode().px4_custom_mode(),
+            custom_mode: px4::custom_mode(c.mode()),
             mavtype: MavType::from_u8(s.mav_type).unwrap_or(MavType::MAV_TYPE_QUADROTOR),
             autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
             base_mode: MavModeFlag::from_bits_truncate(base_mode(c.mode(), c.armed())),
-            system_status: MavState::from_u8(c.system_status().mav_state())
-                .unwrap_or(MavState::MAV_STATE_STANDBY),
+            system_status: px4::mav_state(c.system_status()),
             mavlink_version: 3,
         }),
         1 => {
@@ -337,12 +332,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
         }
         245 => MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
             vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
-            landed_state: match c.landed_state() {
-                LandedState::OnGround => MavLandedState::MAV_LANDED_STATE_ON_GROUND,
-                LandedState::InAir => MavLandedState::MAV_LANDED_STATE_IN_AIR,
-                LandedState::Takeoff => MavLandedState::MAV_LANDED_STATE_TAKEOFF,
-                LandedState::Landing => MavLandedState::MAV_LANDED_STATE_LANDING,
-            },
+            landed_state: px4::mav_landed_state(c.landed_state()),
         }),
         _ => return None,
     })

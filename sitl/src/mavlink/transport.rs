@@ -8,9 +8,16 @@
 //! addressed to another system are counted and dropped. The link runs on a tokio runtime of its own
 //! thread, so a flood of garbage never touches the simulation loop's period; it talks to the loop
 //! through channels. This module knows MAVLink framing only; what messages mean is in `bridge`.
+//! May use [`crate::mavlink::wire`] (the message types it carries) and the `mavlink` crate.
 
-use mavlink::dialects::common::MavMessage;
-use mavlink::{MavHeader, Message};
+use crate::mavlink::wire::{Dest, InMsg, Inbound, OutMsg, Outbound, UndecodedItem};
+// MISSION_ITEM is deprecated, but still sent by older ground stations.
+#[allow(deprecated)]
+use ::mavlink::dialects::common::MISSION_ITEM_DATA;
+use ::mavlink::dialects::common::{
+    MavMessage, COMMAND_ACK_DATA, COMMAND_INT_DATA, COMMAND_LONG_DATA, MISSION_ITEM_INT_DATA,
+};
+use ::mavlink::{MavHeader, Message, MessageData};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
@@ -28,97 +35,6 @@ pub struct EndpointConfig {
     pub bind: SocketAddr,
     /// Where to send before any peer has spoken, e.g. 127.0.0.1:14550.
     pub default_remote: SocketAddr,
-}
-
-/// A decoded frame: a message of the common dialect, or a command whose id the dialect does not
-/// know (it still deserves a COMMAND_ACK UNSUPPORTED, so it is not dropped as malformed).
-#[derive(Clone, Debug, PartialEq)]
-// Nearly every frame is a `Msg`; boxing it would allocate per frame for nothing.
-#[allow(clippy::large_enum_variant)]
-pub enum InMsg {
-    /// A message of the common dialect.
-    Msg(MavMessage),
-    /// COMMAND_LONG / COMMAND_INT with an unknown command id.
-    UnknownCommand {
-        /// The command id.
-        command: u16,
-        /// Its target system.
-        target_system: u8,
-        /// Its target component.
-        target_component: u8,
-    },
-    /// MISSION_ITEM / MISSION_ITEM_INT with a command or frame id the dialect does not know (it
-    /// deserves a MISSION_ACK UNSUPPORTED rather than silence).
-    UndecodedMissionItem {
-        /// The item, as far as it could be read.
-        item: crate::mavlink::mission::UndecodedItem,
-        /// Its target system.
-        target_system: u8,
-    },
-}
-
-impl InMsg {
-    fn target_system(&self) -> Option<u8> {
-        match self {
-            InMsg::Msg(m) => m.target_system_id(),
-            InMsg::UnknownCommand { target_system, .. } => Some(*target_system),
-            InMsg::UndecodedMissionItem { target_system, .. } => Some(*target_system),
-        }
-    }
-}
-
-/// A decoded message from a peer.
-#[derive(Clone, Debug)]
-pub struct Inbound {
-    /// Index of the endpoint (into the config list) it arrived on.
-    pub endpoint: usize,
-    /// Who sent it.
-    pub peer: SocketAddr,
-    /// Sender's header (system id, component id, sequence).
-    pub header: MavHeader,
-    /// The message.
-    pub msg: InMsg,
-}
-
-/// Where an outbound message goes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Dest {
-    /// Every endpoint, every peer (telemetry).
-    All,
-    /// One endpoint, all its peers.
-    Endpoint(usize),
-    /// One peer on one endpoint (replies such as PARAM_VALUE lists to one client).
-    Peer(usize, SocketAddr),
-}
-
-/// What the vehicle sends.
-#[derive(Clone, Debug, PartialEq)]
-#[allow(clippy::large_enum_variant)]
-pub enum OutMsg {
-    /// A message of the common dialect.
-    Msg(MavMessage),
-    /// COMMAND_ACK built from raw ids, so that unknown commands can be answered too.
-    Ack {
-        /// Command id being acknowledged.
-        command: u16,
-        /// MAV_RESULT.
-        result: u8,
-        /// System that sent the command.
-        target_system: u8,
-        /// Component that sent the command.
-        target_component: u8,
-    },
-}
-
-/// A message the vehicle sends, with its source component id.
-#[derive(Clone, Debug)]
-pub struct Outbound {
-    /// Destination.
-    pub dest: Dest,
-    /// Component id of the sender (1 = autopilot).
-    pub component_id: u8,
-    /// The message.
-    pub msg: OutMsg,
 }
 
 /// Counters of one vehicle's links (all endpoints), readable while running.
@@ -162,24 +78,25 @@ pub struct LinkHandle {
 }
 
 /// MAVLink ids and CRC extras of the messages handled by raw bytes.
-const COMMAND_INT_ID: u32 = 75;
-const COMMAND_LONG_ID: u32 = 76;
-const COMMAND_ACK_ID: u32 = 77;
-const COMMAND_ACK_CRC_EXTRA: u8 = 143;
-const MISSION_ITEM_ID: u32 = 39;
-const MISSION_ITEM_INT_ID: u32 = 73;
+const COMMAND_INT_ID: u32 = COMMAND_INT_DATA::ID;
+const COMMAND_LONG_ID: u32 = COMMAND_LONG_DATA::ID;
+const COMMAND_ACK_ID: u32 = COMMAND_ACK_DATA::ID;
+const COMMAND_ACK_CRC_EXTRA: u8 = COMMAND_ACK_DATA::EXTRA_CRC;
+#[allow(deprecated)]
+const MISSION_ITEM_ID: u32 = MISSION_ITEM_DATA::ID;
+const MISSION_ITEM_INT_ID: u32 = MISSION_ITEM_INT_DATA::ID;
 
 /// Decode every valid MAVLink 1/2 frame in `datagram`. Returns the frames and how many frame-level
 /// errors were seen; a non-empty datagram that yields no frame counts as one error.
 pub fn decode_datagram(datagram: &[u8]) -> (Vec<(MavHeader, InMsg)>, u64) {
-    let mut reader = mavlink::MavlinkReader::new(datagram);
+    let mut reader = ::mavlink::MavlinkReader::new(datagram);
     let mut frames = Vec::new();
     let mut errors = 0;
     loop {
         let raw = match reader.read_any_raw_message::<MavMessage>() {
             Ok(r) => r,
-            Err(mavlink::error::MessageReadError::Io(_)) => break,
-            Err(mavlink::error::MessageReadError::Parse(_)) => {
+            Err(::mavlink::error::MessageReadError::Io(_)) => break,
+            Err(::mavlink::error::MessageReadError::Parse(_)) => {
                 errors += 1;
                 continue;
             }
@@ -217,7 +134,7 @@ pub fn decode_datagram(datagram: &[u8]) -> (Vec<(MavHeader, InMsg)>, u64) {
                 frames.push((
                     header,
                     InMsg::UndecodedMissionItem {
-                        item: crate::mavlink::mission::UndecodedItem {
+                        item: UndecodedItem {
                             seq: u16::from_le_bytes([p[28], p[29]]),
                             command: u16::from_le_bytes([p[30], p[31]]),
                             frame: p[34],
@@ -242,7 +159,7 @@ pub fn encode(header: MavHeader, msg: &OutMsg) -> Vec<u8> {
         OutMsg::Msg(m) => {
             let mut buf = Vec::with_capacity(280);
             // Writing into a Vec cannot fail.
-            let _ = mavlink::write_v2_msg(&mut buf, header, m);
+            let _ = ::mavlink::write_v2_msg(&mut buf, header, m);
             buf
         }
         OutMsg::Ack {
@@ -282,7 +199,7 @@ pub fn encode(header: MavHeader, msg: &OutMsg) -> Vec<u8> {
             ];
             frame.extend_from_slice(&id[..3]);
             frame.extend_from_slice(&payload);
-            let crc = mavlink::calculate_crc(&frame[1..], COMMAND_ACK_CRC_EXTRA);
+            let crc = ::mavlink::calculate_crc(&frame[1..], COMMAND_ACK_CRC_EXTRA);
             frame.extend_from_slice(&crc.to_le_bytes());
             frame
         }
@@ -436,7 +353,7 @@ async fn run_link(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use mavlink::dialects::common::HEARTBEAT_DATA;
+    use ::mavlink::dialects::common::HEARTBEAT_DATA;
 
     #[test]
     fn decode_counts_garbage_and_keeps_valid_frames() {
@@ -459,13 +376,13 @@ mod tests {
         assert_eq!((f.len(), e), (0, 1));
         // MAVLink 1 frames are accepted.
         let mut v1 = Vec::new();
-        mavlink::write_v1_msg(&mut v1, h, &hb).unwrap();
+        ::mavlink::write_v1_msg(&mut v1, h, &hb).unwrap();
         assert_eq!(decode_datagram(&v1).0.len(), 1);
     }
 
     #[test]
     fn raw_ack_decodes_and_unknown_commands_survive() {
-        use mavlink::dialects::common::{MavCmd, COMMAND_LONG_DATA};
+        use ::mavlink::dialects::common::{MavCmd, COMMAND_LONG_DATA};
         let h = MavHeader {
             system_id: 1,
             component_id: 1,
@@ -494,7 +411,7 @@ mod tests {
             target_component: 1,
             ..Default::default()
         });
-        let mut raw = mavlink::MAVLinkV2MessageRaw::new();
+        let mut raw = ::mavlink::MAVLinkV2MessageRaw::new();
         raw.serialize_message(
             MavHeader {
                 system_id: 255,
@@ -508,7 +425,7 @@ mod tests {
         bytes[10 + 28] = 0xFF;
         bytes[10 + 29] = 0x7C; // 31999
         let n = bytes.len();
-        let crc = mavlink::calculate_crc(&bytes[1..n - 2], 152);
+        let crc = ::mavlink::calculate_crc(&bytes[1..n - 2], 152);
         bytes[n - 2..].copy_from_slice(&crc.to_le_bytes());
         let (f, e) = decode_datagram(&bytes);
         assert_eq!(e, 0);

@@ -1,0 +1,321 @@
+//! Commands: COMMAND_LONG / COMMAND_INT (and the SET_MODE message) -> firmware requests, and the
+//! one COMMAND_ACK every copy of a command gets.
+//!
+//! A retransmission (confirmation > 0) of a command executed in the last [`DEDUPE_WINDOW_S`] is
+//! acknowledged with the stored result and not executed again. NaN means "not set" where a
+//! parameter is optional (MAVSDK sends NaN for unused ones); NaN in a required parameter, or a value
+//! out of range, is DENIED and changes nothing. A refusal of the commander (pre-arm checks, wrong
+//! state) is TEMPORARILY_REJECTED with a STATUSTEXT giving the reason; an unknown command is
+//! UNSUPPORTED. Messages requested by a command (REQUEST_MESSAGE, ...) follow their ACK.
+//!
+//! May use the bridge, the context, telemetry, the mission protocol, px4 encodings and `firmware`.
+
+// SET_MODE is deprecated in MAVLink but ground stations still send it.
+#![allow(deprecated)]
+
+use super::Bridge;
+use crate::mavlink::context::LinkCtx;
+use crate::mavlink::px4;
+use crate::mavlink::telemetry;
+use crate::mavlink::wire::{Inbound, OutMsg, Outbound};
+use ::mavlink::dialects::common::{
+    MavCmd, MavFrame, MavModeFlag, MavResult, AUTOPILOT_VERSION_DATA, COMMAND_INT_DATA,
+    COMMAND_LONG_DATA, HOME_POSITION_DATA, SET_MODE_DATA,
+};
+use ::mavlink::MessageData;
+use firmware::commander::{Refusal, Request};
+use firmware::Vec3;
+
+/// PX4's magic value in ARM_DISARM p2 that forces arming/disarming.
+pub const FORCE_MAGIC: f32 = 21196.0;
+/// How long an executed command is remembered for retransmissions, s.
+pub const DEDUPE_WINDOW_S: f64 = 3.0;
+/// Highest takeoff altitude above home accepted by NAV_TAKEOFF, m.
+const MAX_TAKEOFF_ABOVE_HOME_M: f64 = 1000.0;
+
+/// When a command was executed (s since boot) and what it was answered.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct CommandExecution {
+    at_s: f64,
+    result: MavResult,
+}
+
+/// One command as received, in COMMAND_LONG form.
+#[derive(Clone, Copy, Debug)]
+pub struct Command {
+    /// The command.
+    pub command: MavCmd,
+    /// Retransmission counter (COMMAND_LONG; always 0 for COMMAND_INT).
+    pub confirmation: u8,
+    /// param1..param7 (COMMAND_INT's x, y as f32 in p5, p6).
+    pub params: [f32; 7],
+    /// COMMAND_INT only: frame and x, y (lat, lon in 1e-7 deg for global frames).
+    pub int: Option<(MavFrame, i32, i32)>,
+}
+
+fn for_us(target_component: u8) -> bool {
+    target_component == 0 || target_component == 1
+}
+
+impl Bridge {
+    /// Queue a COMMAND_ACK for `command` to the sender of `inb`.
+    pub(super) fn ack(&mut self, inb: &Inbound, command: u16, result: MavResult) {
+        self.out.push(Outbound {
+            dest: inb.reply_dest(),
+            component_id: crate::mavlink::wire::AUTOPILOT_COMPONENT_ID,
+            msg: OutMsg::Ack {
+                command,
+                result: result as u8,
+                target_system: inb.sender_system(),
+                target_component: inb.header.component_id,
+            },
+        });
+    }
+
+    pub(super) fn refused(&mut self, r: Refusal) {
+        self.warn(r.reason());
+    }
+
+    pub(super) fn command_long(&mut self, inb: &Inbound, c: &COMMAND_LONG_DATA, ctx: &mut LinkCtx) {
+        if !for_us(c.target_component) {
+            return;
+        }
+        let cmd = Command {
+            command: c.command,
+            confirmation: c.confirmation,
+            params: [
+                c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7,
+            ],
+            int: None,
+        };
+        self.command(inb, &cmd, ctx);
+    }
+
+    pub(super) fn command_int(&mut self, inb: &Inbound, c: &COMMAND_INT_DATA, ctx: &mut LinkCtx) {
+        if !for_us(c.target_component) {
+            return;
+        }
+        let cmd = Command {
+            command: c.command,
+            confirmation: 0,
+            params: [
+                c.param1, c.param2, c.param3, c.param4, c.x as f32, c.y as f32, c.z,
+            ],
+            int: Some((c.frame, c.x, c.y)),
+        };
+        self.command(inb, &cmd, ctx);
+    }
+
+    /// SET_MODE: base mode must have CUSTOM_MODE_ENABLED and a PX4 custom mode Octolink knows.
+    pub(super) fn set_mode(&mut self, m: &SET_MODE_DATA, ctx: &mut LinkCtx) {
+        let custom = m
+            .base_mode
+            .contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED);
+        match (custom, px4::mode_from_custom_mode(m.custom_mode)) {
+            (true, Some(mode)) => {
+                if let Err(r) =
+                    ctx.vehicle
+                        .request(ctx.now_s, Request::SetMode(mode), ctx.state, ctx.sensors)
+                {
+                    self.refused(r);
+                }
+            }
+            _ => self.warn("SET_MODE refused: unknown mode"),
+        }
+    }
+
+    /// Dedupe, execute, acknowledge, then send what the command requested.
+    fn command(&mut self, inb: &Inbound, c: &Command, ctx: &mut LinkCtx) {
+        let now_s = ctx.now_s;
+        let id = c.command as u16;
+        let key = (inb.header.system_id, inb.header.component_id, id);
+        self.executed
+            .retain(|_, e| now_s - e.at_s < DEDUPE_WINDOW_S);
+        if c.confirmation > 0 {
+            if let Some(e) = self.executed.get(&key) {
+                let r = e.result;
+                self.ack(inb, id, r);
+                return;
+            }
+        }
+        let r = self.execute(c, ctx);
+        self.executed.insert(
+            key,
+            CommandExecution {
+                at_s: now_s,
+                result: r,
+            },
+        );
+        self.ack(inb, id, r);
+        if r == MavResult::MAV_RESULT_ACCEPTED {
+            let requested = match c.command {
+                MavCmd::MAV_CMD_REQUEST_MESSAGE => Some(c.params[0] as u32),
+                MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => Some(AUTOPILOT_VERSION_DATA::ID),
+                MavCmd::MAV_CMD_GET_HOME_POSITION => Some(HOME_POSITION_DATA::ID),
+                _ => None,
+            };
+            if let Some(id) = requested {
+                if let Some(m) = telemetry::build(id, &ctx.snapshot()) {
+                    self.send(inb.reply_dest(), m);
+                }
+            }
+        }
+    }
+
+    /// The MAV_RESULT of executing `c` now.
+    fn execute(&mut self, c: &Command, ctx: &mut LinkCtx) -> MavResult {
+        use MavResult::{
+            MAV_RESULT_ACCEPTED as ACCEPTED, MAV_RESULT_DENIED as DENIED,
+            MAV_RESULT_TEMPORARILY_REJECTED as TEMPORARILY_REJECTED,
+            MAV_RESULT_UNSUPPORTED as UNSUPPORTED,
+        };
+        let p = &c.params;
+        let req = match c.command {
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => {
+                let force = p[1] == FORCE_MAGIC;
+                match p[0] {
+                    1.0 => Request::Arm { force },
+                    0.0 => Request::Disarm { force },
+                    _ => return DENIED,
+                }
+            }
+            MavCmd::MAV_CMD_NAV_TAKEOFF => match self.takeoff(p[6], ctx) {
+                Ok(req) => req,
+                Err(r) => return r,
+            },
+            MavCmd::MAV_CMD_NAV_LAND => Request::Land,
+            MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH => Request::ReturnToLaunch,
+            MavCmd::MAV_CMD_DO_SET_MODE => match do_set_mode(p) {
+                Some(req) => req,
+                None => return DENIED,
+            },
+            MavCmd::MAV_CMD_DO_REPOSITION => match self.reposition(c, ctx) {
+                Some(req) => req,
+                None => return DENIED,
+            },
+            MavCmd::MAV_CMD_REQUEST_MESSAGE => {
+                if !p[0].is_finite() || p[0] < 0.0 {
+                    return DENIED;
+                }
+                let id = p[0] as u32;
+                return if self.scheduler.knows(id) || telemetry::ON_REQUEST.contains(&id) {
+                    if id == HOME_POSITION_DATA::ID
+                        && ctx.vehicle.commander().home_ned_m().is_none()
+                    {
+                        TEMPORARILY_REJECTED
+                    } else {
+                        ACCEPTED
+                    }
+                } else {
+                    UNSUPPORTED
+                };
+            }
+            MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
+                return if p[0] == 1.0 { ACCEPTED } else { DENIED };
+            }
+            MavCmd::MAV_CMD_GET_HOME_POSITION => {
+                return if ctx.vehicle.commander().home_ned_m().is_some() {
+                    ACCEPTED
+                } else {
+                    TEMPORARILY_REJECTED
+                };
+            }
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
+                if !p[0].is_finite() || !p[1].is_finite() || p[0] < 0.0 || p[1] < -1.0 {
+                    return DENIED;
+                }
+                return if self
+                    .scheduler
+                    .set_interval(p[0] as u32, f64::from(p[1]), ctx.now_s)
+                {
+                    ACCEPTED
+                } else {
+                    DENIED
+                };
+            }
+            MavCmd::MAV_CMD_MISSION_START | MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => {
+                let (r, refusal) = self.mission.command(c.command, p, ctx);
+                if let Some(x) = refusal {
+                    self.refused(x);
+                }
+                return r;
+            }
+            _ => return UNSUPPORTED,
+        };
+        match ctx.vehicle.request(ctx.now_s, req, ctx.state, ctx.sensors) {
+            Ok(()) => ACCEPTED,
+            Err(r) if r.is_no_op() => ACCEPTED,
+            Err(r) => {
+                self.refused(r);
+                TEMPORARILY_REJECTED
+            }
+        }
+    }
+
+    /// NAV_TAKEOFF with p7 = altitude AMSL, m (NaN: MIS_TAKEOFF_ALT).
+    fn takeoff(&mut self, p7: f32, ctx: &LinkCtx) -> Result<Request, MavResult> {
+        // As PX4: an altitude below home + MIS_TAKEOFF_ALT (e.g. the "p7 = 10" of
+        // ArduPilot-style scripts, which is below the AMSL home) climbs to the minimum.
+        let min_alt = ctx.vehicle.params().mis_takeoff_alt_m();
+        let alt = if p7.is_nan() {
+            None
+        } else if p7.is_finite() {
+            let a = f64::from(p7) - ctx.home_amsl_m();
+            if a > MAX_TAKEOFF_ABOVE_HOME_M {
+                return Err(MavResult::MAV_RESULT_DENIED);
+            }
+            if a < min_alt {
+                self.warn("Using minimum takeoff altitude");
+                None
+            } else {
+                Some(a)
+            }
+        } else {
+            return Err(MavResult::MAV_RESULT_DENIED);
+        };
+        Ok(Request::Takeoff {
+            altitude_above_home_m: alt,
+        })
+    }
+
+    /// DO_REPOSITION (MAVSDK goto): COMMAND_INT with lat/lon 1e-7 deg in x, y and altitude in z
+    /// (AMSL or above home by frame), m; p1 ground speed m/s (<= 0 or NaN: default); p4 yaw rad.
+    fn reposition(&self, c: &Command, ctx: &LinkCtx) -> Option<Request> {
+        let p = &c.params;
+        let (frame, x, y) = c.int?;
+        if !p[6].is_finite() || x == 0 && y == 0 {
+            return None;
+        }
+        let (n, e, d_amsl) =
+            self.origin
+                .to_local(f64::from(x) * 1e-7, f64::from(y) * 1e-7, f64::from(p[6]));
+        let d = match frame {
+            MavFrame::MAV_FRAME_GLOBAL | MavFrame::MAV_FRAME_GLOBAL_INT => d_amsl,
+            MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
+            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT => ctx.home_z_m() - f64::from(p[6]),
+            _ => return None,
+        };
+        // p4 yaw in radians, as PX4's navigator reads it and MAVSDK's goto_location sends it
+        // (the MAVLink spec says degrees; PX4 and its clients use radians).
+        let yaw = p[3].is_finite().then(|| f64::from(p[3]));
+        let speed = (p[0].is_finite() && p[0] > 0.0).then(|| f64::from(p[0]));
+        Some(Request::Reposition {
+            pos_ned_m: Vec3::new(n, e, d),
+            yaw_rad: yaw,
+            speed_m_s: speed,
+        })
+    }
+}
+
+/// DO_SET_MODE: p1 base mode (CUSTOM_MODE_ENABLED required), p2 PX4 main mode, p3 sub mode (NaN:
+/// 0). `None` (DENIED) for NaN, out-of-range or unknown modes.
+fn do_set_mode(p: &[f32; 7]) -> Option<Request> {
+    if !p[0].is_finite() || !p[1].is_finite() || (p[0] as u32) & 1 == 0 {
+        return None;
+    }
+    let sub = if p[2].is_nan() { 0.0 } else { p[2] };
+    if !sub.is_finite() || p[1] < 0.0 || p[1] > 255.0 || !(0.0..=255.0).contains(&sub) {
+        return None;
+    }
+    px4::mode_from_main_sub(p[1] as u8, sub as u8).map(Request::SetMode)
+}

@@ -1,0 +1,199 @@
+//! The bridge: what inbound MAVLink messages mean for the vehicle, and the replies they get.
+//!
+//! It is the only place that maps MAVLink to firmware requests (wire units, frames, NaN
+//! semantics). The bridge does no I/O: [`Bridge::handle`] takes one [`Inbound`] and queues
+//! [`Outbound`]s in [`Bridge::out`]; the real-time loop moves them to the transport.
+//!
+//! - dispatch (this module): which message goes where; HEARTBEAT, TIMESYNC, PING,
+//!   REQUEST_DATA_STREAM; telemetry and STATUSTEXT queuing;
+//! - [`commands`]: COMMAND_LONG / COMMAND_INT and SET_MODE, their COMMAND_ACK;
+//! - [`setpoints`]: SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL;
+//! - [`params`]: the parameter protocol.
+//!
+//! May use the rest of the MAVLink wing below it (wire, context, telemetry, mission, px4, geo),
+//! [`crate::physics`] through the context, and `firmware`.
+
+// SET_MODE, PING and REQUEST_DATA_STREAM are deprecated in MAVLink but QGroundControl, MAVSDK and
+// MAVProxy still send them.
+#![allow(deprecated)]
+
+pub mod commands;
+pub mod params;
+pub mod setpoints;
+
+use crate::mavlink::context::LinkCtx;
+use crate::mavlink::context::Snapshot;
+use crate::mavlink::geo::GeoOrigin;
+use crate::mavlink::mission::MissionLink;
+use crate::mavlink::px4;
+use crate::mavlink::telemetry::{self, Scheduler};
+use crate::mavlink::wire::{self, Dest, InMsg, Inbound, Outbound};
+use ::mavlink::dialects::common::{
+    MavAutopilot, MavMessage, MavResult, MavSeverity, MavType, PING_DATA, TIMESYNC_DATA,
+};
+use commands::CommandExecution;
+use firmware::commander::Severity;
+use std::collections::HashMap;
+
+/// Bridge state of one vehicle.
+pub struct Bridge {
+    /// Our system id.
+    pub system_id: u8,
+    /// Geodetic origin of the local frame (local NED (0, 0, 0)).
+    pub origin: GeoOrigin,
+    /// Telemetry rates.
+    pub scheduler: Scheduler,
+    /// Last GCS heartbeat time, s since boot.
+    pub gcs_heartbeat_s: Option<f64>,
+    /// Setpoints ignored because a used field was not finite or the frame unsupported.
+    pub setpoints_ignored: u64,
+    /// Commands executed recently (for retransmissions), see [`commands`].
+    executed: HashMap<(u32, u8, u16), CommandExecution>,
+    /// The mission protocol.
+    pub mission: MissionLink,
+    /// Messages to send.
+    pub out: Vec<Outbound>,
+}
+
+impl Bridge {
+    /// A bridge for `system_id` with local origin `origin`.
+    pub fn new(system_id: u8, origin: GeoOrigin) -> Self {
+        Self {
+            system_id,
+            origin,
+            scheduler: Scheduler::default(),
+            gcs_heartbeat_s: None,
+            setpoints_ignored: 0,
+            executed: HashMap::new(),
+            mission: MissionLink::new(),
+            out: Vec::new(),
+        }
+    }
+
+    fn send(&mut self, dest: Dest, msg: MavMessage) {
+        self.out.push(Outbound::msg(dest, msg));
+    }
+
+    fn statustext(&mut self, severity: MavSeverity, text: &str) {
+        self.out.push(wire::statustext(severity, text));
+    }
+
+    fn warn(&mut self, text: &str) {
+        self.statustext(MavSeverity::MAV_SEVERITY_WARNING, text);
+    }
+
+    /// Handle one inbound message in `ctx`; replies are queued in [`Bridge::out`].
+    pub fn handle(&mut self, inb: &Inbound, ctx: &mut LinkCtx<'_>) {
+        let msg = match &inb.msg {
+            InMsg::Msg(m) => m,
+            InMsg::UnknownCommand {
+                command,
+                target_component,
+                ..
+            } => {
+                if *target_component == 0 || *target_component == 1 {
+                    self.ack(inb, *command, MavResult::MAV_RESULT_UNSUPPORTED);
+                }
+                return;
+            }
+            InMsg::UndecodedMissionItem { item, .. } => {
+                self.mission.undecoded_item(inb, item, &mut self.out);
+                return;
+            }
+        };
+        let now_s = ctx.now_s;
+        match msg {
+            // Ground stations and APIs (not other autopilots) keep the data link alive.
+            MavMessage::HEARTBEAT(h)
+                if h.autopilot == MavAutopilot::MAV_AUTOPILOT_INVALID
+                    || h.mavtype == MavType::MAV_TYPE_GCS =>
+            {
+                self.gcs_heartbeat_s = Some(now_s);
+            }
+            MavMessage::COMMAND_LONG(c) => self.command_long(inb, c, ctx),
+            MavMessage::COMMAND_INT(c) => self.command_int(inb, c, ctx),
+            MavMessage::SET_MODE(m) => self.set_mode(m, ctx),
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => {
+                let sp = setpoints::local_setpoint(s, ctx.state);
+                self.offboard(ctx, sp);
+            }
+            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s) => {
+                let sp = setpoints::global_setpoint(s, &self.origin, ctx.home_z_m());
+                self.offboard(ctx, sp);
+            }
+            MavMessage::SET_ATTITUDE_TARGET(s) => {
+                let sp = setpoints::attitude_setpoint(s);
+                self.offboard(ctx, sp);
+            }
+            MavMessage::MANUAL_CONTROL(m) => self.manual_control(m, ctx),
+            MavMessage::PARAM_REQUEST_LIST(_) => self.param_request_list(inb, ctx),
+            MavMessage::PARAM_REQUEST_READ(r) => self.param_request_read(inb, r, ctx),
+            MavMessage::PARAM_SET(p) => self.param_set(inb, p, ctx),
+            MavMessage::TIMESYNC(t) if t.tc1 == 0 => {
+                let reply = TIMESYNC_DATA {
+                    tc1: (now_s * 1e9) as i64,
+                    ts1: t.ts1,
+                    target_system: inb.sender_system(),
+                    target_component: inb.header.component_id,
+                };
+                self.send(inb.reply_dest(), MavMessage::TIMESYNC(reply));
+            }
+            MavMessage::PING(p) if p.target_system == 0 => {
+                let reply = PING_DATA {
+                    time_usec: p.time_usec,
+                    seq: p.seq,
+                    target_system: inb.sender_system(),
+                    target_component: inb.header.component_id,
+                };
+                self.send(inb.reply_dest(), MavMessage::PING(reply));
+            }
+            MavMessage::REQUEST_DATA_STREAM(r) => {
+                let interval_us = if r.start_stop == 0 || r.req_message_rate == 0 {
+                    -1.0
+                } else {
+                    1e6 / f64::from(r.req_message_rate)
+                };
+                for id in telemetry::data_stream_ids(r.req_stream_id as u8) {
+                    self.scheduler.set_interval(*id, interval_us, now_s);
+                }
+            }
+            MavMessage::MISSION_REQUEST_LIST(_)
+            | MavMessage::MISSION_COUNT(_)
+            | MavMessage::MISSION_ITEM(_)
+            | MavMessage::MISSION_ITEM_INT(_)
+            | MavMessage::MISSION_REQUEST(_)
+            | MavMessage::MISSION_REQUEST_INT(_)
+            | MavMessage::MISSION_ACK(_)
+            | MavMessage::MISSION_CLEAR_ALL(_)
+            | MavMessage::MISSION_SET_CURRENT(_) => {
+                self.mission.handle(inb, msg, ctx, &mut self.out);
+            }
+            _ => {}
+        }
+    }
+
+    /// Queue the telemetry due at `snap.now_s`.
+    pub fn telemetry(&mut self, snap: &Snapshot) {
+        let mut due = Vec::new();
+        self.scheduler.due(snap.now_s, &mut due);
+        for id in due {
+            if let Some(m) = telemetry::build(id, snap) {
+                self.send(Dest::All, m);
+            }
+        }
+    }
+
+    /// Mission progress (MISSION_CURRENT, MISSION_ITEM_REACHED) and mission-transfer timeouts;
+    /// once per tick after the vehicle stepped, at `now_s` (s since boot).
+    pub fn mission_tick(&mut self, now_s: f64, v: &mut firmware::vehicle::Vehicle) {
+        self.mission.tick(now_s, v, &mut self.out);
+    }
+
+    /// Queue a STATUSTEXT for a commander event.
+    pub fn event(&mut self, severity: Severity, text: &str) {
+        self.statustext(px4::mav_severity(severity), text);
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,269 @@
+//! Mission upload: MISSION_COUNT -> MISSION_REQUEST_INT per item -> MISSION_ITEM(_INT) ->
+//! MISSION_ACK; retries, cancellation by the client, timeouts; fence and rally refusals.
+//!
+//! Each item is converted ([`super::convert`]) and validated by `firmware::mission` as it arrives;
+//! the new mission replaces the old one only after the last item and the whole-mission checks.
+//! May use the mission module's state and helpers, the context, px4 encodings and `firmware`.
+
+use super::convert::{to_input, RawItem, Xy};
+use super::{
+    ack, ack_accepted, ack_error, request, warn, LastUpload, MissionLink, Partner, Upload,
+    MAX_RETRIES, RETRY_S, TYPE_FENCE, TYPE_MISSION, TYPE_RALLY,
+};
+use crate::mavlink::context::LinkCtx;
+use crate::mavlink::px4;
+use crate::mavlink::wire::{Inbound, Outbound, UndecodedItem};
+use ::mavlink::dialects::common::{MavFrame, MISSION_ACK_DATA};
+use firmware::mission::{ItemError, MissionItem, MISSION_CAPACITY};
+use num_traits::FromPrimitive;
+
+/// One MISSION_ITEM / MISSION_ITEM_INT as received.
+#[derive(Clone, Copy, Debug)]
+pub struct Received {
+    /// Item seq.
+    pub seq: u16,
+    /// MAV_MISSION_TYPE number.
+    pub mission_type: u8,
+    /// The item in stored (INT) form.
+    pub raw: RawItem,
+    /// Its horizontal part as received.
+    pub xy: Xy,
+}
+
+impl MissionLink {
+    /// MISSION_COUNT: start (or restart) an upload, clear with 0, refuse fence/rally items.
+    pub(super) fn count(
+        &mut self,
+        from: &Partner,
+        count: u16,
+        mission_type: u8,
+        ctx: &mut LinkCtx,
+        out: &mut Vec<Outbound>,
+    ) {
+        match mission_type {
+            TYPE_MISSION => {}
+            TYPE_FENCE | TYPE_RALLY => {
+                if count == 0 {
+                    ack_accepted(out, from, mission_type, 0);
+                } else {
+                    warn(
+                        out,
+                        if mission_type == TYPE_FENCE {
+                            "Geofence upload not supported (use GF_MAX_*)"
+                        } else {
+                            "Rally point upload not supported"
+                        },
+                    );
+                    ack_error(out, from, mission_type, ItemError::Unsupported);
+                }
+                return;
+            }
+            _ => {
+                ack_error(out, from, mission_type, ItemError::Unsupported);
+                return;
+            }
+        }
+        if let Some(up) = &self.upload {
+            if !up.partner.same_client(from) {
+                warn(out, "Mission upload refused: another upload active");
+                ack_error(out, from, mission_type, ItemError::Error);
+                return;
+            }
+            // The same client starts again (its first COUNT or our first request got lost).
+            self.upload = None;
+        }
+        self.download = None;
+        if usize::from(count) > MISSION_CAPACITY {
+            self.uploads_failed += 1;
+            warn(out, "Mission refused: too many items (max 128)");
+            ack_error(out, from, mission_type, ItemError::NoSpace);
+            return;
+        }
+        if count == 0 {
+            self.stored.clear();
+            ctx.vehicle.mission_mut().clear();
+            self.last_upload = None;
+            self.uploads_accepted += 1;
+            ack_accepted(out, from, mission_type, 0);
+            return;
+        }
+        self.upload = Some(Upload {
+            partner: *from,
+            count,
+            next: 0,
+            items: Vec::with_capacity(usize::from(count)),
+            plan: Box::default(),
+            last_sent_s: ctx.now_s,
+            retries: 0,
+        });
+        request(out, from, 0);
+    }
+
+    pub(super) fn fail_upload(&mut self, seq: u16, e: ItemError, out: &mut Vec<Outbound>) {
+        if let Some(up) = self.upload.take() {
+            self.uploads_failed += 1;
+            warn(out, &format!("Mission item {seq} refused: {}", e.reason()));
+            ack_error(out, &up.partner, TYPE_MISSION, e);
+        }
+    }
+
+    /// One item of an upload.
+    pub(super) fn item(
+        &mut self,
+        from: &Partner,
+        it: &Received,
+        ctx: &mut LinkCtx,
+        out: &mut Vec<Outbound>,
+    ) {
+        let (seq, raw) = (it.seq, it.raw);
+        let Some(up) = self.upload.as_mut() else {
+            // No upload: the last item again means our final ACK was lost.
+            if let Some(last) = self.last_upload {
+                if last.partner.same_client(from) && seq + 1 == last.count {
+                    ack_accepted(out, from, TYPE_MISSION, last.opaque_id);
+                    return;
+                }
+            }
+            ack_error(out, from, it.mission_type, ItemError::Error);
+            return;
+        };
+        if !up.partner.same_client(from) {
+            ack_error(out, from, it.mission_type, ItemError::Error);
+            return;
+        }
+        if it.mission_type != TYPE_MISSION {
+            self.fail_upload(seq, ItemError::Error, out);
+            return;
+        }
+        if seq != up.next {
+            if seq < up.next {
+                // A repeat: the client did not see our request for `next`.
+                let next = up.next;
+                up.last_sent_s = ctx.now_s;
+                request(out, &up.partner, next);
+            }
+            // Ahead of sequence: ignored; the retry timer asks for the right one again.
+            return;
+        }
+        let parsed =
+            to_input(&raw, it.xy, &ctx.extra.origin).and_then(|input| MissionItem::parse(&input));
+        let item = match parsed {
+            // The count is known: a jump outside the mission is refused at its own item.
+            Ok(MissionItem::Jump { target, .. }) if target >= up.count || target == seq => {
+                self.fail_upload(seq, ItemError::InvalidParam(1), out);
+                return;
+            }
+            Ok(i) => i,
+            Err(e) => {
+                self.fail_upload(seq, e, out);
+                return;
+            }
+        };
+        if let Err(e) = up.plan.push(item, raw.autocontinue != 0) {
+            self.fail_upload(seq, e, out);
+            return;
+        }
+        up.items.push(raw);
+        up.next += 1;
+        up.retries = 0;
+        up.last_sent_s = ctx.now_s;
+        if up.next < up.count {
+            let next = up.next;
+            request(out, &up.partner, next);
+            return;
+        }
+        // Complete: whole-mission checks, then swap.
+        if let Err((k, e)) = up.plan.validate() {
+            self.fail_upload(k, e, out);
+            return;
+        }
+        let Some(up) = self.upload.take() else { return };
+        self.stored = up.items;
+        let opaque_id = self.opaque_id();
+        let v = &mut *ctx.vehicle;
+        v.mission_mut().replace(&up.plan, opaque_id);
+        if let Some(k) = self
+            .stored
+            .iter()
+            .position(|i| i.current != 0)
+            .filter(|k| *k > 0)
+        {
+            let _ = v.mission_mut().set_current(k as u16, false);
+        }
+        self.last_upload = Some(LastUpload {
+            partner: up.partner,
+            count: up.count,
+            opaque_id,
+        });
+        self.uploads_accepted += 1;
+        ack_accepted(out, &up.partner, TYPE_MISSION, opaque_id);
+    }
+
+    /// A MISSION_ITEM(_INT) that could not be decoded (unknown command or frame id).
+    pub fn undecoded_item(&mut self, inb: &Inbound, it: &UndecodedItem, out: &mut Vec<Outbound>) {
+        let from = Partner::of(inb);
+        let Some(up) = self.upload.as_ref() else {
+            return;
+        };
+        if !up.partner.same_client(&from) || it.mission_type != TYPE_MISSION || it.seq != up.next {
+            return;
+        }
+        let known_frame = MavFrame::from_u8(it.frame).is_some();
+        let e = if known_frame {
+            ItemError::Unsupported
+        } else {
+            ItemError::UnsupportedFrame
+        };
+        self.fail_upload(it.seq, e, out);
+    }
+
+    /// The client's MISSION_ACK: ends a download, or cancels its upload.
+    pub(super) fn client_ack(
+        &mut self,
+        from: &Partner,
+        a: &MISSION_ACK_DATA,
+        out: &mut Vec<Outbound>,
+    ) {
+        if let Some((p, _)) = self.download {
+            if p.same_client(from) {
+                // Download finished (or the client gave up): either way, done.
+                self.download = None;
+                return;
+            }
+        }
+        let cancel = self
+            .upload
+            .as_ref()
+            .is_some_and(|u| u.partner.same_client(from) && a.mission_type as u8 == TYPE_MISSION);
+        if cancel {
+            self.upload = None;
+            self.uploads_failed += 1;
+            warn(out, "Mission upload cancelled: mission unchanged");
+        }
+    }
+
+    /// Repeat an unanswered request after [`RETRY_S`]; give up after [`MAX_RETRIES`].
+    pub(super) fn upload_timeouts(&mut self, now_s: f64, out: &mut Vec<Outbound>) {
+        let mut give_up = false;
+        if let Some(up) = self.upload.as_mut() {
+            if now_s - up.last_sent_s >= RETRY_S {
+                if up.retries < MAX_RETRIES {
+                    up.retries += 1;
+                    up.last_sent_s = now_s;
+                    let (p, n) = (up.partner, up.next);
+                    request(out, &p, n);
+                } else {
+                    give_up = true;
+                }
+            }
+        }
+        if give_up {
+            if let Some(up) = self.upload.take() {
+                self.uploads_failed += 1;
+                warn(out, "Mission upload timed out: mission unchanged");
+                let cancelled = px4::mav_mission_result(ItemError::Cancelled);
+                ack(out, &up.partner, TYPE_MISSION, cancelled, 0);
+            }
+        }
+    }
+}

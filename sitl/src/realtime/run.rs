@@ -1,0 +1,205 @@
+//! The real-time SITL (`octolink sitl`): vehicles stepped in lockstep at the physics rate, paced
+//! to real time (or a multiple of it), each talking MAVLink through its own UDP link.
+//!
+//! Each tick (1 kHz by default) every vehicle drains its inbound queue into its bridge and steps
+//! ([`SimVehicle::tick`]); its outbound messages go to the link thread. The loop sleeps until the
+//! tick's deadline ([`Pacer`]); it never waits on a socket (the link runs on its own thread), so
+//! MAVLink load cannot stretch its period. Period statistics ([`LoopStats`]) are printed with
+//! `--stats`. May use the vehicle, pacing and statistics modules, the transport and geo.
+
+use super::error::SitlError;
+use super::pacing::Pacer;
+use super::stats::{report, LoopStats};
+use super::vehicle::{SimVehicle, VehicleSpec};
+use crate::mavlink::geo::GeoOrigin;
+use crate::mavlink::transport::{self as link, EndpointConfig, LinkHandle};
+use firmware::airframe::Airframe;
+use firmware::params::Params;
+use std::net::SocketAddr;
+use std::time::Instant;
+
+/// Most inbound messages handled per vehicle per tick (the rest wait for the next tick).
+pub const MAX_INBOUND_PER_TICK: usize = 256;
+/// Distance between the spawn points of consecutive instances (along east), m.
+pub const SPAWN_SPACING_M: f64 = 2.0;
+/// Seconds of simulated time between two `--stats` reports.
+const REPORT_EVERY_S: f64 = 10.0;
+
+/// Options of `octolink sitl`.
+#[derive(Clone, Debug)]
+pub struct SitlOptions {
+    /// Airframe of every vehicle.
+    pub airframe: Airframe,
+    /// MAV_TYPE reported (2 quad, 13 hexa, 14 octo).
+    pub mav_type: u8,
+    /// First instance number i (ports 18570+i, 14580+i; sysid 1+i).
+    pub instance: u16,
+    /// Number of vehicles (instances i..i+n-1); instance j spawns 2 j m east of `home`.
+    pub vehicles: u16,
+    /// Simulated seconds per wall-clock second.
+    pub speed_factor: f64,
+    /// Geodetic home of instance 0.
+    pub home: GeoOrigin,
+    /// Physics and control rate, Hz.
+    pub rate_hz: f64,
+    /// Override of the GCS bind port (of the first vehicle; vehicle k of the process adds k).
+    pub gcs_port: Option<u16>,
+    /// Override of the API bind port (of the first vehicle; vehicle k of the process adds k).
+    pub api_port: Option<u16>,
+    /// Override of where the GCS link sends first (first vehicle; vehicle k adds k to the port).
+    pub gcs_remote: Option<SocketAddr>,
+    /// Override of where the API link sends first (first vehicle; vehicle k adds k to the port).
+    pub api_remote: Option<SocketAddr>,
+    /// Stop after this much simulated time, s.
+    pub duration_s: Option<f64>,
+    /// Print loop and link statistics every 10 s and at the end.
+    pub stats: bool,
+    /// Parameters to start with.
+    pub params: Params,
+}
+
+/// A simulated vehicle with its UDP link.
+pub struct LinkedVehicle {
+    sim: SimVehicle,
+    link: LinkHandle,
+    api_remote: SocketAddr,
+    gcs_remote: SocketAddr,
+}
+
+impl LinkedVehicle {
+    /// Instance `i` with local origin `origin`: its vehicle and its GCS and API endpoints.
+    pub fn new(opts: &SitlOptions, i: u16, origin: GeoOrigin) -> Result<Self, SitlError> {
+        let system_id = u8::try_from(1 + u32::from(i)).map_err(|_| SitlError::Instance(i))?;
+        let spec = VehicleSpec {
+            airframe: opts.airframe,
+            mav_type: opts.mav_type,
+            system_id,
+            params: opts.params,
+        };
+        let sim = SimVehicle::new(&spec, origin)?;
+        // Port overrides are those of the first vehicle; vehicle k of this process adds k.
+        let k = i.saturating_sub(opts.instance);
+        let shift = |a: SocketAddr| SocketAddr::new(a.ip(), a.port().saturating_add(k));
+        let gcs_port = opts.gcs_port.map_or(18570 + i, |p| p.saturating_add(k));
+        let api_port = opts.api_port.map_or(14580 + i, |p| p.saturating_add(k));
+        let gcs_remote = opts
+            .gcs_remote
+            .map_or(([127, 0, 0, 1], 14550).into(), shift);
+        let api_remote = opts
+            .api_remote
+            .map_or(([127, 0, 0, 1], 14540 + i).into(), shift);
+        let endpoints = vec![
+            EndpointConfig {
+                name: "gcs",
+                bind: ([0, 0, 0, 0], gcs_port).into(),
+                default_remote: gcs_remote,
+            },
+            EndpointConfig {
+                name: "api",
+                bind: ([0, 0, 0, 0], api_port).into(),
+                default_remote: api_remote,
+            },
+        ];
+        let link = link::spawn(endpoints, system_id)?;
+        Ok(Self {
+            sim,
+            link,
+            api_remote,
+            gcs_remote,
+        })
+    }
+
+    /// Local addresses of the GCS and API endpoints.
+    pub fn local_addrs(&self) -> &[SocketAddr] {
+        &self.link.local_addrs
+    }
+
+    /// One tick of `dt_s` ending at `now_s` (s): at most [`MAX_INBOUND_PER_TICK`] inbound
+    /// messages, the vehicle step, then everything queued to the link.
+    pub fn tick(&mut self, now_s: f64, dt_s: f64) {
+        let inbound = &self.link.inbound;
+        let messages = std::iter::from_fn(|| inbound.try_recv().ok()).take(MAX_INBOUND_PER_TICK);
+        self.sim.tick(now_s, dt_s, messages);
+        for o in self.sim.drain_outbound() {
+            // The link thread outlives the loop; a send error means it stopped.
+            let _ = self.link.outbound.send(o);
+        }
+    }
+}
+
+/// The local origin of instance `i`: `home` moved [`SPAWN_SPACING_M`] i east (PX4: each instance
+/// has its own EKF origin at its spawn point), at home's altitude.
+pub fn instance_origin(home: &GeoOrigin, i: u16) -> GeoOrigin {
+    let spawn_e = SPAWN_SPACING_M * f64::from(i);
+    let (lat, lon, _) = home.to_geodetic(0.0, spawn_e, 0.0);
+    GeoOrigin {
+        lat_deg: lat,
+        lon_deg: lon,
+        alt_amsl_m: home.alt_amsl_m,
+    }
+}
+
+/// Run the SITL until killed (or `duration_s`).
+pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
+    let mut vehicles = Vec::new();
+    for k in 0..opts.vehicles {
+        // Spawn point by instance number, so one process per vehicle (--instance) and one
+        // process for all (--vehicles) put instance i at the same place.
+        let i = opts.instance + k;
+        vehicles.push(LinkedVehicle::new(opts, i, instance_origin(&opts.home, i))?);
+    }
+    print_banner(opts, &vehicles);
+    let dt = 1.0 / opts.rate_hz;
+    let mut pacer = Pacer::new(dt, opts.speed_factor);
+    let nominal_s = pacer.period().as_secs_f64();
+    let mut stats = LoopStats::default();
+    let mut last = Instant::now();
+    let mut next_report = REPORT_EVERY_S;
+    let mut k: u64 = 0;
+    loop {
+        k += 1;
+        let now_s = k as f64 * dt;
+        for v in vehicles.iter_mut() {
+            v.tick(now_s, dt);
+        }
+        if opts.duration_s.is_some_and(|d| now_s >= d) {
+            break;
+        }
+        if opts.stats && now_s >= next_report {
+            next_report += REPORT_EVERY_S;
+            report(&stats, vehicles.iter().map(|v| &*v.link.stats), nominal_s);
+        }
+        pacer.wait();
+        let t = Instant::now();
+        stats.record((t - last).as_secs_f64(), nominal_s);
+        last = t;
+    }
+    if opts.stats {
+        report(&stats, vehicles.iter().map(|v| &*v.link.stats), nominal_s);
+    }
+    Ok(stats)
+}
+
+fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle]) {
+    println!(
+        "Octolink SITL: {} vehicle(s), {} Hz, speed factor {}",
+        vehicles.len(),
+        opts.rate_hz,
+        opts.speed_factor
+    );
+    for (k, v) in vehicles.iter().enumerate() {
+        let a = v.local_addrs();
+        let api = a.get(1).map_or(0, SocketAddr::port);
+        let gcs = a.first().map_or(0, SocketAddr::port);
+        let i = u32::from(opts.instance) + k as u32;
+        let remote = v.api_remote.port();
+        println!(
+            "  instance {i}: sysid {} | GCS link on UDP {gcs} (sends to {}: QGroundControl, MAVProxy) | API link on UDP {api} (sends to {})",
+            v.sim.bridge().system_id, v.gcs_remote, v.api_remote
+        );
+        println!("    MAVSDK:    Mavsdk(...).add_any_connection(\"udpin://0.0.0.0:{remote}\")");
+        println!("    pymavlink: mavutil.mavlink_connection(\"udpin:0.0.0.0:{remote}\")");
+    }
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
+}

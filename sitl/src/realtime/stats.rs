@@ -1,0 +1,100 @@
+//! Loop statistics: the histogram of the real-time loop's period (mean, p99, max, overruns) and
+//! the `--stats` report line. May use the transport's link counters.
+
+use crate::mavlink::transport::LinkStats;
+
+/// Loop period statistics.
+#[derive(Clone, Debug, Default)]
+pub struct LoopStats {
+    histogram_us: Vec<u64>,
+    count: u64,
+    sum_s: f64,
+    max_s: f64,
+    /// Ticks whose period exceeded twice the nominal one.
+    pub overruns: u64,
+}
+
+impl LoopStats {
+    /// Record one measured period `period_s` against the nominal `nominal_s` (both s).
+    pub fn record(&mut self, period_s: f64, nominal_s: f64) {
+        if self.histogram_us.is_empty() {
+            self.histogram_us = vec![0; 20_001];
+        }
+        let us = ((period_s * 1e6) as usize).min(20_000);
+        self.histogram_us[us] += 1;
+        self.count += 1;
+        self.sum_s += period_s;
+        self.max_s = self.max_s.max(period_s);
+        if period_s > 2.0 * nominal_s {
+            self.overruns += 1;
+        }
+    }
+
+    /// (mean, p99, max) period, s (p99 at 1 us resolution, capped at 20 ms).
+    pub fn summary(&self) -> (f64, f64, f64) {
+        if self.count == 0 {
+            return (0.0, 0.0, 0.0);
+        }
+        let target = (self.count as f64 * 0.99).ceil() as u64;
+        let mut acc = 0;
+        let mut p99 = 0.0;
+        for (us, n) in self.histogram_us.iter().enumerate() {
+            acc += n;
+            if acc >= target {
+                p99 = us as f64 * 1e-6;
+                break;
+            }
+        }
+        (self.sum_s / self.count as f64, p99, self.max_s)
+    }
+}
+
+/// Print the `--stats` line: loop periods (us) and the link counters summed over `links`.
+pub fn report<'a>(stats: &LoopStats, links: impl Iterator<Item = &'a LinkStats>, nominal_s: f64) {
+    let (mean, p99, max) = stats.summary();
+    let mut link = [0u64; 5];
+    for l in links {
+        for (a, b) in link.iter_mut().zip(l.snapshot()) {
+            *a += b;
+        }
+    }
+    println!(
+        "loop: nominal {:.0} us, mean {:.1} us, p99 {:.0} us, max {:.0} us, overruns {} | link: rx {} datagrams, {} frames, {} malformed, {} foreign, tx {} frames",
+        nominal_s * 1e6,
+        mean * 1e6,
+        p99 * 1e6,
+        max * 1e6,
+        stats.overruns,
+        link[0],
+        link[1],
+        link[2],
+        link[3],
+        link[4]
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn summary_mean_p99_max_and_overruns() {
+        let mut s = LoopStats::default();
+        assert_eq!(s.summary(), (0.0, 0.0, 0.0));
+        for _ in 0..99 {
+            s.record(0.001, 0.001);
+        }
+        s.record(0.005, 0.001);
+        let (mean, p99, max) = s.summary();
+        assert!((mean - 0.00104).abs() < 1e-9, "{mean}");
+        assert!((p99 - 0.001).abs() < 1e-9, "{p99}");
+        assert_eq!(max, 0.005);
+        assert_eq!(s.overruns, 1);
+        // Periods beyond the histogram are capped at 20 ms for p99 but not for max.
+        for _ in 0..100 {
+            s.record(0.5, 0.001);
+        }
+        let (_, p99, max) = s.summary();
+        assert!((p99 - 0.02).abs() < 1e-9 && max == 0.5);
+    }
+}
