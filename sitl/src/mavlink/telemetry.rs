@@ -400,3 +400,6 @@ impl Scheduler {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,1 +1,119 @@
+//! The SITL vehicle ticked without sockets: MAVLink in through the bridge, plant motion out.
 
+use super::*;
+use crate::mavlink::wire::{InMsg, OutMsg};
+use ::mavlink::dialects::common::{
+    MavAutopilot, MavCmd, MavMessage, MavResult, MavType, COMMAND_LONG_DATA, HEARTBEAT_DATA,
+};
+use ::mavlink::MavHeader;
+use firmware::commander::FlightMode;
+
+const DT_S: f64 = 0.001;
+
+fn spec() -> VehicleSpec {
+    VehicleSpec {
+        airframe: Airframe::quad_x(),
+        mav_type: 2,
+        system_id: 1,
+        params: Params::new(),
+    }
+}
+
+fn from_gcs(msg: MavMessage) -> Inbound {
+    Inbound {
+        endpoint: 1,
+        peer: ([127, 0, 0, 1], 14540).into(),
+        header: MavHeader {
+            system_id: 245,
+            component_id: 190,
+            sequence: 0,
+        },
+        msg: InMsg::Msg(msg),
+    }
+}
+
+fn gcs_heartbeat() -> Inbound {
+    from_gcs(MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        mavtype: MavType::MAV_TYPE_GCS,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        ..Default::default()
+    }))
+}
+
+fn command(command: MavCmd, param1: f32, param7: f32) -> Inbound {
+    from_gcs(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1,
+        param7,
+        command,
+        target_system: 1,
+        target_component: 1,
+        ..Default::default()
+    }))
+}
+
+#[test]
+fn sys_id_parameter_follows_the_spec() {
+    let mut s = spec();
+    s.system_id = 7;
+    let v = SimVehicle::new(&s, GeoOrigin::PX4_DEFAULT).unwrap();
+    let id = firmware::params::Params::index_of("MAV_SYS_ID").unwrap();
+    assert_eq!(v.vehicle().params().get(id), Some(7.0));
+    assert_eq!(v.bridge().system_id, 7);
+    // On the ground, the estimate is at z = 0 (gear height removed).
+    assert!(v.estimate().pos_ned_m.z.abs() < 1e-12);
+}
+
+#[test]
+fn arm_and_takeoff_through_the_bridge_climb_to_mis_takeoff_alt() {
+    let mut v = SimVehicle::new(&spec(), GeoOrigin::PX4_DEFAULT).unwrap();
+    let target = v.vehicle().params().mis_takeoff_alt_m();
+    assert!(target > 1.0);
+    let mut acks = Vec::new();
+    let mut heartbeats = 0;
+    let mut reached_s = None;
+    let mut max_alt: f64 = 0.0;
+    for k in 1..=20_000u32 {
+        let now_s = f64::from(k) * DT_S;
+        let mut inbound = Vec::new();
+        if k % 1000 == 1 {
+            inbound.push(gcs_heartbeat());
+        }
+        if k == 1000 {
+            inbound.push(command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0));
+        }
+        if k == 1100 {
+            // p7 NaN: climb to MIS_TAKEOFF_ALT.
+            inbound.push(command(MavCmd::MAV_CMD_NAV_TAKEOFF, 0.0, f32::NAN));
+        }
+        v.tick(now_s, DT_S, inbound);
+        for o in v.drain_outbound() {
+            match o.msg {
+                OutMsg::Ack {
+                    command, result, ..
+                } => acks.push((command, result)),
+                OutMsg::Msg(MavMessage::HEARTBEAT(_)) => heartbeats += 1,
+                OutMsg::Msg(_) => {}
+            }
+        }
+        let alt = -v.estimate().pos_ned_m.z;
+        max_alt = max_alt.max(alt);
+        if reached_s.is_none() && (alt - target).abs() < 0.1 {
+            reached_s = Some(now_s);
+        }
+    }
+    let accepted = MavResult::MAV_RESULT_ACCEPTED as u8;
+    assert_eq!(acks, vec![(400, accepted), (22, accepted)]);
+    // 1 Hz heartbeats over 20 s.
+    assert!((19..=21).contains(&heartbeats), "{heartbeats}");
+    let reached_s = reached_s.expect("never reached the takeoff altitude");
+    assert!(reached_s < 10.0, "reached after {reached_s} s");
+    // It holds there: no large overshoot, and at the end within 0.2 m.
+    let alt = -v.estimate().pos_ned_m.z;
+    assert!((alt - target).abs() < 0.2, "{alt} vs {target}");
+    assert!(max_alt < target + 0.5, "overshoot to {max_alt}");
+    assert!(v.vehicle().commander().armed());
+    assert_eq!(v.vehicle().commander().mode(), FlightMode::Hold);
+    // The plant itself moved (not only the estimate): gear height below the centre of mass.
+    let plant_z = v.plant().state().pos_ned_m.z;
+    assert!((plant_z + LANDING_GEAR_HEIGHT_M + alt).abs() < 1e-9);
+}

@@ -1,0 +1,121 @@
+//! Telemetry messages built from a snapshot, and the scheduler's timing.
+
+use super::*;
+use crate::mavlink::context::SnapExtra;
+use crate::mavlink::geo::GeoOrigin;
+use crate::physics::battery::Battery;
+use firmware::airframe::Airframe;
+use firmware::params::Params;
+use firmware::state::VehicleState;
+use firmware::vehicle::{Sensors, Vehicle, VehicleModel};
+use firmware::{Mat3, Vec3};
+
+fn vehicle() -> Vehicle {
+    let model = VehicleModel {
+        airframe: Airframe::quad_x(),
+        mass_kg: 1.5,
+        inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.03, 0.03, 0.05)),
+    };
+    Vehicle::new(model, Params::new())
+}
+
+fn extra() -> SnapExtra {
+    SnapExtra {
+        battery: Battery::default(),
+        origin: GeoOrigin::PX4_DEFAULT,
+        mav_type: 13,
+        system_id: 3,
+        accel_ned_m_s2: [0.0; 3],
+    }
+}
+
+#[test]
+fn heartbeat_and_extended_sys_state_encode_the_commander() {
+    let mut v = vehicle();
+    let st = VehicleState::at_rest(Vec3::zeros());
+    let sn = Sensors {
+        alt_above_ground_m: Some(0.0),
+        battery_remaining: Some(1.0),
+        gcs_heartbeat_s: Some(0.0),
+        mission_valid: false,
+    };
+    v.step(0.5, &st, &sn);
+    let e = extra();
+    let snap = e.snapshot(0.5, &st, &v);
+    let mode = v.commander().mode();
+    match build(0, &snap) {
+        Some(MavMessage::HEARTBEAT(h)) => {
+            assert_eq!(h.custom_mode, px4::custom_mode(mode));
+            assert_eq!(h.autopilot, MavAutopilot::MAV_AUTOPILOT_PX4);
+            assert_eq!(h.mavtype, MavType::MAV_TYPE_HEXAROTOR);
+            assert_eq!(h.system_status, MavState::MAV_STATE_STANDBY);
+            // Custom mode enabled, not armed.
+            assert_eq!(h.base_mode.bits() & 129, 1);
+            assert_eq!(h.mavlink_version, 3);
+        }
+        other => panic!("{other:?}"),
+    }
+    match build(245, &snap) {
+        Some(MavMessage::EXTENDED_SYS_STATE(x)) => {
+            assert_eq!(x.landed_state, MavLandedState::MAV_LANDED_STATE_ON_GROUND);
+        }
+        other => panic!("{other:?}"),
+    }
+    match build(33, &snap) {
+        Some(MavMessage::GLOBAL_POSITION_INT(g)) => {
+            assert_eq!(g.lat, 473_977_420);
+            assert_eq!(g.lon, 85_455_940);
+            assert_eq!(g.alt, 488_000);
+            assert_eq!(g.relative_alt, 0);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(build(9999, &snap).is_none());
+}
+
+#[test]
+fn base_mode_follows_px4() {
+    // Armed | custom | stabilize | guided | auto for the AUTO modes.
+    assert_eq!(base_mode(FlightMode::Hold, true), 128 | 1 | 4 | 8 | 16);
+    assert_eq!(base_mode(FlightMode::Manual, false), 1 | 64);
+    assert_eq!(base_mode(FlightMode::PosCtl, false), 1 | 64 | 16);
+    assert_eq!(base_mode(FlightMode::Offboard, true), 128 | 1 | 8 | 16);
+}
+
+#[test]
+fn scheduler_counts_match_the_intervals() {
+    let mut s = Scheduler::default();
+    let mut counts = std::collections::HashMap::new();
+    let mut due = Vec::new();
+    // Ticks in (0, 5) s; every stream is first due at t = 0, then on its grid.
+    for k in 1..5000u32 {
+        due.clear();
+        s.due(f64::from(k) * 1e-3, &mut due);
+        for id in &due {
+            *counts.entry(*id).or_insert(0u32) += 1;
+        }
+    }
+    assert_eq!(counts[&0], 5);
+    assert_eq!(counts[&1], 25);
+    assert_eq!(counts[&30], 250);
+    assert_eq!(counts[&242], 3); // 2 s: at 0, 2, 4
+    assert!(s.knows(30) && !s.knows(148));
+    // Unknown ids cannot be scheduled; 0 restores the default; -1 stops.
+    assert!(!s.set_interval(148, 1e6, 5.0));
+    assert!(s.set_interval(30, 500_000.0, 5.0));
+    assert_eq!(s.interval_s(30), Some(0.5));
+    assert!(s.set_interval(30, 0.0, 5.0));
+    assert_eq!(s.interval_s(30), Some(0.02));
+    assert!(s.set_interval(30, -1.0, 5.0));
+    assert_eq!(s.interval_s(30), None);
+    // Intervals below 1 ms are clamped to 1 ms.
+    assert!(s.set_interval(31, 10.0, 5.0));
+    assert_eq!(s.interval_s(31), Some(0.001));
+}
+
+#[test]
+fn data_streams_map_to_message_ids() {
+    assert_eq!(data_stream_ids(2), &[1, 24, 245]);
+    assert_eq!(data_stream_ids(10), &[30, 31]);
+    assert!(data_stream_ids(0).len() == 10 && data_stream_ids(99).is_empty());
+}
