@@ -1,13 +1,15 @@
-//! The bridge driven directly: messages in, outbound out (no sockets).
+//! The bridge driven directly: messages in, outbound out (no sockets). Commands here; the
+//! parameter protocol in [`params`], telemetry through the bridge in [`telemetry`].
+
+mod params;
+mod telemetry;
 
 use super::*;
 use crate::mavlink::context::SnapExtra;
 use crate::mavlink::wire::OutMsg;
 use crate::physics::battery::Battery;
-use ::mavlink::dialects::common::{
-    MavCmd, MavParamType, COMMAND_LONG_DATA, HEARTBEAT_DATA, PARAM_REQUEST_LIST_DATA,
-    PARAM_REQUEST_READ_DATA, PARAM_SET_DATA,
-};
+use ::mavlink::dialects::common::PARAM_VALUE_DATA;
+use ::mavlink::dialects::common::{MavCmd, COMMAND_LONG_DATA, HEARTBEAT_DATA};
 use ::mavlink::MavHeader;
 use firmware::airframe::Airframe;
 use firmware::params::Params;
@@ -15,13 +17,13 @@ use firmware::state::VehicleState;
 use firmware::vehicle::{Sensors, Vehicle, VehicleModel};
 use firmware::{Mat3, Vec3};
 
-const ACCEPTED: u8 = MavResult::MAV_RESULT_ACCEPTED as u8;
+pub(super) const ACCEPTED: u8 = MavResult::MAV_RESULT_ACCEPTED as u8;
 const TEMPORARILY_REJECTED: u8 = MavResult::MAV_RESULT_TEMPORARILY_REJECTED as u8;
-const DENIED: u8 = MavResult::MAV_RESULT_DENIED as u8;
+pub(super) const DENIED: u8 = MavResult::MAV_RESULT_DENIED as u8;
 const UNSUPPORTED: u8 = MavResult::MAV_RESULT_UNSUPPORTED as u8;
 
 /// A bridge, a vehicle at rest on the ground at the origin, and its inputs.
-pub(crate) struct Rig {
+pub(super) struct Rig {
     pub bridge: Bridge,
     pub vehicle: Vehicle,
     pub state: VehicleState,
@@ -105,7 +107,7 @@ impl Rig {
 }
 
 /// The (command, result) of every COMMAND_ACK in `out`, checking they go back to the sender.
-fn acks(out: &[Outbound]) -> Vec<(u16, u8)> {
+pub(super) fn acks(out: &[Outbound]) -> Vec<(u16, u8)> {
     out.iter()
         .filter_map(|o| match o.msg {
             OutMsg::Ack {
@@ -123,7 +125,7 @@ fn acks(out: &[Outbound]) -> Vec<(u16, u8)> {
         .collect()
 }
 
-fn texts(out: &[Outbound]) -> Vec<(MavSeverity, String)> {
+pub(super) fn texts(out: &[Outbound]) -> Vec<(MavSeverity, String)> {
     out.iter()
         .filter_map(|o| match &o.msg {
             OutMsg::Msg(MavMessage::STATUSTEXT(t)) => {
@@ -136,7 +138,7 @@ fn texts(out: &[Outbound]) -> Vec<(MavSeverity, String)> {
         .collect()
 }
 
-fn param_values(out: &[Outbound]) -> Vec<(Dest, PARAM_VALUE_DATA)> {
+pub(super) fn param_values(out: &[Outbound]) -> Vec<(Dest, PARAM_VALUE_DATA)> {
     out.iter()
         .filter_map(|o| match &o.msg {
             OutMsg::Msg(MavMessage::PARAM_VALUE(p)) => Some((o.dest, p.clone())),
@@ -144,8 +146,6 @@ fn param_values(out: &[Outbound]) -> Vec<(Dest, PARAM_VALUE_DATA)> {
         })
         .collect()
 }
-
-use ::mavlink::dialects::common::PARAM_VALUE_DATA;
 
 const ARM: MavCmd = MavCmd::MAV_CMD_COMPONENT_ARM_DISARM;
 const NAN: f32 = f32::NAN;
@@ -314,192 +314,6 @@ fn requested_message_follows_its_ack() {
         0,
     );
     assert_eq!(acks(&out), vec![(512, UNSUPPORTED)]);
-}
-
-#[test]
-fn param_request_list_yields_every_parameter_with_consecutive_indices() {
-    let mut r = Rig::new();
-    let out = r.send(InMsg::Msg(MavMessage::PARAM_REQUEST_LIST(
-        PARAM_REQUEST_LIST_DATA {
-            target_system: 1,
-            target_component: 1,
-        },
-    )));
-    let values = param_values(&out);
-    let n = Params::count();
-    assert!(n > 10);
-    assert_eq!(values.len(), n);
-    for (i, (dest, p)) in values.iter().enumerate() {
-        assert_eq!(usize::from(p.param_index), i);
-        assert_eq!(usize::from(p.param_count), n);
-        assert_eq!(*dest, Dest::Peer(0, ([127, 0, 0, 1], 14550).into()));
-    }
-    let names: Vec<String> = values
-        .iter()
-        .map(|(_, p)| params::char16(&p.param_id))
-        .collect();
-    assert!(names.iter().any(|n| n == "MIS_TAKEOFF_ALT"));
-}
-
-fn param_set(r: &mut Rig, name: &str, value: f32, ty: MavParamType) -> Vec<Outbound> {
-    r.send(InMsg::Msg(MavMessage::PARAM_SET(PARAM_SET_DATA {
-        param_value: value,
-        target_system: 1,
-        target_component: 1,
-        param_id: name.into(),
-        param_type: ty,
-    })))
-}
-
-#[test]
-fn param_set_of_a_known_parameter_echoes_the_new_value_to_all() {
-    let mut r = Rig::new();
-    let out = param_set(
-        &mut r,
-        "MIS_TAKEOFF_ALT",
-        5.0,
-        MavParamType::MAV_PARAM_TYPE_REAL32,
-    );
-    let v = param_values(&out);
-    assert_eq!(v.len(), 1);
-    assert_eq!(v[0].0, Dest::All);
-    assert_eq!(params::char16(&v[0].1.param_id), "MIS_TAKEOFF_ALT");
-    assert_eq!(v[0].1.param_value, 5.0);
-    assert_eq!(r.vehicle.params().mis_takeoff_alt_m(), 5.0);
-    // INT32 values travel bytewise in the float.
-    let bits = f32::from_bits(20);
-    let out = param_set(
-        &mut r,
-        "COM_DL_LOSS_T",
-        bits,
-        MavParamType::MAV_PARAM_TYPE_INT32,
-    );
-    let v = param_values(&out);
-    assert_eq!(v[0].1.param_value.to_bits(), 20);
-    assert_eq!(v[0].1.param_type, MavParamType::MAV_PARAM_TYPE_INT32);
-    // Read back by name (index -1).
-    let out = r.send(InMsg::Msg(MavMessage::PARAM_REQUEST_READ(
-        PARAM_REQUEST_READ_DATA {
-            param_index: -1,
-            target_system: 1,
-            target_component: 1,
-            param_id: "MIS_TAKEOFF_ALT".into(),
-        },
-    )));
-    let v = param_values(&out);
-    assert_eq!(v.len(), 1);
-    assert_eq!(v[0].1.param_value, 5.0);
-    assert_eq!(
-        Some(usize::from(v[0].1.param_index)),
-        Params::index_of("MIS_TAKEOFF_ALT")
-    );
-}
-
-#[test]
-fn param_set_refusals_leave_the_value_unchanged() {
-    let mut r = Rig::new();
-    let before = r.vehicle.params().mis_takeoff_alt_m();
-    // Unknown name: a STATUSTEXT, no PARAM_VALUE.
-    let out = param_set(
-        &mut r,
-        "NO_SUCH_PARAM",
-        1.0,
-        MavParamType::MAV_PARAM_TYPE_REAL32,
-    );
-    assert!(param_values(&out).is_empty());
-    assert_eq!(
-        texts(&out),
-        vec![(
-            MavSeverity::MAV_SEVERITY_WARNING,
-            "unknown parameter NO_SUCH_PARAM".to_string()
-        )]
-    );
-    // NaN, and out of range: STATUSTEXT + the unchanged value to the sender only.
-    for bad in [f32::NAN, 1000.0] {
-        let out = param_set(
-            &mut r,
-            "MIS_TAKEOFF_ALT",
-            bad,
-            MavParamType::MAV_PARAM_TYPE_REAL32,
-        );
-        let v = param_values(&out);
-        assert_eq!(v.len(), 1, "{bad}");
-        assert_eq!(v[0].0, Dest::Peer(0, ([127, 0, 0, 1], 14550).into()));
-        assert_eq!(f64::from(v[0].1.param_value), before);
-        assert_eq!(texts(&out).len(), 1);
-        assert!(texts(&out)[0].1.starts_with("MIS_TAKEOFF_ALT: "));
-        assert_eq!(r.vehicle.params().mis_takeoff_alt_m(), before);
-    }
-}
-
-/// Count each message id the bridge streams over `seconds` at 1 kHz.
-fn stream(r: &mut Rig, seconds: f64) -> std::collections::HashMap<u32, usize> {
-    use ::mavlink::Message;
-    let mut counts = std::collections::HashMap::new();
-    let start = r.now_s;
-    let ticks = (seconds * 1000.0).round() as u64;
-    for k in 1..=ticks {
-        r.now_s = start + k as f64 * 1e-3;
-        let snap = r.extra.snapshot(r.now_s, &r.state, &r.vehicle);
-        r.bridge.telemetry(&snap);
-        for o in r.bridge.out.drain(..) {
-            assert_eq!(o.dest, Dest::All);
-            if let OutMsg::Msg(m) = o.msg {
-                *counts.entry(m.message_id()).or_insert(0) += 1;
-            }
-        }
-    }
-    counts
-}
-
-#[test]
-fn telemetry_follows_the_default_rates() {
-    let mut r = Rig::new();
-    r.step(); // home set: HOME_POSITION is streamed too
-    let c = stream(&mut r, 10.0);
-    let expect = |id: u32, interval_s: f64| {
-        let n = c.get(&id).copied().unwrap_or(0) as f64;
-        let want = 10.0 / interval_s;
-        assert!(
-            (n - want).abs() <= 1.0,
-            "id {id}: {n} messages, want {want}"
-        );
-    };
-    expect(0, 1.0); // HEARTBEAT
-    expect(1, 0.2); // SYS_STATUS
-    expect(30, 0.02); // ATTITUDE
-    expect(31, 0.02); // ATTITUDE_QUATERNION
-    expect(32, 0.033); // LOCAL_POSITION_NED
-    expect(33, 0.02); // GLOBAL_POSITION_INT
-    expect(74, 0.25); // VFR_HUD
-    expect(147, 1.0); // BATTERY_STATUS
-    expect(242, 2.0); // HOME_POSITION
-    expect(245, 0.2); // EXTENDED_SYS_STATE
-    assert_eq!(c.get(&0), Some(&10));
-    assert_eq!(c.get(&30), Some(&500));
-    // Only the default streams.
-    assert_eq!(c.len(), telemetry::DEFAULT_STREAMS.len());
-}
-
-#[test]
-fn set_message_interval_changes_the_rate() {
-    let mut r = Rig::new();
-    let interval = MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL;
-    // ATTITUDE at 10 Hz (100 000 us).
-    let out = r.command(interval, [30.0, 100_000.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
-    assert_eq!(acks(&out), vec![(511, ACCEPTED)]);
-    let c = stream(&mut r, 10.0);
-    assert!((c[&30] as i64 - 100).abs() <= 1, "{}", c[&30]);
-    // -1 stops it.
-    r.command(interval, [30.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
-    assert_eq!(stream(&mut r, 2.0).get(&30), None);
-    // 0 restores the default (50 Hz).
-    r.command(interval, [30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
-    let c = stream(&mut r, 2.0);
-    assert!((c[&30] as i64 - 100).abs() <= 1, "{}", c[&30]);
-    // A message that cannot be streamed is denied.
-    let out = r.command(interval, [9999.0, 1000.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
-    assert_eq!(acks(&out), vec![(511, DENIED)]);
 }
 
 #[test]

@@ -1,0 +1,126 @@
+//! The parameter protocol through the bridge.
+
+use super::{param_values, texts, Rig};
+use crate::mavlink::bridge::params;
+use crate::mavlink::wire::{Dest, InMsg, Outbound};
+use ::mavlink::dialects::common::{
+    MavMessage, MavParamType, MavSeverity, PARAM_REQUEST_LIST_DATA, PARAM_REQUEST_READ_DATA,
+    PARAM_SET_DATA,
+};
+use firmware::params::Params;
+
+#[test]
+fn param_request_list_yields_every_parameter_with_consecutive_indices() {
+    let mut r = Rig::new();
+    let out = r.send(InMsg::Msg(MavMessage::PARAM_REQUEST_LIST(
+        PARAM_REQUEST_LIST_DATA {
+            target_system: 1,
+            target_component: 1,
+        },
+    )));
+    let values = param_values(&out);
+    let n = Params::count();
+    assert!(n > 10);
+    assert_eq!(values.len(), n);
+    for (i, (dest, p)) in values.iter().enumerate() {
+        assert_eq!(usize::from(p.param_index), i);
+        assert_eq!(usize::from(p.param_count), n);
+        assert_eq!(*dest, Dest::Peer(0, ([127, 0, 0, 1], 14550).into()));
+    }
+    let names: Vec<String> = values
+        .iter()
+        .map(|(_, p)| params::char16(&p.param_id))
+        .collect();
+    assert!(names.iter().any(|n| n == "MIS_TAKEOFF_ALT"));
+}
+
+fn param_set(r: &mut Rig, name: &str, value: f32, ty: MavParamType) -> Vec<Outbound> {
+    r.send(InMsg::Msg(MavMessage::PARAM_SET(PARAM_SET_DATA {
+        param_value: value,
+        target_system: 1,
+        target_component: 1,
+        param_id: name.into(),
+        param_type: ty,
+    })))
+}
+
+#[test]
+fn param_set_of_a_known_parameter_echoes_the_new_value_to_all() {
+    let mut r = Rig::new();
+    let out = param_set(
+        &mut r,
+        "MIS_TAKEOFF_ALT",
+        5.0,
+        MavParamType::MAV_PARAM_TYPE_REAL32,
+    );
+    let v = param_values(&out);
+    assert_eq!(v.len(), 1);
+    assert_eq!(v[0].0, Dest::All);
+    assert_eq!(params::char16(&v[0].1.param_id), "MIS_TAKEOFF_ALT");
+    assert_eq!(v[0].1.param_value, 5.0);
+    assert_eq!(r.vehicle.params().mis_takeoff_alt_m(), 5.0);
+    // INT32 values travel bytewise in the float.
+    let bits = f32::from_bits(20);
+    let out = param_set(
+        &mut r,
+        "COM_DL_LOSS_T",
+        bits,
+        MavParamType::MAV_PARAM_TYPE_INT32,
+    );
+    let v = param_values(&out);
+    assert_eq!(v[0].1.param_value.to_bits(), 20);
+    assert_eq!(v[0].1.param_type, MavParamType::MAV_PARAM_TYPE_INT32);
+    // Read back by name (index -1).
+    let out = r.send(InMsg::Msg(MavMessage::PARAM_REQUEST_READ(
+        PARAM_REQUEST_READ_DATA {
+            param_index: -1,
+            target_system: 1,
+            target_component: 1,
+            param_id: "MIS_TAKEOFF_ALT".into(),
+        },
+    )));
+    let v = param_values(&out);
+    assert_eq!(v.len(), 1);
+    assert_eq!(v[0].1.param_value, 5.0);
+    assert_eq!(
+        Some(usize::from(v[0].1.param_index)),
+        Params::index_of("MIS_TAKEOFF_ALT")
+    );
+}
+
+#[test]
+fn param_set_refusals_leave_the_value_unchanged() {
+    let mut r = Rig::new();
+    let before = r.vehicle.params().mis_takeoff_alt_m();
+    // Unknown name: a STATUSTEXT, no PARAM_VALUE.
+    let out = param_set(
+        &mut r,
+        "NO_SUCH_PARAM",
+        1.0,
+        MavParamType::MAV_PARAM_TYPE_REAL32,
+    );
+    assert!(param_values(&out).is_empty());
+    assert_eq!(
+        texts(&out),
+        vec![(
+            MavSeverity::MAV_SEVERITY_WARNING,
+            "unknown parameter NO_SUCH_PARAM".to_string()
+        )]
+    );
+    // NaN, and out of range: STATUSTEXT + the unchanged value to the sender only.
+    for bad in [f32::NAN, 1000.0] {
+        let out = param_set(
+            &mut r,
+            "MIS_TAKEOFF_ALT",
+            bad,
+            MavParamType::MAV_PARAM_TYPE_REAL32,
+        );
+        let v = param_values(&out);
+        assert_eq!(v.len(), 1, "{bad}");
+        assert_eq!(v[0].0, Dest::Peer(0, ([127, 0, 0, 1], 14550).into()));
+        assert_eq!(f64::from(v[0].1.param_value), before);
+        assert_eq!(texts(&out).len(), 1);
+        assert!(texts(&out)[0].1.starts_with("MIS_TAKEOFF_ALT: "));
+        assert_eq!(r.vehicle.params().mis_takeoff_alt_m(), before);
+    }
+}
