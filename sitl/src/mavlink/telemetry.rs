@@ -8,6 +8,7 @@
 use crate::mavlink::context::Snapshot;
 use crate::mavlink::px4;
 use ::mavlink::dialects::common::*;
+use ::mavlink::MessageData;
 use firmware::commander::FlightMode;
 use firmware::so3::euler_zyx;
 use firmware::state::VehicleState;
@@ -20,35 +21,52 @@ pub const FLIGHT_SW_VERSION: u32 = (1 << 24) | (15 << 16) | (255);
 
 /// Messages streamed by default and their intervals, s (PX4 SITL's defaults on the onboard link).
 pub const DEFAULT_STREAMS: [(u32, f64); 14] = [
-    (0, 1.0),    // HEARTBEAT
-    (1, 0.2),    // SYS_STATUS
-    (24, 0.2),   // GPS_RAW_INT
-    (30, 0.02),  // ATTITUDE
-    (31, 0.02),  // ATTITUDE_QUATERNION
-    (32, 0.033), // LOCAL_POSITION_NED
-    (33, 0.02),  // GLOBAL_POSITION_INT
-    (42, 1.0),   // MISSION_CURRENT (also sent at once when the current item changes)
-    (74, 0.25),  // VFR_HUD
-    (115, 0.1),  // HIL_STATE_QUATERNION (ground truth)
-    (141, 0.1),  // ALTITUDE
-    (147, 1.0),  // BATTERY_STATUS
-    (242, 2.0),  // HOME_POSITION
-    (245, 0.2),  // EXTENDED_SYS_STATE
+    (HEARTBEAT_DATA::ID, 1.0),
+    (SYS_STATUS_DATA::ID, 0.2),
+    (GPS_RAW_INT_DATA::ID, 0.2),
+    (ATTITUDE_DATA::ID, 0.02),
+    (ATTITUDE_QUATERNION_DATA::ID, 0.02),
+    (LOCAL_POSITION_NED_DATA::ID, 0.033),
+    (GLOBAL_POSITION_INT_DATA::ID, 0.02),
+    // Also sent at once when the current item changes.
+    (MISSION_CURRENT_DATA::ID, 1.0),
+    (VFR_HUD_DATA::ID, 0.25),
+    // Ground truth.
+    (HIL_STATE_QUATERNION_DATA::ID, 0.1),
+    (ALTITUDE_DATA::ID, 0.1),
+    (BATTERY_STATUS_DATA::ID, 1.0),
+    (HOME_POSITION_DATA::ID, 2.0),
+    (EXTENDED_SYS_STATE_DATA::ID, 0.2),
 ];
 
 /// Message ids that can be requested once with REQUEST_MESSAGE (streamed ones plus these).
-pub const ON_REQUEST: [u32; 1] = [148];
+pub const ON_REQUEST: [u32; 1] = [AUTOPILOT_VERSION_DATA::ID];
 
 /// Message ids of a REQUEST_DATA_STREAM stream id (MAV_DATA_STREAM: 0 all, 2 extended status,
 /// 6 position, 10 extra1, 11 extra2, 12 extra3); empty for others.
 pub fn data_stream_ids(stream_id: u8) -> &'static [u32] {
     match stream_id {
-        0 => &[1, 24, 30, 31, 32, 33, 74, 141, 147, 245],
-        2 => &[1, 24, 245],
-        6 => &[32, 33],
-        10 => &[30, 31],
-        11 => &[74],
-        12 => &[147, 141],
+        0 => &[
+            SYS_STATUS_DATA::ID,
+            GPS_RAW_INT_DATA::ID,
+            ATTITUDE_DATA::ID,
+            ATTITUDE_QUATERNION_DATA::ID,
+            LOCAL_POSITION_NED_DATA::ID,
+            GLOBAL_POSITION_INT_DATA::ID,
+            VFR_HUD_DATA::ID,
+            ALTITUDE_DATA::ID,
+            BATTERY_STATUS_DATA::ID,
+            EXTENDED_SYS_STATE_DATA::ID,
+        ],
+        2 => &[
+            SYS_STATUS_DATA::ID,
+            GPS_RAW_INT_DATA::ID,
+            EXTENDED_SYS_STATE_DATA::ID,
+        ],
+        6 => &[LOCAL_POSITION_NED_DATA::ID, GLOBAL_POSITION_INT_DATA::ID],
+        10 => &[ATTITUDE_DATA::ID, ATTITUDE_QUATERNION_DATA::ID],
+        11 => &[VFR_HUD_DATA::ID],
+        12 => &[BATTERY_STATUS_DATA::ID, ALTITUDE_DATA::ID],
         _ => &[],
     }
 }
@@ -117,7 +135,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
     let rpy = euler_zyx(&st.rot_frd_to_ned);
     let w = st.rate_frd_rad_s;
     Some(match id {
-        0 => MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        HEARTBEAT_DATA::ID => MavMessage::HEARTBEAT(HEARTBEAT_DATA {
             custom_mode: px4::custom_mode(c.mode()),
             mavtype: MavType::from_u8(s.mav_type).unwrap_or(MavType::MAV_TYPE_QUADROTOR),
             autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
@@ -125,7 +143,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
             system_status: px4::mav_state(c.system_status()),
             mavlink_version: 3,
         }),
-        1 => {
+        SYS_STATUS_DATA::ID => {
             // gyro 1, accel 2, mag 4, abs pressure 8, GPS 32, motor outputs 0x8000,
             // AHRS 0x200000, battery 0x2000000, pre-arm check 0x10000000.
             let sensors = 0x1 | 0x2 | 0x4 | 0x8 | 0x20 | 0x8000 | 0x20_0000 | 0x200_0000;
@@ -154,7 +172,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 ..Default::default()
             })
         }
-        24 => {
+        GPS_RAW_INT_DATA::ID => {
             let (lat, lon, alt) = geodetic(s);
             let v = st.vel_ned_m_s;
             let gs = (v.x * v.x + v.y * v.y).sqrt();
@@ -181,7 +199,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 yaw: 0,
             })
         }
-        30 => MavMessage::ATTITUDE(ATTITUDE_DATA {
+        ATTITUDE_DATA::ID => MavMessage::ATTITUDE(ATTITUDE_DATA {
             time_boot_ms: ms(s.now_s),
             roll: rpy.x as f32,
             pitch: rpy.y as f32,
@@ -190,7 +208,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
             pitchspeed: w.y as f32,
             yawspeed: w.z as f32,
         }),
-        31 => {
+        ATTITUDE_QUATERNION_DATA::ID => {
             let q = quat(st);
             MavMessage::ATTITUDE_QUATERNION(ATTITUDE_QUATERNION_DATA {
                 time_boot_ms: ms(s.now_s),
@@ -204,7 +222,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 repr_offset_q: [0.0; 4],
             })
         }
-        32 => MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+        LOCAL_POSITION_NED_DATA::ID => MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
             time_boot_ms: ms(s.now_s),
             x: st.pos_ned_m.x as f32,
             y: st.pos_ned_m.y as f32,
@@ -213,7 +231,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
             vy: st.vel_ned_m_s.y as f32,
             vz: st.vel_ned_m_s.z as f32,
         }),
-        33 => {
+        GLOBAL_POSITION_INT_DATA::ID => {
             let (lat, lon, alt) = geodetic(s);
             MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
                 time_boot_ms: ms(s.now_s),
@@ -227,8 +245,8 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 hdg: heading_cdeg(rpy.z),
             })
         }
-        42 => crate::mavlink::mission::mission_current(s.vehicle),
-        74 => {
+        MISSION_CURRENT_DATA::ID => crate::mavlink::mission::mission_current(s.vehicle),
+        VFR_HUD_DATA::ID => {
             let v = st.vel_ned_m_s;
             let (_, _, alt_mm) = geodetic(s);
             let thrust = s.vehicle.last_thrust_fraction();
@@ -241,7 +259,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 throttle: (thrust * 100.0).round() as u16,
             })
         }
-        115 => {
+        HIL_STATE_QUATERNION_DATA::ID => {
             let (lat, lon, alt) = geodetic(s);
             let a = s.accel_ned_m_s2;
             // Specific force in body axes, milli-g.
@@ -266,7 +284,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 zacc: f.z.round() as i16,
             })
         }
-        141 => {
+        ALTITUDE_DATA::ID => {
             let amsl = s.origin.alt_amsl_m - st.pos_ned_m.z;
             MavMessage::ALTITUDE(ALTITUDE_DATA {
                 time_usec: us(s.now_s),
@@ -278,7 +296,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 bottom_clearance: (-st.pos_ned_m.z) as f32,
             })
         }
-        147 => {
+        BATTERY_STATUS_DATA::ID => {
             let b = s.battery;
             let cell_mv = (b.voltage_v() / 4.0 * 1000.0) as u16;
             let mut voltages = [u16::MAX; 10];
@@ -300,7 +318,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 voltages_ext: [0; 4],
             })
         }
-        148 => MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
+        AUTOPILOT_VERSION_DATA::ID => MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
             // MISSION_FLOAT 1 | PARAM_FLOAT 2 | MISSION_INT 4 | COMMAND_INT 8 |
             // SET_ATTITUDE_TARGET 64 | SET_POSITION_TARGET_LOCAL_NED 128 |
             // SET_POSITION_TARGET_GLOBAL_INT 256 | MAVLINK2 8192.
@@ -313,7 +331,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
             product_id: 0,
             ..Default::default()
         }),
-        242 => {
+        HOME_POSITION_DATA::ID => {
             let home = c.home_ned_m()?;
             let (lat, lon, alt) = s.origin.to_geodetic(home.x, home.y, home.z);
             MavMessage::HOME_POSITION(HOME_POSITION_DATA {
@@ -330,7 +348,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 time_usec: us(s.now_s),
             })
         }
-        245 => MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
+        EXTENDED_SYS_STATE_DATA::ID => MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
             vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
             landed_state: px4::mav_landed_state(c.landed_state()),
         }),
