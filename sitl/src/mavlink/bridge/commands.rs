@@ -13,7 +13,7 @@
 // SET_MODE is deprecated in MAVLink but ground stations still send it.
 #![allow(deprecated)]
 
-use super::Bridge;
+use super::{Bridge, CommandExecution};
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::px4;
 use crate::mavlink::telemetry;
@@ -32,13 +32,6 @@ pub const FORCE_MAGIC: f32 = 21196.0;
 pub const DEDUPE_WINDOW_S: f64 = 3.0;
 /// Highest takeoff altitude above home accepted by NAV_TAKEOFF, m.
 const MAX_TAKEOFF_ABOVE_HOME_M: f64 = 1000.0;
-
-/// When a command was executed (s since boot) and what it was answered.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct CommandExecution {
-    at_s: f64,
-    result: MavResult,
-}
 
 /// One command as received, in COMMAND_LONG form.
 #[derive(Clone, Copy, Debug)]

@@ -10,7 +10,8 @@
 //! - [`setpoints`]: SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL;
 //! - [`params`]: the parameter protocol.
 //!
-//! May use the rest of the MAVLink wing below it (wire, context, telemetry, mission, px4, geo),
+//! The submodules add `impl Bridge` blocks and use this module's state; this module uses none of
+//! their items (no cycle). May use the rest of the MAVLink wing below it (wire, context, telemetry, mission, px4, geo),
 //! [`crate::physics`] through the context, and `firmware`.
 
 // SET_MODE, PING and REQUEST_DATA_STREAM are deprecated in MAVLink but QGroundControl, MAVSDK and
@@ -31,9 +32,15 @@ use crate::mavlink::wire::{self, Dest, InMsg, Inbound, Outbound};
 use ::mavlink::dialects::common::{
     MavAutopilot, MavMessage, MavResult, MavSeverity, MavType, PING_DATA, TIMESYNC_DATA,
 };
-use commands::CommandExecution;
 use firmware::commander::Severity;
 use std::collections::HashMap;
+
+/// When a command was executed (s since boot) and what it was answered (see [`commands`]).
+#[derive(Clone, Copy, Debug)]
+struct CommandExecution {
+    at_s: f64,
+    result: MavResult,
+}
 
 /// Bridge state of one vehicle.
 pub struct Bridge {
@@ -113,18 +120,9 @@ impl Bridge {
             MavMessage::COMMAND_LONG(c) => self.command_long(inb, c, ctx),
             MavMessage::COMMAND_INT(c) => self.command_int(inb, c, ctx),
             MavMessage::SET_MODE(m) => self.set_mode(m, ctx),
-            MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => {
-                let sp = setpoints::local_setpoint(s, ctx.state);
-                self.offboard(ctx, sp);
-            }
-            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s) => {
-                let sp = setpoints::global_setpoint(s, &self.origin, ctx.home_z_m());
-                self.offboard(ctx, sp);
-            }
-            MavMessage::SET_ATTITUDE_TARGET(s) => {
-                let sp = setpoints::attitude_setpoint(s);
-                self.offboard(ctx, sp);
-            }
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => self.position_target_local(s, ctx),
+            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s) => self.position_target_global(s, ctx),
+            MavMessage::SET_ATTITUDE_TARGET(s) => self.attitude_target(s, ctx),
             MavMessage::MANUAL_CONTROL(m) => self.manual_control(m, ctx),
             MavMessage::PARAM_REQUEST_LIST(_) => self.param_request_list(inb, ctx),
             MavMessage::PARAM_REQUEST_READ(r) => self.param_request_read(inb, r, ctx),

@@ -40,7 +40,30 @@ const ATT_IGNORE_ATTITUDE: u8 = 128;
 const AXIS_UNUSED: i16 = i16::MAX;
 
 impl Bridge {
-    pub(super) fn offboard(&mut self, ctx: &mut LinkCtx, sp: Option<OffboardSetpoint>) {
+    pub(super) fn position_target_local(
+        &mut self,
+        s: &SET_POSITION_TARGET_LOCAL_NED_DATA,
+        ctx: &mut LinkCtx,
+    ) {
+        let sp = local_setpoint(s, ctx.state);
+        self.offboard(ctx, sp);
+    }
+
+    pub(super) fn position_target_global(
+        &mut self,
+        s: &SET_POSITION_TARGET_GLOBAL_INT_DATA,
+        ctx: &mut LinkCtx,
+    ) {
+        let sp = global_setpoint(s, &self.origin, ctx.home_z_m());
+        self.offboard(ctx, sp);
+    }
+
+    pub(super) fn attitude_target(&mut self, s: &SET_ATTITUDE_TARGET_DATA, ctx: &mut LinkCtx) {
+        let sp = attitude_setpoint(s);
+        self.offboard(ctx, sp);
+    }
+
+    fn offboard(&mut self, ctx: &mut LinkCtx, sp: Option<OffboardSetpoint>) {
         match sp {
             Some(sp) if ctx.vehicle.set_offboard_setpoint(ctx.now_s, sp).is_ok() => {}
             _ => self.setpoints_ignored += 1,

@@ -31,7 +31,9 @@
 //!
 //! Coordinates: see [`convert`]. Submodules: [`convert`] (items), [`upload`], [`download`],
 //! [`commands`] (MISSION_START, DO_SET_MISSION_CURRENT); this module holds the transfer state,
-//! dispatch, progress and timeouts. May use wire, context, px4, geo and `firmware`.
+//! dispatch, progress and timeouts; `upload`, `download` and `commands` add `impl MissionLink`
+//! blocks and this module uses none of their items (no cycle). May use wire, context, px4, geo
+//! and `firmware`.
 
 // MISSION_ITEM, MISSION_REQUEST and MISSION_SET_CURRENT are deprecated in MAVLink, but older
 // ground stations (and pymavlink's waypoint loader) still send them; PX4 answers them.
@@ -266,23 +268,11 @@ impl MissionLink {
             }
             MavMessage::MISSION_ITEM_INT(i) => {
                 let (raw, xy) = RawItem::from_item_int(i);
-                let it = upload::Received {
-                    seq: i.seq,
-                    mission_type: i.mission_type as u8,
-                    raw,
-                    xy,
-                };
-                self.item(&from, &it, ctx, out);
+                self.item(&from, (i.seq, i.mission_type as u8), (raw, xy), ctx, out);
             }
             MavMessage::MISSION_ITEM(i) => {
                 let (raw, xy) = RawItem::from_item(i);
-                let it = upload::Received {
-                    seq: i.seq,
-                    mission_type: i.mission_type as u8,
-                    raw,
-                    xy,
-                };
-                self.item(&from, &it, ctx, out);
+                self.item(&from, (i.seq, i.mission_type as u8), (raw, xy), ctx, out);
             }
             MavMessage::MISSION_CLEAR_ALL(c) => {
                 self.clear_all(&from, c.mission_type as u8, ctx.vehicle, out)

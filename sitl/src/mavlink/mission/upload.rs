@@ -17,19 +17,6 @@ use ::mavlink::dialects::common::{MavFrame, MISSION_ACK_DATA};
 use firmware::mission::{ItemError, MissionItem, MISSION_CAPACITY};
 use num_traits::FromPrimitive;
 
-/// One MISSION_ITEM / MISSION_ITEM_INT as received.
-#[derive(Clone, Copy, Debug)]
-pub struct Received {
-    /// Item seq.
-    pub seq: u16,
-    /// MAV_MISSION_TYPE number.
-    pub mission_type: u8,
-    /// The item in stored (INT) form.
-    pub raw: RawItem,
-    /// Its horizontal part as received.
-    pub xy: Xy,
-}
-
 impl MissionLink {
     /// MISSION_COUNT: start (or restart) an upload, clear with 0, refuse fence/rally items.
     pub(super) fn count(
@@ -107,15 +94,16 @@ impl MissionLink {
         }
     }
 
-    /// One item of an upload.
+    /// One item of an upload: `(seq, mission_type)` and the item in stored form with its
+    /// horizontal part as received.
     pub(super) fn item(
         &mut self,
         from: &Partner,
-        it: &Received,
+        (seq, mission_type): (u16, u8),
+        (raw, xy): (RawItem, Xy),
         ctx: &mut LinkCtx,
         out: &mut Vec<Outbound>,
     ) {
-        let (seq, raw) = (it.seq, it.raw);
         let Some(up) = self.upload.as_mut() else {
             // No upload: the last item again means our final ACK was lost.
             if let Some(last) = self.last_upload {
@@ -124,14 +112,14 @@ impl MissionLink {
                     return;
                 }
             }
-            ack_error(out, from, it.mission_type, ItemError::Error);
+            ack_error(out, from, mission_type, ItemError::Error);
             return;
         };
         if !up.partner.same_client(from) {
-            ack_error(out, from, it.mission_type, ItemError::Error);
+            ack_error(out, from, mission_type, ItemError::Error);
             return;
         }
-        if it.mission_type != TYPE_MISSION {
+        if mission_type != TYPE_MISSION {
             self.fail_upload(seq, ItemError::Error, out);
             return;
         }
@@ -146,7 +134,7 @@ impl MissionLink {
             return;
         }
         let parsed =
-            to_input(&raw, it.xy, &ctx.extra.origin).and_then(|input| MissionItem::parse(&input));
+            to_input(&raw, xy, &ctx.extra.origin).and_then(|input| MissionItem::parse(&input));
         let item = match parsed {
             // The count is known: a jump outside the mission is refused at its own item.
             Ok(MissionItem::Jump { target, .. }) if target >= up.count || target == seq => {

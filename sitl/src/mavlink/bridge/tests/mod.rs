@@ -1,7 +1,10 @@
 //! The bridge driven directly: messages in, outbound out (no sockets). Commands here; the
-//! parameter protocol in [`params`], telemetry through the bridge in [`telemetry`].
+//! parameter protocol in [`params`], setpoints in [`setpoints`], a mission round trip in
+//! [`mission`], telemetry through the bridge in [`telemetry`].
 
+mod mission;
 mod params;
+mod setpoints;
 mod telemetry;
 
 use super::*;
