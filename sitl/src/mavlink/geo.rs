@@ -1,6 +1,8 @@
 //! Local NED <-> WGS-84 geodetic, by the azimuthal equidistant projection about home that PX4 uses
 //! (`map_projection` in PX4's `lib/geo`): exact on the sphere of radius 6371 km for bearings and
 //! distances from home, well within GPS noise for the kilometres a SITL flight covers.
+//!
+//! Owns [`GeoOrigin`] (also the CLI's `--home`). May use the standard library only.
 
 /// Mean Earth radius, m (PX4's CONSTANTS_RADIUS_OF_EARTH).
 pub const EARTH_RADIUS_M: f64 = 6_371_000.0;
