@@ -1,4 +1,5 @@
-//! Commander tests: the PX4 mode and state encodings, the land detector and the event queue.
+//! Commander tests: mode names, the land detector and the event queue (the MAVLink encodings are
+//! tested in `sitl::mavlink::px4`).
 
 use firmware::commander::*;
 use firmware::{Real, Vec3};
@@ -7,57 +8,14 @@ mod common;
 use common::commander_sim::Sim;
 
 #[test]
-fn px4_custom_mode_table() {
-    let table: [(FlightMode, u32); 10] = [
-        (FlightMode::Manual, 65536),
-        (FlightMode::AltCtl, 131072),
-        (FlightMode::PosCtl, 196608),
-        (FlightMode::Takeoff, 33816576),
-        (FlightMode::Hold, 50593792),
-        (FlightMode::Mission, 67371008),
-        (FlightMode::Rtl, 84148224),
-        (FlightMode::Land, 100925440),
-        (FlightMode::Offboard, 393216),
-        (FlightMode::Stabilized, 458752),
-    ];
-    for (m, cm) in table {
-        assert_eq!(m.px4_custom_mode(), cm, "{m:?}");
-        let (main, sub) = m.px4_main_sub();
-        assert_eq!(FlightMode::from_px4(main, sub), Some(m));
-        assert_eq!(FlightMode::from_px4_custom_mode(cm), Some(m));
+fn mode_names() {
+    for m in FlightMode::ALL {
         assert_eq!(FlightMode::from_name(m.name()), Some(m));
         assert_eq!(FlightMode::from_name(m.px4_name()), Some(m));
     }
-    assert_eq!(
-        FlightMode::from_px4(4, 0),
-        Some(FlightMode::Mission),
-        "PX4: AUTO sub 0 is Mission"
-    );
-    assert_eq!(
-        FlightMode::from_px4(3, 1),
-        Some(FlightMode::PosCtl),
-        "sub ignored for non-auto"
-    );
-    assert_eq!(FlightMode::from_px4(5, 0), None, "ACRO");
-    assert_eq!(FlightMode::from_px4(4, 1), None, "AUTO.READY");
-    assert_eq!(FlightMode::from_px4(4, 8), None, "FOLLOW_TARGET");
-    assert_eq!(FlightMode::from_px4(0, 0), None);
     assert_eq!(FlightMode::from_name("loiter"), Some(FlightMode::Hold));
     assert_eq!(FlightMode::from_name("RTL"), Some(FlightMode::Rtl));
     assert_eq!(FlightMode::from_name("nonsense"), None);
-}
-
-#[test]
-fn state_encodings() {
-    assert_eq!(LandedState::OnGround.mav_landed_state(), 1);
-    assert_eq!(LandedState::InAir.mav_landed_state(), 2);
-    assert_eq!(LandedState::Takeoff.mav_landed_state(), 3);
-    assert_eq!(LandedState::Landing.mav_landed_state(), 4);
-    assert_eq!(SystemStatus::Standby.mav_state(), 3);
-    assert_eq!(SystemStatus::Active.mav_state(), 4);
-    assert_eq!(SystemStatus::Critical.mav_state(), 5);
-    assert_eq!(Severity::Emergency.level(), 0);
-    assert_eq!(Severity::Info.level(), 6);
 }
 
 #[test]

@@ -1,5 +1,5 @@
-//! Mission tests: upload-time validation with the MAV_MISSION_* codes, and the mission state
-//! encoding.
+//! Mission tests: upload-time validation (which [`ItemError`] each bad item gets; the link's
+//! MAV_MISSION_* codes are tested in `sitl::mavlink::px4`).
 
 use firmware::mission::*;
 use firmware::Real;
@@ -12,16 +12,16 @@ fn validation_codes() {
     let parse = |i: ItemInput| MissionItem::parse(&i);
     let ok = wp(1.0, 2.0, 3.0);
     assert!(parse(ok).is_ok());
-    let err = |i: ItemInput| parse(i).unwrap_err().mav_mission_result();
+    let err = |i: ItemInput| parse(i).unwrap_err();
     // Unsupported command (MAV_CMD_NAV_LOITER_UNLIM 17) -> UNSUPPORTED 3.
-    assert_eq!(err(ItemInput { command: 17, ..ok }), 3);
+    assert_eq!(err(ItemInput { command: 17, ..ok }), ItemError::Unsupported);
     // A waypoint without coordinates frame -> UNSUPPORTED_FRAME 2.
     assert_eq!(
         err(ItemInput {
             frame: ItemFrame::Mission,
             ..ok
         }),
-        2
+        ItemError::UnsupportedFrame
     );
     // NaN / infinite coordinates -> INVALID_PARAM5_X 10, PARAM6_Y 11, PARAM7 12.
     assert_eq!(
@@ -29,18 +29,21 @@ fn validation_codes() {
             ne_m: Some([NAN, 2.0]),
             ..ok
         }),
-        10
+        ItemError::InvalidParam(5)
     );
     assert_eq!(
         err(ItemInput {
             ne_m: Some([1.0, Real::INFINITY]),
             ..ok
         }),
-        11
+        ItemError::InvalidParam(6)
     );
-    assert_eq!(err(ItemInput { z: NAN, ..ok }), 12);
+    assert_eq!(err(ItemInput { z: NAN, ..ok }), ItemError::InvalidParam(7));
     // lat = lon = 0 (no horizontal position) for a waypoint -> PARAM5_X.
-    assert_eq!(err(ItemInput { ne_m: None, ..ok }), 10);
+    assert_eq!(
+        err(ItemInput { ne_m: None, ..ok }),
+        ItemError::InvalidParam(5)
+    );
     // ... but "here" for takeoff and land.
     assert!(parse(item(
         cmd::NAV_TAKEOFF,
@@ -64,18 +67,18 @@ fn validation_codes() {
             params: [-1.0, 0.0, 0.0, 0.0],
             ..ok
         }),
-        6
+        ItemError::InvalidParam(1)
     );
     assert_eq!(
         err(ItemInput {
             params: [0.0, -3.0, 0.0, 0.0],
             ..ok
         }),
-        7
+        ItemError::InvalidParam(2)
     );
     // DO_CHANGE_SPEED with a bad speed -> PARAM2; NAV_DELAY by time of day -> PARAM1.
-    assert_eq!(err(speed(-5.0)), 7);
-    assert_eq!(err(speed(NAN)), 7);
+    assert_eq!(err(speed(-5.0)), ItemError::InvalidParam(2));
+    assert_eq!(err(speed(NAN)), ItemError::InvalidParam(2));
     assert_eq!(
         err(item(
             cmd::NAV_DELAY,
@@ -84,11 +87,11 @@ fn validation_codes() {
             Some([0.0, 0.0]),
             0.0
         )),
-        6
+        ItemError::InvalidParam(1)
     );
     // DO_JUMP: non-integer target or repeat.
-    assert_eq!(err(jump(1.5, 1.0)), 6);
-    assert_eq!(err(jump(1.0, -2.0)), 7);
+    assert_eq!(err(jump(1.5, 1.0)), ItemError::InvalidParam(1));
+    assert_eq!(err(jump(1.0, -2.0)), ItemError::InvalidParam(2));
     assert!(parse(jump(0.0, -1.0)).is_ok(), "-1: forever");
     // Payload commands (camera): accepted, no effect, not navigation.
     let photo = parse(item(
@@ -126,9 +129,6 @@ fn validation_codes() {
         plan.push(parse(ok).unwrap(), true).unwrap();
     }
     assert_eq!(plan.push(parse(ok).unwrap(), true), Err(ItemError::NoSpace));
-    assert_eq!(ItemError::NoSpace.mav_mission_result(), 4);
-    assert_eq!(ItemError::InvalidSequence.mav_mission_result(), 13);
-    assert_eq!(ItemError::Cancelled.mav_mission_result(), 15);
     for e in [
         ItemError::Error,
         ItemError::UnsupportedFrame,
@@ -144,12 +144,7 @@ fn validation_codes() {
 }
 
 #[test]
-fn mission_state_encoding() {
-    assert_eq!(MissionState::NoMission.mav_mission_state(), 1);
-    assert_eq!(MissionState::NotStarted.mav_mission_state(), 2);
-    assert_eq!(MissionState::Active.mav_mission_state(), 3);
-    assert_eq!(MissionState::Paused.mav_mission_state(), 4);
-    assert_eq!(MissionState::Complete.mav_mission_state(), 5);
+fn new_mission_is_empty() {
     let m = Mission::new();
     assert_eq!(m.state(), MissionState::NoMission);
     assert!(!m.is_valid());

@@ -38,13 +38,6 @@ pub enum Severity {
     Info,
 }
 
-impl Severity {
-    /// Numeric level, 0 (emergency) .. 6 (info), as MAV_SEVERITY.
-    pub fn level(self) -> u8 {
-        self as u8
-    }
-}
-
 /// A notice for the operator (the link turns those with a text into STATUSTEXT).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Event {

@@ -3,8 +3,8 @@
 //!
 //! A plain struct with no clock and no heap: the caller passes `now_s` (s, any epoch, monotonic)
 //! and a [`Context`] (vehicle state, parameters, health) on every call. It knows nothing of MAVLink:
-//! `sitl::mavlink::bridge` maps commands to [`Request`]s, [`Refusal::reason`] and [`Event::text`] to STATUSTEXT,
-//! and the mode to PX4's `custom_mode` with [`FlightMode::px4_custom_mode`].
+//! `sitl::mavlink::bridge` maps commands to [`Request`]s, [`Refusal::reason`] and [`Event::text`]
+//! to STATUSTEXT, and `sitl::mavlink::px4` encodes the mode as PX4's `custom_mode`.
 //!
 //! # Modules
 //! [`FlightMode`] and the mode transitions in `modes`; [`Request`] and [`Refusal`] in `requests`;
@@ -37,7 +37,7 @@
 //! - **Mode switches** are checked against the mode's requirements whether armed or not (PX4
 //!   checks them only when armed and refuses the arming later; checking early gives the user the
 //!   reason at once). Switching to the current mode is accepted and does nothing.
-//!   `FlightMode::from_px4(4, 0)` is Mission, as in PX4's DO_SET_MODE handler.
+//!   (The link decodes DO_SET_MODE's AUTO with sub mode 0 as Mission, as PX4 does.)
 //! - **Takeoff** (command) needs armed and a position; target altitude = home + MIS_TAKEOFF_ALT
 //!   (or the given altitude above home); climbs at MPC_TKO_SPEED; within 0.2 m of the target
 //!   altitude with |v_z| < 0.3 m/s it switches to Hold at the takeoff target. In the air, a

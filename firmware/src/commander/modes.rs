@@ -12,7 +12,8 @@ use crate::so3;
 use crate::{Real, Vec3};
 use nalgebra::ComplexField;
 
-/// Flight mode (PX4 names in the docs; MAVLink encoding with [`FlightMode::px4_custom_mode`]).
+/// Flight mode (PX4 names in the docs; the MAVLink encoding, PX4's `custom_mode`, is in
+/// `sitl::mavlink::px4`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum FlightMode {
     /// MANUAL: for multicopters the same as Stabilized (attitude from sticks, direct throttle).
@@ -69,59 +70,6 @@ impl FlightMode {
         FlightMode::Land,
         FlightMode::Offboard,
     ];
-
-    /// PX4 (main mode, sub mode): MANUAL 1, ALTCTL 2, POSCTL 3, AUTO 4 (sub: TAKEOFF 2, LOITER 3,
-    /// MISSION 4, RTL 5, LAND 6), OFFBOARD 6, STABILIZED 7.
-    pub fn px4_main_sub(self) -> (u8, u8) {
-        match self {
-            FlightMode::Manual => (1, 0),
-            FlightMode::AltCtl => (2, 0),
-            FlightMode::PosCtl => (3, 0),
-            FlightMode::Takeoff => (4, 2),
-            FlightMode::Hold => (4, 3),
-            FlightMode::Mission => (4, 4),
-            FlightMode::Rtl => (4, 5),
-            FlightMode::Land => (4, 6),
-            FlightMode::Offboard => (6, 0),
-            FlightMode::Stabilized => (7, 0),
-        }
-    }
-
-    /// HEARTBEAT `custom_mode` as PX4 sends it: `(main << 16) | (sub << 24)`.
-    pub fn px4_custom_mode(self) -> u32 {
-        let (main, sub) = self.px4_main_sub();
-        ((main as u32) << 16) | ((sub as u32) << 24)
-    }
-
-    /// Mode from PX4 (main, sub), as in DO_SET_MODE (p2, p3). The sub mode is ignored for non-auto
-    /// main modes (as PX4 does); AUTO with sub 0 is Mission (as PX4 does). Modes Octolink does not
-    /// have (ACRO 5, AUTO.READY, FOLLOW_TARGET, PRECLAND, ...) give `None`.
-    pub fn from_px4(main: u8, sub: u8) -> Option<FlightMode> {
-        match main {
-            1 => Some(FlightMode::Manual),
-            2 => Some(FlightMode::AltCtl),
-            3 => Some(FlightMode::PosCtl),
-            4 => match sub {
-                0 | 4 => Some(FlightMode::Mission),
-                2 => Some(FlightMode::Takeoff),
-                3 => Some(FlightMode::Hold),
-                5 => Some(FlightMode::Rtl),
-                6 => Some(FlightMode::Land),
-                _ => None,
-            },
-            6 => Some(FlightMode::Offboard),
-            7 => Some(FlightMode::Stabilized),
-            _ => None,
-        }
-    }
-
-    /// Mode from a full `custom_mode` (SET_MODE message); the low 16 bits are ignored.
-    pub fn from_px4_custom_mode(custom_mode: u32) -> Option<FlightMode> {
-        Self::from_px4(
-            ((custom_mode >> 16) & 0xff) as u8,
-            (custom_mode >> 24) as u8,
-        )
-    }
 
     /// Name as QGroundControl shows it ("Position", "Hold", "Return", ...).
     pub fn name(self) -> &'static str {
@@ -207,7 +155,7 @@ impl FlightMode {
     }
 }
 
-/// Landed state (MAVLink EXTENDED_SYS_STATE `landed_state` via [`LandedState::mav_landed_state`]).
+/// Landed state (MAVLink EXTENDED_SYS_STATE `landed_state`, encoded in `sitl::mavlink::px4`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum LandedState {
     /// On the ground (the land detector says landed).
@@ -220,19 +168,7 @@ pub enum LandedState {
     Landing,
 }
 
-impl LandedState {
-    /// MAV_LANDED_STATE: 1 on ground, 2 in air, 3 takeoff, 4 landing.
-    pub fn mav_landed_state(self) -> u8 {
-        match self {
-            LandedState::OnGround => 1,
-            LandedState::InAir => 2,
-            LandedState::Takeoff => 3,
-            LandedState::Landing => 4,
-        }
-    }
-}
-
-/// System status as HEARTBEAT reports it ([`SystemStatus::mav_state`]).
+/// System status as HEARTBEAT reports it (MAV_STATE, encoded in `sitl::mavlink::px4`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum SystemStatus {
     /// Disarmed, ready.
@@ -241,17 +177,6 @@ pub enum SystemStatus {
     Active,
     /// Armed with a failsafe action in effect or a critical battery.
     Critical,
-}
-
-impl SystemStatus {
-    /// MAV_STATE: 3 standby, 4 active, 5 critical.
-    pub fn mav_state(self) -> u8 {
-        match self {
-            SystemStatus::Standby => 3,
-            SystemStatus::Active => 4,
-            SystemStatus::Critical => 5,
-        }
-    }
 }
 
 /// Phase of Return mode.

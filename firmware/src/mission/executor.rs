@@ -23,19 +23,6 @@ pub enum MissionState {
     Complete,
 }
 
-impl MissionState {
-    /// MISSION_STATE value: 1 no mission, 2 not started, 3 active, 4 paused, 5 complete.
-    pub fn mav_mission_state(self) -> u8 {
-        match self {
-            MissionState::NoMission => 1,
-            MissionState::NotStarted => 2,
-            MissionState::Active => 3,
-            MissionState::Paused => 4,
-            MissionState::Complete => 5,
-        }
-    }
-}
-
 /// Progress notices for the link (MISSION_CURRENT, MISSION_ITEM_REACHED, STATUSTEXT).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum MissionEvent {

@@ -122,7 +122,7 @@ pub enum MissionItem {
     },
 }
 
-/// Why an item or a mission was refused (MAV_MISSION_RESULT via [`ItemError::mav_mission_result`]).
+/// Why an item or a mission was refused (MAV_MISSION_RESULT, encoded in `sitl::mavlink::px4`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ItemError {
     /// Generic error (MAV_MISSION_ERROR 1).
@@ -142,19 +142,6 @@ pub enum ItemError {
 }
 
 impl ItemError {
-    /// MAV_MISSION_RESULT value.
-    pub fn mav_mission_result(self) -> u8 {
-        match self {
-            ItemError::Error => 1,
-            ItemError::UnsupportedFrame => 2,
-            ItemError::Unsupported => 3,
-            ItemError::NoSpace => 4,
-            ItemError::InvalidParam(n) => 5 + n.clamp(1, 7),
-            ItemError::InvalidSequence => 13,
-            ItemError::Cancelled => 15,
-        }
-    }
-
     /// Short text for STATUSTEXT (at most 40 characters; the link prefixes the item number).
     pub fn reason(self) -> &'static str {
         match self {

@@ -6,8 +6,8 @@
 //! frame, [`MissionItem::parse`] validates it, and the link collects the items in a
 //! [`MissionPlan`] that replaces the executor's plan only once the whole upload succeeded (so a
 //! failed or cancelled upload leaves the old mission flying). Nothing here knows MAVLink framing;
-//! command ids are MAV_CMD numbers (as PX4's `NAV_CMD`) and errors map to `MAV_MISSION_RESULT`
-//! with [`ItemError::mav_mission_result`].
+//! command ids are MAV_CMD numbers (as PX4's `NAV_CMD`); the link encodes [`ItemError`] as
+//! `MAV_MISSION_RESULT` (`sitl::mavlink::px4`).
 //!
 //! # Items (PX4 multicopter semantics unless said otherwise)
 //! | MAV_CMD | Meaning | Done when |

@@ -22,8 +22,6 @@ fn custom_mode_layout_is_main_in_bits_16_to_23_sub_in_24_to_31() {
         assert_eq!(mode_from_custom_mode(cm), Some(mode), "{mode:?}");
         // The low 16 bits are ignored on the way in.
         assert_eq!(mode_from_custom_mode(cm | 0xBEEF), Some(mode));
-        // Same as the firmware's copy (until it is deleted).
-        assert_eq!(custom_mode(mode), mode.px4_custom_mode());
     }
 }
 
@@ -41,7 +39,6 @@ fn main_sub_decoding_follows_px4() {
     for m in FlightMode::ALL {
         let (main, sub) = main_sub(m);
         assert_eq!(mode_from_main_sub(main, sub), Some(m));
-        assert_eq!(FlightMode::from_px4(main, sub), Some(m));
     }
 }
 
@@ -72,7 +69,7 @@ fn mission_result_values() {
         (ItemError::InvalidParam(5), 10),
         (ItemError::InvalidParam(6), 11),
         (ItemError::InvalidParam(7), 12),
-        // Out-of-range parameter numbers clamp as the firmware's copy does.
+        // Out-of-range parameter numbers clamp to PARAM1 / PARAM7.
         (ItemError::InvalidParam(0), 6),
         (ItemError::InvalidParam(9), 12),
         (ItemError::InvalidSequence, 13),
@@ -80,7 +77,6 @@ fn mission_result_values() {
     ];
     for (e, code) in cases {
         assert_eq!(mav_mission_result(e) as u8, code, "{e:?}");
-        assert_eq!(e.mav_mission_result(), code, "{e:?}");
     }
 }
 
@@ -111,6 +107,5 @@ fn severity_values_are_syslog_order() {
     ];
     for (s, v) in cases {
         assert_eq!(mav_severity(s) as u8, v, "{s:?}");
-        assert_eq!(s.level(), v);
     }
 }
