@@ -13,8 +13,8 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("realtime", &["realtime", "mavlink", "headless", "physics"]),
 ];
 
-/// Longest source file, lines (the "about 500", with headroom for doc comments).
-const MAX_LINES: usize = 600;
+/// Longest source file, lines: one sitting.
+const MAX_LINES: usize = 500;
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in fs::read_dir(dir).expect("readable source dir") {
@@ -83,7 +83,14 @@ fn wings_named_reads_paths_not_comments() {
 fn source_files_fit_one_sitting() {
     let root = manifest_dir().join("..");
     let mut files = Vec::new();
-    for dir in ["sitl/src", "firmware/src"] {
+    for dir in [
+        "sitl/src",
+        "sitl/tests",
+        "sitl/benches",
+        "sitl/examples",
+        "firmware/src",
+        "firmware/tests",
+    ] {
         rust_files(&root.join(dir), &mut files);
     }
     let long: Vec<String> = files

@@ -1,10 +1,12 @@
 //! Shared helpers of the firmware's integration tests: the control period, the synthetic vehicle
 //! that follows the reference perfectly ([`follow_track`]: state = reference, ground plane at
 //! z = 0), parameter sets, and the two harnesses built on them ([`commander_sim::Sim`], a
-//! commander alone; [`mission_sim::Sim`], a commander flown by the mission executor). Each test
-//! crate uses a part of this module.
+//! commander alone; [`mission_sim::Sim`], a commander flown by the mission executor), and the
+//! allocation tests' airframes and invariants ([`allocation`]). Each test crate uses a part of
+//! this module.
 #![allow(dead_code)]
 
+pub mod allocation;
 pub mod commander_sim;
 pub mod mission_sim;
 
