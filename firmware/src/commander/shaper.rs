@@ -142,7 +142,6 @@ impl Shaper {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn step(
         &mut self,
         xy_cmd: XyCmd,

@@ -36,9 +36,9 @@ impl Recorder {
         if rows.is_empty() {
             return Err(OutputError::NoSamples);
         }
-        ensure_font().map_err(|message| OutputError::Plot {
+        ensure_font().map_err(|e| OutputError::Plot {
             path: dir.to_path_buf(),
-            message,
+            message: e.to_string(),
         })?;
         let t: Vec<f64> = rows.iter().map(|r| r.time_s).collect();
         let xyz = |f: fn(&Row) -> [f64; 3], names: [&str; 3]| -> Vec<Series> {

@@ -72,7 +72,7 @@ pub fn draw_figure(
     style: &FigureStyle,
     max_points: usize,
 ) -> Result<(), PlotError> {
-    ensure_font().map_err(|m| PlotError::new(path, m))?;
+    ensure_font().map_err(|e| PlotError::new(path, e.to_string()))?;
     let draw = || -> Result<(), String> {
         use plotters::prelude::*;
         let cols = cols.max(1);

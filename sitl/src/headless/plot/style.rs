@@ -13,15 +13,25 @@ static FONT_BYTES: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
 /// Font family registered by [`ensure_font`] (the embedded DejaVu Sans).
 pub const FONT: &str = "sans-serif";
 
-/// Register the embedded font with plotters (once per process); the error is the message.
-pub fn ensure_font() -> Result<(), String> {
-    static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
-    REGISTERED
-        .get_or_init(|| {
-            plotters::style::register_font(FONT, plotters::style::FontStyle::Normal, FONT_BYTES)
-                .map_err(|_| "the embedded font DejaVuSans.ttf was rejected".to_string())
-        })
-        .clone()
+/// plotters rejected the embedded font (a corrupt build; never expected).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FontRejected;
+
+impl std::fmt::Display for FontRejected {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("the embedded font DejaVuSans.ttf was rejected")
+    }
+}
+
+impl std::error::Error for FontRejected {}
+
+/// Register the embedded font with plotters (once per process).
+pub fn ensure_font() -> Result<(), FontRejected> {
+    static REGISTERED: OnceLock<Result<(), FontRejected>> = OnceLock::new();
+    *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(FONT, plotters::style::FontStyle::Normal, FONT_BYTES)
+            .map_err(|_| FontRejected)
+    })
 }
 
 /// The first colours of a figure (red, green, blue, orange, purple, cyan).
