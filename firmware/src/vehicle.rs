@@ -157,14 +157,15 @@ impl Vehicle {
         state: &VehicleState,
         sensors: &Sensors,
     ) -> Result<(), Refusal> {
-        let mut ctx = context(
+        let mission_valid = self.mission.is_valid();
+        let ctx = context(
             &self.params,
             &self.model,
             self.last_thrust_n,
             state,
             sensors,
+            mission_valid,
         );
-        ctx.sensors.mission_valid |= self.mission.is_valid();
         self.commander.request(now_s, req, &ctx)
     }
 
@@ -184,14 +185,15 @@ impl Vehicle {
 
     /// One control step at `now_s` (s, monotonic).
     pub fn step(&mut self, now_s: Real, state: &VehicleState, sensors: &Sensors) -> VehicleOutput {
-        let mut ctx = context(
+        let mission_valid = self.mission.is_valid();
+        let ctx = context(
             &self.params,
             &self.model,
             self.last_thrust_n,
             state,
             sensors,
+            mission_valid,
         );
-        ctx.sensors.mission_valid |= self.mission.is_valid();
         self.mission.update(now_s, &mut self.commander, &ctx);
         let guidance = self.commander.update(now_s, &ctx);
         let (commanded, reference, att_err, idle) = match guidance {
@@ -293,11 +295,13 @@ fn context<'a>(
     last_thrust_n: Real,
     state: &'a VehicleState,
     sensors: &Sensors,
+    mission_valid: bool,
 ) -> Context<'a> {
     let mut ctx = Context::new(state, params);
     ctx.position_valid = true;
     ctx.thrust_to_weight = last_thrust_n / (model.mass_kg * GRAVITY_M_S2);
     ctx.hover_thrust = Vehicle::hover_fraction(model);
     ctx.sensors = *sensors;
+    ctx.sensors.mission_valid |= mission_valid;
     ctx
 }
