@@ -1,6 +1,6 @@
 """Helpers for the mission, failsafe and multi-vehicle tests: the MAVLink mission protocol done by
 hand with pymavlink (upload, download, with hooks to misbehave), and local-NED <-> geodetic
-conversion (the azimuthal equidistant projection PX4 and `sitl/src/geo.rs` use).
+conversion (the azimuthal equidistant projection PX4 and `sitl/src/mavlink/geo.rs` use).
 
 Not a test module; imported by tests/test_mission_*.py, test_failsafe_*.py, test_multi_vehicle.py.
 """
