@@ -62,9 +62,13 @@ pub struct Vehicle {
     commander: Commander,
     mission: Mission,
     allocator: Allocator,
-    control: ControlStack,
+    control: ControlStack<VEHICLE_MAX_ESTIMATOR_ORDER>,
     last_thrust_n: Real,
 }
+
+/// Largest estimator order the flight vehicle reserves room for (the headless runner's stack holds
+/// up to `MAX_ORDER` = 150, about 7 kB in f64, which a flight controller's stack should not carry).
+pub const VEHICLE_MAX_ESTIMATOR_ORDER: usize = 8;
 
 impl Vehicle {
     /// Flight software for `model` with parameters `params`.
