@@ -180,6 +180,7 @@ impl HierarchicalController {
 #[cfg(all(test, not(feature = "f32")))]
 mod tests {
     use super::*;
+    use crate::control::position_loop::state_on_reference;
     use crate::trajectory::{LineTrajectory, TimeLaw};
     use crate::GRAVITY_M_S2;
 
@@ -244,16 +245,7 @@ mod tests {
         let c = HierarchicalController::new(params());
         let r = line.sample(1.2);
         // The ideal attitude from the open-loop outer loop at the reference.
-        let mut s = VehicleState::at_rest(r.pos_ned_m);
-        s.vel_ned_m_s = r.vel_ned_m_s;
-        // eta_d does not depend on the attitude, eta_dot_d on the attitude only, eta_ddot_d on
-        // the rates too: two passes put the vehicle exactly on the desired attitude and rates.
-        let mut d = RpyReference::default();
-        for _ in 0..3 {
-            d = position_loop(&c.params.position, &s, &r, &Vec3::zeros()).attitude;
-            s.rot_frd_to_ned = rot_from_euler_zyx(d.eta_rad.x, d.eta_rad.y, d.eta_rad.z);
-            s.rate_frd_rad_s = q_matrix(&d.eta_rad) * d.eta_dot_rad_s;
-        }
+        let (s, d) = state_on_reference(&c.params.position, &r);
         let out = c.update(&s, &r, &Vec3::zeros(), &Vec3::zeros()).unwrap();
         assert!(out.eta_err_rad.norm() < 1e-12);
         assert!(out.eta_dot_err_rad_s.norm() < 1e-9);

@@ -105,7 +105,7 @@ impl PassivityController {
 #[cfg(all(test, not(feature = "f32")))]
 mod tests {
     use super::*;
-    use crate::control::position_loop::RpyReference;
+    use crate::control::position_loop::state_on_reference;
     use crate::control::rpy::q_matrix;
     use crate::so3::rot_from_euler_zyx;
     use crate::trajectory::{LineTrajectory, TimeLaw};
@@ -180,14 +180,7 @@ mod tests {
         };
         let c = PassivityController::new(params());
         let r = line.sample(1.7);
-        let mut s = VehicleState::at_rest(r.pos_ned_m);
-        s.vel_ned_m_s = r.vel_ned_m_s;
-        let mut d = RpyReference::default();
-        for _ in 0..3 {
-            d = position_loop(&c.params.position, &s, &r, &Vec3::zeros()).attitude;
-            s.rot_frd_to_ned = rot_from_euler_zyx(d.eta_rad.x, d.eta_rad.y, d.eta_rad.z);
-            s.rate_frd_rad_s = q_matrix(&d.eta_rad) * d.eta_dot_rad_s;
-        }
+        let (s, d) = state_on_reference(&c.params.position, &r);
         let out = c.update(&s, &r, &Vec3::zeros(), &Vec3::zeros()).unwrap();
         let j = c.params.inertia_frd_kgm2;
         let lhs = inertia_matrix(&d.eta_rad, &j) * d.eta_ddot_rad_s2

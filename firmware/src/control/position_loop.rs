@@ -206,6 +206,28 @@ pub fn position_loop(
     }
 }
 
+/// Test set-up shared by the RPY controllers: the state that sits exactly on the desired attitude
+/// and rates the outer loop asks for at reference `r` (eta_d does not depend on the attitude,
+/// eta_dot_d on the attitude only, eta_ddot_d on the rates too: three passes settle all three),
+/// with that desired attitude.
+#[cfg(all(test, not(feature = "f32")))]
+pub(crate) fn state_on_reference(
+    params: &PositionLoopParams,
+    r: &FlatOutput,
+) -> (VehicleState, RpyReference) {
+    use crate::control::rpy::q_matrix;
+    use crate::so3::rot_from_euler_zyx;
+    let mut s = VehicleState::at_rest(r.pos_ned_m);
+    s.vel_ned_m_s = r.vel_ned_m_s;
+    let mut d = RpyReference::default();
+    for _ in 0..3 {
+        d = position_loop(params, &s, r, &Vec3::zeros()).attitude;
+        s.rot_frd_to_ned = rot_from_euler_zyx(d.eta_rad.x, d.eta_rad.y, d.eta_rad.z);
+        s.rate_frd_rad_s = q_matrix(&d.eta_rad) * d.eta_dot_rad_s;
+    }
+    (s, d)
+}
+
 #[cfg(all(test, not(feature = "f32")))]
 mod tests {
     use super::*;
