@@ -22,6 +22,10 @@ pub struct LinkCtx<'a> {
     pub sensors: &'a Sensors,
     /// Battery, origin, MAV_TYPE and acceleration for replies that are telemetry messages.
     pub extra: &'a SnapExtra,
+    /// The message being handled arrived signed with a key the vehicle accepts (MAVLink 2
+    /// signing). Hook for the signing work: always false until the transport verifies
+    /// signatures. A signed link may force-disarm in flight (see `bridge::commands`).
+    pub link_is_signed: bool,
 }
 
 impl LinkCtx<'_> {

@@ -1,5 +1,8 @@
 //! Telemetry: builds the MAVLink messages a PX4 autopilot streams, from the simulated vehicle, and
 //! schedules them at PX4-like default rates (changeable with SET_MESSAGE_INTERVAL).
+//! One [`Scheduler`] serves one link (PX4 runs one `Mavlink` instance, with its own streams, per
+//! link): the bridge keeps one per endpoint. HEARTBEAT's interval cannot be changed (PX4's
+//! `MavlinkReceiver::set_message_interval` refuses it), so no peer can make the vehicle go silent.
 //! Wire units: lat/lon 1e-7 deg, altitudes mm, velocities cm/s, headings cdeg.
 //!
 //! May use `context` (the [`Snapshot`] it reads), `px4` (mode, state and landed-state encodings), the mission module (for
@@ -38,6 +41,11 @@ pub const DEFAULT_STREAMS: [(u32, f64); 14] = [
     (HOME_POSITION_DATA::ID, 2.0),
     (EXTENDED_SYS_STATE_DATA::ID, 0.2),
 ];
+
+/// Whether `id` is one of the streamed messages ([`DEFAULT_STREAMS`]).
+pub fn streamable(id: u32) -> bool {
+    DEFAULT_STREAMS.iter().any(|d| d.0 == id)
+}
 
 /// Message ids that can be requested once with REQUEST_MESSAGE (streamed ones plus these).
 pub const ON_REQUEST: [u32; 1] = [AUTOPILOT_VERSION_DATA::ID];
@@ -379,9 +387,13 @@ impl Scheduler {
         self.streams.iter().any(|s| s.0 == id)
     }
 
-    /// SET_MESSAGE_INTERVAL semantics: `interval_us` -1 stops, 0 restores the default, > 0 sets.
-    /// Returns false for a message that cannot be streamed.
+    /// SET_MESSAGE_INTERVAL semantics: `interval_us` -1 stops, 0 restores the default, > 0 sets
+    /// (µs; floored at 1 ms). Returns false, changing nothing, for a message that cannot be
+    /// streamed and for HEARTBEAT (its 1 s interval is fixed, as PX4's).
     pub fn set_interval(&mut self, id: u32, interval_us: f64, now_s: f64) -> bool {
+        if id == HEARTBEAT_DATA::ID || interval_us.is_nan() {
+            return false;
+        }
         let default = DEFAULT_STREAMS.iter().find(|d| d.0 == id).map(|d| d.1);
         let Some(s) = self.streams.iter_mut().find(|s| s.0 == id) else {
             return false;

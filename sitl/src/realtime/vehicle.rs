@@ -140,6 +140,7 @@ impl SimVehicle {
                 state: &state,
                 sensors: &sensors,
                 extra: &extra,
+                link_is_signed: false,
             };
             self.bridge.handle(&inb, &mut ctx);
         }

@@ -8,19 +8,26 @@
 //! state) is TEMPORARILY_REJECTED with a STATUSTEXT giving the reason; an unknown command is
 //! UNSUPPORTED. Messages requested by a command (REQUEST_MESSAGE, ...) follow their ACK.
 //!
+//! Per peer: retransmissions are recognised per [`PeerId`] (a stranger reusing a client's
+//! sysid/compid neither replays nor poisons its stored results). SET_MESSAGE_INTERVAL changes
+//! the sender's link only; HEARTBEAT's interval is refused with FAILED, as PX4. A force disarm
+//! (ARM_DISARM p1 0, p2 21196) while not landed is accepted only from the peer that armed the
+//! vehicle ([`Bridge::armed_by`]) or a signed link ([`LinkCtx::link_is_signed`]); others get
+//! DENIED and a STATUSTEXT. PX4 accepts it from anyone (docs/security-per-peer.md).
+//!
 //! May use the bridge, the context, telemetry, the mission protocol, px4 encodings and `firmware`.
 
 // SET_MODE is deprecated in MAVLink but ground stations still send it.
 #![allow(deprecated)]
 
-use super::{Bridge, CommandExecution};
+use super::{Bridge, CommandExecution, PeerId};
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::px4;
 use crate::mavlink::telemetry;
 use crate::mavlink::wire::{Inbound, OutMsg, Outbound};
 use ::mavlink::dialects::common::{
     MavCmd, MavFrame, MavModeFlag, MavResult, AUTOPILOT_VERSION_DATA, COMMAND_INT_DATA,
-    COMMAND_LONG_DATA, HOME_POSITION_DATA, SET_MODE_DATA,
+    COMMAND_LONG_DATA, HEARTBEAT_DATA, HOME_POSITION_DATA, SET_MODE_DATA,
 };
 use ::mavlink::MessageData;
 use firmware::commander::{Refusal, Request};
@@ -30,6 +37,8 @@ use firmware::Vec3;
 pub const FORCE_MAGIC: f32 = 21196.0;
 /// How long an executed command is remembered for retransmissions, s.
 pub const DEDUPE_WINDOW_S: f64 = 3.0;
+/// STATUSTEXT of a force disarm in flight from a peer that may not send it.
+pub const FORCE_DISARM_DENIED_TEXT: &str = "Force disarm denied: not the arming client";
 /// Highest takeoff altitude above home accepted by NAV_TAKEOFF, m.
 const MAX_TAKEOFF_ABOVE_HOME_M: f64 = 1000.0;
 
@@ -121,7 +130,7 @@ impl Bridge {
     fn command(&mut self, inb: &Inbound, c: &Command, ctx: &mut LinkCtx) {
         let now_s = ctx.now_s;
         let id = c.command as u16;
-        let key = (inb.header.system_id, inb.header.component_id, id);
+        let key = (PeerId::of(inb), id);
         self.executed
             .retain(|_, e| now_s - e.at_s < DEDUPE_WINDOW_S);
         if c.confirmation > 0 {
@@ -131,7 +140,9 @@ impl Bridge {
                 return;
             }
         }
-        let r = self.execute(c, ctx);
+        let was_armed = ctx.vehicle.commander().armed();
+        let r = self.execute(inb, c, ctx);
+        self.note_arming(inb, was_armed, ctx);
         self.executed.insert(
             key,
             CommandExecution {
@@ -155,8 +166,29 @@ impl Bridge {
         }
     }
 
-    /// The MAV_RESULT of executing `c` now.
-    fn execute(&mut self, c: &Command, ctx: &mut LinkCtx) -> MavResult {
+    /// Remember who armed the vehicle (the sender of the command that took it from disarmed to
+    /// armed); forget once it is disarmed.
+    fn note_arming(&mut self, inb: &Inbound, was_armed: bool, ctx: &LinkCtx) {
+        let armed = ctx.vehicle.commander().armed();
+        if !armed {
+            self.armed_by = None;
+        } else if !was_armed {
+            self.armed_by = Some(PeerId::of(inb));
+        }
+    }
+
+    /// Whether the sender of `inb` may force-disarm now: always on the ground; in flight only
+    /// the peer that armed the vehicle, or a signed link.
+    fn may_force_disarm(&self, inb: &Inbound, ctx: &LinkCtx) -> bool {
+        let c = ctx.vehicle.commander();
+        !c.armed()
+            || c.landed()
+            || ctx.link_is_signed
+            || self.armed_by == Some(PeerId::of(inb))
+    }
+
+    /// The MAV_RESULT of executing `c` (sent by `inb`'s peer) now.
+    fn execute(&mut self, inb: &Inbound, c: &Command, ctx: &mut LinkCtx) -> MavResult {
         use MavResult::{
             MAV_RESULT_ACCEPTED as ACCEPTED, MAV_RESULT_DENIED as DENIED,
             MAV_RESULT_TEMPORARILY_REJECTED as TEMPORARILY_REJECTED,
@@ -168,6 +200,10 @@ impl Bridge {
                 let force = p[1] == FORCE_MAGIC;
                 match p[0] {
                     1.0 => Request::Arm { force },
+                    0.0 if force && !self.may_force_disarm(inb, ctx) => {
+                        self.warn(FORCE_DISARM_DENIED_TEXT);
+                        return DENIED;
+                    }
                     0.0 => Request::Disarm { force },
                     _ => return DENIED,
                 }
@@ -191,7 +227,7 @@ impl Bridge {
                     return DENIED;
                 }
                 let id = p[0] as u32;
-                return if self.scheduler.knows(id) || telemetry::ON_REQUEST.contains(&id) {
+                return if telemetry::streamable(id) || telemetry::ON_REQUEST.contains(&id) {
                     if id == HOME_POSITION_DATA::ID
                         && ctx.vehicle.commander().home_ned_m().is_none()
                     {
@@ -217,10 +253,15 @@ impl Bridge {
                 if !p[0].is_finite() || !p[1].is_finite() || p[0] < 0.0 || p[1] < -1.0 {
                     return DENIED;
                 }
-                return if self
-                    .scheduler
-                    .set_interval(p[0] as u32, f64::from(p[1]), ctx.now_s)
-                {
+                // PX4's set_message_interval refuses HEARTBEAT (answered FAILED).
+                if p[0] as u32 == HEARTBEAT_DATA::ID {
+                    return MavResult::MAV_RESULT_FAILED;
+                }
+                // The sender's link only.
+                let Some(s) = self.schedulers.get_mut(inb.endpoint) else {
+                    return DENIED;
+                };
+                return if s.set_interval(p[0] as u32, f64::from(p[1]), ctx.now_s) {
                     ACCEPTED
                 } else {
                     DENIED

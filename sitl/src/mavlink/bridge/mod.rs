@@ -6,6 +6,10 @@
 //!
 //! - dispatch (this module): which message goes where; HEARTBEAT, TIMESYNC, PING,
 //!   REQUEST_DATA_STREAM; telemetry and STATUSTEXT queuing;
+//! - per-link, per-peer state: one telemetry [`Scheduler`] per link (endpoint), changed only by
+//!   that link's peers and sent only to that link's peers; commands remembered per peer
+//!   ([`PeerId`]: endpoint, UDP address, sysid, compid), and who armed the vehicle (the only
+//!   peer besides a signed link that may force-disarm in flight, see [`commands`]);
 //! - [`commands`]: COMMAND_LONG / COMMAND_INT and SET_MODE, their COMMAND_ACK;
 //! - [`setpoints`]: SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL;
 //! - [`params`]: the parameter protocol.
@@ -34,6 +38,38 @@ use ::mavlink::dialects::common::{
 };
 use firmware::commander::Severity;
 use std::collections::HashMap;
+use std::net::SocketAddr;
+
+/// Links (endpoints) a bridge schedules telemetry for by default: GCS (0) and API (1), as
+/// `realtime::run` binds them.
+pub const DEFAULT_LINKS: usize = 2;
+
+/// One peer as the bridge tells peers apart: the endpoint and UDP address it sends from, and the
+/// MAVLink system and component ids in its frames. Two clients that share sysid/compid but not
+/// the address are different peers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PeerId {
+    /// Endpoint index (0 GCS, 1 API).
+    pub endpoint: usize,
+    /// UDP address.
+    pub addr: SocketAddr,
+    /// MAVLink system id.
+    pub sysid: u8,
+    /// MAVLink component id.
+    pub compid: u8,
+}
+
+impl PeerId {
+    /// The sender of `inb`.
+    pub fn of(inb: &Inbound) -> Self {
+        Self {
+            endpoint: inb.endpoint,
+            addr: inb.peer,
+            sysid: inb.sender_system(),
+            compid: inb.header.component_id,
+        }
+    }
+}
 
 /// When a command was executed (s since boot) and what it was answered (see [`commands`]).
 #[derive(Clone, Copy, Debug)]
@@ -48,14 +84,16 @@ pub struct Bridge {
     pub system_id: u8,
     /// Geodetic origin of the local frame (local NED (0, 0, 0)).
     pub origin: GeoOrigin,
-    /// Telemetry rates.
-    pub scheduler: Scheduler,
+    /// Telemetry rates, one schedule per link (index = endpoint).
+    pub schedulers: Vec<Scheduler>,
+    /// The peer whose ARM_DISARM armed the vehicle (cleared once disarmed).
+    pub armed_by: Option<PeerId>,
     /// Last GCS heartbeat time, s since boot.
     pub gcs_heartbeat_s: Option<f64>,
     /// Setpoints ignored because a used field was not finite or the frame unsupported.
     pub setpoints_ignored: u64,
     /// Commands executed recently (for retransmissions), see [`commands`].
-    executed: HashMap<(u32, u8, u16), CommandExecution>,
+    executed: HashMap<(PeerId, u16), CommandExecution>,
     /// The mission protocol.
     pub mission: MissionLink,
     /// Messages to send.
@@ -63,12 +101,18 @@ pub struct Bridge {
 }
 
 impl Bridge {
-    /// A bridge for `system_id` with local origin `origin`.
+    /// A bridge for `system_id` with local origin `origin`, scheduling [`DEFAULT_LINKS`] links.
     pub fn new(system_id: u8, origin: GeoOrigin) -> Self {
+        Self::with_links(system_id, origin, DEFAULT_LINKS)
+    }
+
+    /// A bridge that schedules telemetry for `links` endpoints (0..links), each at PX4's defaults.
+    pub fn with_links(system_id: u8, origin: GeoOrigin, links: usize) -> Self {
         Self {
             system_id,
             origin,
-            scheduler: Scheduler::default(),
+            schedulers: vec![Scheduler::default(); links],
+            armed_by: None,
             gcs_heartbeat_s: None,
             setpoints_ignored: 0,
             executed: HashMap::new(),
@@ -151,8 +195,11 @@ impl Bridge {
                 } else {
                     1e6 / f64::from(r.req_message_rate)
                 };
-                for id in telemetry::data_stream_ids(r.req_stream_id as u8) {
-                    self.scheduler.set_interval(*id, interval_us, now_s);
+                // Only the sender's link changes (an unknown endpoint: nothing).
+                if let Some(s) = self.schedulers.get_mut(inb.endpoint) {
+                    for id in telemetry::data_stream_ids(r.req_stream_id as u8) {
+                        s.set_interval(*id, interval_us, now_s);
+                    }
                 }
             }
             MavMessage::MISSION_REQUEST_LIST(_)
@@ -170,13 +217,21 @@ impl Bridge {
         }
     }
 
-    /// Queue the telemetry due at `snap.now_s`.
+    /// The telemetry schedule of link `endpoint` (`None`: no such link).
+    pub fn scheduler(&self, endpoint: usize) -> Option<&Scheduler> {
+        self.schedulers.get(endpoint)
+    }
+
+    /// Queue the telemetry due at `snap.now_s`, each link's to that link's peers only.
     pub fn telemetry(&mut self, snap: &Snapshot) {
         let mut due = Vec::new();
-        self.scheduler.due(snap.now_s, &mut due);
-        for id in due {
-            if let Some(m) = telemetry::build(id, snap) {
-                self.send(Dest::All, m);
+        for link in 0..self.schedulers.len() {
+            due.clear();
+            self.schedulers[link].due(snap.now_s, &mut due);
+            for id in &due {
+                if let Some(m) = telemetry::build(*id, snap) {
+                    self.send(Dest::Endpoint(link), m);
+                }
             }
         }
     }

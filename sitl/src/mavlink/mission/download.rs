@@ -1,7 +1,8 @@
 //! Mission download: MISSION_REQUEST_LIST -> MISSION_COUNT -> MISSION_REQUEST_INT (or
 //! MISSION_REQUEST: then MISSION_ITEM in degrees) -> items exactly as uploaded -> the client's
 //! MISSION_ACK. Items are served statelessly by seq; a seq beyond the list is answered
-//! MAV_MISSION_INVALID_SEQUENCE. Fence and rally lists are empty.
+//! MAV_MISSION_INVALID_SEQUENCE. Fence and rally lists are empty. Another client's upload in
+//! progress does not block a download: it reads the stored mission.
 //!
 //! May use the mission module's state and helpers and the `mavlink` crate's messages.
 
@@ -29,7 +30,9 @@ impl MissionLink {
     ) {
         let (count, opaque_id) = match mission_type {
             TYPE_MISSION => {
-                if self.upload.is_some() {
+                // The uploader itself asking for the list is confused; anyone else reads the
+                // stored mission (an upload only replaces it once complete).
+                if self.upload.as_ref().is_some_and(|u| u.partner.same_client(from)) {
                     text(
                         out,
                         MavSeverity::MAV_SEVERITY_INFO,

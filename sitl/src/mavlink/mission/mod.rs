@@ -13,7 +13,16 @@
 //!   lockstep clock) is sent again, at most [`MAX_RETRIES`] times; then the upload is given up
 //!   (MISSION_ACK OPERATION_CANCELLED + STATUSTEXT). A repeated COUNT from the uploader restarts
 //!   the upload; an item that arrives again after the final ACK gets the ACK again (the client
-//!   lost it). A second client's COUNT during an upload is answered MAV_MISSION_ERROR (busy).
+//!   lost it).
+//! - **Per peer**: a transfer's partner is (endpoint, UDP address, sysid, compid); a stranger
+//!   reusing the uploader's sysid/compid from another address is another client. Another
+//!   client's COUNT during an upload is answered MAV_MISSION_DENIED and does not disturb it; its
+//!   items and ACKs are ignored by the upload. A repeated COUNT from the partner restarts its
+//!   upload but spends the same retry budget as an unanswered request (only an item refills it),
+//!   so a partner that repeats COUNT and never sends an item loses the upload after at most
+//!   [`MAX_RETRIES`] + 1 COUNTs or retries; such a stalled partner (same endpoint and address)
+//!   then has its next COUNTs DENIED for [`STALL_PENALTY_S`], which leaves the lock to a waiting
+//!   client. Downloads are served from the stored mission during anyone's upload.
 //! - **Download**: MISSION_REQUEST_LIST -> MISSION_COUNT -> MISSION_REQUEST_INT (or
 //!   MISSION_REQUEST: then MISSION_ITEM in degrees) -> items exactly as uploaded -> the client's
 //!   MISSION_ACK. Items are served statelessly by seq; a seq beyond the list is answered
@@ -62,6 +71,8 @@ use std::net::SocketAddr;
 pub const RETRY_S: f64 = 0.5;
 /// Repeats of one request before the upload is given up.
 pub const MAX_RETRIES: u32 = 5;
+/// A partner whose upload expired without a single item may not start another for this long, s.
+pub const STALL_PENALTY_S: f64 = 5.0;
 /// A download whose client is silent this long is forgotten, s.
 pub const DOWNLOAD_TIMEOUT_S: f64 = 5.0;
 
@@ -93,8 +104,13 @@ impl Partner {
             compid: inb.header.component_id,
         }
     }
+    /// Same client: same endpoint, UDP address, sysid and compid.
     fn same_client(&self, other: &Partner) -> bool {
-        self.sysid == other.sysid && self.compid == other.compid
+        self == other
+    }
+    /// Same sender address (any sysid/compid).
+    fn same_address(&self, other: &Partner) -> bool {
+        self.endpoint == other.endpoint && self.peer == other.peer
     }
     fn dest(&self) -> Dest {
         Dest::Peer(self.endpoint, self.peer)
@@ -110,6 +126,8 @@ struct Upload {
     plan: Box<MissionPlan>,
     last_sent_s: f64,
     retries: u32,
+    /// No item has arrived since the first COUNT.
+    stalled: bool,
 }
 
 /// A finished upload, remembered to answer a repeated last item with the same ACK.
@@ -127,6 +145,8 @@ pub struct MissionLink {
     upload: Option<Upload>,
     last_upload: Option<LastUpload>,
     download: Option<(Partner, f64)>,
+    /// Sender of an upload that expired without an item, and when (s since boot).
+    stalled: Option<(Partner, f64)>,
     /// Uploads accepted.
     pub uploads_accepted: u64,
     /// Uploads refused, cancelled or timed out.

@@ -8,12 +8,12 @@
 use super::convert::{to_input, RawItem, Xy};
 use super::{
     ack, ack_accepted, ack_error, request, warn, LastUpload, MissionLink, Partner, Upload,
-    MAX_RETRIES, RETRY_S, TYPE_FENCE, TYPE_MISSION, TYPE_RALLY,
+    MAX_RETRIES, RETRY_S, STALL_PENALTY_S, TYPE_FENCE, TYPE_MISSION, TYPE_RALLY,
 };
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::px4;
 use crate::mavlink::wire::{Inbound, Outbound, UndecodedItem};
-use ::mavlink::dialects::common::{MavFrame, MISSION_ACK_DATA};
+use ::mavlink::dialects::common::{MavFrame, MavMissionResult, MISSION_ACK_DATA};
 use firmware::mission::{ItemError, MissionItem, MISSION_CAPACITY};
 use num_traits::FromPrimitive;
 
@@ -50,16 +50,33 @@ impl MissionLink {
                 return;
             }
         }
+        let denied = MavMissionResult::MAV_MISSION_DENIED;
+        // The retry budget a restart keeps (a COUNT is one more try until an item arrives).
+        let mut retries = 0;
         if let Some(up) = &self.upload {
             if !up.partner.same_client(from) {
-                warn(out, "Mission upload refused: another upload active");
-                ack_error(out, from, mission_type, ItemError::Error);
+                warn(out, "Mission upload denied: another upload active");
+                ack(out, from, mission_type, denied, 0);
+                return;
+            }
+            if up.stalled && up.retries >= MAX_RETRIES {
+                self.expire_upload(ctx.now_s, out);
                 return;
             }
             // The same client starts again (its first COUNT or our first request got lost).
+            retries = if up.stalled { up.retries + 1 } else { 0 };
             self.upload = None;
         }
-        self.download = None;
+        if let Some((p, t)) = self.stalled {
+            if ctx.now_s - t < STALL_PENALTY_S && p.same_address(from) {
+                warn(out, "Mission upload denied: last one stalled");
+                ack(out, from, mission_type, denied, 0);
+                return;
+            }
+        }
+        if self.download.is_some_and(|(p, _)| p.same_client(from)) {
+            self.download = None;
+        }
         if usize::from(count) > MISSION_CAPACITY {
             self.uploads_failed += 1;
             warn(out, "Mission refused: too many items (max 128)");
@@ -81,7 +98,8 @@ impl MissionLink {
             items: Vec::with_capacity(usize::from(count)),
             plan: Box::default(),
             last_sent_s: ctx.now_s,
-            retries: 0,
+            retries,
+            stalled: true,
         });
         request(out, from, 0);
     }
@@ -154,6 +172,7 @@ impl MissionLink {
         up.items.push(raw);
         up.next += 1;
         up.retries = 0;
+        up.stalled = false;
         up.last_sent_s = ctx.now_s;
         if up.next < up.count {
             let next = up.next;
@@ -246,12 +265,21 @@ impl MissionLink {
             }
         }
         if give_up {
-            if let Some(up) = self.upload.take() {
-                self.uploads_failed += 1;
-                warn(out, "Mission upload timed out: mission unchanged");
-                let cancelled = px4::mav_mission_result(ItemError::Cancelled);
-                ack(out, &up.partner, TYPE_MISSION, cancelled, 0);
+            self.expire_upload(now_s, out);
+        }
+    }
+
+    /// Give the upload up (retry budget spent): OPERATION_CANCELLED to its partner, the mission
+    /// unchanged; a partner that never sent an item is remembered as stalled.
+    fn expire_upload(&mut self, now_s: f64, out: &mut Vec<Outbound>) {
+        if let Some(up) = self.upload.take() {
+            self.uploads_failed += 1;
+            if up.stalled {
+                self.stalled = Some((up.partner, now_s));
             }
+            warn(out, "Mission upload timed out: mission unchanged");
+            let cancelled = px4::mav_mission_result(ItemError::Cancelled);
+            ack(out, &up.partner, TYPE_MISSION, cancelled, 0);
         }
     }
 }

@@ -119,3 +119,24 @@ fn data_streams_map_to_message_ids() {
     assert_eq!(data_stream_ids(10), &[30, 31]);
     assert!(data_stream_ids(0).len() == 10 && data_stream_ids(99).is_empty());
 }
+
+#[test]
+fn heartbeat_interval_cannot_be_changed_or_stopped() {
+    let mut s = Scheduler::default();
+    for iv in [-1.0, 0.0, 5e6, 1.0, f64::NAN] {
+        assert!(!s.set_interval(HEARTBEAT_DATA::ID, iv, 0.0), "{iv}");
+        assert_eq!(s.interval_s(HEARTBEAT_DATA::ID), Some(1.0));
+    }
+    // Other streams still obey; NaN changes nothing.
+    assert!(!s.set_interval(ATTITUDE_DATA::ID, f64::NAN, 0.0));
+    assert_eq!(s.interval_s(ATTITUDE_DATA::ID), Some(0.02));
+    assert!(s.set_interval(ATTITUDE_DATA::ID, -1.0, 0.0));
+    assert_eq!(s.interval_s(ATTITUDE_DATA::ID), None);
+    let mut due = Vec::new();
+    for k in 0..=300 {
+        s.due(f64::from(k) * 0.01, &mut due);
+    }
+    assert_eq!(due.iter().filter(|id| **id == HEARTBEAT_DATA::ID).count(), 4);
+    assert!(!due.contains(&ATTITUDE_DATA::ID));
+    assert!(streamable(ATTITUDE_DATA::ID) && !streamable(AUTOPILOT_VERSION_DATA::ID));
+}

@@ -17,7 +17,7 @@ fn msgs(out: Vec<Outbound>) -> Vec<MavMessage> {
         .collect()
 }
 
-fn item(seq: u16, command: MavCmd, x: i32, y: i32, z: f32) -> InMsg {
+pub(super) fn item(seq: u16, command: MavCmd, x: i32, y: i32, z: f32) -> InMsg {
     InMsg::Msg(MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
         seq,
         command,

@@ -4,6 +4,8 @@
 
 mod mission;
 mod params;
+mod per_peer;
+mod per_peer_mission;
 mod setpoints;
 mod telemetry;
 
@@ -20,9 +22,21 @@ use firmware::state::VehicleState;
 use firmware::vehicle::{Sensors, Vehicle, VehicleModel};
 use firmware::{Mat3, Vec3};
 
+/// The GCS every `Rig::send` comes from: GCS link, 127.0.0.1:14550, sys 255, comp 190.
+pub(super) const GCS: PeerId = PeerId {
+    endpoint: 0,
+    addr: std::net::SocketAddr::V4(std::net::SocketAddrV4::new(
+        std::net::Ipv4Addr::LOCALHOST,
+        14550,
+    )),
+    sysid: 255,
+    compid: 190,
+};
+
 pub(super) const ACCEPTED: u8 = MavResult::MAV_RESULT_ACCEPTED as u8;
 const TEMPORARILY_REJECTED: u8 = MavResult::MAV_RESULT_TEMPORARILY_REJECTED as u8;
 pub(super) const DENIED: u8 = MavResult::MAV_RESULT_DENIED as u8;
+pub(super) const FAILED: u8 = MavResult::MAV_RESULT_FAILED as u8;
 const UNSUPPORTED: u8 = MavResult::MAV_RESULT_UNSUPPORTED as u8;
 
 /// A bridge, a vehicle at rest on the ground at the origin, and its inputs.
@@ -71,12 +85,17 @@ impl Rig {
 
     /// Handle `msg` from the GCS (sys 255, comp 190) and return what the bridge queued.
     pub fn send(&mut self, msg: InMsg) -> Vec<Outbound> {
+        self.send_as(&GCS, msg)
+    }
+
+    /// Handle `msg` from `peer` and return what the bridge queued.
+    pub fn send_as(&mut self, peer: &PeerId, msg: InMsg) -> Vec<Outbound> {
         let inb = Inbound {
-            endpoint: 0,
-            peer: ([127, 0, 0, 1], 14550).into(),
+            endpoint: peer.endpoint,
+            peer: peer.addr,
             header: MavHeader {
-                system_id: 255,
-                component_id: 190,
+                system_id: u32::from(peer.sysid),
+                component_id: peer.compid,
                 sequence: 0,
             },
             msg,
@@ -87,6 +106,7 @@ impl Rig {
             state: &self.state,
             sensors: &self.sensors,
             extra: &self.extra,
+            link_is_signed: false,
         };
         self.bridge.handle(&inb, &mut ctx);
         self.bridge.out.drain(..).collect()
@@ -276,7 +296,7 @@ fn nan_and_out_of_range_params_are_denied_and_change_nothing() {
     let out = r.command(MavCmd::MAV_CMD_DO_REPOSITION, [NAN; 7], 0);
     assert_eq!(acks(&out), vec![(192, DENIED)]);
     // The interval of ATTITUDE is unchanged.
-    assert_eq!(r.bridge.scheduler.interval_s(30), Some(0.02));
+    assert_eq!(r.bridge.scheduler(0).unwrap().interval_s(30), Some(0.02));
 }
 
 #[test]

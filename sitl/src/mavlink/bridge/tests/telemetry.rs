@@ -1,14 +1,15 @@
 //! Telemetry through the bridge: default rates and SET_MESSAGE_INTERVAL.
 
-use super::{acks, Rig, ACCEPTED, DENIED};
+use super::{acks, Rig, ACCEPTED, DENIED, FAILED};
 use crate::mavlink::telemetry;
 use crate::mavlink::wire::{Dest, OutMsg};
 use ::mavlink::dialects::common::MavCmd;
+use std::collections::HashMap;
 
-/// Count each message id the bridge streams over `seconds` at 1 kHz.
-fn stream(r: &mut Rig, seconds: f64) -> std::collections::HashMap<u32, usize> {
+/// Per link (GCS 0, API 1), count each message id the bridge streams over `seconds` at 1 kHz.
+pub(super) fn streams(r: &mut Rig, seconds: f64) -> [HashMap<u32, usize>; 2] {
     use ::mavlink::Message;
-    let mut counts = std::collections::HashMap::new();
+    let mut counts = [HashMap::new(), HashMap::new()];
     let start = r.now_s;
     let ticks = (seconds * 1000.0).round() as u64;
     for k in 1..=ticks {
@@ -16,13 +17,21 @@ fn stream(r: &mut Rig, seconds: f64) -> std::collections::HashMap<u32, usize> {
         let snap = r.extra.snapshot(r.now_s, &r.state, &r.vehicle);
         r.bridge.telemetry(&snap);
         for o in r.bridge.out.drain(..) {
-            assert_eq!(o.dest, Dest::All);
+            let Dest::Endpoint(link) = o.dest else {
+                panic!("telemetry to {:?}", o.dest)
+            };
             if let OutMsg::Msg(m) = o.msg {
-                *counts.entry(m.message_id()).or_insert(0) += 1;
+                *counts[link].entry(m.message_id()).or_insert(0) += 1;
             }
         }
     }
     counts
+}
+
+/// Count each message id the bridge streams to the GCS link over `seconds` at 1 kHz.
+fn stream(r: &mut Rig, seconds: f64) -> HashMap<u32, usize> {
+    let [gcs, _] = streams(r, seconds);
+    gcs
 }
 
 #[test]
@@ -70,6 +79,12 @@ fn set_message_interval_changes_the_rate() {
     r.command(interval, [30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
     let c = stream(&mut r, 2.0);
     assert!((c[&30] as i64 - 100).abs() <= 1, "{}", c[&30]);
+    // HEARTBEAT's interval is refused (FAILED, as PX4), whatever the value.
+    for iv in [-1.0, 0.0, 2e6] {
+        let out = r.command(interval, [0.0, iv, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
+        assert_eq!(acks(&out), vec![(511, FAILED)], "{iv}");
+    }
+    assert_eq!(stream(&mut r, 3.0).get(&0), Some(&3));
     // A message that cannot be streamed is denied.
     let out = r.command(interval, [9999.0, 1000.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
     assert_eq!(acks(&out), vec![(511, DENIED)]);
