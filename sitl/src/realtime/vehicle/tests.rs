@@ -1,7 +1,7 @@
 //! The SITL vehicle ticked without sockets: MAVLink in through the bridge, plant motion out.
 
 use super::*;
-use crate::mavlink::wire::{InMsg, OutMsg};
+use crate::mavlink::wire::{Dest, InMsg, OutMsg};
 use ::mavlink::dialects::common::{
     MavAutopilot, MavCmd, MavMessage, MavResult, MavType, COMMAND_LONG_DATA, HEARTBEAT_DATA,
 };
@@ -91,7 +91,10 @@ fn arm_and_takeoff_through_the_bridge_climb_to_mis_takeoff_alt() {
                 OutMsg::Ack {
                     command, result, ..
                 } => acks.push((command, result)),
-                OutMsg::Msg(MavMessage::HEARTBEAT(_)) => heartbeats += 1,
+                // One schedule per link: count the GCS link's.
+                OutMsg::Msg(MavMessage::HEARTBEAT(_)) if o.dest == Dest::Endpoint(0) => {
+                    heartbeats += 1
+                }
                 OutMsg::Msg(_) => {}
             }
         }
