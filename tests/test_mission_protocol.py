@@ -11,7 +11,6 @@ import pytest
 from conftest import HOME, mav
 from missionlib import (
     MISSION_ACCEPTED,
-    MISSION_ERROR,
     MISSION_INVALID_PARAM1,
     MISSION_INVALID_PARAM5_X,
     MISSION_INVALID_PARAM7,
@@ -177,14 +176,14 @@ def test_cancel_timeout_busy_and_no_space(gcs):
     ack = c.recv("MISSION_ACK", 2.0)
     assert ack.type == MISSION_ACCEPTED
 
-    # A second client's upload during an upload: MAV_MISSION_ERROR (busy), the first goes on.
+    # A second client's upload during an upload: MAV_MISSION_DENIED, the first goes on.
     c.drain()
     c.mav.mission_count_send(c.target_system, c.target_component, 2, 0)
     c.recv("MISSION_REQUEST_INT", 2.0, cond=lambda m: m.seq == 0)
     c.mav.srcSystem = 254
     c.mav.mission_count_send(c.target_system, c.target_component, 1, 0)
     ack = c.recv("MISSION_ACK", 2.0)
-    assert ack.type == MISSION_ERROR and ack.target_system == 254
+    assert ack.type == mav.MAV_MISSION_DENIED and ack.target_system == 254
     c.mav.srcSystem = 255
     send_item(c, 0, waypoint(3, 3, 5))
     c.recv("MISSION_REQUEST_INT", 2.0, cond=lambda m: m.seq == 1)
