@@ -181,10 +181,7 @@ impl Bridge {
     /// the peer that armed the vehicle, or a signed link.
     fn may_force_disarm(&self, inb: &Inbound, ctx: &LinkCtx) -> bool {
         let c = ctx.vehicle.commander();
-        !c.armed()
-            || c.landed()
-            || ctx.link_is_signed
-            || self.armed_by == Some(PeerId::of(inb))
+        !c.armed() || c.landed() || ctx.link_is_signed || self.armed_by == Some(PeerId::of(inb))
     }
 
     /// The MAV_RESULT of executing `c` (sent by `inb`'s peer) now.

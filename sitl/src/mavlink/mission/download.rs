@@ -32,7 +32,11 @@ impl MissionLink {
             TYPE_MISSION => {
                 // The uploader itself asking for the list is confused; anyone else reads the
                 // stored mission (an upload only replaces it once complete).
-                if self.upload.as_ref().is_some_and(|u| u.partner.same_client(from)) {
+                if self
+                    .upload
+                    .as_ref()
+                    .is_some_and(|u| u.partner.same_client(from))
+                {
                     text(
                         out,
                         MavSeverity::MAV_SEVERITY_INFO,

@@ -136,7 +136,10 @@ fn heartbeat_interval_cannot_be_changed_or_stopped() {
     for k in 0..=300 {
         s.due(f64::from(k) * 0.01, &mut due);
     }
-    assert_eq!(due.iter().filter(|id| **id == HEARTBEAT_DATA::ID).count(), 4);
+    assert_eq!(
+        due.iter().filter(|id| **id == HEARTBEAT_DATA::ID).count(),
+        4
+    );
     assert!(!due.contains(&ATTITUDE_DATA::ID));
     assert!(streamable(ATTITUDE_DATA::ID) && !streamable(AUTOPILOT_VERSION_DATA::ID));
 }

@@ -13,8 +13,8 @@ use crate::mavlink::wire::{InMsg, OutMsg, Outbound};
 use ::mavlink::dialects::common::{
     MavCmd, MavDataStream, MavMessage, COMMAND_LONG_DATA, REQUEST_DATA_STREAM_DATA,
 };
-use num_traits::FromPrimitive;
 use firmware::Vec3;
+use num_traits::FromPrimitive;
 
 /// A MAVSDK-like client on the API link with the GCS's sysid/compid.
 const API: PeerId = PeerId {
@@ -39,6 +39,17 @@ const STRANGER: PeerId = PeerId {
 };
 
 fn command_as(r: &mut Rig, peer: &PeerId, command: MavCmd, p: [f32; 7]) -> Vec<Outbound> {
+    command_retry_as(r, peer, command, p, 0)
+}
+
+/// COMMAND_LONG from `peer` with retransmission counter `confirmation`.
+fn command_retry_as(
+    r: &mut Rig,
+    peer: &PeerId,
+    command: MavCmd,
+    p: [f32; 7],
+    confirmation: u8,
+) -> Vec<Outbound> {
     r.send_as(
         peer,
         InMsg::Msg(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
@@ -52,7 +63,7 @@ fn command_as(r: &mut Rig, peer: &PeerId, command: MavCmd, p: [f32; 7]) -> Vec<O
             command,
             target_system: 1,
             target_component: 1,
-            confirmation: 0,
+            confirmation,
         })),
     )
 }
@@ -64,7 +75,10 @@ fn acks_to(out: &[Outbound], peer: &PeerId) -> Vec<(u16, u8)> {
             OutMsg::Ack {
                 command, result, ..
             } => {
-                assert_eq!(o.dest, crate::mavlink::wire::Dest::Peer(peer.endpoint, peer.addr));
+                assert_eq!(
+                    o.dest,
+                    crate::mavlink::wire::Dest::Peer(peer.endpoint, peer.addr)
+                );
                 Some((command, result))
             }
             _ => None,
@@ -78,14 +92,23 @@ const INTERVAL: MavCmd = MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL;
 fn an_interval_change_on_one_link_leaves_the_other_link_alone() {
     let mut r = Rig::new();
     // The API client stops ATTITUDE on its link, and asks for LOCAL_POSITION_NED at 2 Hz.
-    let out = command_as(&mut r, &API, INTERVAL, [30.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let out = command_as(
+        &mut r,
+        &API,
+        INTERVAL,
+        [30.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    );
     assert_eq!(acks_to(&out, &API), vec![(511, ACCEPTED)]);
     let out = command_as(&mut r, &API, INTERVAL, [32.0, 5e5, 0.0, 0.0, 0.0, 0.0, 0.0]);
     assert_eq!(acks_to(&out, &API), vec![(511, ACCEPTED)]);
     let [gcs, api] = streams(&mut r, 4.0);
     assert_eq!(gcs.get(&30), Some(&200), "GCS keeps ATTITUDE at 50 Hz");
     assert_eq!(api.get(&30), None, "API has no ATTITUDE");
-    assert!((i64::try_from(gcs[&32]).unwrap() - 121).abs() <= 1, "{}", gcs[&32]);
+    assert!(
+        (i64::try_from(gcs[&32]).unwrap() - 121).abs() <= 1,
+        "{}",
+        gcs[&32]
+    );
     // Due at t0 + 0.5 k s, k = 0..=8 (t0 = the request's time, the window ends at t0 + 4 s).
     assert_eq!(api.get(&32), Some(&9));
     assert_eq!((gcs.get(&0), api.get(&0)), (Some(&4), Some(&4)));
@@ -131,7 +154,12 @@ fn no_peer_can_stop_heartbeat() {
     }
     // A link number the bridge does not know is denied, not a panic.
     let ghost = PeerId { endpoint: 7, ..API };
-    let out = command_as(&mut r, &ghost, INTERVAL, [30.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let out = command_as(
+        &mut r,
+        &ghost,
+        INTERVAL,
+        [30.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    );
     assert_eq!(acks_to(&out, &ghost), vec![(511, DENIED)]);
     let [gcs, api] = streams(&mut r, 5.0);
     assert_eq!((gcs.get(&0), api.get(&0)), (Some(&5), Some(&5)));
@@ -162,24 +190,36 @@ const FORCE_DISARM: [f32; 7] = [0.0, FORCE_MAGIC, 0.0, 0.0, 0.0, 0.0, 0.0];
 fn force_disarm_in_flight_from_a_stranger_is_denied_and_the_vehicle_stays_armed() {
     for other in [STRANGER, API] {
         let mut r = flying(&GCS);
-        let out = command_as(&mut r, &other, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, FORCE_DISARM);
-        assert_eq!(acks_to(&out, &other), vec![(400, DENIED)]);
-        assert!(texts(&out)
-            .iter()
-            .any(|(_, t)| t == FORCE_DISARM_DENIED_TEXT));
-        assert!(r.vehicle.commander().armed());
-        assert_eq!(r.bridge.armed_by, Some(GCS));
-        // A retransmission from the stranger is not answered with someone else's result.
-        let out = command_as(&mut r, &other, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, FORCE_DISARM);
-        assert_eq!(acks_to(&out, &other), vec![(400, DENIED)]);
-        assert!(r.vehicle.commander().armed());
+        // First as a "retransmission" (confirmation 1, the GCS's ids, the command id of the
+        // GCS's ACCEPTED ARM): the GCS's stored result is the GCS's only, so this is executed
+        // and judged as the stranger's own command, not acknowledged ACCEPTED.
+        for confirmation in [1, 0] {
+            let out = command_retry_as(
+                &mut r,
+                &other,
+                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                FORCE_DISARM,
+                confirmation,
+            );
+            assert_eq!(acks_to(&out, &other), vec![(400, DENIED)], "{other:?}");
+            assert!(texts(&out)
+                .iter()
+                .any(|(_, t)| t == FORCE_DISARM_DENIED_TEXT));
+            assert!(r.vehicle.commander().armed());
+            assert_eq!(r.bridge.armed_by, Some(GCS));
+        }
     }
 }
 
 #[test]
 fn force_disarm_in_flight_from_the_arming_peer_is_accepted() {
     let mut r = flying(&API);
-    let out = command_as(&mut r, &API, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, FORCE_DISARM);
+    let out = command_as(
+        &mut r,
+        &API,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        FORCE_DISARM,
+    );
     assert_eq!(acks_to(&out, &API), vec![(400, ACCEPTED)]);
     assert!(!r.vehicle.commander().armed());
     assert_eq!(r.bridge.armed_by, None);
@@ -193,7 +233,12 @@ fn on_the_ground_anyone_may_disarm_and_the_next_armer_is_remembered() {
     command_as(&mut r, &GCS, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, arm);
     r.step();
     assert!(r.vehicle.commander().landed());
-    let out = command_as(&mut r, &STRANGER, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, FORCE_DISARM);
+    let out = command_as(
+        &mut r,
+        &STRANGER,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        FORCE_DISARM,
+    );
     assert_eq!(acks_to(&out, &STRANGER), vec![(400, ACCEPTED)]);
     assert!(!r.vehicle.commander().armed());
     assert_eq!(r.bridge.armed_by, None);

@@ -133,11 +133,13 @@ fn a_download_during_someone_elses_upload_reads_the_stored_mission() {
     r.send(count(3));
     let out = r.send_as(
         &OTHER,
-        InMsg::Msg(MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
-            target_system: 1,
-            target_component: 1,
-            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-        })),
+        InMsg::Msg(MavMessage::MISSION_REQUEST_LIST(
+            MISSION_REQUEST_LIST_DATA {
+                target_system: 1,
+                target_component: 1,
+                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            },
+        )),
     );
     assert!(matches!(&to(&out, &OTHER)[..],
         [MavMessage::MISSION_COUNT(c)] if c.count == 2 && c.opaque_id == opaque_id));
@@ -221,7 +223,10 @@ fn a_stalled_partner_expires_even_if_it_repeats_count_faster_than_the_retry_time
         }
     }
     let at = expired_at.expect("the stalled upload never expired");
-    assert!(at <= 0.2 * f64::from(MAX_RETRIES + 2) + 1e-6, "expired at {at} s");
+    assert!(
+        at <= 0.2 * f64::from(MAX_RETRIES + 2) + 1e-6,
+        "expired at {at} s"
+    );
     // While penalised its COUNTs are denied, so the lock stays free for others...
     let out = r.send_as(&OTHER, count(5));
     assert!(r.now_s - t0 - at < STALL_PENALTY_S);
