@@ -1,14 +1,17 @@
 //! The MAVLink transport: PX4 SITL's UDP endpoints, peers, framing and drop counters.
 //!
 //! Each endpoint binds a UDP port and starts out sending to a default remote (PX4 SITL layout:
-//! GCS binds 18570+i and sends to 14550; API binds 14580+i and sends to 14540+i). Every peer that
-//! sends a valid MAVLink frame to the bound port is adopted and receives everything the endpoint
-//! sends afterwards, so several clients can share one link. MAVLink 1 and 2 frames are accepted;
-//! we always send MAVLink 2. Datagrams without one valid frame, frames that fail to parse, and frames
-//! addressed to another system are counted and dropped. The link runs on a tokio runtime of its own
+//! GCS binds 18570+i and sends to 14550; API binds 14580+i and sends to 14540+i). A peer that
+//! sends a valid MAVLink frame addressed to this system (or broadcast) is adopted and receives
+//! everything the endpoint sends afterwards, so several clients can share one link
+//! ([`peers`]: bounded table, expiry, no churn). MAVLink 1 and 2 frames are accepted; we always
+//! send MAVLink 2. Datagrams without one valid frame, frames that fail to parse, frames beyond
+//! [`limits::MAX_FRAMES_PER_DATAGRAM`], frames addressed to another system and frames beyond a
+//! peer's rate ([`limits`]) are counted and dropped. The link runs on a tokio runtime of its own
 //! thread, so a flood of garbage never touches the simulation loop's period; it talks to the loop
-//! through channels. This module knows MAVLink framing only; what messages mean is in `bridge`.
-//! May use [`crate::mavlink::wire`] (the message types it carries) and the `mavlink` crate.
+//! through bounded queues ([`queues`]). Every bound is in `docs/security-bounds.md`. This module
+//! knows MAVLink framing only; what messages mean is in `bridge`. May use
+//! [`crate::mavlink::wire`] (the message types it carries) and the `mavlink` crate.
 
 use crate::mavlink::wire::{Dest, InMsg, Inbound, OutMsg, Outbound, UndecodedItem};
 // MISSION_ITEM is deprecated, but still sent by older ground stations.
@@ -18,13 +21,21 @@ use ::mavlink::dialects::common::{
     MavMessage, COMMAND_ACK_DATA, COMMAND_INT_DATA, COMMAND_LONG_DATA, MISSION_ITEM_INT_DATA,
 };
 use ::mavlink::{MavHeader, Message, MessageData};
+use peers::PeerTable;
+use queues::{BoundedQueue, OutQueues, Overflow, INBOUND_CAPACITY};
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{mpsc, Arc};
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
 use tokio::net::UdpSocket;
+use tokio::sync::Notify;
 
-/// Most peers one endpoint answers (oldest dropped beyond that).
-const MAX_PEERS: usize = 16;
+pub mod limits;
+pub mod peers;
+pub mod queues;
+pub mod stats;
+
+pub use stats::{LinkReport, LinkStats};
 
 /// One UDP endpoint of a vehicle.
 #[derive(Clone, Debug)]
@@ -37,44 +48,36 @@ pub struct EndpointConfig {
     pub default_remote: SocketAddr,
 }
 
-/// Counters of one vehicle's links (all endpoints), readable while running.
-#[derive(Debug, Default)]
-pub struct LinkStats {
-    /// UDP datagrams received.
-    pub datagrams_rx: AtomicU64,
-    /// Valid frames decoded and passed on.
-    pub frames_rx: AtomicU64,
-    /// Datagrams or frames dropped as malformed (no valid frame, bad CRC, unparseable payload).
-    pub malformed: AtomicU64,
-    /// Frames dropped because they target another system.
-    pub foreign: AtomicU64,
-    /// Frames sent (per peer).
-    pub frames_tx: AtomicU64,
-}
-
-impl LinkStats {
-    /// (datagrams_rx, frames_rx, malformed, foreign, frames_tx).
-    pub fn snapshot(&self) -> [u64; 5] {
-        [
-            self.datagrams_rx.load(Ordering::Relaxed),
-            self.frames_rx.load(Ordering::Relaxed),
-            self.malformed.load(Ordering::Relaxed),
-            self.foreign.load(Ordering::Relaxed),
-            self.frames_tx.load(Ordering::Relaxed),
-        ]
-    }
-}
-
 /// The simulation side of a vehicle's links.
 pub struct LinkHandle {
-    /// Decoded inbound messages, drained by the simulation loop each tick.
-    pub inbound: mpsc::Receiver<Inbound>,
-    /// Outbound messages; never blocks.
-    pub outbound: tokio::sync::mpsc::UnboundedSender<Outbound>,
+    /// Decoded inbound messages, drained by the simulation loop each tick (bounded).
+    inbound: Arc<BoundedQueue<Inbound>>,
+    /// Outbound lanes (bounded); the link thread is woken by `wake`.
+    outbound: Arc<OutQueues>,
+    wake: Arc<Notify>,
+    peers: Arc<Mutex<Vec<PeerTable>>>,
     /// Counters.
     pub stats: Arc<LinkStats>,
     /// Actually bound local addresses, in config order (port 0 resolved).
     pub local_addrs: Vec<SocketAddr>,
+}
+
+impl LinkHandle {
+    /// The oldest inbound message, if any; never blocks.
+    pub fn recv(&self) -> Option<Inbound> {
+        self.inbound.pop()
+    }
+
+    /// Queue `o` for sending (replies lane or telemetry lane); never blocks.
+    pub fn send(&self, o: Outbound) {
+        self.outbound.push(o);
+        self.wake.notify_one();
+    }
+
+    /// Counters, queue depths and peer tables now.
+    pub fn report(&self) -> LinkReport {
+        stats::report(&self.stats, &self.inbound, &self.outbound, &self.peers)
+    }
 }
 
 /// MAVLink ids and CRC extras of the messages handled by raw bytes.
@@ -227,10 +230,28 @@ pub fn spawn(endpoints: Vec<EndpointConfig>, system_id: u8) -> std::io::Result<L
         .iter()
         .map(|s| s.local_addr())
         .collect::<Result<Vec<_>, _>>()?;
-    let (in_tx, in_rx) = mpsc::channel();
-    let (out_tx, out_rx) = tokio::sync::mpsc::unbounded_channel();
-    let stats = Arc::new(LinkStats::default());
-    let stats2 = stats.clone();
+    let link = Link {
+        system_id,
+        inbound: Arc::new(BoundedQueue::new(INBOUND_CAPACITY, Overflow::DropNewest)),
+        outbound: Arc::new(OutQueues::default()),
+        wake: Arc::new(Notify::new()),
+        peers: Arc::new(Mutex::new(
+            endpoints
+                .iter()
+                .map(|e| PeerTable::new(e.default_remote))
+                .collect(),
+        )),
+        stats: Arc::new(LinkStats::default()),
+        start: Instant::now(),
+    };
+    let handle = LinkHandle {
+        inbound: link.inbound.clone(),
+        outbound: link.outbound.clone(),
+        wake: link.wake.clone(),
+        peers: link.peers.clone(),
+        stats: link.stats.clone(),
+        local_addrs,
+    };
     std::thread::Builder::new()
         .name(format!("mavlink-sys{system_id}"))
         .spawn(move || {
@@ -245,110 +266,137 @@ pub fn spawn(endpoints: Vec<EndpointConfig>, system_id: u8) -> std::io::Result<L
                         }
                     }
                 }
-                run_link(socks, endpoints, system_id, in_tx, out_rx, stats2).await;
+                run_link(socks, Arc::new(link)).await;
             })
         })?;
-    Ok(LinkHandle {
-        inbound: in_rx,
-        outbound: out_tx,
-        stats,
-        local_addrs,
-    })
+    Ok(handle)
 }
 
-async fn run_link(
-    socks: Vec<Arc<UdpSocket>>,
-    endpoints: Vec<EndpointConfig>,
+/// What the link thread shares between its receive tasks and its send loop.
+struct Link {
     system_id: u8,
-    in_tx: mpsc::Sender<Inbound>,
-    mut out_rx: tokio::sync::mpsc::UnboundedReceiver<Outbound>,
+    inbound: Arc<BoundedQueue<Inbound>>,
+    outbound: Arc<OutQueues>,
+    wake: Arc<Notify>,
+    peers: Arc<Mutex<Vec<PeerTable>>>,
     stats: Arc<LinkStats>,
-) {
-    let peers: Arc<std::sync::Mutex<Vec<Vec<SocketAddr>>>> = Arc::new(std::sync::Mutex::new(
-        endpoints.iter().map(|e| vec![e.default_remote]).collect(),
-    ));
+    start: Instant,
+}
+
+impl Link {
+    fn now_s(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    /// One datagram from `peer` on endpoint `i`: decode, cap, filter, admit, rate-limit, queue.
+    fn receive(&self, i: usize, peer: SocketAddr, datagram: &[u8]) {
+        let stats = &self.stats;
+        stats.datagrams_rx.fetch_add(1, Ordering::Relaxed);
+        let (mut frames, errors) = decode_datagram(datagram);
+        stats.malformed.fetch_add(errors, Ordering::Relaxed);
+        let excess = limits::cap_frames(&mut frames);
+        stats.frames_capped.fetch_add(excess, Ordering::Relaxed);
+        let before = frames.len();
+        frames.retain(|(_, m)| {
+            m.target_system()
+                .is_none_or(|t| t == 0 || t == self.system_id)
+        });
+        stats
+            .foreign
+            .fetch_add((before - frames.len()) as u64, Ordering::Relaxed);
+        if frames.is_empty() {
+            return;
+        }
+        let heartbeat = frames
+            .iter()
+            .any(|(_, m)| matches!(m, InMsg::Msg(MavMessage::HEARTBEAT(_))));
+        let now_s = self.now_s();
+        let Ok(mut tables) = self.peers.lock() else {
+            return;
+        };
+        let Some(p) = tables
+            .get_mut(i)
+            .and_then(|t| t.admit(peer, now_s, heartbeat))
+        else {
+            stats
+                .refused_frames
+                .fetch_add(frames.len() as u64, Ordering::Relaxed);
+            return;
+        };
+        for (header, msg) in frames {
+            if !p.bucket.allow(now_s) {
+                stats.rate_limited.fetch_add(1, Ordering::Relaxed);
+                continue;
+            }
+            stats.frames_rx.fetch_add(1, Ordering::Relaxed);
+            self.inbound.push(Inbound {
+                endpoint: i,
+                peer,
+                header,
+                msg,
+            });
+        }
+    }
+
+    /// Where `dest` reaches now: (endpoint, address) pairs of live peers.
+    fn targets(&self, dest: Dest) -> Vec<(usize, SocketAddr)> {
+        let now_s = self.now_s();
+        let Ok(mut tables) = self.peers.lock() else {
+            return Vec::new();
+        };
+        match dest {
+            Dest::All => tables
+                .iter_mut()
+                .enumerate()
+                .flat_map(|(i, t)| t.targets(now_s).into_iter().map(move |a| (i, a)))
+                .collect(),
+            Dest::Endpoint(i) => tables
+                .get_mut(i)
+                .map(|t| t.targets(now_s).into_iter().map(|a| (i, a)).collect())
+                .unwrap_or_default(),
+            Dest::Peer(i, a) => vec![(i, a)],
+        }
+    }
+}
+
+async fn run_link(socks: Vec<Arc<UdpSocket>>, link: Arc<Link>) {
     for (i, sock) in socks.iter().enumerate() {
-        let (sock, in_tx, stats, peers) =
-            (sock.clone(), in_tx.clone(), stats.clone(), peers.clone());
+        let (sock, link) = (sock.clone(), link.clone());
         tokio::spawn(async move {
             let mut buf = vec![0u8; 65536];
             loop {
-                let (n, peer) = match sock.recv_from(&mut buf).await {
-                    Ok(r) => r,
+                match sock.recv_from(&mut buf).await {
+                    Ok((n, peer)) => link.receive(i, peer, &buf[..n]),
                     // ICMP port-unreachable from a remote that is not listening: ignore.
                     Err(_) => continue,
-                };
-                stats.datagrams_rx.fetch_add(1, Ordering::Relaxed);
-                let (frames, errors) = decode_datagram(&buf[..n]);
-                stats.malformed.fetch_add(errors, Ordering::Relaxed);
-                if frames.is_empty() {
-                    continue;
-                }
-                if let Ok(mut p) = peers.lock() {
-                    let list = &mut p[i];
-                    if !list.contains(&peer) {
-                        if list.len() >= MAX_PEERS {
-                            list.remove(1.min(list.len() - 1));
-                        }
-                        list.push(peer);
-                    }
-                }
-                for (header, msg) in frames {
-                    if let Some(t) = msg.target_system() {
-                        if t != 0 && t != system_id {
-                            stats.foreign.fetch_add(1, Ordering::Relaxed);
-                            continue;
-                        }
-                    }
-                    stats.frames_rx.fetch_add(1, Ordering::Relaxed);
-                    if in_tx
-                        .send(Inbound {
-                            endpoint: i,
-                            peer,
-                            header,
-                            msg,
-                        })
-                        .is_err()
-                    {
-                        return;
-                    }
                 }
             }
         });
     }
     let mut seq: u8 = 0;
-    while let Some(out) = out_rx.recv().await {
-        let header = MavHeader {
-            system_id: u32::from(system_id),
-            component_id: out.component_id,
-            sequence: seq,
-        };
-        seq = seq.wrapping_add(1);
-        let bytes = encode(header, &out.msg);
-        let targets: Vec<(usize, SocketAddr)> = match peers.lock() {
-            Ok(p) => match out.dest {
-                Dest::All => p
-                    .iter()
-                    .enumerate()
-                    .flat_map(|(i, l)| l.iter().map(move |a| (i, *a)))
-                    .collect(),
-                Dest::Endpoint(i) => p
-                    .get(i)
-                    .map(|l| l.iter().map(|a| (i, *a)).collect())
-                    .unwrap_or_default(),
-                Dest::Peer(i, a) => vec![(i, a)],
-            },
-            Err(_) => return,
-        };
-        for (i, addr) in targets {
-            if let Some(s) = socks.get(i) {
-                if s.send_to(&bytes, addr).await.is_ok() {
-                    stats.frames_tx.fetch_add(1, Ordering::Relaxed);
+    loop {
+        while let Some(out) = link.outbound.pop() {
+            let header = MavHeader {
+                system_id: u32::from(link.system_id),
+                component_id: out.component_id,
+                sequence: seq,
+            };
+            seq = seq.wrapping_add(1);
+            let bytes = encode(header, &out.msg);
+            for (i, addr) in link.targets(out.dest) {
+                if let Some(s) = socks.get(i) {
+                    if s.send_to(&bytes, addr).await.is_ok() {
+                        link.stats.frames_tx.fetch_add(1, Ordering::Relaxed);
+                    }
                 }
             }
         }
+        link.wake.notified().await;
     }
 }
+
+#[cfg(test)]
+mod flood_tests;
 
 #[cfg(test)]
 mod tests {

@@ -117,12 +117,12 @@ impl LinkedVehicle {
     /// One tick of `dt_s` ending at `now_s` (s): at most [`MAX_INBOUND_PER_TICK`] inbound
     /// messages, the vehicle step, then everything queued to the link.
     pub fn tick(&mut self, now_s: f64, dt_s: f64) {
-        let inbound = &self.link.inbound;
-        let messages = std::iter::from_fn(|| inbound.try_recv().ok()).take(MAX_INBOUND_PER_TICK);
+        let link = &self.link;
+        let messages = std::iter::from_fn(|| link.recv()).take(MAX_INBOUND_PER_TICK);
         self.sim.tick(now_s, dt_s, messages);
         for o in self.sim.drain_outbound() {
-            // The link thread outlives the loop; a send error means it stopped.
-            let _ = self.link.outbound.send(o);
+            // Bounded lanes: telemetry drops its oldest, replies count an overflow.
+            self.link.send(o);
         }
     }
 }
@@ -167,7 +167,7 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         }
         if opts.stats && now_s >= next_report {
             next_report += REPORT_EVERY_S;
-            report(&stats, vehicles.iter().map(|v| &*v.link.stats), nominal_s);
+            report(&stats, vehicles.iter().map(|v| v.link.report()), nominal_s);
         }
         pacer.wait();
         let t = Instant::now();
@@ -175,7 +175,7 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         last = t;
     }
     if opts.stats {
-        report(&stats, vehicles.iter().map(|v| &*v.link.stats), nominal_s);
+        report(&stats, vehicles.iter().map(|v| v.link.report()), nominal_s);
     }
     Ok(stats)
 }

@@ -1,7 +1,7 @@
 //! Loop statistics: the histogram of the real-time loop's period (mean, p99, max, overruns) and
 //! the `--stats` report line. May use the transport's link counters.
 
-use crate::mavlink::transport::LinkStats;
+use crate::mavlink::transport::LinkReport;
 
 /// Loop period statistics.
 #[derive(Clone, Debug, Default)]
@@ -49,28 +49,50 @@ impl LoopStats {
     }
 }
 
-/// Print the `--stats` line: loop periods (us) and the link counters summed over `links`.
-pub fn report<'a>(stats: &LoopStats, links: impl Iterator<Item = &'a LinkStats>, nominal_s: f64) {
+/// Print the `--stats` lines: loop periods (us), then the link counters, queue depths
+/// (now / high-water / bound) and drops, and peers, summed over `links`.
+pub fn report(stats: &LoopStats, links: impl Iterator<Item = LinkReport>, nominal_s: f64) {
+    println!("{}", format_report(stats, links, nominal_s));
+}
+
+/// The `--stats` text (two lines, no trailing newline).
+pub fn format_report(
+    stats: &LoopStats,
+    links: impl Iterator<Item = LinkReport>,
+    nominal_s: f64,
+) -> String {
     let (mean, p99, max) = stats.summary();
-    let mut link = [0u64; 5];
+    let mut r = LinkReport::default();
     for l in links {
-        for (a, b) in link.iter_mut().zip(l.snapshot()) {
-            *a += b;
-        }
+        r.add(&l);
     }
-    println!(
-        "loop: nominal {:.0} us, mean {:.1} us, p99 {:.0} us, max {:.0} us, overruns {} | link: rx {} datagrams, {} frames, {} malformed, {} foreign, tx {} frames",
+    let [datagrams, frames, malformed, foreign, tx] = r.counters;
+    let q = |s: crate::mavlink::transport::queues::QueueSnapshot| {
+        format!(
+            "{}/{}/{} dropped {}",
+            s.depth, s.high_water, s.capacity, s.dropped
+        )
+    };
+    format!(
+        "loop: nominal {:.0} us, mean {:.1} us, p99 {:.0} us, max {:.0} us, overruns {} | link: rx {datagrams} datagrams, {frames} frames, {malformed} malformed, {foreign} foreign, tx {tx} frames\n\
+         bounds: capped {} frames, rate-limited {}, refused {} | queues (now/high/bound): in {}, replies {}, telemetry {} | peers: {} now, {} adopted, {} expired, {} evicted, {} refused",
         nominal_s * 1e6,
         mean * 1e6,
         p99 * 1e6,
         max * 1e6,
         stats.overruns,
-        link[0],
-        link[1],
-        link[2],
-        link[3],
-        link[4]
-    );
+        r.frames_capped,
+        r.rate_limited,
+        r.refused_frames,
+        q(r.inbound),
+        q(r.replies),
+        q(r.telemetry),
+        r.peers_now,
+        r.peers.adopted,
+        r.peers.expired,
+        r.peers.evicted,
+        r.peers.refused,
+    )
 }
 
 #[cfg(test)]
@@ -96,5 +118,21 @@ mod tests {
         }
         let (_, p99, max) = s.summary();
         assert!((p99 - 0.02).abs() < 1e-9 && max == 0.5);
+    }
+
+    #[test]
+    fn report_prints_queue_depths_and_drops_summed_over_links() {
+        let mut a = LinkReport::default();
+        a.counters = [1, 2, 3, 4, 5];
+        a.rate_limited = 7;
+        a.telemetry.high_water = 9;
+        a.telemetry.dropped = 11;
+        a.telemetry.capacity = 1024;
+        let mut b = a;
+        b.telemetry.high_water = 3;
+        let text = format_report(&LoopStats::default(), [a, b].into_iter(), 0.001);
+        assert!(text.contains("rx 2 datagrams, 4 frames"), "{text}");
+        assert!(text.contains("rate-limited 14"), "{text}");
+        assert!(text.contains("telemetry 0/9/1024 dropped 22"), "{text}");
     }
 }

@@ -58,6 +58,8 @@ pub struct Bridge {
     executed: HashMap<(u32, u8, u16), CommandExecution>,
     /// The mission protocol.
     pub mission: MissionLink,
+    /// PARAM_REQUEST_LIST streams in progress (see [`params`]).
+    pub param_streams: params::ParamStreams,
     /// Messages to send.
     pub out: Vec<Outbound>,
 }
@@ -73,6 +75,7 @@ impl Bridge {
             setpoints_ignored: 0,
             executed: HashMap::new(),
             mission: MissionLink::new(),
+            param_streams: params::ParamStreams::default(),
             out: Vec::new(),
         }
     }
@@ -170,8 +173,9 @@ impl Bridge {
         }
     }
 
-    /// Queue the telemetry due at `snap.now_s`.
+    /// Queue the telemetry and the parameter-list values due at `snap.now_s`.
     pub fn telemetry(&mut self, snap: &Snapshot) {
+        self.param_stream_tick(snap.vehicle.params(), snap.now_s);
         let mut due = Vec::new();
         self.scheduler.due(snap.now_s, &mut due);
         for id in due {

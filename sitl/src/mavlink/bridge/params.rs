@@ -3,8 +3,14 @@
 //!
 //! Values are REAL32, or INT32 bytewise in the float (PX4 style). A PARAM_SET that is accepted is
 //! echoed to everyone with the new value; a refused one (unknown name: no reply; bad value or
-//! type: the unchanged value to the sender) gets a STATUSTEXT. May use the bridge, the context and
-//! `firmware::params`.
+//! type: the unchanged value to the sender) gets a STATUSTEXT.
+//!
+//! PARAM_REQUEST_LIST starts a paced stream to the requester ([`ParamStreams`]), as PX4's
+//! `MavlinkParametersManager` does (a bounded number per iteration, never the whole list at once):
+//! at most [`PARAM_STREAM_RATE_HZ`] per second and [`PARAM_STREAM_MAX_PER_TICK`] per tick, one
+//! stream per requester; a repeated request restarts that requester's list from index 0 (PX4
+//! resets its send index), and requesters beyond [`MAX_PARAM_STREAMS`] are ignored and counted.
+//! May use the bridge, the context and `firmware::params`.
 
 use super::Bridge;
 use crate::mavlink::context::LinkCtx;
@@ -17,9 +23,16 @@ use firmware::params::{ParamType, Params};
 
 impl Bridge {
     pub(super) fn param_request_list(&mut self, inb: &Inbound, ctx: &LinkCtx) {
-        for i in 0..Params::count() {
-            if let Some(m) = param_value(ctx.vehicle.params(), i) {
-                self.send(inb.reply_dest(), m);
+        self.param_streams.request(inb.reply_dest(), ctx.now_s);
+    }
+
+    /// Send the PARAM_VALUEs of the list streams due at `now_s` (s since boot); once per tick.
+    pub(super) fn param_stream_tick(&mut self, params: &Params, now_s: f64) {
+        let mut due = Vec::new();
+        self.param_streams.due(now_s, &mut due);
+        for (dest, i) in due {
+            if let Some(m) = param_value(params, i) {
+                self.send(dest, m);
             }
         }
     }
@@ -66,6 +79,76 @@ impl Bridge {
                 }
             }
         }
+    }
+}
+
+/// PARAM_VALUEs per second one list stream sends at most (PX4 over UDP: 20 per iteration of its
+/// MAVLink loop).
+pub const PARAM_STREAM_RATE_HZ: f64 = 2000.0;
+/// PARAM_VALUEs one list stream sends per tick at most (PX4 over UDP: 20 per iteration).
+pub const PARAM_STREAM_MAX_PER_TICK: usize = 20;
+/// List streams running at once at most (one per requester; the peer tables hold 16 per endpoint).
+pub const MAX_PARAM_STREAMS: usize = 32;
+
+/// One requester's list in progress.
+#[derive(Clone, Copy, Debug)]
+struct ParamStream {
+    dest: Dest,
+    next: usize,
+    credit: f64,
+    last_s: f64,
+}
+
+/// The PARAM_REQUEST_LIST streams in progress.
+#[derive(Clone, Debug, Default)]
+pub struct ParamStreams {
+    streams: Vec<ParamStream>,
+    /// Requests refused because [`MAX_PARAM_STREAMS`] streams were running.
+    pub ignored: u64,
+    /// Requests that restarted a stream already running for the same requester.
+    pub restarted: u64,
+}
+
+impl ParamStreams {
+    /// A PARAM_REQUEST_LIST from `dest` at `now_s` (s): start its stream, or restart it.
+    pub fn request(&mut self, dest: Dest, now_s: f64) {
+        let fresh = ParamStream {
+            dest,
+            next: 0,
+            credit: 1.0,
+            last_s: now_s,
+        };
+        if let Some(s) = self.streams.iter_mut().find(|s| s.dest == dest) {
+            *s = fresh;
+            self.restarted += 1;
+        } else if self.streams.len() < MAX_PARAM_STREAMS {
+            self.streams.push(fresh);
+        } else {
+            self.ignored += 1;
+        }
+    }
+
+    /// Streams in progress.
+    pub fn active(&self) -> usize {
+        self.streams.len()
+    }
+
+    /// Append the (destination, parameter index) pairs due at `now_s` (s) to `out`; finished
+    /// streams end.
+    pub fn due(&mut self, now_s: f64, out: &mut Vec<(Dest, usize)>) {
+        let count = Params::count();
+        let cap = PARAM_STREAM_MAX_PER_TICK as f64;
+        for s in self.streams.iter_mut() {
+            let dt = (now_s - s.last_s).max(0.0);
+            s.last_s = s.last_s.max(now_s);
+            s.credit = (s.credit + dt * PARAM_STREAM_RATE_HZ).min(cap);
+            while s.credit >= 1.0 && s.next < count {
+                out.push((s.dest, s.next));
+                s.next += 1;
+                s.credit -= 1.0;
+            }
+        }
+        self.streams.retain(|s| s.next < count);
     }
 }
 

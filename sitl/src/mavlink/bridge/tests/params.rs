@@ -5,22 +5,45 @@ use crate::mavlink::bridge::params;
 use crate::mavlink::wire::{Dest, InMsg, Outbound};
 use ::mavlink::dialects::common::{
     MavMessage, MavParamType, MavSeverity, PARAM_REQUEST_LIST_DATA, PARAM_REQUEST_READ_DATA,
-    PARAM_SET_DATA,
+    PARAM_SET_DATA, PARAM_VALUE_DATA,
 };
 use firmware::params::Params;
 
-#[test]
-fn param_request_list_yields_every_parameter_with_consecutive_indices() {
-    let mut r = Rig::new();
-    let out = r.send(InMsg::Msg(MavMessage::PARAM_REQUEST_LIST(
+fn request_list(r: &mut Rig) -> Vec<Outbound> {
+    r.send(InMsg::Msg(MavMessage::PARAM_REQUEST_LIST(
         PARAM_REQUEST_LIST_DATA {
             target_system: 1,
             target_component: 1,
         },
-    )));
-    let values = param_values(&out);
+    )))
+}
+
+/// One tick of `dt_s` (s): the bridge's per-tick pass; the PARAM_VALUEs it queued.
+fn tick(r: &mut Rig, dt_s: f64) -> Vec<(Dest, PARAM_VALUE_DATA)> {
+    r.now_s += dt_s;
+    let snap = r.extra.snapshot(r.now_s, &r.state, &r.vehicle);
+    r.bridge.telemetry(&snap);
+    let out: Vec<Outbound> = r.bridge.out.drain(..).collect();
+    param_values(&out)
+}
+
+#[test]
+fn param_request_list_streams_every_parameter_with_consecutive_indices() {
+    let mut r = Rig::new();
+    // Nothing at once: the list is streamed by the per-tick pass.
+    assert!(param_values(&request_list(&mut r)).is_empty());
     let n = Params::count();
     assert!(n > 10);
+    let mut values = Vec::new();
+    for _ in 0..1000 {
+        let v = tick(&mut r, 0.001);
+        // 1 ms at 2000/s: at most 2 (plus the one credit a new stream starts with).
+        assert!(v.len() <= 3, "{} in one tick", v.len());
+        values.extend(v);
+        if values.len() >= n {
+            break;
+        }
+    }
     assert_eq!(values.len(), n);
     for (i, (dest, p)) in values.iter().enumerate() {
         assert_eq!(usize::from(p.param_index), i);
@@ -32,6 +55,57 @@ fn param_request_list_yields_every_parameter_with_consecutive_indices() {
         .map(|(_, p)| params::char16(&p.param_id))
         .collect();
     assert!(names.iter().any(|n| n == "MIS_TAKEOFF_ALT"));
+    // Finished: nothing more, no stream left.
+    assert!(tick(&mut r, 1.0).is_empty());
+    assert_eq!(r.bridge.param_streams.active(), 0);
+}
+
+#[test]
+fn param_stream_is_bounded_per_tick_even_after_a_long_stall() {
+    let mut r = Rig::new();
+    request_list(&mut r);
+    let v = tick(&mut r, 10.0);
+    assert_eq!(v.len(), params::PARAM_STREAM_MAX_PER_TICK);
+}
+
+#[test]
+fn a_repeated_request_restarts_the_list_and_never_runs_two() {
+    let mut r = Rig::new();
+    request_list(&mut r);
+    let first = tick(&mut r, 0.005);
+    assert!(first.len() > 3);
+    // 4,000 more requests from the same peer (a packed flood): still one stream, from index 0.
+    for _ in 0..4000 {
+        request_list(&mut r);
+    }
+    assert_eq!(r.bridge.param_streams.active(), 1);
+    assert_eq!(r.bridge.param_streams.restarted, 4000);
+    let mut values = Vec::new();
+    while values.len() < Params::count() {
+        let v = tick(&mut r, 0.001);
+        assert!(!v.is_empty() || values.len() == Params::count());
+        values.extend(v);
+    }
+    assert_eq!(values[0].1.param_index, 0);
+    assert_eq!(values.len(), Params::count());
+    assert!(tick(&mut r, 1.0).is_empty());
+}
+
+#[test]
+fn requesters_beyond_the_stream_bound_are_ignored_and_counted() {
+    let mut s = params::ParamStreams::default();
+    for k in 0..(params::MAX_PARAM_STREAMS as u16 + 10) {
+        s.request(Dest::Peer(0, ([127, 0, 0, 1], 1000 + k).into()), 0.0);
+    }
+    assert_eq!(s.active(), params::MAX_PARAM_STREAMS);
+    assert_eq!(s.ignored, 10);
+    // Each tick sends at most MAX_PER_TICK per stream.
+    let mut due = Vec::new();
+    s.due(100.0, &mut due);
+    assert_eq!(
+        due.len(),
+        params::MAX_PARAM_STREAMS * params::PARAM_STREAM_MAX_PER_TICK
+    );
 }
 
 fn param_set(r: &mut Rig, name: &str, value: f32, ty: MavParamType) -> Vec<Outbound> {

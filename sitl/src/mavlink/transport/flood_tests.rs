@@ -1,0 +1,105 @@
+//! The receive path under floods, without sockets: 64 KB datagrams of PARAM_REQUEST_LISTs, a
+//! source-port churn, foreign frames.
+
+use super::limits::{MAX_FRAMES_PER_DATAGRAM, PEER_BURST};
+use super::peers::{PeerTable, MAX_PEERS};
+use super::queues::{BoundedQueue, OutQueues, Overflow, INBOUND_CAPACITY};
+use super::{encode, Link, LinkStats};
+use crate::mavlink::wire::OutMsg;
+use ::mavlink::dialects::common::{MavMessage, HEARTBEAT_DATA, PARAM_REQUEST_LIST_DATA};
+use ::mavlink::MavHeader;
+use std::net::SocketAddr;
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+use tokio::sync::Notify;
+
+const GCS: u16 = 14550;
+
+fn link() -> Link {
+    Link {
+        system_id: 1,
+        inbound: Arc::new(BoundedQueue::new(INBOUND_CAPACITY, Overflow::DropNewest)),
+        outbound: Arc::new(OutQueues::default()),
+        wake: Arc::new(Notify::new()),
+        peers: Arc::new(Mutex::new(vec![PeerTable::new(addr(GCS))])),
+        stats: Arc::new(LinkStats::default()),
+        start: Instant::now(),
+    }
+}
+
+fn addr(port: u16) -> SocketAddr {
+    ([127, 0, 0, 1], port).into()
+}
+
+fn frame(msg: MavMessage) -> Vec<u8> {
+    let h = MavHeader {
+        system_id: 255,
+        component_id: 190,
+        sequence: 0,
+    };
+    encode(h, &OutMsg::Msg(msg))
+}
+
+fn request_list(target_system: u8) -> Vec<u8> {
+    frame(MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+        target_system,
+        target_component: 1,
+    }))
+}
+
+/// As many frames as fit in one 64 KB UDP datagram (65,507 bytes).
+fn packed(one: &[u8]) -> (Vec<u8>, usize) {
+    let n = 65_507 / one.len();
+    (one.repeat(n), n)
+}
+
+#[test]
+fn a_64_kb_datagram_of_param_request_lists_stays_under_every_bound() {
+    let l = link();
+    let (d, n) = packed(&request_list(1));
+    assert!(n > 4000, "{n}");
+    l.receive(0, addr(40_000), &d);
+    assert_eq!(l.inbound.len(), MAX_FRAMES_PER_DATAGRAM);
+    let capped = l.stats.frames_capped.load(Ordering::Relaxed);
+    assert_eq!(capped, (n - MAX_FRAMES_PER_DATAGRAM) as u64);
+    for _ in 0..99 {
+        l.receive(0, addr(40_000), &d);
+        assert!(l.inbound.len() <= INBOUND_CAPACITY);
+    }
+    let passed = l.stats.frames_rx.load(Ordering::Relaxed);
+    // 100 datagrams in well under a second: one bucket (burst) passes, the rest is limited.
+    assert!(passed <= PEER_BURST as u64 + 50, "{passed}");
+    assert!(l.stats.rate_limited.load(Ordering::Relaxed) >= 3200 - passed);
+    assert_eq!(l.inbound.len() as u64, passed);
+    assert!(l.inbound.snapshot().high_water <= INBOUND_CAPACITY as u64);
+}
+
+#[test]
+fn foreign_frames_adopt_nobody_and_a_churn_cannot_push_out_a_gcs() {
+    let l = link();
+    // Addressed to system 7: counted as foreign, sender not adopted.
+    l.receive(0, addr(50_000), &request_list(7));
+    assert_eq!(l.stats.foreign.load(Ordering::Relaxed), 1);
+    assert_eq!(l.peers.lock().unwrap()[0].len(), 1);
+    // A GCS on another port with heartbeats.
+    let hb = frame(MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
+    l.receive(0, addr(41_000), &hb);
+    for k in 0..2000u16 {
+        l.receive(0, addr(20_000 + k), &hb);
+        if k % 200 == 0 {
+            l.receive(0, addr(41_000), &hb);
+        }
+    }
+    let mut tables = l.peers.lock().unwrap();
+    let t = &mut tables[0];
+    assert_eq!(t.len(), MAX_PEERS);
+    let targets = t.targets(l.now_s());
+    assert!(targets.contains(&addr(41_000)));
+    assert!(targets.contains(&addr(GCS)));
+    assert!(t.counters.refused >= 2000 - MAX_PEERS as u64);
+    assert_eq!(
+        l.stats.refused_frames.load(Ordering::Relaxed),
+        t.counters.refused
+    );
+}
