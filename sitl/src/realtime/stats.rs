@@ -98,6 +98,7 @@ pub fn format_report(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mavlink::transport::queues::QueueSnapshot;
 
     #[test]
     fn summary_mean_p99_max_and_overruns() {
@@ -122,12 +123,17 @@ mod tests {
 
     #[test]
     fn report_prints_queue_depths_and_drops_summed_over_links() {
-        let mut a = LinkReport::default();
-        a.counters = [1, 2, 3, 4, 5];
-        a.rate_limited = 7;
-        a.telemetry.high_water = 9;
-        a.telemetry.dropped = 11;
-        a.telemetry.capacity = 1024;
+        let a = LinkReport {
+            counters: [1, 2, 3, 4, 5],
+            rate_limited: 7,
+            telemetry: QueueSnapshot {
+                depth: 0,
+                high_water: 9,
+                dropped: 11,
+                capacity: 1024,
+            },
+            ..Default::default()
+        };
         let mut b = a;
         b.telemetry.high_water = 3;
         let text = format_report(&LoopStats::default(), [a, b].into_iter(), 0.001);
