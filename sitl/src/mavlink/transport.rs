@@ -74,6 +74,12 @@ impl LinkHandle {
         self.wake.notify_one();
     }
 
+    /// Free room in the replies lane now, messages.
+    pub fn reply_room(&self) -> usize {
+        let q = &self.outbound.replies;
+        q.capacity().saturating_sub(q.len())
+    }
+
     /// Counters, queue depths and peer tables now.
     pub fn report(&self) -> LinkReport {
         stats::report(&self.stats, &self.inbound, &self.outbound, &self.peers)

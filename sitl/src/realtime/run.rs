@@ -20,6 +20,9 @@ use std::time::Instant;
 
 /// Most inbound messages handled per vehicle per tick (the rest wait for the next tick).
 pub const MAX_INBOUND_PER_TICK: usize = 256;
+/// Replies one inbound message may cause at most, for the back-pressure budget (a command: its
+/// COMMAND_ACK, a STATUSTEXT and the message it requested).
+pub const REPLIES_PER_INBOUND: usize = 4;
 /// Distance between the spawn points of consecutive instances (along east), m.
 pub const SPAWN_SPACING_M: f64 = 2.0;
 /// Seconds of simulated time between two `--stats` reports.
@@ -115,16 +118,28 @@ impl LinkedVehicle {
     }
 
     /// One tick of `dt_s` ending at `now_s` (s): at most [`MAX_INBOUND_PER_TICK`] inbound
-    /// messages, the vehicle step, then everything queued to the link.
+    /// messages (fewer while the link's replies lane is filling, see [`tick_budget`]), the
+    /// vehicle step, then everything queued to the link.
     pub fn tick(&mut self, now_s: f64, dt_s: f64) {
         let link = &self.link;
-        let messages = std::iter::from_fn(|| link.recv()).take(MAX_INBOUND_PER_TICK);
+        let (inbound, params) = tick_budget(link.reply_room());
+        self.sim.bridge_mut().param_streams.room = params;
+        let messages = std::iter::from_fn(|| link.recv()).take(inbound);
         self.sim.tick(now_s, dt_s, messages);
         for o in self.sim.drain_outbound() {
             // Bounded lanes: telemetry drops its oldest, replies count an overflow.
             self.link.send(o);
         }
     }
+}
+
+/// Back-pressure, from the free `room` of the link's replies lane (messages): how many inbound
+/// messages this tick may handle and how many PARAM_VALUEs the list streams may send. Half the
+/// room goes to each, so the replies they cause fit and replies are never dropped; what waits
+/// stays in the bounded inbound queue (drop-newest, counted).
+pub fn tick_budget(room: usize) -> (usize, usize) {
+    let half = room / 2;
+    ((half / REPLIES_PER_INBOUND).min(MAX_INBOUND_PER_TICK), half)
 }
 
 /// The local origin of instance `i`: `home` moved [`SPAWN_SPACING_M`] i east (PX4: each instance
@@ -178,6 +193,26 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         report(&stats, vehicles.iter().map(|v| v.link.report()), nominal_s);
     }
     Ok(stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mavlink::transport::queues::REPLY_CAPACITY;
+
+    #[test]
+    fn tick_budget_leaves_room_for_every_reply() {
+        // An empty lane: the full inbound budget.
+        let (inbound, params) = tick_budget(REPLY_CAPACITY);
+        assert_eq!(inbound, MAX_INBOUND_PER_TICK);
+        assert!(inbound * REPLIES_PER_INBOUND + params <= REPLY_CAPACITY);
+        // A filling lane: less of both, never more replies than room.
+        for room in [0, 1, 7, 100, 1000] {
+            let (i, p) = tick_budget(room);
+            assert!(i * REPLIES_PER_INBOUND + p <= room, "{room}");
+        }
+        assert_eq!(tick_budget(0), (0, 0));
+    }
 }
 
 fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle]) {

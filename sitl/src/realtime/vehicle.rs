@@ -98,6 +98,11 @@ impl SimVehicle {
         &self.bridge
     }
 
+    /// The bridge, to tell it the link's room before a tick.
+    pub fn bridge_mut(&mut self) -> &mut Bridge {
+        &mut self.bridge
+    }
+
     /// The state the flight software sees: the plant's true state in a local frame whose origin is
     /// the centre of mass at rest on the spawn point (as PX4's EKF origin), i.e. the plant's
     /// (ground-plane) frame shifted up by the landing-gear height. On the ground z = 0.

@@ -100,13 +100,28 @@ struct ParamStream {
 }
 
 /// The PARAM_REQUEST_LIST streams in progress.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct ParamStreams {
     streams: Vec<ParamStream>,
+    /// PARAM_VALUEs the transport can take this tick (its reply lane's free room, set by the loop
+    /// before each tick; PX4 likewise sends only while its TX buffer has room). Unlimited by
+    /// default.
+    pub room: usize,
     /// Requests refused because [`MAX_PARAM_STREAMS`] streams were running.
     pub ignored: u64,
     /// Requests that restarted a stream already running for the same requester.
     pub restarted: u64,
+}
+
+impl Default for ParamStreams {
+    fn default() -> Self {
+        Self {
+            streams: Vec::new(),
+            room: usize::MAX,
+            ignored: 0,
+            restarted: 0,
+        }
+    }
 }
 
 impl ParamStreams {
@@ -133,16 +148,18 @@ impl ParamStreams {
         self.streams.len()
     }
 
-    /// Append the (destination, parameter index) pairs due at `now_s` (s) to `out`; finished
-    /// streams end.
+    /// Append the (destination, parameter index) pairs due at `now_s` (s) to `out`, at most
+    /// [`ParamStreams::room`] in all; finished streams end.
     pub fn due(&mut self, now_s: f64, out: &mut Vec<(Dest, usize)>) {
         let count = Params::count();
         let cap = PARAM_STREAM_MAX_PER_TICK as f64;
+        let mut room = self.room;
         for s in self.streams.iter_mut() {
             let dt = (now_s - s.last_s).max(0.0);
             s.last_s = s.last_s.max(now_s);
             s.credit = (s.credit + dt * PARAM_STREAM_RATE_HZ).min(cap);
-            while s.credit >= 1.0 && s.next < count {
+            while s.credit >= 1.0 && s.next < count && room > 0 {
+                room -= 1;
                 out.push((s.dest, s.next));
                 s.next += 1;
                 s.credit -= 1.0;

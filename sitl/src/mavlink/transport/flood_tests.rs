@@ -1,7 +1,7 @@
 //! The receive path under floods, without sockets: 64 KB datagrams of PARAM_REQUEST_LISTs, a
 //! source-port churn, foreign frames.
 
-use super::limits::{MAX_FRAMES_PER_DATAGRAM, PEER_BURST};
+use super::limits::{MAX_FRAMES_PER_DATAGRAM, PEER_BURST, PEER_RATE_HZ};
 use super::peers::{PeerTable, MAX_PEERS};
 use super::queues::{BoundedQueue, OutQueues, Overflow, INBOUND_CAPACITY};
 use super::{encode, Link, LinkStats};
@@ -68,9 +68,13 @@ fn a_64_kb_datagram_of_param_request_lists_stays_under_every_bound() {
         assert!(l.inbound.len() <= INBOUND_CAPACITY);
     }
     let passed = l.stats.frames_rx.load(Ordering::Relaxed);
-    // 100 datagrams in well under a second: one bucket (burst) passes, the rest is limited.
-    assert!(passed <= PEER_BURST as u64 + 50, "{passed}");
-    assert!(l.stats.rate_limited.load(Ordering::Relaxed) >= 3200 - passed);
+    // One bucket (the burst) plus the rate over the time it took passes, the rest is limited.
+    let bound = PEER_BURST + PEER_RATE_HZ * l.now_s() + 1.0;
+    assert!((passed as f64) <= bound, "{passed} > {bound}");
+    assert_eq!(
+        l.stats.rate_limited.load(Ordering::Relaxed),
+        100 * MAX_FRAMES_PER_DATAGRAM as u64 - passed
+    );
     assert_eq!(l.inbound.len() as u64, passed);
     assert!(l.inbound.snapshot().high_water <= INBOUND_CAPACITY as u64);
 }

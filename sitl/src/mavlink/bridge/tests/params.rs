@@ -92,6 +92,24 @@ fn a_repeated_request_restarts_the_list_and_never_runs_two() {
 }
 
 #[test]
+fn the_stream_waits_while_the_transport_has_no_room() {
+    let mut s = params::ParamStreams::default();
+    s.request(Dest::All, 0.0);
+    s.room = 0;
+    let mut due = Vec::new();
+    s.due(1.0, &mut due);
+    assert!(due.is_empty());
+    s.room = 3;
+    s.due(2.0, &mut due);
+    assert_eq!(due.iter().map(|d| d.1).collect::<Vec<_>>(), vec![0, 1, 2]);
+    s.room = usize::MAX;
+    while s.active() > 0 {
+        s.due(3.0 + due.len() as f64, &mut due);
+    }
+    assert_eq!(due.len(), Params::count());
+}
+
+#[test]
 fn requesters_beyond_the_stream_bound_are_ignored_and_counted() {
     let mut s = params::ParamStreams::default();
     for k in 0..(params::MAX_PARAM_STREAMS as u16 + 10) {
