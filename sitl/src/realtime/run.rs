@@ -195,26 +195,6 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
     Ok(stats)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::mavlink::transport::queues::REPLY_CAPACITY;
-
-    #[test]
-    fn tick_budget_leaves_room_for_every_reply() {
-        // An empty lane: the full inbound budget.
-        let (inbound, params) = tick_budget(REPLY_CAPACITY);
-        assert_eq!(inbound, MAX_INBOUND_PER_TICK);
-        assert!(inbound * REPLIES_PER_INBOUND + params <= REPLY_CAPACITY);
-        // A filling lane: less of both, never more replies than room.
-        for room in [0, 1, 7, 100, 1000] {
-            let (i, p) = tick_budget(room);
-            assert!(i * REPLIES_PER_INBOUND + p <= room, "{room}");
-        }
-        assert_eq!(tick_budget(0), (0, 0));
-    }
-}
-
 fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle]) {
     println!(
         "Octolink SITL: {} vehicle(s), {} Hz, speed factor {}",
@@ -237,4 +217,24 @@ fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle]) {
     }
     use std::io::Write;
     let _ = std::io::stdout().flush();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mavlink::transport::queues::REPLY_CAPACITY;
+
+    #[test]
+    fn tick_budget_leaves_room_for_every_reply() {
+        // An empty lane: the full inbound budget.
+        let (inbound, params) = tick_budget(REPLY_CAPACITY);
+        assert_eq!(inbound, MAX_INBOUND_PER_TICK);
+        assert!(inbound * REPLIES_PER_INBOUND + params <= REPLY_CAPACITY);
+        // A filling lane: less of both, never more replies than room.
+        for room in [0, 1, 7, 100, 1000] {
+            let (i, p) = tick_budget(room);
+            assert!(i * REPLIES_PER_INBOUND + p <= room, "{room}");
+        }
+        assert_eq!(tick_budget(0), (0, 0));
+    }
 }
