@@ -96,6 +96,8 @@ pub struct Bridge {
     executed: HashMap<(PeerId, u16), CommandExecution>,
     /// The mission protocol.
     pub mission: MissionLink,
+    /// PARAM_REQUEST_LIST streams in progress (see [`params`]).
+    pub param_streams: params::ParamStreams,
     /// Messages to send.
     pub out: Vec<Outbound>,
 }
@@ -117,6 +119,7 @@ impl Bridge {
             setpoints_ignored: 0,
             executed: HashMap::new(),
             mission: MissionLink::new(),
+            param_streams: params::ParamStreams::default(),
             out: Vec::new(),
         }
     }
@@ -222,8 +225,10 @@ impl Bridge {
         self.schedulers.get(endpoint)
     }
 
-    /// Queue the telemetry due at `snap.now_s`, each link's to that link's peers only.
+    /// Queue the telemetry due at `snap.now_s` (each link's to that link's peers only) and the
+    /// parameter-list values due.
     pub fn telemetry(&mut self, snap: &Snapshot) {
+        self.param_stream_tick(snap.vehicle.params(), snap.now_s);
         let mut due = Vec::new();
         for link in 0..self.schedulers.len() {
             due.clear();
