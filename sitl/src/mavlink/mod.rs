@@ -14,6 +14,7 @@ pub mod context;
 pub mod geo;
 pub mod mission;
 pub mod px4;
+pub mod signing;
 pub mod telemetry;
 pub mod transport;
 pub mod wire;

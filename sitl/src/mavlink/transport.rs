@@ -10,6 +10,7 @@
 //! through channels. This module knows MAVLink framing only; what messages mean is in `bridge`.
 //! May use [`crate::mavlink::wire`] (the message types it carries) and the `mavlink` crate.
 
+use crate::mavlink::signing::LinkSigning;
 use crate::mavlink::wire::{Dest, InMsg, Inbound, OutMsg, Outbound, UndecodedItem};
 // MISSION_ITEM is deprecated, but still sent by older ground stations.
 #[allow(deprecated)]
@@ -75,6 +76,8 @@ pub struct LinkHandle {
     pub stats: Arc<LinkStats>,
     /// Actually bound local addresses, in config order (port 0 resolved).
     pub local_addrs: Vec<SocketAddr>,
+    /// Message signing (key, verdicts, counters), see [`crate::mavlink::signing`].
+    pub signing: Arc<LinkSigning>,
 }
 
 /// MAVLink ids and CRC extras of the messages handled by raw bytes.
@@ -89,6 +92,16 @@ const MISSION_ITEM_INT_ID: u32 = MISSION_ITEM_INT_DATA::ID;
 /// Decode every valid MAVLink 1/2 frame in `datagram`. Returns the frames and how many frame-level
 /// errors were seen; a non-empty datagram that yields no frame counts as one error.
 pub fn decode_datagram(datagram: &[u8]) -> (Vec<(MavHeader, InMsg)>, u64) {
+    decode_datagram_signed(datagram, None)
+}
+
+/// [`decode_datagram`], with the frames that `signing` refuses dropped (and counted there, not
+/// as errors).
+pub fn decode_datagram_signed(
+    datagram: &[u8],
+    signing: Option<&LinkSigning>,
+) -> (Vec<(MavHeader, InMsg)>, u64) {
+    let mut refused = 0;
     let mut reader = ::mavlink::MavlinkReader::new(datagram);
     let mut frames = Vec::new();
     let mut errors = 0;
@@ -101,6 +114,10 @@ pub fn decode_datagram(datagram: &[u8]) -> (Vec<(MavHeader, InMsg)>, u64) {
                 continue;
             }
         };
+        if signing.is_some_and(|s| !s.accept(&raw)) {
+            refused += 1;
+            continue;
+        }
         let header = MavHeader {
             system_id: raw.system_id(),
             component_id: raw.component_id(),
@@ -147,7 +164,7 @@ pub fn decode_datagram(datagram: &[u8]) -> (Vec<(MavHeader, InMsg)>, u64) {
             Err(_) => errors += 1,
         }
     }
-    if frames.is_empty() && errors == 0 && !datagram.is_empty() {
+    if frames.is_empty() && errors == 0 && refused == 0 && !datagram.is_empty() {
         errors = 1;
     }
     (frames, errors)
@@ -209,6 +226,15 @@ pub fn encode(header: MavHeader, msg: &OutMsg) -> Vec<u8> {
 /// Bind all endpoints and start the link thread. `system_id` is the vehicle's; frames whose
 /// target_system is neither 0 nor `system_id` are counted as foreign and dropped.
 pub fn spawn(endpoints: Vec<EndpointConfig>, system_id: u8) -> std::io::Result<LinkHandle> {
+    spawn_signed(endpoints, system_id, Arc::new(LinkSigning::disabled()))
+}
+
+/// [`spawn`] with message signing `signing` (key, or none).
+pub fn spawn_signed(
+    endpoints: Vec<EndpointConfig>,
+    system_id: u8,
+    signing: Arc<LinkSigning>,
+) -> std::io::Result<LinkHandle> {
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
@@ -230,7 +256,7 @@ pub fn spawn(endpoints: Vec<EndpointConfig>, system_id: u8) -> std::io::Result<L
     let (in_tx, in_rx) = mpsc::channel();
     let (out_tx, out_rx) = tokio::sync::mpsc::unbounded_channel();
     let stats = Arc::new(LinkStats::default());
-    let stats2 = stats.clone();
+    let (stats2, signing2) = (stats.clone(), signing.clone());
     std::thread::Builder::new()
         .name(format!("mavlink-sys{system_id}"))
         .spawn(move || {
@@ -245,7 +271,7 @@ pub fn spawn(endpoints: Vec<EndpointConfig>, system_id: u8) -> std::io::Result<L
                         }
                     }
                 }
-                run_link(socks, endpoints, system_id, in_tx, out_rx, stats2).await;
+                run_link(socks, endpoints, system_id, in_tx, out_rx, stats2, signing2).await;
             })
         })?;
     Ok(LinkHandle {
@@ -253,6 +279,7 @@ pub fn spawn(endpoints: Vec<EndpointConfig>, system_id: u8) -> std::io::Result<L
         outbound: out_tx,
         stats,
         local_addrs,
+        signing,
     })
 }
 
@@ -263,13 +290,19 @@ async fn run_link(
     in_tx: mpsc::Sender<Inbound>,
     mut out_rx: tokio::sync::mpsc::UnboundedReceiver<Outbound>,
     stats: Arc<LinkStats>,
+    signing: Arc<LinkSigning>,
 ) {
     let peers: Arc<std::sync::Mutex<Vec<Vec<SocketAddr>>>> = Arc::new(std::sync::Mutex::new(
         endpoints.iter().map(|e| vec![e.default_remote]).collect(),
     ));
     for (i, sock) in socks.iter().enumerate() {
-        let (sock, in_tx, stats, peers) =
-            (sock.clone(), in_tx.clone(), stats.clone(), peers.clone());
+        let (sock, in_tx, stats, peers, signing) = (
+            sock.clone(),
+            in_tx.clone(),
+            stats.clone(),
+            peers.clone(),
+            signing.clone(),
+        );
         tokio::spawn(async move {
             let mut buf = vec![0u8; 65536];
             loop {
@@ -279,7 +312,7 @@ async fn run_link(
                     Err(_) => continue,
                 };
                 stats.datagrams_rx.fetch_add(1, Ordering::Relaxed);
-                let (frames, errors) = decode_datagram(&buf[..n]);
+                let (frames, errors) = decode_datagram_signed(&buf[..n], Some(&signing));
                 stats.malformed.fetch_add(errors, Ordering::Relaxed);
                 if frames.is_empty() {
                     continue;
@@ -300,6 +333,8 @@ async fn run_link(
                             continue;
                         }
                     }
+                    // SETUP_SIGNING is the link's business: the key lives here.
+                    signing.observe(&msg, system_id);
                     stats.frames_rx.fetch_add(1, Ordering::Relaxed);
                     if in_tx
                         .send(Inbound {
@@ -324,7 +359,7 @@ async fn run_link(
             sequence: seq,
         };
         seq = seq.wrapping_add(1);
-        let bytes = encode(header, &out.msg);
+        let bytes = signing.sign(encode(header, &out.msg));
         let targets: Vec<(usize, SocketAddr)> = match peers.lock() {
             Ok(p) => match out.dest {
                 Dest::All => p
