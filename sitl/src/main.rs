@@ -1,7 +1,8 @@
 //! `octolink`: the Octolink command-line entry point (contract in `docs/design.md`, "CLI contract").
 //!
 //! - `octolink` (no arguments) = `octolink sitl`.
-//! - `octolink sitl [--airframe NAME|FILE] [--instance N] [--speed-factor F] [--home LAT,LON,ALT]`
+//! - `octolink sitl [--airframe NAME|FILE] [--instance N] [--speed-factor F] [--home LAT,LON,ALT]
+//!   [--signing-key FILE] [--data-dir DIR]`
 //! - `octolink run SCENARIO.toml [--out DIR]`: headless run; writes DIR/summary.json,
 //!   DIR/timeseries.csv and DIR/*.png, prints the summary JSON. Default DIR: out/<file stem>.
 //! - `octolink airframe NAME|FILE`: prints the airframe JSON.
@@ -22,6 +23,7 @@ use sitl::headless::airframe_json::airframe_json;
 use sitl::headless::output::OutputError;
 use sitl::headless::scenario::{load_airframe, Scenario};
 use sitl::mavlink::geo::GeoOrigin;
+use sitl::mavlink::signing::store::load_key_file;
 
 /// Octolink: a MAVLink-compatible multirotor flight-controller emulator.
 #[derive(Debug, Parser)]
@@ -151,6 +153,12 @@ struct SitlArgs {
     /// Print loop-period and link statistics every 10 s and at the end.
     #[arg(long)]
     stats: bool,
+    /// MAVLink 2 signing key: FILE holds 32 raw bytes or 64 hex characters (docs/security-signing.md).
+    #[arg(long, value_name = "FILE")]
+    signing_key: Option<PathBuf>,
+    /// Root of the per-instance state (signing key and timestamp): instance i uses DIR/<i>.
+    #[arg(long, value_name = "DIR", default_value = "octolink-data")]
+    data_dir: PathBuf,
 }
 
 impl Default for SitlArgs {
@@ -168,6 +176,8 @@ impl Default for SitlArgs {
             api_remote: None,
             duration: None,
             stats: false,
+            signing_key: None,
+            data_dir: PathBuf::from("octolink-data"),
         }
     }
 }
@@ -212,6 +222,13 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         );
         return ExitCode::from(2);
     }
+    let signing_key = match args.signing_key.as_deref().map(load_key_file).transpose() {
+        Ok(k) => k,
+        Err(e) => {
+            eprintln!("octolink: error: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let mav_type = match airframe.rotor_count() {
         6 => 13,
         8 => 14,
@@ -232,6 +249,8 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         duration_s: args.duration,
         stats: args.stats,
         params: firmware::params::Params::new(),
+        signing_key,
+        data_dir: args.data_dir.clone(),
     };
     match sitl::realtime::run_sitl(&opts) {
         Ok(_) => ExitCode::SUCCESS,

@@ -9,13 +9,16 @@
 
 use super::error::SitlError;
 use super::pacing::Pacer;
-use super::stats::{report, LoopStats};
+use super::stats::{report, report_signing, LoopStats};
 use super::vehicle::{SimVehicle, VehicleSpec};
 use crate::mavlink::geo::GeoOrigin;
 use crate::mavlink::transport::{self as link, EndpointConfig, LinkHandle};
 use firmware::airframe::Airframe;
 use firmware::params::Params;
+use crate::mavlink::signing::LinkSigning;
 use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Most inbound messages handled per vehicle per tick (the rest wait for the next tick).
@@ -56,6 +59,11 @@ pub struct SitlOptions {
     pub stats: bool,
     /// Parameters to start with.
     pub params: Params,
+    /// MAVLink 2 signing key from `--signing-key` (wins over a stored one), see
+    /// `docs/security-signing.md`.
+    pub signing_key: Option<[u8; 32]>,
+    /// Root of the per-instance data dirs: instance i keeps its state in `data_dir/<i>`.
+    pub data_dir: PathBuf,
 }
 
 /// A simulated vehicle with its UDP link.
@@ -100,7 +108,8 @@ impl LinkedVehicle {
                 default_remote: api_remote,
             },
         ];
-        let link = link::spawn(endpoints, system_id)?;
+        let signing = LinkSigning::new(opts.signing_key, Some(opts.data_dir.join(i.to_string())));
+        let link = link::spawn_signed(endpoints, system_id, Arc::new(signing))?;
         Ok(Self {
             sim,
             link,
@@ -168,6 +177,7 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         if opts.stats && now_s >= next_report {
             next_report += REPORT_EVERY_S;
             report(&stats, vehicles.iter().map(|v| &*v.link.stats), nominal_s);
+            report_signing(vehicles.iter().map(|v| &v.link.signing.stats));
         }
         pacer.wait();
         let t = Instant::now();
@@ -176,6 +186,10 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
     }
     if opts.stats {
         report(&stats, vehicles.iter().map(|v| &*v.link.stats), nominal_s);
+        report_signing(vehicles.iter().map(|v| &v.link.signing.stats));
+    }
+    for v in &vehicles {
+        v.link.signing.persist();
     }
     Ok(stats)
 }
@@ -197,6 +211,9 @@ fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle]) {
             "  instance {i}: sysid {} | GCS link on UDP {gcs} (sends to {}: QGroundControl, MAVProxy) | API link on UDP {api} (sends to {})",
             v.sim.bridge().system_id, v.gcs_remote, v.api_remote
         );
+        if v.link.signing.is_active() {
+            println!("    MAVLink 2 signing: on (unsigned and wrongly signed frames are dropped)");
+        }
         println!("    MAVSDK:    Mavsdk(...).add_any_connection(\"udpin://0.0.0.0:{remote}\")");
         println!("    pymavlink: mavutil.mavlink_connection(\"udpin:0.0.0.0:{remote}\")");
     }

@@ -1,6 +1,7 @@
 //! Loop statistics: the histogram of the real-time loop's period (mean, p99, max, overruns) and
-//! the `--stats` report line. May use the transport's link counters.
+//! the `--stats` report lines. May use the transport's link counters and the signing counters.
 
+use crate::mavlink::signing::SigningStats;
 use crate::mavlink::transport::LinkStats;
 
 /// Loop period statistics.
@@ -70,6 +71,20 @@ pub fn report<'a>(stats: &LoopStats, links: impl Iterator<Item = &'a LinkStats>,
         link[2],
         link[3],
         link[4]
+    );
+}
+
+/// Print the `--stats` signing line: the signing counters summed over `links`.
+pub fn report_signing<'a>(links: impl Iterator<Item = &'a SigningStats>) {
+    let mut c = [0u64; 5];
+    for l in links {
+        for (a, b) in c.iter_mut().zip(l.snapshot()) {
+            *a += b;
+        }
+    }
+    println!(
+        "signing: dropped {} unsigned, {} bad signature, {} replayed | accepted {} unsigned (allowed list) | {} keys installed",
+        c[0], c[1], c[2], c[3], c[4]
     );
 }
 
