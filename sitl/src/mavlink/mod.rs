@@ -1,6 +1,7 @@
 //! MAVLink wing: the only code that knows MAVLink.
 //!
-//! Owns the wire types ([`wire`]), the UDP transport and framing ([`transport`]), PX4's encodings
+//! Owns the wire types ([`wire`]), the UDP transport and framing ([`transport`]), MAVLink 2
+//! message signing ([`signing`]: key, verdicts, SETUP_SIGNING, key store), PX4's encodings
 //! of firmware states ([`px4`]), the context a message is handled in ([`context`]), the bridge
 //! that maps messages and wire units to firmware requests and back ([`bridge`]: commands,
 //! setpoints, parameters), telemetry ([`telemetry`]), the mission protocol ([`mission`]) and
@@ -8,7 +9,8 @@
 //! never the headless tools or the real-time loop.
 //!
 //! Inside the wing: `bridge` -> { `mission`, `telemetry` } -> { `context`, `px4`, `geo`, `wire` };
-//! `transport` -> `wire`. `transport` and `mission` do not know each other.
+//! `transport` -> { `signing`, `wire` }; `signing` -> `wire`. `transport` and `mission` do not know
+//! each other.
 pub mod bridge;
 pub mod context;
 pub mod geo;
