@@ -110,7 +110,8 @@ fn seed_timestamp(data: &SigningData, key: &[u8; KEY_LEN], timestamp: u64) {
     raw.serialize_message_for_signing(header, &hb);
     *raw.signature_link_id_mut() = 255;
     let ts = timestamp.to_le_bytes();
-    raw.signature_timestamp_bytes_mut().copy_from_slice(&ts[..6]);
+    raw.signature_timestamp_bytes_mut()
+        .copy_from_slice(&ts[..6]);
     let mut sig = [0u8; 6];
     raw.calculate_signature(key, &mut sig);
     raw.signature_value_mut().copy_from_slice(&sig);
@@ -161,7 +162,9 @@ impl LinkSigning {
         };
         let signed = match raw {
             MAVLinkMessageRaw::V1(_) => None,
-            MAVLinkMessageRaw::V2(m) => (m.incompatibility_flags() & IFLAG_SIGNED != 0).then_some(m),
+            MAVLinkMessageRaw::V2(m) => {
+                (m.incompatibility_flags() & IFLAG_SIGNED != 0).then_some(m)
+            }
         };
         let Some(m) = signed else {
             let counter = if ACCEPTED_UNSIGNED.contains(&raw.message_id()) {

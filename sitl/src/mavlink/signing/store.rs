@@ -151,7 +151,10 @@ impl KeyStore {
             Ok(b) => b,
             Err(e) if e.kind() == io::ErrorKind::NotFound => return None,
             Err(e) => {
-                eprintln!("octolink: warning: cannot read {}: {e}; signing record not used", path.display());
+                eprintln!(
+                    "octolink: warning: cannot read {}: {e}; signing record not used",
+                    path.display()
+                );
                 return None;
             }
         };

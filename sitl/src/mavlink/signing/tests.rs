@@ -59,7 +59,9 @@ fn sign_verify_round_trip_with_the_crate() {
     // A client with another key does not.
     let other = SigningData::from_config(SigningConfig::new([8; 32], 0, false, false));
     let mut r = MavlinkReader::new(&out[..]);
-    assert!(r.read_any_message_signed::<MavMessage>(Some(&other)).is_err());
+    assert!(r
+        .read_any_message_signed::<MavMessage>(Some(&other))
+        .is_err());
     // And frames the vehicle receives signed by a key holder pass.
     assert_eq!(passes(&s, &client_frame(KEY, &arm())), 1);
     // Raw COMMAND_ACK frames are signed too.
@@ -121,7 +123,8 @@ fn replayed_frame_is_dropped() {
     .signature_timestamp()
         - 100)
         .to_le_bytes();
-    raw.signature_timestamp_bytes_mut().copy_from_slice(&old[..6]);
+    raw.signature_timestamp_bytes_mut()
+        .copy_from_slice(&old[..6]);
     let mut sig = [0u8; 6];
     raw.calculate_signature(&KEY, &mut sig);
     raw.signature_value_mut().copy_from_slice(&sig);
@@ -208,7 +211,10 @@ fn key_file_parsing() {
     let raw: Vec<u8> = (1..=32).collect();
     assert_eq!(parse_key(&raw).unwrap().to_vec(), raw);
     let hex: String = raw.iter().map(|b| format!("{b:02X}")).collect();
-    assert_eq!(parse_key(format!("{hex}\n").as_bytes()).unwrap().to_vec(), raw);
+    assert_eq!(
+        parse_key(format!("{hex}\n").as_bytes()).unwrap().to_vec(),
+        raw
+    );
     assert_eq!(
         parse_key(hex.to_lowercase().as_bytes()).unwrap().to_vec(),
         raw
