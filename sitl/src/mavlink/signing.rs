@@ -132,9 +132,15 @@ impl LinkSigning {
         let stored = store.as_ref().and_then(KeyStore::load);
         let timestamp = stored.map_or(0, |r| r.timestamp);
         let key = cli_key.or_else(|| stored.and_then(|r| (!r.is_blank()).then_some(r.key)));
+        // The stored timestamp was used already: start one past it.
+        let start = if timestamp == 0 {
+            0
+        } else {
+            timestamp.saturating_add(1)
+        };
         let active = key.map(|key| Active {
             key,
-            data: signing_data(key, timestamp),
+            data: signing_data(key, start),
         });
         Self {
             inner: Mutex::new(Inner {

@@ -108,7 +108,14 @@ fn wrong_key_and_unsigned_are_dropped_and_counted() {
 #[test]
 fn replayed_frame_is_dropped() {
     let s = LinkSigning::new(Some(KEY), None);
-    let f = client_frame(KEY, &arm());
+    // One client, so that its timestamps increase (+1 per frame) even within one 10 us tick.
+    let client = SigningData::from_config(SigningConfig::new(KEY, 3, true, false));
+    let frame = || {
+        let mut v = Vec::new();
+        ::mavlink::write_v2_msg_signed(&mut v, gcs(), &arm(), Some(&client)).unwrap();
+        v
+    };
+    let f = frame();
     assert_eq!(passes(&s, &f), 1);
     assert_eq!(passes(&s, &f), 0, "same timestamp again");
     // An older timestamp on the same stream (rebuilt and re-signed by a key holder).
@@ -131,7 +138,7 @@ fn replayed_frame_is_dropped() {
     assert_eq!(passes(&s, raw.raw_bytes()), 0);
     assert_eq!(s.stats.snapshot()[2], 2);
     // A newer frame of the same stream still passes.
-    assert_eq!(passes(&s, &client_frame(KEY, &arm())), 1);
+    assert_eq!(passes(&s, &frame()), 1);
 }
 
 #[test]
