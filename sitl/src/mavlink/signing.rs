@@ -241,6 +241,10 @@ impl LinkSigning {
             key: s.secret_key,
             timestamp: s.initial_timestamp,
         };
+        if record.is_blank() && g.active.is_none() {
+            // Nothing to turn off; and a stranger's flood of these must not cost a disk write each.
+            return;
+        }
         g.active = (!record.is_blank()).then(|| Active {
             key: s.secret_key,
             data: signing_data(s.secret_key, s.initial_timestamp),

@@ -188,6 +188,9 @@ fn setup_signing_installs_stores_and_only_a_signed_one_replaces_the_key() {
             secret_key: key,
         })
     };
+    // A blank key while none is active: nothing to do, nothing written.
+    assert!(s.observe(&InMsg::Msg(setup([0; 32], 1)), 1));
+    assert!(!dir.path().join(RECORD_FILE).exists());
     // For another system: ignored.
     assert_eq!(passes(&s, &unsigned(&setup(KEY, 9))), 1);
     assert!(!s.observe(&InMsg::Msg(setup(KEY, 9)), 1));
