@@ -8,7 +8,10 @@
 //! addressed to another system are counted and dropped. The link runs on a tokio runtime of its own
 //! thread, so a flood of garbage never touches the simulation loop's period; it talks to the loop
 //! through channels. This module knows MAVLink framing only; what messages mean is in `bridge`.
-//! May use [`crate::mavlink::wire`] (the message types it carries) and the `mavlink` crate.
+//! With a signing key, every frame goes through [`crate::mavlink::signing`] in and out (refused
+//! frames are counted there) and SETUP_SIGNING is handled here, where the key lives.
+//! May use [`crate::mavlink::wire`] (the message types it carries), [`crate::mavlink::signing`]
+//! and the `mavlink` crate.
 
 use crate::mavlink::signing::LinkSigning;
 use crate::mavlink::wire::{Dest, InMsg, Inbound, OutMsg, Outbound, UndecodedItem};
