@@ -204,6 +204,22 @@ def test_setup_signing_installs_a_key_that_survives_a_restart(sitl_factory, clie
     assert ack.result == ACCEPTED, ack_str(ack)
 
 
+@pytest.mark.timeout(60)
+def test_corrupt_stored_record_is_renamed_aside_and_not_used(sitl_factory, client_factory, tmp_path):
+    rec = tmp_path / "data" / "0" / "mavlink-signing.bin"
+    rec.parent.mkdir(parents=True)
+    rec.write_bytes(b"OCTSIGN1" + KEY + b"\x00" * 10)  # right length, wrong CRC
+    sitl = sitl_factory("--data-dir", tmp_path / "data")
+    api = client_factory(sitl.api_pymavlink, name="api")
+    api.wait_heartbeat()
+    # Not used: the vehicle is keyless, so an unsigned command is answered.
+    ack = api.command_long(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    assert ack.result == ACCEPTED, ack_str(ack)
+    assert "is corrupt" in sitl.log_text()
+    assert not rec.exists()
+    assert len(list(rec.parent.glob("mavlink-signing.bin.corrupt-*"))) == 1
+
+
 def test_bad_key_file_exits_2(tmp_path):
     import subprocess
 
