@@ -25,6 +25,7 @@ fn link() -> Link {
         peers: Arc::new(Mutex::new(vec![PeerTable::new(addr(GCS))])),
         stats: Arc::new(LinkStats::default()),
         start: Instant::now(),
+        signing: Arc::new(crate::mavlink::signing::LinkSigning::disabled()),
     }
 }
 
