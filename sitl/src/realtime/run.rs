@@ -133,6 +133,7 @@ impl LinkedVehicle {
         let link = &self.link;
         let (inbound, params) = tick_budget(link.reply_room());
         self.sim.bridge_mut().param_streams.room = params;
+        self.sim.set_link_signed(link.signing.is_active());
         let messages = std::iter::from_fn(|| link.recv()).take(inbound);
         self.sim.tick(now_s, dt_s, messages);
         for o in self.sim.drain_outbound() {

@@ -51,6 +51,7 @@ pub struct SimVehicle {
     bridge: Bridge,
     mav_type: u8,
     hover_thrust_n: f64,
+    link_is_signed: bool,
 }
 
 impl SimVehicle {
@@ -80,7 +81,15 @@ impl SimVehicle {
             bridge: Bridge::new(spec.system_id, origin),
             mav_type: spec.mav_type,
             hover_thrust_n: MASS_KG * GRAVITY_M_S2,
+            link_is_signed: false,
         })
+    }
+
+    /// Whether the link verifies signatures (a key is active): every frame that reaches the
+    /// bridge was then signed with it (or is on the accepted-unsigned list, none of which is a
+    /// command). Set by the loop before each tick.
+    pub fn set_link_signed(&mut self, signed: bool) {
+        self.link_is_signed = signed;
     }
 
     /// The plant (ground-plane frame: z = -gear height on the ground).
@@ -145,7 +154,7 @@ impl SimVehicle {
                 state: &state,
                 sensors: &sensors,
                 extra: &extra,
-                link_is_signed: false,
+                link_is_signed: self.link_is_signed,
             };
             self.bridge.handle(&inb, &mut ctx);
         }

@@ -47,6 +47,8 @@ pub(super) struct Rig {
     pub sensors: Sensors,
     pub extra: SnapExtra,
     pub now_s: f64,
+    /// What the link says of signing (a key is active and verified every frame).
+    pub link_is_signed: bool,
 }
 
 impl Rig {
@@ -75,6 +77,7 @@ impl Rig {
                 accel_ned_m_s2: [0.0; 3],
             },
             now_s: 1.0,
+            link_is_signed: false,
         }
     }
 
@@ -106,7 +109,7 @@ impl Rig {
             state: &self.state,
             sensors: &self.sensors,
             extra: &self.extra,
-            link_is_signed: false,
+            link_is_signed: self.link_is_signed,
         };
         self.bridge.handle(&inb, &mut ctx);
         self.bridge.out.drain(..).collect()

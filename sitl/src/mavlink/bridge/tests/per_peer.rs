@@ -226,6 +226,20 @@ fn force_disarm_in_flight_from_the_arming_peer_is_accepted() {
 }
 
 #[test]
+fn force_disarm_in_flight_on_a_signed_link_is_accepted_from_any_key_holder() {
+    let mut r = flying(&GCS);
+    r.link_is_signed = true;
+    let out = command_as(
+        &mut r,
+        &STRANGER,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        FORCE_DISARM,
+    );
+    assert_eq!(acks_to(&out, &STRANGER), vec![(400, ACCEPTED)]);
+    assert!(!r.vehicle.commander().armed());
+}
+
+#[test]
 fn on_the_ground_anyone_may_disarm_and_the_next_armer_is_remembered() {
     let mut r = Rig::new();
     r.step();
