@@ -11,6 +11,13 @@
 //! Inside the wing: `bridge` -> { `mission`, `telemetry` } -> { `context`, `px4`, `geo`, `wire` };
 //! `transport` -> { `signing`, `wire` }; `signing` -> `wire`. `transport` and `mission` do not know
 //! each other.
+// Code that touches wire data never indexes, slices strings or unwraps: hostile bytes must not
+// reach a panic (issue 12). Tests may.
+#![cfg_attr(
+    not(test),
+    deny(clippy::indexing_slicing, clippy::string_slice, clippy::unwrap_used)
+)]
+
 pub mod bridge;
 pub mod context;
 pub mod geo;

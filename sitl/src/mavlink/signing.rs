@@ -298,20 +298,20 @@ impl Inner {
 /// `frame` is not a whole MAVLink 2 frame of a known message.
 pub fn sign_frame(data: &SigningData, frame: &[u8]) -> Option<(Vec<u8>, u64)> {
     const HEADER: usize = 10; // STX + 9 header bytes
-    if frame.first() != Some(&::mavlink::MAV_STX_V2) || frame.len() < HEADER + 2 {
+    let (&stx, _) = frame.split_first()?;
+    let (&len, &incompat) = (frame.get(1)?, frame.get(2)?);
+    let len = usize::from(len);
+    if stx != ::mavlink::MAV_STX_V2 || incompat != 0 || frame.len() != HEADER + len + 2 {
         return None;
     }
-    let len = usize::from(frame[1]);
-    if frame[2] != 0 || frame.len() != HEADER + len + 2 {
-        return None;
-    }
-    let id = u32::from_le_bytes([frame[7], frame[8], frame[9], 0]);
+    let id = u32::from_le_bytes([*frame.get(7)?, *frame.get(8)?, *frame.get(9)?, 0]);
     let extra = MavMessage::extra_crc(id);
     let mut buf = [0u8; ::mavlink::consts::MAX_FRAME_SIZE];
-    buf[..frame.len()].copy_from_slice(frame);
-    buf[2] = IFLAG_SIGNED;
-    let crc = ::mavlink::calculate_crc(&buf[1..HEADER + len], extra);
-    buf[HEADER + len..HEADER + len + 2].copy_from_slice(&crc.to_le_bytes());
+    buf.get_mut(..frame.len())?.copy_from_slice(frame);
+    *buf.get_mut(2)? = IFLAG_SIGNED;
+    let crc = ::mavlink::calculate_crc(buf.get(1..HEADER + len)?, extra);
+    buf.get_mut(HEADER + len..HEADER + len + 2)?
+        .copy_from_slice(&crc.to_le_bytes());
     let mut raw = MAVLinkV2MessageRaw::from_bytes_unparsed(buf);
     data.sign_message(&mut raw);
     Some((raw.raw_bytes().to_vec(), raw.signature_timestamp()))

@@ -259,7 +259,7 @@ async fn run_link(socks: Vec<Arc<UdpSocket>>, link: Arc<Link>) {
             let mut buf = vec![0u8; 65536];
             loop {
                 match sock.recv_from(&mut buf).await {
-                    Ok((n, peer)) => link.receive(i, peer, &buf[..n]),
+                    Ok((n, peer)) => link.receive(i, peer, buf.get(..n).unwrap_or(&[])),
                     // ICMP port-unreachable from a remote that is not listening: ignore.
                     Err(_) => continue,
                 }

@@ -156,7 +156,7 @@ pub fn statustext(severity: MavSeverity, text: &str) -> Outbound {
         Dest::All,
         MavMessage::STATUSTEXT(STATUSTEXT_DATA {
             severity,
-            text: text[..end].into(),
+            text: text.get(..end).unwrap_or("").into(),
             id: 0,
             chunk_seq: 0,
         }),

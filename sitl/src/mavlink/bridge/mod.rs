@@ -232,7 +232,9 @@ impl Bridge {
         let mut due = Vec::new();
         for link in 0..self.schedulers.len() {
             due.clear();
-            self.schedulers[link].due(snap.now_s, &mut due);
+            if let Some(schedule) = self.schedulers.get_mut(link) {
+                schedule.due(snap.now_s, &mut due);
+            }
             for id in &due {
                 if let Some(m) = telemetry::build(*id, snap) {
                     self.send(Dest::Endpoint(link), m);

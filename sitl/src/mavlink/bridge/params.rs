@@ -172,8 +172,8 @@ impl ParamStreams {
 /// A `char[16]` parameter id as a string (up to the first NUL).
 pub fn char16(c: &CharArray<16>) -> String {
     let bytes: [u8; 16] = (*c).into();
-    let end = bytes.iter().position(|b| *b == 0).unwrap_or(16);
-    String::from_utf8_lossy(&bytes[..end]).into_owned()
+    let name = bytes.split(|b| *b == 0).next().unwrap_or(&[]);
+    String::from_utf8_lossy(name).into_owned()
 }
 
 /// PARAM_VALUE for parameter `index` (INT32 values bytewise in the float, PX4 style).

@@ -59,8 +59,8 @@ pub fn parse_key(bytes: &[u8]) -> Result<[u8; KEY_LEN], KeyError> {
             return Err(KeyError::Length(text.len()));
         }
         let nibble = |i: usize| -> Result<u8, KeyError> {
-            (text[i] as char)
-                .to_digit(16)
+            text.get(i)
+                .and_then(|c| (*c as char).to_digit(16))
                 .map(|d| d as u8)
                 .ok_or(KeyError::Hex(i))
         };
@@ -98,30 +98,33 @@ impl Record {
     }
 
     fn encode(&self) -> [u8; RECORD_LEN] {
+        let mut body = Vec::with_capacity(RECORD_LEN);
+        body.extend_from_slice(MAGIC);
+        body.extend_from_slice(&self.key);
+        body.extend_from_slice(&self.timestamp.to_le_bytes());
+        let crc = ::mavlink::calculate_crc(&body, 0);
+        body.extend_from_slice(&crc.to_le_bytes());
         let mut b = [0u8; RECORD_LEN];
-        b[..8].copy_from_slice(MAGIC);
-        b[8..40].copy_from_slice(&self.key);
-        b[40..48].copy_from_slice(&self.timestamp.to_le_bytes());
-        let crc = ::mavlink::calculate_crc(&b[..48], 0);
-        b[48..].copy_from_slice(&crc.to_le_bytes());
+        for (dst, src) in b.iter_mut().zip(&body) {
+            *dst = *src;
+        }
         b
     }
 
     fn decode(b: &[u8]) -> Option<Self> {
-        if b.len() != RECORD_LEN || &b[..8] != MAGIC {
+        if b.len() != RECORD_LEN {
             return None;
         }
-        let crc = ::mavlink::calculate_crc(&b[..48], 0);
-        if b[48..] != crc.to_le_bytes() {
+        let (magic, rest) = b.split_at_checked(MAGIC.len())?;
+        let (key, rest) = rest.split_at_checked(KEY_LEN)?;
+        let (ts, crc) = rest.split_at_checked(8)?;
+        let body = b.get(..MAGIC.len() + KEY_LEN + 8)?;
+        if magic != MAGIC || crc != ::mavlink::calculate_crc(body, 0).to_le_bytes() {
             return None;
         }
-        let mut key = [0u8; KEY_LEN];
-        key.copy_from_slice(&b[8..40]);
-        let mut ts = [0u8; 8];
-        ts.copy_from_slice(&b[40..48]);
         Some(Self {
-            key,
-            timestamp: u64::from_le_bytes(ts),
+            key: key.try_into().ok()?,
+            timestamp: u64::from_le_bytes(ts.try_into().ok()?),
         })
     }
 }

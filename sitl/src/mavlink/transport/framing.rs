@@ -22,6 +22,16 @@ const COMMAND_ACK_CRC_EXTRA: u8 = COMMAND_ACK_DATA::EXTRA_CRC;
 const MISSION_ITEM_ID: u32 = MISSION_ITEM_DATA::ID;
 const MISSION_ITEM_INT_ID: u32 = MISSION_ITEM_INT_DATA::ID;
 
+/// The first `N` bytes of `payload`, zero-filled beyond its end (MAVLink 2 truncates trailing
+/// zeros).
+fn zero_padded<const N: usize>(payload: &[u8]) -> [u8; N] {
+    let mut p = [0u8; N];
+    for (dst, src) in p.iter_mut().zip(payload) {
+        *dst = *src;
+    }
+    p
+}
+
 /// Decode every valid MAVLink 1/2 frame in `datagram`. Returns the frames and how many frame-level
 /// errors were seen; a non-empty datagram that yields no frame counts as one error.
 pub fn decode_datagram(datagram: &[u8]) -> (Vec<(MavHeader, InMsg)>, u64) {
@@ -62,9 +72,7 @@ pub fn decode_datagram_signed(
             Err(_) if id == COMMAND_LONG_ID || id == COMMAND_INT_ID => {
                 // Both messages carry command (u16) at byte 28, then target system and component;
                 // MAVLink 2 may have truncated trailing zero bytes.
-                let mut p = [0u8; 35];
-                let n = raw.payload().len().min(35);
-                p[..n].copy_from_slice(&raw.payload()[..n]);
+                let p: [u8; 35] = zero_padded(raw.payload());
                 frames.push((
                     header,
                     InMsg::UnknownCommand {
@@ -78,9 +86,7 @@ pub fn decode_datagram_signed(
                 // Both: params and x, y, z (28 bytes), seq u16 at 28, command u16 at 30, target
                 // system 32, target component 33, frame 34, current 35, autocontinue 36,
                 // mission_type 37 (extension; MAVLink 2 may truncate trailing zeros).
-                let mut p = [0u8; 38];
-                let n = raw.payload().len().min(38);
-                p[..n].copy_from_slice(&raw.payload()[..n]);
+                let p: [u8; 38] = zero_padded(raw.payload());
                 frames.push((
                     header,
                     InMsg::UndecodedMissionItem {
@@ -147,9 +153,10 @@ pub fn encode(header: MavHeader, msg: &OutMsg) -> Vec<u8> {
                 sys,
                 header.component_id,
             ];
-            frame.extend_from_slice(&id[..3]);
+            frame.extend(id.iter().take(3));
             frame.extend_from_slice(&payload);
-            let crc = ::mavlink::calculate_crc(&frame[1..], COMMAND_ACK_CRC_EXTRA);
+            let crc =
+                ::mavlink::calculate_crc(frame.get(1..).unwrap_or(&[]), COMMAND_ACK_CRC_EXTRA);
             frame.extend_from_slice(&crc.to_le_bytes());
             frame
         }

@@ -122,7 +122,7 @@ impl PeerTable {
                 self.peers.len() - 1
             }
         };
-        let p = &mut self.peers[idx];
+        let p = self.peers.get_mut(idx)?;
         p.last_heard_s = p.last_heard_s.max(now_s);
         if heartbeat {
             p.last_heartbeat_s = Some(now_s);
