@@ -8,8 +8,10 @@
 //! addressed to another system are counted and dropped. The link runs on a tokio runtime of its own
 //! thread, so a flood of garbage never touches the simulation loop's period; it talks to the loop
 //! through channels. This module knows MAVLink framing only; what messages mean is in `bridge`.
-//! May use [`crate::mavlink::wire`] (the message types it carries) and the `mavlink` crate.
+//! May use [`crate::mavlink::wire`] (the message types it carries), [`crate::mavlink::guard`] (the
+//! panic boundary each datagram's decode runs under) and the `mavlink` crate.
 
+use crate::mavlink::guard;
 use crate::mavlink::wire::{Dest, InMsg, Inbound, OutMsg, Outbound, UndecodedItem};
 // MISSION_ITEM is deprecated, but still sent by older ground stations.
 #[allow(deprecated)]
@@ -50,6 +52,9 @@ pub struct LinkStats {
     pub foreign: AtomicU64,
     /// Frames sent (per peer).
     pub frames_tx: AtomicU64,
+    /// Datagrams dropped because decoding them panicked (also counted in `malformed`); see
+    /// [`crate::mavlink::guard`].
+    pub decode_panics: AtomicU64,
 }
 
 impl LinkStats {
@@ -279,7 +284,13 @@ async fn run_link(
                     Err(_) => continue,
                 };
                 stats.datagrams_rx.fetch_add(1, Ordering::Relaxed);
-                let (frames, errors) = decode_datagram(&buf[..n]);
+                let Some((frames, errors)) =
+                    guard::contain("datagram decode", || decode_datagram(&buf[..n]))
+                else {
+                    stats.decode_panics.fetch_add(1, Ordering::Relaxed);
+                    stats.malformed.fetch_add(1, Ordering::Relaxed);
+                    continue;
+                };
                 stats.malformed.fetch_add(errors, Ordering::Relaxed);
                 if frames.is_empty() {
                     continue;

@@ -3,14 +3,17 @@
 //! as an iterator of [`Inbound`] and go out through [`SimVehicle::drain_outbound`], so the loop in
 //! [`super::run`] (or a test) decides where they come from and go.
 //!
-//! Each tick: hand the inbound messages to the bridge, step the flight software on the true state,
-//! forward its events as STATUSTEXT, step the mission protocol, step the plant with the rotor
-//! commands, drain the battery, queue the telemetry that is due. May use every lower wing.
+//! Each tick: hand the inbound messages to the bridge (each under the panic boundary
+//! [`guard::contain`]: one whose handling panics is counted and dropped), step the flight
+//! software on the true state, forward its events as STATUSTEXT, step the mission protocol, step
+//! the plant with the rotor commands, drain the battery, queue the telemetry that is due. May use
+//! every lower wing.
 
 use super::error::SitlError;
 use crate::mavlink::bridge::Bridge;
 use crate::mavlink::context::{LinkCtx, SnapExtra};
 use crate::mavlink::geo::GeoOrigin;
+use crate::mavlink::guard;
 use crate::mavlink::wire::{Inbound, Outbound};
 use crate::physics::battery::Battery;
 use crate::physics::environment::Environment;
@@ -51,6 +54,7 @@ pub struct SimVehicle {
     bridge: Bridge,
     mav_type: u8,
     hover_thrust_n: f64,
+    handler_panics: u64,
 }
 
 impl SimVehicle {
@@ -80,6 +84,7 @@ impl SimVehicle {
             bridge: Bridge::new(spec.system_id, origin),
             mav_type: spec.mav_type,
             hover_thrust_n: MASS_KG * GRAVITY_M_S2,
+            handler_panics: 0,
         })
     }
 
@@ -96,6 +101,11 @@ impl SimVehicle {
     /// The bridge (system id, scheduler, counters).
     pub fn bridge(&self) -> &Bridge {
         &self.bridge
+    }
+
+    /// Inbound messages dropped because handling them panicked (see [`guard::contain`]).
+    pub fn handler_panics(&self) -> u64 {
+        self.handler_panics
     }
 
     /// The state the flight software sees: the plant's true state in a local frame whose origin is
@@ -141,7 +151,16 @@ impl SimVehicle {
                 sensors: &sensors,
                 extra: &extra,
             };
-            self.bridge.handle(&inb, &mut ctx);
+            let bridge = &mut self.bridge;
+            // A message whose handling panics is logged, counted and dropped; the tick goes on.
+            let handled = guard::contain("inbound message", || {
+                #[cfg(test)]
+                tests::panic_hook(&inb);
+                bridge.handle(&inb, &mut ctx)
+            });
+            if handled.is_none() {
+                self.handler_panics += 1;
+            }
         }
         let sensors = self.sensors();
         let out = self.vehicle.step(now_s, &state, &sensors);

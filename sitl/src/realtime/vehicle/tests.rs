@@ -117,3 +117,46 @@ fn arm_and_takeoff_through_the_bridge_climb_to_mis_takeoff_alt() {
     let plant_z = v.plant().state().pos_ned_m.z;
     assert!((plant_z + LANDING_GEAR_HEIGHT_M + alt).abs() < 1e-9);
 }
+
+thread_local! {
+    /// Test-only: `tick` panics while handling a message from this MAVLink system id.
+    static PANIC_ON_SYSID: std::cell::Cell<Option<u32>> = const { std::cell::Cell::new(None) };
+}
+
+/// Called by `tick` before each message in test builds: a stand-in for a handler bug.
+pub(super) fn panic_hook(inb: &Inbound) {
+    if PANIC_ON_SYSID.with(|c| c.get()) == Some(inb.header.system_id) {
+        panic!("test handler bug on system {}", inb.header.system_id);
+    }
+}
+
+#[test]
+fn a_panicking_handler_is_counted_and_the_tick_goes_on() {
+    let mut v = SimVehicle::new(&spec(), GeoOrigin::PX4_DEFAULT).unwrap();
+    PANIC_ON_SYSID.with(|c| c.set(Some(66)));
+    let mut bad = gcs_heartbeat();
+    bad.header.system_id = 66;
+    // The poisoned message sits between two good ones in the same tick.
+    v.tick(
+        DT_S,
+        DT_S,
+        [gcs_heartbeat(), bad, command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0)],
+    );
+    PANIC_ON_SYSID.with(|c| c.set(None));
+    assert_eq!(v.handler_panics(), 1);
+    // The message after the panicking one was handled: the arm command got an ACK.
+    let acks: Vec<_> = v
+        .drain_outbound()
+        .filter_map(|o| match o.msg {
+            OutMsg::Ack { command, result, .. } => Some((command, result)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(acks.len(), 1, "{acks:?}");
+    assert_eq!(acks[0].0, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM as u16);
+    // And the vehicle keeps ticking.
+    for i in 2..100 {
+        v.tick(f64::from(i) * DT_S, DT_S, []);
+    }
+    assert_eq!(v.handler_panics(), 1);
+}

@@ -1,7 +1,9 @@
 //! The bridge driven directly: messages in, outbound out (no sockets). Commands here; the
 //! parameter protocol in [`params`], setpoints in [`setpoints`], a mission round trip in
-//! [`mission`], telemetry through the bridge in [`telemetry`].
+//! [`mission`], telemetry through the bridge in [`telemetry`], hostile input off the wire in
+//! [`hostile`].
 
+mod hostile;
 mod mission;
 mod params;
 mod setpoints;
