@@ -107,7 +107,7 @@ impl MissionLink {
         let Some(up) = self.upload.as_mut() else {
             // No upload: the last item again means our final ACK was lost.
             if let Some(last) = self.last_upload {
-                if last.partner.same_client(from) && seq + 1 == last.count {
+                if last.partner.same_client(from) && seq.checked_add(1) == Some(last.count) {
                     ack_accepted(out, from, TYPE_MISSION, last.opaque_id);
                     return;
                 }

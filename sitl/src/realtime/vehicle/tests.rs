@@ -140,7 +140,11 @@ fn a_panicking_handler_is_counted_and_the_tick_goes_on() {
     v.tick(
         DT_S,
         DT_S,
-        [gcs_heartbeat(), bad, command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0)],
+        [
+            gcs_heartbeat(),
+            bad,
+            command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0),
+        ],
     );
     PANIC_ON_SYSID.with(|c| c.set(None));
     assert_eq!(v.handler_panics(), 1);
@@ -148,7 +152,9 @@ fn a_panicking_handler_is_counted_and_the_tick_goes_on() {
     let acks: Vec<_> = v
         .drain_outbound()
         .filter_map(|o| match o.msg {
-            OutMsg::Ack { command, result, .. } => Some((command, result)),
+            OutMsg::Ack {
+                command, result, ..
+            } => Some((command, result)),
             _ => None,
         })
         .collect();

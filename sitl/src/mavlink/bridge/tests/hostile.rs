@@ -97,3 +97,56 @@ fn param_set_with_an_invalid_utf8_id_is_refused_without_a_panic_in_v1_and_v2() {
     // Nothing changed: the parameters are the defaults.
     assert_eq!(r.vehicle.params(), &firmware::params::Params::new());
 }
+
+/// Found by the `mission` fuzz target: after an upload, an item with seq 65535 overflowed
+/// `seq + 1` in the "our final ACK was lost" check (a panic wherever overflow checks are on:
+/// `cargo test` without `--release`, debug builds). It is now an ordinary out-of-upload item.
+#[test]
+fn mission_item_with_seq_65535_after_an_upload_is_an_error_not_an_overflow() {
+    use crate::mavlink::wire::{InMsg, OutMsg};
+    use ::mavlink::dialects::common::{
+        MavCmd, MavFrame, MavMissionResult, MISSION_COUNT_DATA, MISSION_ITEM_INT_DATA,
+    };
+    let mut r = Rig::new();
+    r.step();
+    let item = |seq: u16| {
+        InMsg::Msg(MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            seq,
+            command: MavCmd::MAV_CMD_NAV_TAKEOFF,
+            z: 5.0,
+            frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+            target_system: 1,
+            target_component: 1,
+            autocontinue: 1,
+            ..Default::default()
+        }))
+    };
+    let acks = |out: Vec<Outbound>| -> Vec<MavMissionResult> {
+        out.into_iter()
+            .filter_map(|o| match o.msg {
+                OutMsg::Msg(MavMessage::MISSION_ACK(a)) => Some(a.mavtype),
+                _ => None,
+            })
+            .collect()
+    };
+    r.send(InMsg::Msg(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+        count: 1,
+        target_system: 1,
+        target_component: 1,
+        ..Default::default()
+    })));
+    assert_eq!(
+        acks(r.send(item(0))),
+        vec![MavMissionResult::MAV_MISSION_ACCEPTED]
+    );
+    // The last item again: our ACK was lost, ACCEPTED again.
+    assert_eq!(
+        acks(r.send(item(0))),
+        vec![MavMissionResult::MAV_MISSION_ACCEPTED]
+    );
+    assert_eq!(
+        acks(r.send(item(u16::MAX))),
+        vec![MavMissionResult::MAV_MISSION_ERROR]
+    );
+    assert_eq!(r.vehicle.mission().len(), 1);
+}
