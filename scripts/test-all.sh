@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every Octolink test on a fresh machine, installing what it needs:
-# the thumbv7em-none-eabihf target, the Python venv (pymavlink, mavsdk, pytest) and the release build.
+# the thumbv7em-none-eabihf target, the Python venv (pymavlink, mavsdk, pytest), the release build,
+# and nightly Rust with cargo-fuzz for the bounded fuzz step.
 # Usage: scripts/test-all.sh        (from anywhere; exits non-zero on the first failure)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,5 +37,8 @@ if compgen -G "tests/test_*.py" >/dev/null; then
 else
   echo "no pytest files yet"
 fi
+
+step "fuzz: every target of fuzz/ for 30 s (nightly + cargo-fuzz, installed if missing)"
+scripts/fuzz.sh 30
 
 step "all tests passed"
