@@ -5,7 +5,8 @@ other processes and other source ports, send in order
   2. CRC-valid messages of every id of the common dialect with random payloads, for 20 s;
   3. 10 000 junk datagrams/s for 4 s;
   4. 2 000 source ports churned (socket opened, one valid frame sent, closed).
-Meanwhile the legitimate client (the API link's default remote) sends REQUEST_MESSAGE every 100 ms
+Each phase runs in a process of its own at nice 10. Meanwhile the legitimate client (the API
+link's default remote) sends REQUEST_MESSAGE every 100 ms
 and times its COMMAND_ACK, and watches its HEARTBEATs (requested at 10 Hz) and LOCAL_POSITION_NED.
 
 What the random messages leave out (a stranger without signing can do all of this today; the
@@ -82,6 +83,13 @@ def target_offsets() -> dict[int, tuple[int, int, list[int]]]:
 # ------------------------------------------------------------------------------------------------
 # The strangers (each phase in a process of its own: no GIL shared with the measuring client)
 # ------------------------------------------------------------------------------------------------
+
+
+def attacker(fn, *args):
+    """Run one attack phase at a lower CPU priority: a real stranger's CPU is not the vehicle's,
+    and on one shared loopback host the sender must not starve the SITL it attacks."""
+    os.nice(10)
+    fn(*args)
 
 
 def phase_crash_param_set(ports, count):
@@ -254,7 +262,7 @@ def test_hostile_link_while_hovering(sitl_factory, client_factory):
     ]
     for name, fn, args, limit in phases:
         n = ctx.Value("q", 0, lock=False)
-        proc = ctx.Process(target=fn, args=(ports, n, *args), name=name, daemon=True)
+        proc = ctx.Process(target=attacker, args=(fn, ports, n, *args), name=name, daemon=True)
         durations[name] = watch.during(proc, limit)
         counts[name] = n.value
         assert sitl.alive(), f"SITL died during {name}: exit {sitl.proc.poll()}\n{sitl.log_tail(4000)}"
