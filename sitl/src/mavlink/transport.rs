@@ -13,8 +13,10 @@
 //! signing key, every frame goes through [`crate::mavlink::signing`] in and out (refused frames are
 //! counted there) and SETUP_SIGNING is handled here, where the key lives. This module knows
 //! MAVLink framing only; what messages mean is in `bridge`. May use [`crate::mavlink::wire`] (the
-//! message types it carries), [`crate::mavlink::signing`] and the `mavlink` crate.
+//! message types it carries), [`crate::mavlink::signing`], [`crate::mavlink::guard`] (the panic
+//! boundary each datagram's decode runs under) and the `mavlink` crate.
 
+use crate::mavlink::guard;
 use crate::mavlink::signing::LinkSigning;
 use crate::mavlink::wire::{Dest, InMsg, Inbound, Outbound};
 use ::mavlink::dialects::common::MavMessage;
@@ -183,7 +185,13 @@ impl Link {
     fn receive(&self, i: usize, peer: SocketAddr, datagram: &[u8]) {
         let stats = &self.stats;
         stats.datagrams_rx.fetch_add(1, Ordering::Relaxed);
-        let (mut frames, errors) = decode_datagram_signed(datagram, Some(&self.signing));
+        let Some((mut frames, errors)) = guard::contain("datagram decode", || {
+            decode_datagram_signed(datagram, Some(&self.signing))
+        }) else {
+            stats.decode_panics.fetch_add(1, Ordering::Relaxed);
+            stats.malformed.fetch_add(1, Ordering::Relaxed);
+            return;
+        };
         stats.malformed.fetch_add(errors, Ordering::Relaxed);
         let excess = limits::cap_frames(&mut frames);
         stats.frames_capped.fetch_add(excess, Ordering::Relaxed);

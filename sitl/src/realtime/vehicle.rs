@@ -3,14 +3,17 @@
 //! as an iterator of [`Inbound`] and go out through [`SimVehicle::drain_outbound`], so the loop in
 //! [`super::run`] (or a test) decides where they come from and go.
 //!
-//! Each tick: hand the inbound messages to the bridge, step the flight software on the true state,
-//! forward its events as STATUSTEXT, step the mission protocol, step the plant with the rotor
-//! commands, drain the battery, queue the telemetry that is due. May use every lower wing.
+//! Each tick: hand the inbound messages to the bridge (each under the panic boundary
+//! [`guard::contain`]: one whose handling panics is counted and dropped), step the flight
+//! software on the true state, forward its events as STATUSTEXT, step the mission protocol, step
+//! the plant with the rotor commands, drain the battery, queue the telemetry that is due. May use
+//! every lower wing.
 
 use super::error::SitlError;
 use crate::mavlink::bridge::Bridge;
 use crate::mavlink::context::{LinkCtx, SnapExtra};
 use crate::mavlink::geo::GeoOrigin;
+use crate::mavlink::guard;
 use crate::mavlink::wire::{Inbound, Outbound};
 use crate::physics::battery::Battery;
 use crate::physics::environment::Environment;
@@ -52,6 +55,7 @@ pub struct SimVehicle {
     mav_type: u8,
     hover_thrust_n: f64,
     link_is_signed: bool,
+    handler_panics: u64,
 }
 
 impl SimVehicle {
@@ -82,6 +86,7 @@ impl SimVehicle {
             mav_type: spec.mav_type,
             hover_thrust_n: MASS_KG * GRAVITY_M_S2,
             link_is_signed: false,
+            handler_panics: 0,
         })
     }
 
@@ -110,6 +115,11 @@ impl SimVehicle {
     /// The bridge, to tell it the link's room before a tick.
     pub fn bridge_mut(&mut self) -> &mut Bridge {
         &mut self.bridge
+    }
+
+    /// Inbound messages dropped because handling them panicked (see [`guard::contain`]).
+    pub fn handler_panics(&self) -> u64 {
+        self.handler_panics
     }
 
     /// The state the flight software sees: the plant's true state in a local frame whose origin is
@@ -156,7 +166,16 @@ impl SimVehicle {
                 extra: &extra,
                 link_is_signed: self.link_is_signed,
             };
-            self.bridge.handle(&inb, &mut ctx);
+            let bridge = &mut self.bridge;
+            // A message whose handling panics is logged, counted and dropped; the tick goes on.
+            let handled = guard::contain("inbound message", || {
+                #[cfg(test)]
+                tests::panic_hook(&inb);
+                bridge.handle(&inb, &mut ctx)
+            });
+            if handled.is_none() {
+                self.handler_panics += 1;
+            }
         }
         let sensors = self.sensors();
         let out = self.vehicle.step(now_s, &state, &sensors);

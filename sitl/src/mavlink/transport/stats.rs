@@ -27,6 +27,9 @@ pub struct LinkStats {
     pub refused_frames: AtomicU64,
     /// Frames sent (per peer).
     pub frames_tx: AtomicU64,
+    /// Datagrams dropped because decoding them panicked (also counted in `malformed`); see
+    /// [`crate::mavlink::guard`].
+    pub decode_panics: AtomicU64,
 }
 
 impl LinkStats {
