@@ -7,7 +7,7 @@ other processes and other source ports, send in order
   4. 2 000 source ports churned (socket opened, one valid frame sent, closed).
 Each phase runs in a process of its own at nice 10. Meanwhile the legitimate client (the API
 link's default remote) sends REQUEST_MESSAGE every 100 ms
-and times its COMMAND_ACK, and watches its HEARTBEATs (requested at 10 Hz) and LOCAL_POSITION_NED.
+and times its COMMAND_ACK, and watches its HEARTBEATs (1 Hz), ATTITUDE (50 Hz) and LOCAL_POSITION_NED.
 
 What the random messages leave out (a stranger without signing can do all of this today; the
 signing and per-peer rules are another engineer's part of issue 12, see docs/security-fuzzing.md):
@@ -194,9 +194,12 @@ class Watch:
         self.lost = 0
         self.max_drift = 0.0
         self.n_pos = 0
+        self.att_times: list[float] = []
         api.hooks.append(self._on_msg)
 
     def _on_msg(self, m):
+        if m.get_type() == "ATTITUDE":
+            self.att_times.append(time.monotonic())
         if m.get_type() == "LOCAL_POSITION_NED":
             self.n_pos += 1
             self.max_drift = max(self.max_drift, math.dist((m.x, m.y, m.z), self.ref))
@@ -239,9 +242,10 @@ def test_hostile_link_while_hovering(sitl_factory, client_factory):
     api.wait_heartbeat()
     api.target_system = 1
     api.arm_and_takeoff(expect_alt=HOVER_ALT_M)
-    # HEARTBEAT at 10 Hz, so that a 0.5 s gap is a stall and not the 1 Hz period.
+    # HEARTBEAT's 1 Hz cannot be changed (FAILED, as PX4): a stall shows as a HEARTBEAT more than
+    # 0.5 s late (gap > 1.5 s), and as a gap over 0.5 s in the 50 Hz ATTITUDE stream.
     ack = api.command_long(mav.MAV_CMD_SET_MESSAGE_INTERVAL, 0, 100_000)
-    assert ack.result == mav.MAV_RESULT_ACCEPTED, ack
+    assert ack.result == mav.MAV_RESULT_FAILED, ack
     api.pump(2.0)
     ref_msgs = [api.local_position() for _ in range(10)]
     ref = tuple(sum(getattr(m, k) for m in ref_msgs) / len(ref_msgs) for k in "xyz")
@@ -272,6 +276,8 @@ def test_hostile_link_while_hovering(sitl_factory, client_factory):
     hb_times = [t for t, _ in api.heartbeats[hb_from:]]
     gaps = [b - a for a, b in zip(hb_times, hb_times[1:])]
     max_gap = max(gaps) if gaps else math.inf
+    att = watch.att_times
+    max_att_gap = max((b - a for a, b in zip(att, att[1:])), default=math.inf)
     rtts_lost = watch.rtts + [math.inf] * watch.lost
     p50, p99 = percentile(rtts_lost, 0.50), percentile(rtts_lost, 0.99)
     elapsed = time.monotonic() - t_start
@@ -279,7 +285,8 @@ def test_hostile_link_while_hovering(sitl_factory, client_factory):
         f"\nhostile: sent {counts}; phase durations "
         f"{ {k: round(v, 1) for k, v in durations.items()} } s\n"
         f"drift max {watch.max_drift * 100:.2f} cm over {watch.n_pos} positions; "
-        f"{len(hb_times)} heartbeats, longest gap {max_gap * 1000:.0f} ms\n"
+        f"{len(hb_times)} heartbeats, longest gap {max_gap * 1000:.0f} ms; "
+        f"{len(att)} ATTITUDE, longest gap {max_att_gap * 1000:.0f} ms\n"
         f"REQUEST_MESSAGE ACK: {len(watch.rtts)} answered, {watch.lost} lost; "
         f"p50 {p50 * 1000:.1f} ms, p99 {p99 * 1000:.1f} ms, max {max(rtts_lost) * 1000:.1f} ms\n"
         f"RSS {rss_before} kB -> {rss_after} kB ({(rss_after - rss_before) / 1024:+.1f} MB); "
@@ -292,7 +299,8 @@ def test_hostile_link_while_hovering(sitl_factory, client_factory):
     assert counts["port_churn"] == 2000, counts
     assert watch.max_drift < 0.1, f"drifted {watch.max_drift:.3f} m from the hover point"
     assert watch.n_pos >= 10 * sum(durations.values()), "too few LOCAL_POSITION_NED"
-    assert max_gap < 0.5, f"HEARTBEAT gap of {max_gap:.3f} s on the legitimate link"
+    assert max_gap < 1.5, f"HEARTBEAT {max_gap - 1.0:.3f} s late on the legitimate link"
+    assert max_att_gap < 0.5, f"ATTITUDE gap of {max_att_gap:.3f} s on the legitimate link"
     assert len(watch.rtts) >= 200, f"only {len(watch.rtts)} ACKs"
     assert p99 < 0.050, f"COMMAND_ACK round trip p99 {p99 * 1000:.1f} ms (lost counted as infinite)"
     assert rss_after - rss_before < 10 * 1024, f"RSS grew {rss_after - rss_before} kB"
