@@ -2,7 +2,6 @@
 //! they arrive off the wire (MAVLink 1 and 2 frames decoded by the transport's decoder).
 
 use super::{texts, Rig};
-use crate::mavlink::context::LinkCtx;
 use crate::mavlink::transport::decode_datagram;
 use crate::mavlink::wire::{Inbound, Outbound};
 use ::mavlink::dialects::common::{MavMessage, MavParamType, MavSeverity, PARAM_SET_DATA};
@@ -19,15 +18,7 @@ fn feed(r: &mut Rig, datagram: &[u8]) -> (usize, Vec<Outbound>) {
             header,
             msg,
         };
-        let mut ctx = LinkCtx {
-            now_s: r.now_s,
-            vehicle: &mut r.vehicle,
-            state: &r.state,
-            sensors: &r.sensors,
-            extra: &r.extra,
-            link_is_signed: false,
-        };
-        r.bridge.handle(&inb, &mut ctx);
+        r.handle(&inb);
     }
     (n, r.bridge.out.drain(..).collect())
 }

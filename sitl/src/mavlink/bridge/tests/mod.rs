@@ -105,6 +105,12 @@ impl Rig {
             },
             msg,
         };
+        self.handle(&inb);
+        self.bridge.out.drain(..).collect()
+    }
+
+    /// Hand `inb` to the bridge in this rig's context (replies stay in `bridge.out`).
+    pub fn handle(&mut self, inb: &Inbound) {
         let mut ctx = LinkCtx {
             now_s: self.now_s,
             vehicle: &mut self.vehicle,
@@ -113,24 +119,37 @@ impl Rig {
             extra: &self.extra,
             link_is_signed: self.link_is_signed,
         };
-        self.bridge.handle(&inb, &mut ctx);
-        self.bridge.out.drain(..).collect()
+        self.bridge.handle(inb, &mut ctx);
     }
 
     pub fn command(&mut self, command: MavCmd, p: [f32; 7], confirmation: u8) -> Vec<Outbound> {
-        self.send(InMsg::Msg(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: p[0],
-            param2: p[1],
-            param3: p[2],
-            param4: p[3],
-            param5: p[4],
-            param6: p[5],
-            param7: p[6],
-            command,
-            target_system: 1,
-            target_component: 1,
-            confirmation,
-        })))
+        self.command_as(&GCS, command, p, confirmation)
+    }
+
+    /// COMMAND_LONG `command` with params `p` from `peer`, retransmission counter `confirmation`.
+    pub fn command_as(
+        &mut self,
+        peer: &PeerId,
+        command: MavCmd,
+        p: [f32; 7],
+        confirmation: u8,
+    ) -> Vec<Outbound> {
+        self.send_as(
+            peer,
+            InMsg::Msg(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+                param1: p[0],
+                param2: p[1],
+                param3: p[2],
+                param4: p[3],
+                param5: p[4],
+                param6: p[5],
+                param7: p[6],
+                command,
+                target_system: 1,
+                target_component: 1,
+                confirmation,
+            })),
+        )
     }
 }
 

@@ -10,9 +10,7 @@ use super::{texts, Rig, ACCEPTED, DENIED, FAILED, GCS};
 use crate::mavlink::bridge::commands::{FORCE_DISARM_DENIED_TEXT, FORCE_MAGIC};
 use crate::mavlink::bridge::PeerId;
 use crate::mavlink::wire::{InMsg, OutMsg, Outbound};
-use ::mavlink::dialects::common::{
-    MavCmd, MavDataStream, MavMessage, COMMAND_LONG_DATA, REQUEST_DATA_STREAM_DATA,
-};
+use ::mavlink::dialects::common::{MavCmd, MavDataStream, MavMessage, REQUEST_DATA_STREAM_DATA};
 use firmware::Vec3;
 use num_traits::FromPrimitive;
 
@@ -50,22 +48,7 @@ fn command_retry_as(
     p: [f32; 7],
     confirmation: u8,
 ) -> Vec<Outbound> {
-    r.send_as(
-        peer,
-        InMsg::Msg(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: p[0],
-            param2: p[1],
-            param3: p[2],
-            param4: p[3],
-            param5: p[4],
-            param6: p[5],
-            param7: p[6],
-            command,
-            target_system: 1,
-            target_component: 1,
-            confirmation,
-        })),
-    )
+    r.command_as(peer, command, p, confirmation)
 }
 
 /// (command, result) of the COMMAND_ACKs in `out`, checking they go to `peer` only.
