@@ -142,6 +142,7 @@ impl Rig {
                 state: &state,
                 sensors: &sensors,
                 extra: &self.extra,
+                link_is_signed: false,
             };
             self.bridge.handle(&inb, &mut ctx);
         }
