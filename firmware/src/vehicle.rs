@@ -64,6 +64,17 @@ pub struct Vehicle {
     allocator: Allocator,
     control: ControlStack<VEHICLE_MAX_ESTIMATOR_ORDER>,
     last_thrust_n: Real,
+    /// Bit i set = rotor i believed healthy.
+    healthy_mask: u16,
+}
+
+/// Mask with a bit for each of the `n` rotors.
+fn all_rotors_mask(n: usize) -> u16 {
+    if n >= 16 {
+        u16::MAX
+    } else {
+        (1u16 << n) - 1
+    }
 }
 
 /// Largest estimator order the flight vehicle reserves room for (the headless runner's stack holds
@@ -85,7 +96,39 @@ impl Vehicle {
             mission: Mission::new(),
             control,
             last_thrust_n: 0.0,
+            healthy_mask: all_rotors_mask(model.airframe.rotor_count()),
         }
+    }
+
+    /// Power cycle: a new commander (disarmed, Hold, no flight termination, no home), every rotor
+    /// healthy again, the estimator restarted; parameters and the mission are kept (PX4 keeps
+    /// both in storage).
+    pub fn reboot(&mut self) {
+        *self = Self::new(self.model, self.params);
+    }
+
+    /// The estimated external wrench (seed eq. 38), `None` while the estimator is off
+    /// (OCT_EST_EN = 0). Force N NED, torque N m generalized (conjugate to ZYX angles).
+    pub fn wrench_estimate(&self) -> Option<crate::control::WrenchEstimate> {
+        self.control
+            .has_estimator()
+            .then(|| self.control.estimate())
+    }
+
+    /// Mass implied by the estimate, kg (seed eq. 39-41: m + f_z / g); `None` while the
+    /// estimator is off.
+    pub fn estimated_mass_kg(&self) -> Option<Real> {
+        self.control.estimated_mass_kg()
+    }
+
+    /// Rotors the flight software believes healthy: bit i = rotor i (motor order, 0-based).
+    pub fn healthy_rotor_mask(&self) -> u16 {
+        self.healthy_mask
+    }
+
+    /// Flight termination latched (motors off until [`Self::reboot`]).
+    pub fn is_terminated(&self) -> bool {
+        self.commander.is_terminated()
     }
 
     fn controller_params(model: &VehicleModel, p: &Params) -> ControllerParams {
@@ -198,6 +241,9 @@ impl Vehicle {
             sensors,
             mission_valid,
         );
+        if self.commander.is_terminated() {
+            return self.terminated_output();
+        }
         self.mission.update(now_s, &mut self.commander, &ctx);
         let guidance = self.commander.update(now_s, &ctx);
         let (commanded, reference, att_err, idle) = match guidance {
@@ -263,6 +309,25 @@ impl Vehicle {
             allocation,
             reference,
             att_err,
+        }
+    }
+
+    /// Motors off (flight termination).
+    fn terminated_output(&mut self) -> VehicleOutput {
+        let omega = [0.0; MAX_ROTORS];
+        let produced = self.allocator.wrench_of(&omega);
+        self.last_thrust_n = 0.0;
+        VehicleOutput {
+            omega_cmd_rad_s: omega,
+            commanded: Wrench::default(),
+            allocation: Allocation {
+                omega_rad_s: omega,
+                produced,
+                unallocated: Wrench::default(),
+                saturated: false,
+            },
+            reference: None,
+            att_err: 0.0,
         }
     }
 

@@ -128,6 +128,7 @@ impl Rig {
             battery_remaining: Some(1.0),
             gcs_heartbeat_s: self.bridge.gcs_heartbeat_s,
             mission_valid: false,
+            rotor_speed_rad_s: None,
         };
         for (header, msg) in frames {
             let inb = Inbound {

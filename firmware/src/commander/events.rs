@@ -83,7 +83,34 @@ pub enum Event {
     GeofenceBreach,
     /// Home changed (the link sends HOME_POSITION).
     HomeSet,
+    /// The failure detector found a rotor whose measured speed does not follow its command
+    /// (`rotor`: 0-based motor-order index; the text names it 1-based, as PX4's motor numbers).
+    MotorFailure {
+        /// Motor-order index, 0-based, < `airframe::MAX_ROTORS`.
+        rotor: usize,
+    },
+    /// The failure detector found roll past FD_FAIL_R or pitch past FD_FAIL_P for longer than
+    /// FD_FAIL_R_TTRI / FD_FAIL_P_TTRI (PX4's "critical failure").
+    AttitudeFailure,
+    /// Flight termination: motors off, latched until reboot (command or failure detector).
+    Terminated,
 }
+
+/// STATUSTEXT of [`Event::MotorFailure`] per rotor (1-based in the text, as PX4's motor numbers).
+const MOTOR_FAILURE_TEXT: [&str; crate::airframe::MAX_ROTORS] = [
+    "Motor failure detected: motor 1",
+    "Motor failure detected: motor 2",
+    "Motor failure detected: motor 3",
+    "Motor failure detected: motor 4",
+    "Motor failure detected: motor 5",
+    "Motor failure detected: motor 6",
+    "Motor failure detected: motor 7",
+    "Motor failure detected: motor 8",
+    "Motor failure detected: motor 9",
+    "Motor failure detected: motor 10",
+    "Motor failure detected: motor 11",
+    "Motor failure detected: motor 12",
+];
 
 impl Event {
     /// STATUSTEXT text (at most 50 characters); `None` for events the link reports otherwise
@@ -115,6 +142,12 @@ impl Event {
             Event::BatteryCritical => "Critical battery level",
             Event::BatteryEmergency => "Emergency battery level, land now",
             Event::GeofenceBreach => "Geofence exceeded",
+            Event::MotorFailure { rotor } => MOTOR_FAILURE_TEXT
+                .get(*rotor)
+                .copied()
+                .unwrap_or("Motor failure detected"),
+            Event::AttitudeFailure => "Critical failure detected: attitude",
+            Event::Terminated => "Flight termination active",
         })
     }
 
@@ -127,8 +160,10 @@ impl Event {
             | Event::PositionLost
             | Event::BatteryCritical
             | Event::GeofenceBreach
+            | Event::MotorFailure { .. }
+            | Event::AttitudeFailure
             | Event::Disarmed(DisarmReason::Failsafe) => Severity::Critical,
-            Event::BatteryEmergency => Severity::Emergency,
+            Event::BatteryEmergency | Event::Terminated => Severity::Emergency,
             Event::DataLinkLost | Event::BatteryLow => Severity::Warning,
             Event::Disarmed(DisarmReason::Forced) => Severity::Warning,
             _ => Severity::Info,

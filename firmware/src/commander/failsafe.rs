@@ -1,7 +1,7 @@
 //! Failsafes: offboard, manual control, position and data link loss, battery, geofence; the
 //! latched conditions and the action in effect ([`FailsafeState`]); "most severe action wins".
 
-use super::events::{DisarmReason, Event};
+use super::events::Event;
 use super::inputs::Context;
 use super::modes::FlightMode;
 use super::shaper::xy;
@@ -218,8 +218,9 @@ impl Commander {
         let mode = match a {
             FailsafeAction::None => return,
             FailsafeAction::Terminate => {
+                // PX4: flight termination is latched until reboot.
                 if self.armed {
-                    self.disarm(DisarmReason::Failsafe, ctx);
+                    self.terminate(ctx);
                 }
                 return;
             }

@@ -4,6 +4,7 @@
 use super::requests::Refusal;
 use super::shaper::xy;
 use super::Commander;
+use crate::airframe::MAX_ROTORS;
 use crate::params::Params;
 use crate::state::VehicleState;
 use crate::{Mat3, Real, Vec3};
@@ -163,6 +164,10 @@ pub struct Sensors {
     pub gcs_heartbeat_s: Option<Real>,
     /// A valid mission is loaded (Mission mode may be entered).
     pub mission_valid: bool,
+    /// Measured rotor speeds (ESC telemetry), rad/s, >= 0, motor order (slots at and beyond the
+    /// rotor count ignored); `None` = no ESC telemetry. The failure detector compares them with
+    /// the commands, and the estimator takes the wrench of these speeds as the produced one.
+    pub rotor_speed_rad_s: Option<[Real; MAX_ROTORS]>,
 }
 
 /// What the commander needs to know about the vehicle this step.

@@ -156,6 +156,8 @@ pub struct Commander {
     /// The reference generator while it is live (tracking modes); `None` otherwise.
     shaper: Option<Shaper>,
     events: EventQueue,
+    /// Flight termination latched (until a new commander, i.e. a reboot).
+    terminated: bool,
 }
 
 impl Default for Commander {
@@ -198,7 +200,32 @@ impl Commander {
             rtl_phase: RtlPhase::Climb,
             shaper: None,
             events: EventQueue::new(),
+            terminated: false,
         }
+    }
+
+    /// Flight termination is latched: motors off, arming refused until reboot.
+    pub fn is_terminated(&self) -> bool {
+        self.terminated
+    }
+
+    /// Flight termination from the failure detector (the vehicle's critical-failure action):
+    /// see [`Request::FlightTermination`]; also when disarmed (then only latched).
+    pub fn terminate_by_failure(&mut self, ctx: &Context) {
+        self.terminate(ctx);
+    }
+
+    /// Disarm at once by a failsafe (PX4: critical failure during spool-up disarms instead of
+    /// terminating). Does nothing when disarmed.
+    pub fn disarm_by_failure(&mut self, ctx: &Context) {
+        if self.armed {
+            self.disarm(events::DisarmReason::Failsafe, ctx);
+        }
+    }
+
+    /// Queue an event (the vehicle's failure detector reports through the commander's queue).
+    pub fn push_event(&mut self, event: Event) {
+        self.events.push(event);
     }
 
     /// Armed.

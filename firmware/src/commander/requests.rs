@@ -48,6 +48,10 @@ pub enum Request {
         /// Home, NED, m.
         pos_ned_m: Option<Vec3>,
     },
+    /// Flight termination (MAV_CMD_DO_FLIGHTTERMINATION p1 = 1): motors off at once, latched
+    /// until `Vehicle::reboot` (arming refused meanwhile). Refused while disarmed
+    /// ([`Refusal::TerminationNotArmed`], PX4 answers DENIED).
+    FlightTermination,
 }
 
 /// Why a request was refused; a refused request changed nothing.
@@ -97,6 +101,10 @@ pub enum Refusal {
     InvalidParameter,
     /// A setpoint or manual input with non-finite or out-of-range values (ignored).
     InvalidSetpoint,
+    /// Flight termination requested while disarmed.
+    TerminationNotArmed,
+    /// Arming (forced or not) after a flight termination, before a reboot.
+    Terminated,
 }
 
 impl Refusal {
@@ -127,6 +135,8 @@ impl Refusal {
             Refusal::NoPositionEstimate => "Command denied: no position estimate",
             Refusal::InvalidParameter => "Command denied: invalid parameter",
             Refusal::InvalidSetpoint => "Setpoint ignored: invalid value",
+            Refusal::TerminationNotArmed => "Termination denied: not armed",
+            Refusal::Terminated => "Arming denied: flight terminated, reboot",
         }
     }
 
@@ -230,6 +240,25 @@ impl Commander {
                 self.events.push(Event::HomeSet);
                 Ok(())
             }
+            Request::FlightTermination => {
+                if !self.armed {
+                    return Err(Refusal::TerminationNotArmed);
+                }
+                self.terminate(ctx);
+                Ok(())
+            }
+        }
+    }
+
+    /// Flight termination (command, failure detector, or a Terminate failsafe): latched, event
+    /// [`Event::Terminated`], then disarm (motors off). Arming is refused until a new commander.
+    pub(super) fn terminate(&mut self, ctx: &Context) {
+        if !self.terminated {
+            self.terminated = true;
+            self.events.push(Event::Terminated);
+        }
+        if self.armed {
+            self.disarm(DisarmReason::Failsafe, ctx);
         }
     }
 
@@ -241,6 +270,9 @@ impl Commander {
     ) -> Result<(), Refusal> {
         if self.armed {
             return Err(Refusal::AlreadyArmed);
+        }
+        if self.terminated {
+            return Err(Refusal::Terminated);
         }
         let s = ctx.state;
         if !force {

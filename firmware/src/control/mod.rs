@@ -13,6 +13,7 @@ pub mod position_loop;
 pub mod rpy;
 pub mod stack;
 
+pub use estimator::WrenchEstimate;
 pub use stack::{
     ControlError, ControlOutput, ControlStack, Controller, ControllerKind, ControllerParams,
     EstimatorConfig,

@@ -198,4 +198,68 @@ impl Params {
     pub fn sim_bat_drain_s(&self) -> Real {
         self.real(ParamId::SimBatDrain)
     }
+    /// OCT_CTRL: 0 geometric, 1 hierarchical, 2 passivity.
+    pub fn oct_ctrl(&self) -> i32 {
+        self.int(ParamId::OctCtrl)
+    }
+    /// OCT_EST_EN: the estimator runs.
+    pub fn oct_est_en(&self) -> bool {
+        self.int(ParamId::OctEstEn) != 0
+    }
+    /// OCT_EST_ORDER, 1..=8.
+    pub fn oct_est_order(&self) -> usize {
+        self.int(ParamId::OctEstOrder).clamp(1, 8) as usize
+    }
+    /// OCT_EST_POLE, rad/s, > 0.
+    pub fn oct_est_pole_rad_s(&self) -> Real {
+        self.real(ParamId::OctEstPole)
+    }
+    /// OCT_EST_COMP: feed the estimate back.
+    pub fn oct_est_comp(&self) -> bool {
+        self.int(ParamId::OctEstComp) != 0
+    }
+    /// FD_FAIL_R converted to rad.
+    pub fn fd_fail_r_rad(&self) -> Real {
+        self.rad(ParamId::FdFailR)
+    }
+    /// FD_FAIL_P converted to rad.
+    pub fn fd_fail_p_rad(&self) -> Real {
+        self.rad(ParamId::FdFailP)
+    }
+    /// FD_FAIL_R_TTRI, s.
+    pub fn fd_fail_r_ttri_s(&self) -> Real {
+        self.real(ParamId::FdFailRTtri)
+    }
+    /// FD_FAIL_P_TTRI, s.
+    pub fn fd_fail_p_ttri_s(&self) -> Real {
+        self.real(ParamId::FdFailPTtri)
+    }
+    /// CBRK_FLIGHTTERM != 121212: the failure detector may terminate the flight.
+    pub fn flight_termination_allowed(&self) -> bool {
+        self.int(ParamId::CbrkFlightterm) != 121_212
+    }
+    /// COM_SPOOLUP_TIME, s.
+    pub fn com_spoolup_time_s(&self) -> Real {
+        self.real(ParamId::ComSpoolupTime)
+    }
+    /// FD_ACT_EN: motor failure detection on.
+    pub fn fd_act_en(&self) -> bool {
+        self.int(ParamId::FdActEn) != 0
+    }
+    /// FD_ACT_MOT_THR, fraction of w_max.
+    pub fn fd_act_mot_thr(&self) -> Real {
+        self.real(ParamId::FdActMotThr)
+    }
+    /// FD_ACT_MOT_TOUT converted to s.
+    pub fn fd_act_mot_tout_s(&self) -> Real {
+        self.real(ParamId::FdActMotTout) * 1e-3
+    }
+    /// OCT_FD_MOT_ERR, fraction of the command.
+    pub fn oct_fd_mot_err(&self) -> Real {
+        self.real(ParamId::OctFdMotErr)
+    }
+    /// CA_FAILURE_MODE = 1: a failed motor is removed from the allocation.
+    pub fn ca_failure_mode_remove(&self) -> bool {
+        self.int(ParamId::CaFailureMode) != 0
+    }
 }

@@ -54,6 +54,9 @@ pub enum ParamError {
     NotFinite,
     /// An `I32` parameter was given a value with a fractional part.
     NotInteger,
+    /// The parameter may only change on the ground (landed or disarmed), e.g. OCT_CTRL: the
+    /// controller is not switched in the air.
+    RefusedInFlight,
 }
 
 impl ParamError {
@@ -65,6 +68,9 @@ impl ParamError {
             ParamError::OutOfRange => "Parameter set denied: value out of range",
             ParamError::NotFinite => "Parameter set denied: value not finite",
             ParamError::NotInteger => "Parameter set denied: value not an integer",
+            ParamError::RefusedInFlight => {
+                "Parameter set denied: only on the ground (land or disarm first)"
+            }
         }
     }
 }

@@ -139,6 +139,40 @@ param_table! {
         "Angular velocity gain k_W, roll and pitch.";
     OctKwZ = "OCT_KW_Z", F32, "N m s", [0.0001, 100.0], 0.40,
         "Angular velocity gain k_W, yaw.";
+    // --- Octolink controller choice and wrench estimator (docs/failure-detection.md, docs/control.md)
+    OctCtrl = "OCT_CTRL", I32, "", [0.0, 2.0], 0.0,
+        "Position controller: 0 geometric SE(3), 1 hierarchical RPY, 2 passivity-based RPY. Only on the ground (landed or disarmed).";
+    OctEstEn = "OCT_EST_EN", I32, "", [0.0, 1.0], 0.0,
+        "Momentum-based wrench estimator (seed eq. 28-36) in the loop: 0 off, 1 on (runs while airborne).";
+    OctEstOrder = "OCT_EST_ORDER", I32, "", [1.0, 8.0], 1.0,
+        "Estimator order r, 1..8; a change in flight restarts the estimator from its current estimate.";
+    OctEstPole = "OCT_EST_POLE", F32, "rad/s", [0.1, 90.0], 10.0,
+        "Estimator pole p: all r poles at -p (unit static gain); a change in flight restarts the estimator from its current estimate.";
+    OctEstComp = "OCT_EST_COMP", I32, "", [0.0, 1.0], 0.0,
+        "Feed the estimated wrench back into the controller (needs OCT_EST_EN = 1); ramps in and out over 1 s.";
+    // --- Failure detector (PX4 names; docs/failure-detection.md) ---------------------------------
+    FdFailR = "FD_FAIL_R", I32, "deg", [60.0, 180.0], 60.0,
+        "Roll angle beyond which the failure detector reports an attitude failure (after FD_FAIL_R_TTRI).";
+    FdFailP = "FD_FAIL_P", I32, "deg", [60.0, 180.0], 60.0,
+        "Pitch angle beyond which the failure detector reports an attitude failure (after FD_FAIL_P_TTRI).";
+    FdFailRTtri = "FD_FAIL_R_TTRI", F32, "s", [0.02, 5.0], 0.3,
+        "Time roll must stay beyond FD_FAIL_R to trigger.";
+    FdFailPTtri = "FD_FAIL_P_TTRI", F32, "s", [0.02, 5.0], 0.3,
+        "Time pitch must stay beyond FD_FAIL_P to trigger.";
+    CbrkFlightterm = "CBRK_FLIGHTTERM", I32, "", [0.0, 121212.0], 121212.0,
+        "Circuit breaker for flight termination: 121212 disables it (attitude failure only warns), any other value lets the failure detector terminate.";
+    ComSpoolupTime = "COM_SPOOLUP_TIME", F32, "s", [0.0, 5.0], 1.0,
+        "After arming: a critical failure within this time disarms instead of terminating.";
+    FdActEn = "FD_ACT_EN", I32, "", [0.0, 1.0], 1.0,
+        "Motor failure detection from ESC telemetry (measured speed against command): 0 off, 1 on.";
+    FdActMotThr = "FD_ACT_MOT_THR", F32, "norm", [0.0, 1.0], 0.2,
+        "Motor failure check only while the rotor's command is above this fraction of w_max.";
+    FdActMotTout = "FD_ACT_MOT_TOUT", I32, "ms", [10.0, 10000.0], 100.0,
+        "Time a rotor's speed must stay off its command before it is declared failed.";
+    OctFdMotErr = "OCT_FD_MOT_ERR", F32, "norm", [0.05, 1.0], 0.3,
+        "Motor failure: measured speed below (1 - this) times the command, or frozen while the command moves this much.";
+    CaFailureMode = "CA_FAILURE_MODE", I32, "", [0.0, 1.0], 1.0,
+        "On a detected motor failure: 0 keep allocating to it, 1 remove it from the allocation (PX4 default 0; Octolink 1).";
     // --- Simulation (SITL only) --------------------------------------------------------------------
     SimBatDrain = "SIM_BAT_DRAIN", F32, "s", [0.0, 86400.0], 0.0,
         "SITL battery: a hovering vehicle empties a full pack in this time (current still follows thrust); 0 = the physical 5000 mAh pack.";

@@ -22,6 +22,7 @@ macro_rules! ctx {
                 battery_remaining: $s.battery,
                 gcs_heartbeat_s: $s.gcs_heartbeat_s,
                 mission_valid: $s.mission_valid,
+                rotor_speed_rad_s: None,
             },
             ..Context::new(&$s.state, &$s.params)
         }

@@ -138,6 +138,7 @@ impl SimVehicle {
             battery_remaining: Some(self.battery.remaining()),
             gcs_heartbeat_s: self.bridge.gcs_heartbeat_s,
             mission_valid: false,
+            rotor_speed_rad_s: None,
         }
     }
 

@@ -38,6 +38,7 @@ fn heartbeat_and_extended_sys_state_encode_the_commander() {
         battery_remaining: Some(1.0),
         gcs_heartbeat_s: Some(0.0),
         mission_valid: false,
+        rotor_speed_rad_s: None,
     };
     v.step(0.5, &st, &sn);
     let e = extra();

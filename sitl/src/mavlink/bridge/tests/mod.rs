@@ -70,6 +70,7 @@ impl Rig {
                 battery_remaining: Some(1.0),
                 gcs_heartbeat_s: Some(0.0),
                 mission_valid: false,
+                rotor_speed_rad_s: None,
             },
             extra: SnapExtra {
                 battery: Battery::default(),
