@@ -54,6 +54,15 @@
 //! `saturated = true`, and the non-finite components of `unallocated` are reported as 0 so that
 //! nothing downstream sees a NaN.
 //!
+//! # Failed rotors
+//! [`Allocator::with_mask`] (or [`Allocator::set_mask`]) takes a mask of healthy rotors. The
+//! inverse is then that of the healthy columns (module `masked`): failed rotors get speed 0 and
+//! are left out of every box test; when the healthy rotors have lost rank 4, yaw is given up first
+//! (thrust, roll and pitch are allocated, yaw is what follows), then roll and pitch
+//! ([`Authority`], [`Allocator::authority`]). A hexa-X or octo-X minus one rotor keeps rank 4, so
+//! keeps every axis (with less yaw and roll/pitch margin); a quad minus one keeps thrust, roll and
+//! pitch only.
+//!
 //! Cost: a 12 x 4 product and 12 square roots on the feasible path (about 0.1 us on a desktop
 //! CPU in f64). When saturated there are at most two bisections of `Real::MANTISSA_DIGITS` steps,
 //! each step a ratio test over the rotors (at most about 5 us measured on a desktop CPU in f64).
@@ -62,10 +71,14 @@
 use crate::airframe::{Airframe, Effectiveness, MAX_ROTORS};
 use crate::state::Wrench;
 use crate::Real;
-use nalgebra::{ComplexField, Matrix4, SMatrix, SVector, Vector4};
+use nalgebra::{ComplexField, SMatrix, SVector, Vector4};
+
+mod masked;
+
+pub use masked::Authority;
 
 /// Right inverse G^+ of the effectiveness matrix: wrench -> u = w^2 ((rad/s)^2), one row per
-/// rotor slot (rows at and beyond the rotor count are zero).
+/// rotor slot (rows at and beyond the rotor count, and of failed rotors, are zero).
 pub type PseudoInverse = SMatrix<Real, MAX_ROTORS, 4>;
 
 /// One value per rotor slot.
@@ -76,13 +89,19 @@ const BOX_TOL_REL: Real = 64.0 * Real::EPSILON;
 
 /// Wrench-to-rotor-speed allocator for one airframe; everything the 1 kHz path needs is
 /// precomputed here.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Allocator {
     airframe: Airframe,
     /// Effectiveness G, w^2 -> [u_T N, tau N m] (copy of the airframe's).
     g: Effectiveness,
-    /// G^+ = G^T (G G^T)^-1, wrench -> w^2.
+    /// G^+ = G^T (G G^T)^-1, wrench -> w^2 (of the healthy columns).
     g_pinv: PseudoInverse,
+    /// Desaturation directions (columns: thrust, roll, pitch, yaw); `g_pinv` with every rotor
+    /// healthy, else see `masked::Masked::desat`.
+    desat: PseudoInverse,
+    /// Failed rotors with rank 4 left: the thrust/roll/pitch directions may produce yaw, and the
+    /// yaw step corrects what they produced (yaw gives way first).
+    yaw_last: bool,
     /// Collective direction m_T = G^+ e_T: (rad/s)^2 per N of thrust, torque-free.
     m_thrust: RotorVec,
     rotor_count: usize,
@@ -93,9 +112,23 @@ pub struct Allocator {
     /// Thrusts u_T, N, for which u_T m_T is within the box (empty when lo > hi).
     thrust_lo_n: Real,
     thrust_hi_n: Real,
-    /// False if G G^T could not be inverted (only possible for an airframe whose coefficients were
-    /// changed after validation); then every request is refused like a non-finite one.
+    /// False if no healthy rotor can give even thrust (or G is broken: an airframe whose
+    /// coefficients were changed after validation); then every request is refused like a
+    /// non-finite one.
     full_rank: bool,
+    /// Bit i set = rotor i healthy (used); failed rotors get speed 0.
+    mask: u16,
+    /// Axes the healthy rotors still command.
+    authority: Authority,
+}
+
+/// Mask with a bit for each of the first `n` rotors (all healthy).
+pub fn all_rotors_mask(n: usize) -> u16 {
+    if n >= 16 {
+        u16::MAX
+    } else {
+        (1u16 << n) - 1
+    }
 }
 
 /// Result of one allocation.
@@ -108,35 +141,30 @@ pub struct Allocation {
     pub produced: Wrench,
     /// `desired - produced` (0 in components where the request was not finite).
     pub unallocated: Wrench,
-    /// True when a speed limit was active or the request was infeasible / not finite.
+    /// True when a speed limit was active, the request was infeasible / not finite, or an axis is
+    /// lost to failed rotors ([`Allocator::authority`] not `Full`).
     pub saturated: bool,
 }
 
 impl Allocator {
-    /// Precompute G, G^+ and the limits of `airframe`.
+    /// Precompute G, G^+ and the limits of `airframe`, every rotor healthy.
     pub fn new(airframe: &Airframe) -> Self {
+        Self::with_mask(airframe, all_rotors_mask(airframe.rotor_count()))
+    }
+
+    /// As [`Self::new`] with only the rotors whose bit is set in `healthy_mask` (bit i = rotor i,
+    /// motor order) in use; see the module documentation.
+    pub fn with_mask(airframe: &Airframe, healthy_mask: u16) -> Self {
         let g = airframe.effectiveness();
         let rotor_count = airframe.rotor_count();
-
-        // G^+ = (D G)^+ D with D scaling each row of G to unit norm.
-        let mut d = Vector4::<Real>::from_element(1.0);
-        for k in 0..4 {
-            let norm = g.row(k).norm();
-            if norm > 0.0 && norm.is_finite() {
-                d[k] = 1.0 / norm;
-            }
-        }
-        let d = Matrix4::from_diagonal(&d);
-        let gs = d * g;
-        let (g_pinv, full_rank) = match (gs * gs.transpose()).try_inverse() {
-            Some(inv) => {
-                let p: PseudoInverse = gs.transpose() * inv * d;
-                let finite = p.iter().all(|v| v.is_finite());
-                (if finite { p } else { PseudoInverse::zeros() }, finite)
-            }
-            None => (PseudoInverse::zeros(), false),
-        };
-        let m_thrust: RotorVec = g_pinv.column(0).into_owned();
+        let mask = healthy_mask & all_rotors_mask(rotor_count);
+        let m = masked::masked_pseudo_inverse(&g, mask, rotor_count);
+        let (g_pinv, authority) = (m.pinv, m.authority);
+        // Every rotor healthy: the min-norm inverse's own columns (torque-free collective).
+        let all = mask == all_rotors_mask(rotor_count);
+        let desat = if all { m.pinv } else { m.desat };
+        let yaw_last = !all && authority == Authority::Full;
+        let m_thrust: RotorVec = desat.column(0).into_owned();
 
         // Airframe's limit fields are public; sanitise rather than trust them.
         let w_lo = airframe.omega_min_rad_s;
@@ -156,18 +184,44 @@ impl Allocator {
             airframe: *airframe,
             g,
             g_pinv,
+            desat,
+            yaw_last,
             m_thrust,
             rotor_count,
             u_min: w_lo * w_lo,
             u_max: w_hi * w_hi,
             thrust_lo_n: 0.0,
             thrust_hi_n: 0.0,
-            full_rank,
+            full_rank: authority != Authority::None,
+            mask,
+            authority,
         };
         let (lo, hi) = a.line_interval(&RotorVec::zeros(), &m_thrust);
         a.thrust_lo_n = lo;
         a.thrust_hi_n = hi;
         a
+    }
+
+    /// Re-compute for a new healthy-rotor mask (bit i = rotor i); no-op if unchanged.
+    pub fn set_mask(&mut self, healthy_mask: u16) {
+        let mask = healthy_mask & all_rotors_mask(self.rotor_count);
+        if mask != self.mask {
+            *self = Self::with_mask(&self.airframe, mask);
+        }
+    }
+
+    /// The healthy-rotor mask in use (bit i = rotor i).
+    pub fn mask(&self) -> u16 {
+        self.mask
+    }
+
+    /// Which axes the healthy rotors still command (yaw is given up first).
+    pub fn authority(&self) -> Authority {
+        self.authority
+    }
+
+    fn healthy(&self, i: usize) -> bool {
+        i < 16 && self.mask & (1 << i) != 0
     }
 
     /// The airframe this allocator was built for.
@@ -195,7 +249,8 @@ impl Allocator {
         // 0. Feasible: the min-norm solution is inside the box.
         let u = self.g_pinv * w;
         if self.in_box(&u) {
-            return self.finish(desired, &u, false);
+            // With an axis lost (failed rotors), the request is not what comes out.
+            return self.finish(desired, &u, self.authority != Authority::Full);
         }
 
         // 1. Thrust alone, clamped into what the collective direction can give.
@@ -207,7 +262,7 @@ impl Allocator {
         let base: RotorVec = self.m_thrust * thrust_n;
 
         // 2. Roll/pitch, scaled by alpha, with the collective shift closest to zero.
-        let rp: RotorVec = self.g_pinv * Vector4::new(0.0, w[1], w[2], 0.0);
+        let rp: RotorVec = self.desat * Vector4::new(0.0, w[1], w[2], 0.0);
         let shift_range = |alpha: Real| {
             let trial: RotorVec = base + rp * alpha;
             self.line_interval(&trial, &self.m_thrust)
@@ -245,10 +300,18 @@ impl Allocator {
         // 3. Yaw, scaled by beta. Thrust first: the shift closest to zero, between 0 and the
         //    roll/pitch shift, for which some beta in [0, 1] fits (yaw can make room that
         //    roll/pitch alone lacked); then the largest beta at that shift.
-        let yaw: RotorVec = self.g_pinv * Vector4::new(0.0, 0.0, 0.0, w[3]);
+        let yaw_dir: RotorVec = self.desat.column(3).into_owned();
+        let yaw_of = |trial: &RotorVec| -> RotorVec {
+            if self.yaw_last {
+                // Yaw still missing after thrust/roll/pitch (which may have produced some).
+                yaw_dir * (w[3] - self.g.row(3).transpose().dot(trial))
+            } else {
+                yaw_dir * w[3]
+            }
+        };
         let largest_beta = |shift: Real| {
             let trial: RotorVec = with_rp + self.m_thrust * shift;
-            let (lo, hi) = self.line_interval(&trial, &yaw);
+            let (lo, hi) = self.line_interval(&trial, &yaw_of(&trial));
             let (lo, hi) = (lo.max(0.0), hi.min(1.0));
             if lo <= hi {
                 Some(hi)
@@ -277,7 +340,7 @@ impl Allocator {
             u += self.m_thrust * shift;
         }
         if beta > 0.0 {
-            u += yaw * beta;
+            u += yaw_of(&u) * beta;
         }
 
         // 4. Clamp, sqrt, report.
@@ -297,7 +360,9 @@ impl Allocator {
     /// True if every rotor's u_i is within the box, up to rounding.
     fn in_box(&self, u: &RotorVec) -> bool {
         let tol = BOX_TOL_REL * self.u_max;
-        (0..self.rotor_count).all(|i| u[i] >= self.u_min - tol && u[i] <= self.u_max + tol)
+        (0..self.rotor_count)
+            .filter(|&i| self.healthy(i))
+            .all(|i| u[i] >= self.u_min - tol && u[i] <= self.u_max + tol)
     }
 
     /// The interval [s_lo, s_hi] of s for which `base + s dir` is within the box (widened by a
@@ -308,7 +373,7 @@ impl Allocator {
         let tol = BOX_TOL_REL * self.u_max;
         let (u_lo, u_hi) = (self.u_min - tol, self.u_max + tol);
         let (mut s_lo, mut s_hi) = (Real::NEG_INFINITY, Real::INFINITY);
-        for i in 0..self.rotor_count {
+        for i in (0..self.rotor_count).filter(|&i| self.healthy(i)) {
             let (b, d) = (base[i], dir[i]);
             if !(b.is_finite() && d.is_finite()) {
                 return EMPTY;
@@ -337,7 +402,9 @@ impl Allocator {
     fn finish(&self, desired: &Wrench, u: &RotorVec, saturated: bool) -> Allocation {
         let mut omega_rad_s = [0.0; MAX_ROTORS];
         for (i, omega) in omega_rad_s.iter_mut().enumerate().take(self.rotor_count) {
-            *omega = ComplexField::sqrt(u[i].clamp(self.u_min, self.u_max));
+            if self.healthy(i) {
+                *omega = ComplexField::sqrt(u[i].clamp(self.u_min, self.u_max));
+            }
         }
         self.report(desired, omega_rad_s, saturated)
     }
@@ -345,8 +412,10 @@ impl Allocator {
     /// A request that cannot be served: all rotors at w_min.
     fn refuse(&self, desired: &Wrench) -> Allocation {
         let mut omega_rad_s = [0.0; MAX_ROTORS];
-        for omega in omega_rad_s.iter_mut().take(self.rotor_count) {
-            *omega = ComplexField::sqrt(self.u_min);
+        for (i, omega) in omega_rad_s.iter_mut().enumerate().take(self.rotor_count) {
+            if self.healthy(i) {
+                *omega = ComplexField::sqrt(self.u_min);
+            }
         }
         self.report(desired, omega_rad_s, true)
     }

@@ -1,0 +1,187 @@
+//! The pseudo-inverse of the healthy rotors' columns of G, and which axes it still controls
+//! ([`Authority`]). Used by [`super::Allocator::with_mask`]; fixed-size, no heap.
+//!
+//! With the columns of the failed rotors set to zero (`G_m`), the rows scaled to unit norm
+//! (`D G_m`, as for the full inverse):
+//! - rank 4: `G_m^+ = (D G_m)^T (D G_m (D G_m)^T)^-1 D`, every axis kept ([`Authority::Full`]);
+//! - rank < 4 but the thrust, roll and pitch rows have rank 3 (e.g. a quad minus one rotor):
+//!   yaw is given up first: the same formula on those three rows, the yaw column of the inverse is
+//!   zero, and the yaw torque is whatever the thrust/roll/pitch solution produces ("best
+//!   effort": with rank(G_m) < 4 no healthy-rotor direction changes yaw without changing thrust,
+//!   roll or pitch, so there is no yaw freedom left to use) ([`Authority::NoYaw`]);
+//! - otherwise thrust alone along the thrust row ([`Authority::ThrustOnly`]), or nothing
+//!   ([`Authority::None`], every request refused) when no healthy rotor is left.
+//!
+//! Rank is decided on the eigenvalues of `D G_m (D G_m)^T`: an eigenvalue below 1e-12 times the
+//! largest counts as zero (the criterion of `Airframe::rank`).
+
+use super::PseudoInverse;
+use crate::airframe::{Effectiveness, MAX_ROTORS};
+use crate::Real;
+use nalgebra::{Matrix3, Matrix4, SMatrix, SymmetricEigen, Vector4};
+
+/// Relative eigenvalue below which a direction counts as lost.
+const RANK_TOL: Real = 1e-12;
+
+/// Which wrench axes the healthy rotors still command independently.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Authority {
+    /// Thrust, roll, pitch and yaw.
+    #[default]
+    Full,
+    /// Thrust, roll and pitch; yaw is lost (follows from the other three).
+    NoYaw,
+    /// Collective thrust only; roll, pitch and yaw are lost.
+    ThrustOnly,
+    /// Nothing (no healthy rotor): every request is refused.
+    None,
+}
+
+impl Authority {
+    /// Yaw torque can be commanded.
+    pub fn yaw(self) -> bool {
+        self == Authority::Full
+    }
+    /// Roll and pitch torques can be commanded.
+    pub fn roll_pitch(self) -> bool {
+        matches!(self, Authority::Full | Authority::NoYaw)
+    }
+    /// Collective thrust can be commanded.
+    pub fn thrust(self) -> bool {
+        self != Authority::None
+    }
+}
+
+/// All eigenvalues of a symmetric positive semi-definite matrix are significant.
+fn eigen_full_rank(eigenvalues: &[Real]) -> bool {
+    let max = eigenvalues.iter().fold(0.0 as Real, |a, v| a.max(*v));
+    max > 0.0 && eigenvalues.iter().all(|v| *v > max * RANK_TOL)
+}
+
+fn full_rank4(m: &Matrix4<Real>) -> bool {
+    m.iter().all(|v| v.is_finite())
+        && eigen_full_rank(SymmetricEigen::new(*m).eigenvalues.as_slice())
+}
+
+fn full_rank3(m: &Matrix3<Real>) -> bool {
+    m.iter().all(|v| v.is_finite())
+        && eigen_full_rank(SymmetricEigen::new(*m).eigenvalues.as_slice())
+}
+
+/// Entries below this fraction of their column's largest are rounding, set to exactly 0.
+const CLEAN_REL: Real = 1e-10;
+
+/// Rounding residue (e.g. -2e-11 where a rotor's share is exactly 0) set to 0: the desaturation
+/// divides by these entries, and a residue of the wrong sign would read as a huge, false limit.
+fn clean(mut p: PseudoInverse) -> PseudoInverse {
+    for mut col in p.column_iter_mut() {
+        let max = col.amax();
+        col.iter_mut().for_each(|v| {
+            if v.abs() <= max * CLEAN_REL {
+                *v = 0.0;
+            }
+        });
+    }
+    p
+}
+
+/// What [`masked_pseudo_inverse`] computes.
+pub(super) struct Masked {
+    /// Minimum-norm right inverse of the healthy columns (exact solution when inside the box).
+    pub(super) pinv: PseudoInverse,
+    /// Desaturation directions: columns 0..3 the thrust, roll, pitch directions of the
+    /// three-row inverse (they may produce yaw: yaw is given up first), column 3 a healthy-rotor
+    /// direction that changes yaw alone, per N m of yaw (zero when yaw is lost).
+    pub(super) desat: PseudoInverse,
+    /// Axes kept.
+    pub(super) authority: Authority,
+}
+
+/// G^+ of the healthy columns of `g` (bit i of `mask` = rotor i healthy; rotors at and beyond
+/// `rotor_count` are never used), the desaturation directions and the axes kept; rows of failed
+/// rotors are zero.
+pub(super) fn masked_pseudo_inverse(g: &Effectiveness, mask: u16, rotor_count: usize) -> Masked {
+    let mut gm = *g;
+    for j in 0..MAX_ROTORS {
+        if j >= rotor_count || j >= 16 || mask & (1 << j) == 0 {
+            gm.column_mut(j).fill(0.0);
+        }
+    }
+    // Row scaling D (unit-norm rows), G^+ = (D G)^+ D.
+    let mut d = Vector4::<Real>::from_element(1.0);
+    for k in 0..4 {
+        let norm = gm.row(k).norm();
+        if norm > 0.0 && norm.is_finite() {
+            d[k] = 1.0 / norm;
+        }
+    }
+    let gs = Matrix4::from_diagonal(&d) * gm;
+    let finite = |p: &PseudoInverse| p.iter().all(|v| v.is_finite());
+
+    let one = |pinv: PseudoInverse, authority| Masked {
+        pinv: clean(pinv),
+        desat: clean(pinv),
+        authority,
+    };
+
+    // Thrust, roll, pitch rows (yaw given up first).
+    let g3: SMatrix<Real, 3, MAX_ROTORS> = gs.fixed_rows::<3>(0).into_owned();
+    let gg3: Matrix3<Real> = g3 * g3.transpose();
+    let p3 = full_rank3(&gg3)
+        .then(|| gg3.try_inverse())
+        .flatten()
+        .map(|inv| {
+            let p3: SMatrix<Real, MAX_ROTORS, 3> = g3.transpose() * inv;
+            let mut p = PseudoInverse::zeros();
+            for k in 0..3 {
+                p.set_column(k, &(p3.column(k) * d[k]));
+            }
+            p
+        })
+        .filter(finite);
+
+    let gg = gs * gs.transpose();
+    if full_rank4(&gg) {
+        if let Some(inv) = gg.try_inverse() {
+            let p: PseudoInverse = gs.transpose() * inv * Matrix4::from_diagonal(&d);
+            if finite(&p) {
+                let Some(mut desat) = p3 else {
+                    return one(p, Authority::Full);
+                };
+                // Yaw alone: the yaw row projected on the null space of the thrust/roll/pitch
+                // rows (P3 G3 is the orthogonal projector on their row space), per N m.
+                let g3_unscaled: SMatrix<Real, 3, MAX_ROTORS> = gm.fixed_rows::<3>(0).into_owned();
+                let yaw_row = gm.row(3).transpose();
+                let p3_cols: SMatrix<Real, MAX_ROTORS, 3> =
+                    desat.fixed_columns::<3>(0).into_owned();
+                let n = yaw_row - p3_cols * (g3_unscaled * yaw_row);
+                let gain = yaw_row.dot(&n);
+                if gain > 0.0 && gain.is_finite() {
+                    desat.set_column(3, &(n / gain));
+                    if finite(&desat) {
+                        return Masked {
+                            pinv: clean(p),
+                            desat: clean(desat),
+                            authority: Authority::Full,
+                        };
+                    }
+                }
+                return one(p, Authority::Full);
+            }
+        }
+    }
+    if let Some(p) = p3 {
+        return one(p, Authority::NoYaw);
+    }
+    // Thrust alone.
+    let row = gs.row(0);
+    let n2 = row.norm_squared();
+    if n2 > 0.0 && n2.is_finite() {
+        let mut p = PseudoInverse::zeros();
+        p.set_column(0, &(row.transpose() * (d[0] / n2)));
+        if finite(&p) {
+            return one(p, Authority::ThrustOnly);
+        }
+    }
+    one(PseudoInverse::zeros(), Authority::None)
+}
