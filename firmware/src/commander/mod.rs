@@ -10,7 +10,8 @@
 //! [`FlightMode`] and the mode transitions in `modes`; [`Request`] and [`Refusal`] in `requests`;
 //! [`Event`] in `events`; setpoints and [`Context`] in `inputs`; the failsafes and their latched
 //! state in `failsafe`; [`Guidance`] in `guidance`, through the reference shaper in `shaper`;
-//! the [`LandDetector`] in `land_detector`. Everything the SITL uses is re-exported here.
+//! the [`LandDetector`] in `land_detector`; the [`FailureDetector`] (motor and attitude failure)
+//! in `failure_detector`. Everything the SITL uses is re-exported here.
 //!
 //! # Use, once per control step
 //! 1. feed inputs as they arrive: [`Commander::set_offboard_setpoint`],
@@ -79,6 +80,7 @@ use nalgebra::Vector2;
 
 mod events;
 mod failsafe;
+pub mod failure_detector;
 mod guidance;
 mod inputs;
 mod land_detector;
@@ -87,6 +89,7 @@ mod requests;
 mod shaper;
 
 pub use events::{DisarmReason, Event, Severity};
+pub use failure_detector::{FailureDetector, FailureDetectorInput, FailureReport};
 pub use guidance::Guidance;
 pub use inputs::{
     AttitudeSetpoint, Context, LocalSetpoint, ManualInput, NavTarget, OffboardSetpoint,
@@ -202,6 +205,11 @@ impl Commander {
             events: EventQueue::new(),
             terminated: false,
         }
+    }
+
+    /// Time of the last arming, s (`None` while disarmed).
+    pub fn armed_since_s(&self) -> Option<Real> {
+        self.armed.then_some(self.armed_at_s)
     }
 
     /// Flight termination is latched: motors off, arming refused until reboot.

@@ -1,0 +1,275 @@
+//! PX4-like failure detector: motor failure from ESC telemetry (a rotor's measured speed not
+//! following its command) and attitude failure (roll past FD_FAIL_R or pitch past FD_FAIL_P for
+//! FD_FAIL_R_TTRI / FD_FAIL_P_TTRI). It only detects; `firmware::vehicle::Vehicle` acts (masks the
+//! rotor, terminates or disarms) and the decisions are in `docs/failure-detection.md`.
+//!
+//! # Motor failure (PX4: `FD_ACT_EN`, `FD_ACT_MOT_THR`, `FD_ACT_MOT_TOUT`; PX4 compares the ESC
+//! current with the throttle, Octolink the ESC's measured speed with the command)
+//! Rotor i is *off its command* at a step when the larger of its command `c_i` (the previous
+//! step's, which the measurement answers) and its measurement `m_i` is above FD_ACT_MOT_THR x
+//! w_max, and `|m_i - c_i| > OCT_FD_MOT_ERR x max(c_i, m_i)`. Off its command for
+//! FD_ACT_MOT_TOUT without a break: failed (latched until reboot). This catches a rotor that
+//! stopped (OFF), one that is frozen while the command moves (STUCK, once the command has moved by
+//! the threshold) and one at half thrust (SLOW: speed x 0.71, 29 % off, above the default 25 %).
+//! The motor lag of a healthy rotor (tens of ms) stays well below FD_ACT_MOT_TOUT = 100 ms.
+//!
+//! # Attitude failure (PX4 `FailureDetector::updateAttitudeStatus`)
+//! While the attitude is controlled (armed, motors not idling): ZYX roll `|phi| > FD_FAIL_R` or
+//! pitch `|theta| > FD_FAIL_P` continuously for the trigger time sets the flag (hysteresis on the
+//! rising edge only, as PX4's `systemlib::Hysteresis` with `set_hysteresis_time_from(false, t)`);
+//! the flag clears at once when the angle is back.
+
+use crate::airframe::MAX_ROTORS;
+use crate::params::Params;
+use crate::so3::euler_zyx;
+use crate::{Mat3, Real};
+use nalgebra::ComplexField;
+
+/// What the detector sees at one step.
+#[derive(Clone, Copy, Debug)]
+pub struct FailureDetectorInput<'a> {
+    /// Time, s, monotonic.
+    pub now_s: Real,
+    /// Attitude R_b (FRD to NED).
+    pub rot_frd_to_ned: &'a Mat3,
+    /// The attitude is being controlled (armed, not idling): the attitude check runs.
+    pub attitude_controlled: bool,
+    /// The rotor commands of the previous step, rad/s, motor order (what `measured` answers).
+    pub omega_cmd_rad_s: &'a [Real; MAX_ROTORS],
+    /// Measured rotor speeds (ESC telemetry), rad/s; `None`: no motor check.
+    pub measured_rad_s: Option<&'a [Real; MAX_ROTORS]>,
+    /// Rotors of the airframe.
+    pub rotor_count: usize,
+    /// The airframe's w_max, rad/s.
+    pub omega_max_rad_s: Real,
+    /// The vehicle is armed (motor check only while armed).
+    pub armed: bool,
+}
+
+/// New findings of one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FailureReport {
+    /// Rotors newly declared failed at this step (bit i = rotor i).
+    pub new_motor_failures: u16,
+    /// The attitude failure flag rose at this step.
+    pub attitude_failure: bool,
+}
+
+/// Detector state (per-rotor timers, the attitude hysteresis, the latched motor failures).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FailureDetector {
+    roll_since_s: Option<Real>,
+    pitch_since_s: Option<Real>,
+    attitude_flag: bool,
+    off_since_s: [Option<Real>; MAX_ROTORS],
+    failed_mask: u16,
+}
+
+impl FailureDetector {
+    /// Nothing detected.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Rotors declared failed so far (bit i = rotor i), latched.
+    pub fn failed_motor_mask(&self) -> u16 {
+        self.failed_mask
+    }
+
+    /// The attitude failure flag (roll or pitch past its limit for its trigger time).
+    pub fn attitude_failure(&self) -> bool {
+        self.attitude_flag
+    }
+
+    /// One step; see the module documentation. Non-finite inputs never trigger.
+    pub fn update(&mut self, input: &FailureDetectorInput, p: &Params) -> FailureReport {
+        let mut report = FailureReport::default();
+        let now = input.now_s;
+        if !now.is_finite() {
+            return report;
+        }
+
+        // Attitude.
+        let was = self.attitude_flag;
+        if input.attitude_controlled {
+            let eta = euler_zyx(input.rot_frd_to_ned);
+            let roll_bad = ComplexField::abs(eta.x) > p.fd_fail_r_rad();
+            let pitch_bad = ComplexField::abs(eta.y) > p.fd_fail_p_rad();
+            let roll = hysteresis(&mut self.roll_since_s, roll_bad, now, p.fd_fail_r_ttri_s());
+            let pitch = hysteresis(
+                &mut self.pitch_since_s,
+                pitch_bad,
+                now,
+                p.fd_fail_p_ttri_s(),
+            );
+            self.attitude_flag = roll || pitch;
+        } else {
+            self.roll_since_s = None;
+            self.pitch_since_s = None;
+            self.attitude_flag = false;
+        }
+        report.attitude_failure = self.attitude_flag && !was;
+
+        // Motors.
+        let measured = match input.measured_rad_s {
+            Some(m) if input.armed && p.fd_act_en() => m,
+            _ => {
+                self.off_since_s = [None; MAX_ROTORS];
+                return report;
+            }
+        };
+        let active_above = p.fd_act_mot_thr() * input.omega_max_rad_s;
+        let rel = p.oct_fd_mot_err();
+        let tout = p.fd_act_mot_tout_s();
+        for i in 0..input.rotor_count.min(MAX_ROTORS).min(16) {
+            let bit = 1u16 << i;
+            if self.failed_mask & bit != 0 {
+                continue;
+            }
+            let (c, m) = (input.omega_cmd_rad_s[i], measured[i]);
+            let off = c.is_finite() && m.is_finite() && {
+                let reference = c.max(m);
+                reference > active_above && ComplexField::abs(m - c) > rel * reference
+            };
+            if hysteresis(&mut self.off_since_s[i], off, now, tout) {
+                self.failed_mask |= bit;
+                report.new_motor_failures |= bit;
+            }
+        }
+        report
+    }
+}
+
+/// Rising-edge hysteresis: true once `bad` has held for `time_s` (`since` keeps the start).
+fn hysteresis(since: &mut Option<Real>, bad: bool, now_s: Real, time_s: Real) -> bool {
+    if !bad {
+        *since = None;
+        return false;
+    }
+    let t0 = *since.get_or_insert(now_s);
+    now_s - t0 >= time_s - 1e-9
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::ParamId;
+    use crate::so3::rot_from_euler_zyx;
+
+    fn input<'a>(
+        now_s: Real,
+        rot: &'a Mat3,
+        cmd: &'a [Real; MAX_ROTORS],
+        meas: Option<&'a [Real; MAX_ROTORS]>,
+    ) -> FailureDetectorInput<'a> {
+        FailureDetectorInput {
+            now_s,
+            rot_frd_to_ned: rot,
+            attitude_controlled: true,
+            omega_cmd_rad_s: cmd,
+            measured_rad_s: meas,
+            rotor_count: 4,
+            omega_max_rad_s: 1100.0,
+            armed: true,
+        }
+    }
+
+    #[test]
+    fn attitude_failure_after_trigger_time_only() {
+        let p = Params::new();
+        let mut fd = FailureDetector::new();
+        let cmd = [600.0; MAX_ROTORS];
+        let tilted = rot_from_euler_zyx(61f64.to_radians() as Real, 0.0, 0.0);
+        let level = Mat3::identity();
+        // A short excursion (0.2 s < 0.3 s) does not trigger.
+        for k in 0..=20 {
+            let r = fd.update(&input(k as Real * 0.01, &tilted, &cmd, None), &p);
+            assert!(!r.attitude_failure);
+        }
+        fd.update(&input(0.21, &level, &cmd, None), &p);
+        let mut fired = None;
+        for k in 0..100 {
+            let t = 1.0 + k as Real * 0.01;
+            if fd
+                .update(&input(t, &tilted, &cmd, None), &p)
+                .attitude_failure
+            {
+                fired = Some(t);
+                break;
+            }
+        }
+        let t = fired.expect("fires");
+        assert!((t - 1.3).abs() < 0.011, "fired at {t}");
+        // Pitch past 60 deg too (with roll 0).
+        let mut fd = FailureDetector::new();
+        let pitched = rot_from_euler_zyx(0.0, -65f64.to_radians() as Real, 0.3);
+        fd.update(&input(0.0, &pitched, &cmd, None), &p);
+        assert!(
+            fd.update(&input(0.31, &pitched, &cmd, None), &p)
+                .attitude_failure
+        );
+    }
+
+    #[test]
+    fn stopped_rotor_is_failed_after_timeout_and_lag_is_not() {
+        let p = Params::new();
+        let mut fd = FailureDetector::new();
+        let rot = Mat3::identity();
+        let cmd = [700.0, 700.0, 700.0, 700.0, 0., 0., 0., 0., 0., 0., 0., 0.];
+        // Rotor 2 stopped; rotor 0 lags for 50 ms.
+        let mut meas = cmd;
+        meas[2] = 0.0;
+        meas[0] = 400.0;
+        let dt = 0.004;
+        let mut failed_at = None;
+        for k in 0..100 {
+            let t = k as Real * dt;
+            if k as Real * dt > 0.05 {
+                meas[0] = 690.0;
+            }
+            let r = fd.update(&input(t, &rot, &cmd, Some(&meas)), &p);
+            if r.new_motor_failures != 0 {
+                assert_eq!(r.new_motor_failures, 1 << 2);
+                failed_at = Some(t);
+            }
+        }
+        let t = failed_at.expect("rotor 2 detected");
+        assert!((t - 0.1).abs() <= dt + 1e-9, "detected at {t}");
+        assert_eq!(fd.failed_motor_mask(), 1 << 2);
+        // Below FD_ACT_MOT_THR nothing is checked (idle on the ground).
+        let mut fd = FailureDetector::new();
+        let idle = [150.0; MAX_ROTORS];
+        let zero = [0.0; MAX_ROTORS];
+        for k in 0..100 {
+            let r = fd.update(&input(k as Real * dt, &rot, &idle, Some(&zero)), &p);
+            assert_eq!(r.new_motor_failures, 0);
+        }
+    }
+
+    #[test]
+    fn disabled_or_without_telemetry_never_fails_a_motor() {
+        let mut p = Params::new();
+        p.set_id(ParamId::FdActEn, 0.0).unwrap();
+        let mut fd = FailureDetector::new();
+        let rot = Mat3::identity();
+        let cmd = [700.0; MAX_ROTORS];
+        let zero = [0.0; MAX_ROTORS];
+        let nan = [Real::NAN; MAX_ROTORS];
+        for k in 0..100 {
+            let t = k as Real * 0.01;
+            assert_eq!(
+                fd.update(&input(t, &rot, &cmd, Some(&zero)), &p),
+                FailureReport::default()
+            );
+            let q = Params::new();
+            assert_eq!(
+                fd.update(&input(t, &rot, &cmd, None), &q),
+                FailureReport::default()
+            );
+            assert_eq!(
+                fd.update(&input(t, &rot, &cmd, Some(&nan)), &q),
+                FailureReport::default()
+            );
+        }
+    }
+}
