@@ -264,6 +264,32 @@ impl<const N: usize> MomentumEstimator<N> {
         self.resync = false;
     }
 
+    /// Restart from a known estimate (a change of order or pole in flight): every gamma_i set to
+    /// `estimate` (the recursion's steady state for a constant wrench, so the output continues
+    /// without a jump), and the next [`Self::update`] takes its momentum as q(k) ([`Self::hold`]).
+    pub fn preload(&mut self, estimate: &WrenchEstimate) {
+        let v = estimate.as_vec6();
+        if v.iter().all(|x| x.is_finite()) {
+            for g in self.gamma.iter_mut().take(self.params.order) {
+                *g = v;
+            }
+        }
+        self.hold();
+    }
+
+    /// New sample time T_s, s (the flight vehicle measures its period); refused, unchanged, if not
+    /// positive and finite or if p T_s >= 2.
+    pub fn set_dt_s(&mut self, dt_s: Real) -> Result<(), EstimatorError> {
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(EstimatorError::SampleTime);
+        }
+        if self.params.pole_rad_s * dt_s >= 2.0 {
+            return Err(EstimatorError::Pole);
+        }
+        self.params.dt_s = dt_s;
+        Ok(())
+    }
+
     /// Start (or restart) with the vehicle already moving: the momentum of `meas` becomes q(0)
     /// instead of the seed's q(0) = 0; the gamma_i (and so the estimate) are kept.
     pub fn start_in_flight(&mut self, meas: &MomentumMeasurement) {

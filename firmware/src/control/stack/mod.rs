@@ -17,7 +17,7 @@ use super::estimator::{
     EstimatorError, EstimatorParams, MomentumEstimator, MomentumMeasurement, WrenchEstimate,
     MAX_ORDER,
 };
-use super::geometric::{GeometricController, GeometricGains, GeometricParams};
+use super::geometric::{GeometricController, GeometricGains, GeometricOutput, GeometricParams};
 use super::hierarchical::{
     HierarchicalController, HierarchicalGains, HierarchicalParams, RpyOutput,
 };
@@ -189,10 +189,15 @@ pub struct ControlStack<const N: usize = MAX_ORDER> {
     params: ControllerParams,
     estimator: Option<MomentumEstimator<N>>,
     compensate: bool,
+    /// Share of the estimate fed back, 0..=1 (1 or 0 with `compensate`; the flight vehicle ramps
+    /// it, see [`Self::set_compensation_scale`]).
+    comp_scale: Real,
     produced: Wrench,
     estimate: WrenchEstimate,
     /// The last body-frame torque estimate that could be formed (for the geometric controller).
     torque_body_frd_nm: Vec3,
+    /// eta of the last estimator sample (`None` if none could be formed).
+    eta_now: Option<Vec3>,
 }
 
 impl<const N: usize> ControlStack<N> {
@@ -222,9 +227,11 @@ impl<const N: usize> ControlStack<N> {
             params,
             estimator,
             compensate,
+            comp_scale: if compensate { 1.0 } else { 0.0 },
             produced: Wrench::default(),
             estimate: WrenchEstimate::default(),
             torque_body_frd_nm: Vec3::zeros(),
+            eta_now: None,
         })
     }
 
@@ -235,9 +242,11 @@ impl<const N: usize> ControlStack<N> {
             params,
             estimator: None,
             compensate: false,
+            comp_scale: 0.0,
             produced: Wrench::default(),
             estimate: WrenchEstimate::default(),
             torque_body_frd_nm: Vec3::zeros(),
+            eta_now: None,
         }
     }
 
@@ -274,53 +283,60 @@ impl<const N: usize> ControlStack<N> {
     }
 
     /// Estimator update on the measured `state` (using the produced wrench of the previous
-    /// period), then the controller, compensating the estimate when asked to.
+    /// period), then the controller, compensating the estimate when asked to: [`Self::observe`]
+    /// then [`Self::control`].
     pub fn step(
         &mut self,
         state: &VehicleState,
         reference: &FlatOutput,
     ) -> Result<ControlOutput, ControlError> {
-        let mut eta_now = None;
+        self.observe(state);
+        self.control(state, reference)
+    }
+
+    /// The estimator part of [`Self::step`] alone: one estimator sample on `state` with the
+    /// produced wrench of the previous period (no-op without estimator). The flight vehicle calls
+    /// it every tick, whatever the mode.
+    pub fn observe(&mut self, state: &VehicleState) {
+        self.eta_now = None;
         if let Some(est) = self.estimator.as_mut() {
             match MomentumMeasurement::from_state(state) {
                 Ok(meas) => {
                     if let Ok(w) = est.update(&meas, &self.produced) {
                         self.estimate = w;
                     }
-                    eta_now = Some(meas.eta_rad);
+                    self.eta_now = Some(meas.eta_rad);
                 }
                 Err(_) => est.hold(),
             }
         }
-        let (force, torque_rpy) = if self.compensate {
-            (self.estimate.force_ned_n, self.estimate.torque_rpy_nm)
+    }
+
+    /// The controller part of [`Self::step`] (no estimator sample): the wrench for `reference`,
+    /// with the last estimate compensated (scaled by [`Self::compensation_scale`]).
+    pub fn control(
+        &mut self,
+        state: &VehicleState,
+        reference: &FlatOutput,
+    ) -> Result<ControlOutput, ControlError> {
+        let k = self.comp_scale;
+        let (force, torque_rpy) = if k > 0.0 {
+            (
+                self.estimate.force_ned_n * k,
+                self.estimate.torque_rpy_nm * k,
+            )
         } else {
             (Vec3::zeros(), Vec3::zeros())
         };
         let estimate = self.has_estimator().then_some(self.estimate);
+        let torque_body = match self.controller {
+            Controller::Geometric(_) => self.body_torque_compensation(k),
+            _ => Vec3::zeros(),
+        };
         match &self.controller {
             Controller::Geometric(c) => {
-                if self.compensate {
-                    if let Some(eta) = eta_now {
-                        if let Ok(t) = self.estimate.torque_frd_nm(&eta) {
-                            self.torque_body_frd_nm = t;
-                        }
-                    }
-                }
-                let torque_body = if self.compensate {
-                    self.torque_body_frd_nm
-                } else {
-                    Vec3::zeros()
-                };
                 let o = c.update(state, reference, &force, &torque_body);
-                Ok(ControlOutput {
-                    wrench: o.wrench,
-                    pos_err_ned_m: o.pos_err_ned_m,
-                    vel_err_ned_m_s: o.vel_err_ned_m_s,
-                    att_err: o.att_err,
-                    rate_err_frd_rad_s: o.rate_err_frd_rad_s,
-                    estimate,
-                })
+                Ok(geometric_output(&o, estimate))
             }
             Controller::Hierarchical(c) => c
                 .update(state, reference, &force, &torque_rpy)
@@ -331,6 +347,46 @@ impl<const N: usize> ControlStack<N> {
                 .map(|o| rpy_output(&o, estimate))
                 .map_err(|rpy| ControlError { rpy }),
         }
+    }
+
+    /// [`Self::control`], but where an RPY controller cannot be evaluated (its singularity at
+    /// pitch = +-90 deg, seed eq. 13) the geometric controller with the same gains flies that
+    /// step (it has no singularity); `true` in the second field when it did.
+    pub fn control_or_geometric(
+        &mut self,
+        state: &VehicleState,
+        reference: &FlatOutput,
+    ) -> (ControlOutput, bool) {
+        match self.control(state, reference) {
+            Ok(o) => (o, false),
+            Err(_) => {
+                let k = self.comp_scale;
+                let force = self.estimate.force_ned_n * k;
+                let torque_body = self.body_torque_compensation(k);
+                let estimate = self.has_estimator().then_some(self.estimate);
+                let o = GeometricController::new(self.params.geometric()).update(
+                    state,
+                    reference,
+                    &force,
+                    &torque_body,
+                );
+                (geometric_output(&o, estimate), true)
+            }
+        }
+    }
+
+    /// `k Q^-T tau_e_hat` at this sample's attitude (the last one that could be formed at the RPY
+    /// singularity), N m FRD.
+    fn body_torque_compensation(&mut self, k: Real) -> Vec3 {
+        if k <= 0.0 {
+            return Vec3::zeros();
+        }
+        if let Some(eta) = self.eta_now {
+            if let Ok(t) = self.estimate.torque_frd_nm(&eta) {
+                self.torque_body_frd_nm = t;
+            }
+        }
+        self.torque_body_frd_nm * k
     }
 
     /// Attitude-setpoint modes (manual STABILIZED, offboard attitude): the geometric inner loop,
@@ -358,6 +414,17 @@ impl<const N: usize> ControlStack<N> {
     }
 }
 
+fn geometric_output(o: &GeometricOutput, estimate: Option<WrenchEstimate>) -> ControlOutput {
+    ControlOutput {
+        wrench: o.wrench,
+        pos_err_ned_m: o.pos_err_ned_m,
+        vel_err_ned_m_s: o.vel_err_ned_m_s,
+        att_err: o.att_err,
+        rate_err_frd_rad_s: o.rate_err_frd_rad_s,
+        estimate,
+    }
+}
+
 fn rpy_output(o: &RpyOutput, estimate: Option<WrenchEstimate>) -> ControlOutput {
     ControlOutput {
         wrench: o.wrench,
@@ -369,71 +436,7 @@ fn rpy_output(o: &RpyOutput, estimate: Option<WrenchEstimate>) -> ControlOutput 
     }
 }
 
+mod reconfigure;
+
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::so3::rot_from_euler_zyx;
-
-    fn params() -> ControllerParams {
-        ControllerParams {
-            mass_kg: 1.5,
-            inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.03, 0.03, 0.05)),
-            kp: Vec3::new(6.0, 6.0, 9.0),
-            kv: Vec3::new(5.4, 5.4, 6.6),
-            kr: Vec3::new(2.9, 2.9, 0.88),
-            kw: Vec3::new(0.52, 0.52, 0.40),
-            max_tilt_rad: Some(0.7),
-        }
-    }
-
-    fn displaced() -> VehicleState {
-        let mut s = VehicleState::at_rest(Vec3::new(0.3, -0.2, -1.0));
-        s.rot_frd_to_ned = rot_from_euler_zyx(0.1, -0.05, 0.4);
-        s.rate_frd_rad_s = Vec3::new(0.2, -0.1, 0.05);
-        s
-    }
-
-    /// Without estimator the geometric stack is the geometric controller, bit for bit.
-    #[test]
-    fn geometric_stack_without_estimator_is_the_controller() {
-        let mut stack: ControlStack =
-            ControlStack::without_estimator(ControllerKind::Geometric, params());
-        let state = displaced();
-        let reference = FlatOutput::hover(Vec3::new(0.0, 0.0, -2.0), 0.0);
-        let out = stack.step(&state, &reference).unwrap();
-        let direct = GeometricController::new(params().geometric()).update(
-            &state,
-            &reference,
-            &Vec3::zeros(),
-            &Vec3::zeros(),
-        );
-        assert_eq!(out.wrench, direct.wrench);
-        assert_eq!(out.att_err, direct.att_err);
-        assert_eq!(out.estimate, None);
-        assert_eq!(stack.estimated_mass_kg(), None);
-    }
-
-    #[test]
-    fn set_params_keeps_the_kind() {
-        let mut stack: ControlStack<1> =
-            ControlStack::without_estimator(ControllerKind::Passivity, params());
-        let mut p = params();
-        p.kp *= 2.0;
-        stack.set_params(p);
-        assert_eq!(stack.controller.kind(), ControllerKind::Passivity);
-        assert_eq!(stack.params().kp, p.kp);
-    }
-
-    #[test]
-    fn estimator_order_above_capacity_is_refused() {
-        let est = EstimatorConfig {
-            order: 3,
-            pole_rad_s: 50.0,
-            compensate: true,
-        };
-        let r = ControlStack::<2>::new(ControllerKind::Geometric, params(), Some(est), 1e-3);
-        assert!(matches!(r, Err(EstimatorError::Order { order: 3, max: 2 })));
-        let ok = ControlStack::<3>::new(ControllerKind::Hierarchical, params(), Some(est), 1e-3);
-        assert!(ok.is_ok_and(|s| s.has_estimator()));
-    }
-}
+mod tests;

@@ -1,7 +1,15 @@
 //! The flight software as one object: commander -> reference -> control stack -> allocation.
 //!
-//! The control stack is [`ControlStack`] with the SITL's default configuration: the geometric
-//! controller (seed Ex. 5), no estimator (the OCT_EST_* parameters come back with a later issue).
+//! The control stack is [`ControlStack`]: the controller OCT_CTRL selects (geometric by default,
+//! seed Ex. 5; hierarchical or passivity-based RPY, seed Ex. 2) and, with OCT_EST_EN, the momentum
+//! estimator (seed Ex. 4) of order OCT_EST_ORDER and pole OCT_EST_POLE, fed back with
+//! OCT_EST_COMP. The failure detector (`commander::failure_detector`) watches the rotors and the
+//! attitude; a failed rotor leaves the allocation (CA_FAILURE_MODE), a critical attitude failure
+//! terminates the flight (CBRK_FLIGHTTERM). Decisions: `docs/control.md` (controller and
+//! estimator in flight) and `docs/failure-detection.md`.
+//!
+//! Files: this one (the object, its accessors and requests), `step` (one control step),
+//! `config` (parameters -> control stack), `failures` (failure detector -> actions).
 //!
 //! `Vehicle::step(now, state, sensors)` is what a flight controller's main loop calls at its control
 //! rate. The caller (SITL or a real board's glue) passes time, the state estimate and a few sensor
@@ -10,20 +18,23 @@
 //! knows MAVLink.
 
 use crate::airframe::{Airframe, MAX_ROTORS};
-use crate::allocation::{Allocation, Allocator};
+use crate::allocation::{all_rotors_mask, Allocation, Allocator};
 /// The sensor facts of a step: the commander's [`Sensors`] (`Context::sensors`), re-exported here
 /// for the board's glue.
 pub use crate::commander::Sensors;
 use crate::commander::{
-    AttitudeSetpoint, Commander, Context, Event, Guidance, ManualInput, OffboardSetpoint, Refusal,
-    Request,
+    Commander, Context, Event, FailureDetector, ManualInput, OffboardSetpoint, Refusal, Request,
 };
-use crate::control::{ControlStack, ControllerKind, ControllerParams};
+use crate::control::{ControlStack, ControllerParams};
 use crate::mission::Mission;
 use crate::params::{ParamError, ParamType, Params};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
-use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
+use crate::{Mat3, Real, GRAVITY_M_S2};
+
+mod config;
+mod failures;
+mod step;
 
 /// Rotor speed while armed on the ground, as a fraction of w_max (PX4's idle spin, ~15 %).
 pub const IDLE_SPEED_FRACTION: Real = 0.15;
@@ -64,17 +75,14 @@ pub struct Vehicle {
     allocator: Allocator,
     control: ControlStack<VEHICLE_MAX_ESTIMATOR_ORDER>,
     last_thrust_n: Real,
-    /// Bit i set = rotor i believed healthy.
-    healthy_mask: u16,
-}
-
-/// Mask with a bit for each of the `n` rotors.
-fn all_rotors_mask(n: usize) -> u16 {
-    if n >= 16 {
-        u16::MAX
-    } else {
-        (1u16 << n) - 1
-    }
+    /// Failure detector (its latched motor failures are the unhealthy rotors).
+    detector: FailureDetector,
+    /// Rotor commands of the last step, rad/s (what the next measurement answers).
+    last_omega_cmd_rad_s: [Real; MAX_ROTORS],
+    /// Time of the last step, s.
+    last_step_s: Option<Real>,
+    /// Control period measured between the last two steps, s (the estimator's T_s).
+    dt_s: Real,
 }
 
 /// Largest estimator order the flight vehicle reserves room for (the headless runner's stack holds
@@ -85,10 +93,10 @@ impl Vehicle {
     /// Flight software for `model` with parameters `params`.
     pub fn new(model: VehicleModel, params: Params) -> Self {
         let control = ControlStack::without_estimator(
-            ControllerKind::Geometric,
+            config::controller_kind(&params),
             Self::controller_params(&model, &params),
         );
-        Self {
+        let mut v = Self {
             allocator: Allocator::new(&model.airframe),
             model,
             params,
@@ -96,15 +104,22 @@ impl Vehicle {
             mission: Mission::new(),
             control,
             last_thrust_n: 0.0,
-            healthy_mask: all_rotors_mask(model.airframe.rotor_count()),
-        }
+            detector: FailureDetector::new(),
+            last_omega_cmd_rad_s: [0.0; MAX_ROTORS],
+            last_step_s: None,
+            dt_s: config::DEFAULT_DT_S,
+        };
+        v.sync_estimator();
+        v
     }
 
     /// Power cycle: a new commander (disarmed, Hold, no flight termination, no home), every rotor
-    /// healthy again, the estimator restarted; parameters and the mission are kept (PX4 keeps
-    /// both in storage).
+    /// healthy again, the estimator restarted from rest; parameters and the mission are kept
+    /// (PX4 keeps both in storage).
     pub fn reboot(&mut self) {
+        let mission = self.mission.clone();
         *self = Self::new(self.model, self.params);
+        self.mission = mission;
     }
 
     /// The estimated external wrench (seed eq. 38), `None` while the estimator is off
@@ -121,9 +136,20 @@ impl Vehicle {
         self.control.estimated_mass_kg()
     }
 
-    /// Rotors the flight software believes healthy: bit i = rotor i (motor order, 0-based).
+    /// Rotors the flight software believes healthy: bit i = rotor i (motor order, 0-based); a
+    /// rotor the failure detector declared failed stays out until [`Self::reboot`].
     pub fn healthy_rotor_mask(&self) -> u16 {
-        self.healthy_mask
+        all_rotors_mask(self.model.airframe.rotor_count()) & !self.detector.failed_motor_mask()
+    }
+
+    /// The allocator (its healthy-rotor mask and the axes it still commands).
+    pub fn allocator(&self) -> &Allocator {
+        &self.allocator
+    }
+
+    /// The control stack (controller kind, estimator configuration, compensation share).
+    pub fn control(&self) -> &ControlStack<VEHICLE_MAX_ESTIMATOR_ORDER> {
+        &self.control
     }
 
     /// Flight termination latched (motors off until [`Self::reboot`]).
@@ -153,12 +179,25 @@ impl Vehicle {
         &self.params
     }
 
-    /// Set a parameter; gains take effect at the next step. Unchanged on error.
+    /// Set a parameter; it takes effect at the next step. Unchanged on error; OCT_CTRL is refused
+    /// in the air ([`ParamError::RefusedInFlight`]: only landed or disarmed).
     pub fn set_param(&mut self, name: &str, value: f64, ty: ParamType) -> Result<f64, ParamError> {
-        let v = self.params.set(name, value, ty)?;
+        let mut p = self.params;
+        let v = p.set(name, value, ty)?;
+        if p.oct_ctrl() != self.params.oct_ctrl() && self.in_air() {
+            return Err(ParamError::RefusedInFlight);
+        }
+        self.params = p;
         self.control
             .set_params(Self::controller_params(&self.model, &self.params));
+        self.control.set_kind(config::controller_kind(&self.params));
+        self.sync_estimator();
         Ok(v)
+    }
+
+    /// Armed and not landed.
+    fn in_air(&self) -> bool {
+        self.commander.armed() && !self.commander.landed()
     }
 
     /// The commander (mode, armed state, landed state, home).
@@ -229,136 +268,9 @@ impl Vehicle {
     pub fn set_manual_input(&mut self, now_s: Real, input: ManualInput) -> Result<(), Refusal> {
         self.commander.set_manual_input(now_s, input)
     }
-
-    /// One control step at `now_s` (s, monotonic).
-    pub fn step(&mut self, now_s: Real, state: &VehicleState, sensors: &Sensors) -> VehicleOutput {
-        let mission_valid = self.mission.is_valid();
-        let ctx = context(
-            &self.params,
-            &self.model,
-            self.last_thrust_n,
-            state,
-            sensors,
-            mission_valid,
-        );
-        if self.commander.is_terminated() {
-            return self.terminated_output();
-        }
-        self.mission.update(now_s, &mut self.commander, &ctx);
-        let guidance = self.commander.update(now_s, &ctx);
-        let (commanded, reference, att_err, idle) = match guidance {
-            Guidance::Idle => (Wrench::default(), None, 0.0, Some(0.0)),
-            Guidance::SpoolIdle => (Wrench::default(), None, 0.0, Some(IDLE_SPEED_FRACTION)),
-            Guidance::Track(reference) => {
-                let (w, e) = self.track(state, &reference);
-                (w, Some(reference), e, None)
-            }
-            Guidance::Attitude(sp) | Guidance::Offboard(OffboardSetpoint::Attitude(sp)) => {
-                let (w, e) = self.attitude_wrench(state, &sp);
-                (w, None, e, None)
-            }
-            Guidance::Offboard(OffboardSetpoint::Rates(sp)) => {
-                let tau = self.control.rate_torque(state, &sp.rate_frd_rad_s);
-                let thrust = sp.thrust.clamp(0.0, 1.0) * self.model.airframe.max_thrust_n();
-                (
-                    Wrench {
-                        thrust_n: thrust,
-                        torque_frd_nm: tau,
-                    },
-                    None,
-                    0.0,
-                    None,
-                )
-            }
-            Guidance::Offboard(OffboardSetpoint::Local(_)) => {
-                // The commander shapes local setpoints into `Track`; hold here if it ever does not.
-                let hold = FlatOutput::hover(
-                    state.pos_ned_m,
-                    crate::so3::euler_zyx(&state.rot_frd_to_ned).z,
-                );
-                let (w, e) = self.track(state, &hold);
-                (w, Some(hold), e, None)
-            }
-        };
-        let allocation = match idle {
-            Some(fraction) => {
-                let mut omega = [0.0; MAX_ROTORS];
-                let w = fraction * self.model.airframe.omega_max_rad_s;
-                let w = if fraction > 0.0 {
-                    w.max(self.model.airframe.omega_min_rad_s)
-                } else {
-                    0.0
-                };
-                omega[..self.model.airframe.rotor_count()]
-                    .iter_mut()
-                    .for_each(|o| *o = w);
-                let produced = self.allocator.wrench_of(&omega);
-                Allocation {
-                    omega_rad_s: omega,
-                    produced,
-                    unallocated: Wrench::default(),
-                    saturated: false,
-                }
-            }
-            None => self.allocator.allocate(&commanded),
-        };
-        self.last_thrust_n = allocation.produced.thrust_n;
-        VehicleOutput {
-            omega_cmd_rad_s: allocation.omega_rad_s,
-            commanded,
-            allocation,
-            reference,
-            att_err,
-        }
-    }
-
-    /// Motors off (flight termination).
-    fn terminated_output(&mut self) -> VehicleOutput {
-        let omega = [0.0; MAX_ROTORS];
-        let produced = self.allocator.wrench_of(&omega);
-        self.last_thrust_n = 0.0;
-        VehicleOutput {
-            omega_cmd_rad_s: omega,
-            commanded: Wrench::default(),
-            allocation: Allocation {
-                omega_rad_s: omega,
-                produced,
-                unallocated: Wrench::default(),
-                saturated: false,
-            },
-            reference: None,
-            att_err: 0.0,
-        }
-    }
-
-    /// Track `reference` through the control stack: (wrench, ||e_R||). The geometric controller
-    /// cannot fail; an RPY controller at its singularity commands zero wrench (the commander's
-    /// failsafes take over).
-    fn track(&mut self, state: &VehicleState, reference: &FlatOutput) -> (Wrench, Real) {
-        match self.control.step(state, reference) {
-            Ok(out) => (out.wrench, out.att_err.norm()),
-            Err(_) => (Wrench::default(), 0.0),
-        }
-    }
-
-    fn attitude_wrench(&self, state: &VehicleState, sp: &AttitudeSetpoint) -> (Wrench, Real) {
-        // Heading-rate feed-forward about world down, expressed in the desired body frame.
-        let w_d = sp.rot_frd_to_ned.transpose() * Vec3::z() * sp.yaw_rate_rad_s;
-        let (tau, e_r) = self
-            .control
-            .attitude_torque(state, &sp.rot_frd_to_ned, &w_d);
-        let thrust = sp.thrust.clamp(0.0, 1.0) * self.model.airframe.max_thrust_n();
-        (
-            Wrench {
-                thrust_n: thrust,
-                torque_frd_nm: tau,
-            },
-            e_r.norm(),
-        )
-    }
 }
 
-fn context<'a>(
+pub(super) fn context<'a>(
     params: &'a Params,
     model: &VehicleModel,
     last_thrust_n: Real,

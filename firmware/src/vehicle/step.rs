@@ -1,0 +1,163 @@
+//! One control step of the [`Vehicle`]: commander -> estimator sample -> failure detector ->
+//! wrench -> allocation.
+
+use super::{context, Sensors, Vehicle, VehicleOutput, IDLE_SPEED_FRACTION};
+use crate::airframe::MAX_ROTORS;
+use crate::allocation::Allocation;
+use crate::commander::{AttitudeSetpoint, Guidance, OffboardSetpoint};
+use crate::state::{VehicleState, Wrench};
+use crate::trajectory::FlatOutput;
+use crate::{Real, Vec3};
+
+impl Vehicle {
+    /// One control step at `now_s` (s, monotonic).
+    pub fn step(&mut self, now_s: Real, state: &VehicleState, sensors: &Sensors) -> VehicleOutput {
+        self.measure_period(now_s);
+        let mission_valid = self.mission.is_valid();
+        // A snapshot: the context borrows it while the failure actions change the vehicle.
+        let params = self.params;
+        let ctx = context(
+            &params,
+            &self.model,
+            self.last_thrust_n,
+            state,
+            sensors,
+            mission_valid,
+        );
+        if self.commander.is_terminated() {
+            return self.motors_off();
+        }
+        self.mission.update(now_s, &mut self.commander, &ctx);
+        let guidance = self.commander.update(now_s, &ctx);
+        self.estimator_sample(state, sensors);
+        let attitude_controlled = !matches!(guidance, Guidance::Idle | Guidance::SpoolIdle);
+        self.detect_failures(now_s, state, sensors, attitude_controlled, &ctx);
+        if self.commander.is_terminated() || !self.commander.armed() {
+            return self.motors_off();
+        }
+
+        let (commanded, reference, att_err, idle) = match guidance {
+            Guidance::Idle => (Wrench::default(), None, 0.0, Some(0.0)),
+            Guidance::SpoolIdle => (Wrench::default(), None, 0.0, Some(IDLE_SPEED_FRACTION)),
+            Guidance::Track(reference) => {
+                let (w, e) = self.track(state, &reference);
+                (w, Some(reference), e, None)
+            }
+            Guidance::Attitude(sp) | Guidance::Offboard(OffboardSetpoint::Attitude(sp)) => {
+                let (w, e) = self.attitude_wrench(state, &sp);
+                (w, None, e, None)
+            }
+            Guidance::Offboard(OffboardSetpoint::Rates(sp)) => {
+                let tau = self.control.rate_torque(state, &sp.rate_frd_rad_s);
+                let thrust = sp.thrust.clamp(0.0, 1.0) * self.model.airframe.max_thrust_n();
+                (
+                    Wrench {
+                        thrust_n: thrust,
+                        torque_frd_nm: tau,
+                    },
+                    None,
+                    0.0,
+                    None,
+                )
+            }
+            Guidance::Offboard(OffboardSetpoint::Local(_)) => {
+                // The commander shapes local setpoints into `Track`; hold here if it ever does not.
+                let hold = FlatOutput::hover(
+                    state.pos_ned_m,
+                    crate::so3::euler_zyx(&state.rot_frd_to_ned).z,
+                );
+                let (w, e) = self.track(state, &hold);
+                (w, Some(hold), e, None)
+            }
+        };
+        let allocation = match idle {
+            Some(fraction) => self.idle_allocation(fraction),
+            None => self.allocator.allocate(&commanded),
+        };
+        self.finish_step(allocation, commanded, reference, att_err)
+    }
+
+    /// Every healthy rotor at `fraction` of w_max (at least w_min when spinning).
+    fn idle_allocation(&self, fraction: Real) -> Allocation {
+        let mut omega = [0.0; MAX_ROTORS];
+        let w = fraction * self.model.airframe.omega_max_rad_s;
+        let w = if fraction > 0.0 {
+            w.max(self.model.airframe.omega_min_rad_s)
+        } else {
+            0.0
+        };
+        let mask = self.allocator.mask();
+        for (i, o) in omega
+            .iter_mut()
+            .enumerate()
+            .take(self.model.airframe.rotor_count())
+        {
+            if i < 16 && mask & (1 << i) != 0 {
+                *o = w;
+            }
+        }
+        let produced = self.allocator.wrench_of(&omega);
+        Allocation {
+            omega_rad_s: omega,
+            produced,
+            unallocated: Wrench::default(),
+            saturated: false,
+        }
+    }
+
+    fn finish_step(
+        &mut self,
+        allocation: Allocation,
+        commanded: Wrench,
+        reference: Option<FlatOutput>,
+        att_err: Real,
+    ) -> VehicleOutput {
+        self.last_thrust_n = allocation.produced.thrust_n;
+        self.last_omega_cmd_rad_s = allocation.omega_rad_s;
+        // The estimator's produced wrench until measured rotor speeds replace it next step.
+        self.control.set_produced(allocation.produced);
+        VehicleOutput {
+            omega_cmd_rad_s: allocation.omega_rad_s,
+            commanded,
+            allocation,
+            reference,
+            att_err,
+        }
+    }
+
+    /// Motors off (disarmed by a failure action, or flight termination).
+    fn motors_off(&mut self) -> VehicleOutput {
+        let omega = [0.0; MAX_ROTORS];
+        let allocation = Allocation {
+            omega_rad_s: omega,
+            produced: self.allocator.wrench_of(&omega),
+            unallocated: Wrench::default(),
+            saturated: false,
+        };
+        self.finish_step(allocation, Wrench::default(), None, 0.0)
+    }
+
+    /// Track `reference` through the control stack: (wrench, ||e_R||). Where an RPY controller
+    /// cannot be evaluated (pitch at +-90 deg) the geometric controller with the same gains flies
+    /// that step (`docs/control.md`).
+    fn track(&mut self, state: &VehicleState, reference: &FlatOutput) -> (Wrench, Real) {
+        let (out, _fallback) = self.control.control_or_geometric(state, reference);
+        (out.wrench, out.att_err.norm())
+    }
+
+    fn attitude_wrench(&self, state: &VehicleState, sp: &AttitudeSetpoint) -> (Wrench, Real) {
+        // Heading-rate feed-forward about world down, expressed in the desired body frame.
+        let w_d = sp.rot_frd_to_ned.transpose() * Vec3::z() * sp.yaw_rate_rad_s;
+        let (tau, e_r) = self
+            .control
+            .attitude_torque(state, &sp.rot_frd_to_ned, &w_d);
+        let thrust = sp.thrust.clamp(0.0, 1.0) * self.model.airframe.max_thrust_n();
+        (
+            Wrench {
+                thrust_n: thrust,
+                torque_frd_nm: tau,
+            },
+            e_r.norm(),
+        )
+    }
+}
