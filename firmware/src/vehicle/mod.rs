@@ -36,6 +36,8 @@ mod config;
 mod failures;
 mod step;
 
+pub use config::COMP_RAMP_S;
+
 /// Rotor speed while armed on the ground, as a fraction of w_max (PX4's idle spin, ~15 %).
 pub const IDLE_SPEED_FRACTION: Real = 0.15;
 

@@ -8,6 +8,7 @@
 
 pub mod allocation;
 pub mod commander_sim;
+pub mod flight;
 pub mod mission_sim;
 
 use firmware::params::{ParamId, Params};
