@@ -258,8 +258,8 @@ impl Params {
     pub fn oct_fd_mot_err(&self) -> Real {
         self.real(ParamId::OctFdMotErr)
     }
-    /// CA_FAILURE_MODE = 1: a failed motor is removed from the allocation.
-    pub fn ca_failure_mode_remove(&self) -> bool {
-        self.int(ParamId::CaFailureMode) != 0
+    /// CA_FAILURE_MODE: 0 never remove a failed motor, 1 remove it if all four axes stay, 2 always.
+    pub fn ca_failure_mode(&self) -> i32 {
+        self.int(ParamId::CaFailureMode)
     }
 }

@@ -171,8 +171,8 @@ param_table! {
         "Time a rotor's speed must stay off its command before it is declared failed.";
     OctFdMotErr = "OCT_FD_MOT_ERR", F32, "norm", [0.05, 1.0], 0.3,
         "Motor failure: measured speed below (1 - this) times the command, or frozen while the command moves this much.";
-    CaFailureMode = "CA_FAILURE_MODE", I32, "", [0.0, 1.0], 1.0,
-        "On a detected motor failure: 0 keep allocating to it, 1 remove it from the allocation (PX4 default 0; Octolink 1).";
+    CaFailureMode = "CA_FAILURE_MODE", I32, "", [0.0, 2.0], 1.0,
+        "On a detected motor failure: 0 keep allocating to it (PX4 default), 1 remove it when the other rotors keep thrust, roll, pitch and yaw (hexa, octo), 2 remove it always (a quad gives up yaw).";
     // --- Simulation (SITL only) --------------------------------------------------------------------
     SimBatDrain = "SIM_BAT_DRAIN", F32, "s", [0.0, 86400.0], 0.0,
         "SITL battery: a hovering vehicle empties a full pack in this time (current still follows thrust); 0 = the physical 5000 mAh pack.";

@@ -1,13 +1,17 @@
 //! Failure detector -> actions (decisions in `docs/failure-detection.md`):
-//! - a motor failure ([`Event::MotorFailure`]) takes the rotor out of the allocation when
-//!   CA_FAILURE_MODE = 1 (the default here; PX4's default is 0): the allocator re-computes the
-//!   pseudo-inverse of the healthy rotors and gives up yaw first. Latched until reboot.
+//! - a motor failure ([`Event::MotorFailure`]) takes the rotor out of the allocation (the
+//!   allocator re-computes the pseudo-inverse of the healthy rotors) according to
+//!   CA_FAILURE_MODE: 0 never (PX4's default), 1 (Octolink's default) when the healthy rotors keep
+//!   thrust, roll, pitch and yaw (hexa-X, octo-X minus one), 2 always (a quad minus one gives up
+//!   yaw). With 1 a quad keeps allocating to all four rotors, as PX4 does, so it loses attitude
+//!   and the attitude failure action follows. Latched until reboot.
 //! - an attitude failure ([`Event::AttitudeFailure`]) is PX4's critical failure: within
 //!   COM_SPOOLUP_TIME of arming it disarms; otherwise it terminates the flight when the circuit
 //!   breaker CBRK_FLIGHTTERM allows (any value but 121212), else it only warns (PX4's default
 //!   CBRK_FLIGHTTERM = 121212).
 
 use super::{Sensors, Vehicle};
+use crate::allocation::{Allocator, Authority};
 use crate::commander::{Context, Event, FailureDetectorInput};
 use crate::state::VehicleState;
 use crate::Real;
@@ -40,8 +44,17 @@ impl Vehicle {
                     self.commander.push_event(Event::MotorFailure { rotor });
                 }
             }
-            if self.params.ca_failure_mode_remove() {
-                self.allocator.set_mask(self.healthy_rotor_mask());
+            let healthy = self.healthy_rotor_mask();
+            let remove = match self.params.ca_failure_mode() {
+                0 => false,
+                1 => {
+                    Allocator::with_mask(&self.model.airframe, healthy).authority()
+                        == Authority::Full
+                }
+                _ => true,
+            };
+            if remove {
+                self.allocator.set_mask(healthy);
             }
         }
 
