@@ -10,11 +10,16 @@ use firmware::so3::euler_zyx;
 use firmware::{Real, Vec3};
 
 mod common;
-use common::flight::{octo_model, params, quad_model, Flight, DT_S};
+use common::flight::{hexa_model, octo_model, params, quad_model, Flight, DT_S};
 
 /// Octo gains: the default quad gains scaled by mass and inertia (same loop frequencies).
 fn octo_params() -> Vec<(ParamId, f64)> {
-    let (m, jxy, jz) = (2.5 / 1.5, 0.06 / 0.029125, 0.11 / 0.055225);
+    scaled_gains(2.5, 0.06, 0.11)
+}
+
+/// The default quad gains scaled to mass `m` and inertia (`jxy`, `jz`).
+fn scaled_gains(m: f64, jxy: f64, jz: f64) -> Vec<(ParamId, f64)> {
+    let (m, jxy, jz) = (m / 1.5, jxy / 0.029125, jz / 0.055225);
     vec![
         (ParamId::OctKpXy, 6.0 * m),
         (ParamId::OctKpZ, 9.0 * m),
@@ -79,6 +84,36 @@ fn octo_with_rotor_3_dead_keeps_altitude() {
     .unwrap();
     f.run_until(15.0, |f| (f.s.pos_ned_m - target).norm() < 0.2)
         .expect("reaches the reposition target with 7 rotors");
+}
+
+/// Hexa-X loses each rotor in turn: it keeps altitude and position (yaw gives way: with
+/// alternating spins the hover needs a yaw torque the five rotors cannot cancel at every rotor).
+#[test]
+fn hexa_minus_one_keeps_altitude() {
+    for dead in 0..6 {
+        let mut f = Flight::new(hexa_model(), params(&scaled_gains(2.0, 0.045, 0.085)));
+        f.takeoff(1.0);
+        let goal = f.v.commander().auto_goal_ned_m().unwrap();
+        f.dead = 1 << dead;
+        let mut max_alt_dev: Real = 0.0;
+        for _ in 0..(6.0 / DT_S) as usize {
+            f.step();
+            max_alt_dev = max_alt_dev.max((f.s.pos_ned_m.z - goal.z).abs());
+        }
+        let xy = (f.s.pos_ned_m - goal).xy().norm();
+        println!(
+            "hexa rotor {} dead: max altitude deviation {max_alt_dev:.3} m, final horizontal error {xy:.3} m, yaw rate {:.2} rad/s",
+            dead + 1,
+            f.s.rate_frd_rad_s.z
+        );
+        assert!(f
+            .event(|e| *e == Event::MotorFailure { rotor: dead })
+            .is_some());
+        assert_eq!(f.v.allocator().mask(), 0x3f & !(1 << dead));
+        assert!(max_alt_dev < 1.0, "rotor {dead}: {max_alt_dev} m");
+        assert!(xy < 0.5, "rotor {dead}: {xy} m");
+        assert!(f.v.commander().armed() && !f.v.is_terminated());
+    }
 }
 
 /// Quad-X in hover at `alt_m` loses the rotors in `dead`; runs 4 s.

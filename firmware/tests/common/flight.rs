@@ -57,6 +57,15 @@ pub fn octo_model() -> VehicleModel {
     }
 }
 
+/// A hexa-X (PX4 numbering), Iris rotors, 2.0 kg.
+pub fn hexa_model() -> VehicleModel {
+    VehicleModel {
+        airframe: Airframe::hexa_x(),
+        mass_kg: 2.0,
+        inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.045, 0.045, 0.085)),
+    }
+}
+
 /// Default parameters with `pairs` set.
 pub fn params(pairs: &[(ParamId, f64)]) -> Params {
     let mut p = Params::new();
