@@ -9,8 +9,9 @@
 //! step's, which the measurement answers) and its measurement `m_i` is above FD_ACT_MOT_THR x
 //! w_max, and `|m_i - c_i| > OCT_FD_MOT_ERR x max(c_i, m_i)`. Off its command for
 //! FD_ACT_MOT_TOUT without a break: failed (latched until reboot). This catches a rotor that
-//! stopped (OFF), one that is frozen while the command moves (STUCK, once the command has moved by
-//! the threshold) and one at half thrust (SLOW: speed x 0.71, 29 % off, above the default 25 %).
+//! stopped (OFF) and one that is frozen while the command moves (STUCK, once the command has moved
+//! by the threshold); one at half thrust (SLOW: speed x 0.71, 29 % off) stays under the default
+//! 30 % and is flown around, not removed (`docs/failure-detection.md`).
 //! The motor lag of a healthy rotor (tens of ms) stays well below FD_ACT_MOT_TOUT = 100 ms.
 //!
 //! # Attitude failure (PX4 `FailureDetector::updateAttitudeStatus`)
