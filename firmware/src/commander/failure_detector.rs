@@ -122,17 +122,18 @@ impl FailureDetector {
         let active_above = p.fd_act_mot_thr() * input.omega_max_rad_s;
         let rel = p.oct_fd_mot_err();
         let tout = p.fd_act_mot_tout_s();
-        for i in 0..input.rotor_count.min(MAX_ROTORS).min(16) {
+        let n = input.rotor_count.min(MAX_ROTORS).min(16);
+        let rotors = input.omega_cmd_rad_s.iter().zip(measured.iter());
+        for (i, ((&c, &m), since)) in rotors.zip(self.off_since_s.iter_mut()).enumerate().take(n) {
             let bit = 1u16 << i;
             if self.failed_mask & bit != 0 {
                 continue;
             }
-            let (c, m) = (input.omega_cmd_rad_s[i], measured[i]);
             let off = c.is_finite() && m.is_finite() && {
                 let reference = c.max(m);
                 reference > active_above && ComplexField::abs(m - c) > rel * reference
             };
-            if hysteresis(&mut self.off_since_s[i], off, now, tout) {
+            if hysteresis(since, off, now, tout) {
                 self.failed_mask |= bit;
                 report.new_motor_failures |= bit;
             }
