@@ -12,11 +12,16 @@ use common::flight::{params, quad_model, Flight};
 /// Hover with +0.3 kg and a 0.6 N / -0.4 N horizontal push; mean position error over the last
 /// `window_s` of `hold_s`.
 fn disturbed_hover(comp: bool, hold_s: Real, window_s: Real) -> (Flight, Vec3) {
+    disturbed_hover_esc(comp, hold_s, window_s, true)
+}
+
+fn disturbed_hover_esc(comp: bool, hold_s: Real, window_s: Real, esc: bool) -> (Flight, Vec3) {
     let p = params(&[
         (ParamId::OctEstEn, 1.0),
         (ParamId::OctEstComp, if comp { 1.0 } else { 0.0 }),
     ]);
     let mut f = Flight::new(quad_model(), p);
+    f.esc = esc;
     f.takeoff(1.0);
     let goal = f.v.commander().auto_goal_ned_m().unwrap();
     f.mass_kg = 1.8;
@@ -56,6 +61,16 @@ fn estimator_in_flight_converges_to_force_and_mass() {
         "f_z {}",
         est.force_ned_n.z
     );
+}
+
+/// Without ESC telemetry the estimator takes the commanded rotors' wrench: in steady hover the
+/// same, so the mass still comes within 1 %.
+#[test]
+fn estimator_on_commanded_wrench_without_esc_telemetry() {
+    let (f, _) = disturbed_hover_esc(false, 12.0, 1.0, false);
+    let m = f.v.estimated_mass_kg().unwrap();
+    println!("without ESC telemetry: mass {m}");
+    assert!((m - 1.8).abs() / 1.8 < 0.01, "estimated mass {m} kg");
 }
 
 #[test]

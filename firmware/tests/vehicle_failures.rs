@@ -272,3 +272,37 @@ fn no_esc_telemetry_no_motor_detection() {
         .is_none());
     assert_eq!(f.v.healthy_rotor_mask(), 0xff);
 }
+
+/// Broken ESC telemetry (NaN, infinite, negative) neither panics nor puts NaN anywhere; NaN and
+/// infinite readings never declare a failure.
+#[test]
+fn broken_esc_telemetry_is_harmless() {
+    let mut f = Flight::new(
+        quad_model(),
+        params(&[(ParamId::OctEstEn, 1.0), (ParamId::OctEstComp, 1.0)]),
+    );
+    f.takeoff(1.0);
+    f.esc = false;
+    let goal = f.v.commander().auto_goal_ned_m().unwrap();
+    for k in 0..2000 {
+        let mut bad = f.omega;
+        bad[k % 4] = if k % 2 == 0 {
+            Real::NAN
+        } else {
+            Real::INFINITY
+        };
+        let sensors = firmware::vehicle::Sensors {
+            rotor_speed_rad_s: Some(bad),
+            ..f.sensors()
+        };
+        let out = f.v.step(f.t, &f.s, &sensors);
+        assert!(out.omega_cmd_rad_s.iter().all(|w| w.is_finite()));
+        f.step();
+    }
+    assert!(f
+        .event(|e| matches!(e, Event::MotorFailure { .. }))
+        .is_none());
+    let e = f.v.wrench_estimate().unwrap();
+    assert!(e.force_ned_n.iter().all(|v| v.is_finite()));
+    assert!((f.s.pos_ned_m - goal).norm() < 0.5);
+}

@@ -65,3 +65,29 @@ fn estimator_order_above_capacity_is_refused() {
     let ok = ControlStack::<3>::new(ControllerKind::Hierarchical, params(), Some(est), 1e-3);
     assert!(ok.is_ok_and(|s| s.has_estimator()));
 }
+
+/// At the RPY singularity (pitch 90 deg) the RPY controllers fail; `control_or_geometric` flies
+/// the geometric controller for that step instead of a zero wrench.
+#[test]
+fn rpy_singularity_falls_back_to_geometric() {
+    let mut state = VehicleState::at_rest(Vec3::new(0.0, 0.0, -2.0));
+    state.rot_frd_to_ned = rot_from_euler_zyx(0.0, crate::so3::PI / 2.0, 0.0);
+    let reference = FlatOutput::hover(Vec3::new(0.0, 0.0, -2.0), 0.0);
+    for kind in [ControllerKind::Hierarchical, ControllerKind::Passivity] {
+        let mut stack: ControlStack<1> = ControlStack::without_estimator(kind, params());
+        assert!(stack.control(&state, &reference).is_err(), "{kind:?}");
+        let (out, fallback) = stack.control_or_geometric(&state, &reference);
+        assert!(fallback);
+        let direct = GeometricController::new(params().geometric()).update(
+            &state,
+            &reference,
+            &Vec3::zeros(),
+            &Vec3::zeros(),
+        );
+        assert_eq!(out.wrench, direct.wrench);
+        assert!(out.wrench.torque_frd_nm.norm() > 0.0, "it steers back");
+        // Away from the singularity the selected controller flies.
+        let level = VehicleState::at_rest(Vec3::new(0.0, 0.0, -2.0));
+        assert!(!stack.control_or_geometric(&level, &reference).1);
+    }
+}
