@@ -56,6 +56,10 @@
 //! - Data link loss (NAV_DLL_ACT, COM_DL_LOSS_T), battery (COM_LOW_BAT_ACT, BAT_*_THR), geofence
 //!   (GF_ACTION, GF_MAX_*) and loss of the position estimate (auto modes -> Land, Position ->
 //!   Altitude) are failsafes too. PX4's COM_FAIL_ACT_T hold delay is not modelled.
+//! - **Flight termination** ([`Request::FlightTermination`], a Terminate failsafe action, or the
+//!   vehicle's failure detector through [`Commander::terminate_by_failure`]): [`Event::Terminated`],
+//!   disarm, latched: arming is refused ([`Refusal::Terminated`]) until a new commander (reboot).
+//!   Refused while disarmed ([`Refusal::TerminationNotArmed`]). `docs/failure-detection.md`.
 //! - While a failsafe action is in effect [`Commander::system_status`] is Critical; a mode
 //!   request by the user or a disarm clears it.
 //! - **Most severe action wins** (PX4's failsafe order: Position < Altitude < Stabilized < Hold <
