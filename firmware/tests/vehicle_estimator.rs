@@ -12,13 +12,24 @@ use common::flight::{params, quad_model, Flight};
 /// Hover with +0.3 kg and a 0.6 N / -0.4 N horizontal push; mean position error over the last
 /// `window_s` of `hold_s`.
 fn disturbed_hover(comp: bool, hold_s: Real, window_s: Real) -> (Flight, Vec3) {
-    disturbed_hover_esc(comp, hold_s, window_s, true)
+    disturbed_hover_with(comp, hold_s, window_s, true, 0.0)
 }
 
 fn disturbed_hover_esc(comp: bool, hold_s: Real, window_s: Real, esc: bool) -> (Flight, Vec3) {
+    disturbed_hover_with(comp, hold_s, window_s, esc, 0.0)
+}
+
+fn disturbed_hover_with(
+    comp: bool,
+    hold_s: Real,
+    window_s: Real,
+    esc: bool,
+    ctrl: f64,
+) -> (Flight, Vec3) {
     let p = params(&[
         (ParamId::OctEstEn, 1.0),
         (ParamId::OctEstComp, if comp { 1.0 } else { 0.0 }),
+        (ParamId::OctCtrl, ctrl),
     ]);
     let mut f = Flight::new(quad_model(), p);
     f.esc = esc;
@@ -113,6 +124,41 @@ fn max_jumps(f: &mut Flight, duration_s: Real) -> (Real, Real) {
         prev = now;
     }
     (dthrust, dforce)
+}
+
+/// The same compensation with the hierarchical and passivity-based controllers (OCT_CTRL 1, 2).
+#[test]
+fn compensation_with_the_rpy_controllers() {
+    for ctrl in [1.0, 2.0] {
+        let (_, without) = disturbed_hover_with(false, 15.0, 3.0, true, ctrl);
+        let (f, with) = disturbed_hover_with(true, 15.0, 3.0, true, ctrl);
+        let m = f.v.estimated_mass_kg().unwrap();
+        println!(
+            "OCT_CTRL {ctrl}: steady error without {} m, with {} m, mass {m} kg",
+            without.norm(),
+            with.norm()
+        );
+        assert!(without.norm() > 0.3, "{without:?}");
+        assert!(
+            with.norm() * 100.0 < without.norm(),
+            "{with:?} vs {without:?}"
+        );
+        assert!((m - 1.8).abs() / 1.8 < 0.01);
+    }
+}
+
+/// On the ground the estimate is held at zero (the ground reaction is not flown against).
+#[test]
+fn estimate_is_zero_on_the_ground() {
+    let mut f = Flight::new(quad_model(), params(&[(ParamId::OctEstEn, 1.0)]));
+    f.run(1.0);
+    assert_eq!(f.v.wrench_estimate().unwrap().force_ned_n, Vec3::zeros());
+    f.request(firmware::commander::Request::Arm { force: false })
+        .unwrap();
+    f.run(1.0);
+    assert!(f.v.commander().landed());
+    assert_eq!(f.v.wrench_estimate().unwrap().force_ned_n, Vec3::zeros());
+    assert_eq!(f.v.estimated_mass_kg(), Some(1.5));
 }
 
 /// Changing order and pole in flight restarts the estimator from its estimate: no jump of the
