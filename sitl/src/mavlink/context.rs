@@ -63,6 +63,8 @@ pub struct Snapshot<'a> {
     pub mav_type: u8,
     /// System id (for targets).
     pub system_id: u8,
+    /// MAVLink FTP is served (a data directory is the root): AUTOPILOT_VERSION says so.
+    pub ftp: bool,
 }
 
 /// What the bridge needs to build replies outside the vehicle: battery, origin, type, acceleration.
@@ -78,6 +80,8 @@ pub struct SnapExtra {
     pub system_id: u8,
     /// Acceleration, NED, m/s^2.
     pub accel_ned_m_s2: [f64; 3],
+    /// MAVLink FTP is served (see [`Snapshot::ftp`]).
+    pub ftp: bool,
 }
 
 impl SnapExtra {
@@ -97,6 +101,7 @@ impl SnapExtra {
             origin: &self.origin,
             mav_type: self.mav_type,
             system_id: self.system_id,
+            ftp: self.ftp,
         }
     }
 }

@@ -41,6 +41,22 @@ pub mod auto_sub_mode {
     pub const LAND: u8 = 6;
 }
 
+/// AUTOPILOT_VERSION `capabilities` (MAV_PROTOCOL_CAPABILITY bits): MISSION_FLOAT 1 |
+/// PARAM_FLOAT 2 | MISSION_INT 4 | COMMAND_INT 8 | SET_ATTITUDE_TARGET 64 |
+/// SET_POSITION_TARGET_LOCAL_NED 128 | SET_POSITION_TARGET_GLOBAL_INT 256 | MAVLINK2 8192, and
+/// FTP 32 only when `ftp` (the FTP server has a root, see `mavlink::ftp`).
+pub fn capabilities(ftp: bool) -> u64 {
+    let base = 1 | 2 | 4 | 8 | 64 | 128 | 256 | 8192;
+    if ftp {
+        base | CAPABILITY_FTP
+    } else {
+        base
+    }
+}
+
+/// MAV_PROTOCOL_CAPABILITY_FTP.
+pub const CAPABILITY_FTP: u64 = 32;
+
 /// PX4 (main mode, sub mode) of `mode`; the sub mode is 0 outside AUTO.
 pub fn main_sub(mode: FlightMode) -> (u8, u8) {
     use auto_sub_mode as s;

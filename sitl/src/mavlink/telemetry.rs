@@ -327,12 +327,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
             })
         }
         AUTOPILOT_VERSION_DATA::ID => MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
-            // MISSION_FLOAT 1 | PARAM_FLOAT 2 | MISSION_INT 4 | COMMAND_INT 8 |
-            // SET_ATTITUDE_TARGET 64 | SET_POSITION_TARGET_LOCAL_NED 128 |
-            // SET_POSITION_TARGET_GLOBAL_INT 256 | MAVLINK2 8192.
-            capabilities: MavProtocolCapability::from_bits_truncate(
-                1 | 2 | 4 | 8 | 64 | 128 | 256 | 8192,
-            ),
+            capabilities: MavProtocolCapability::from_bits_truncate(px4::capabilities(s.ftp)),
             uid: 0x4f43_544f_4c49_4e4b + u64::from(s.system_id),
             flight_sw_version: FLIGHT_SW_VERSION,
             vendor_id: 0,

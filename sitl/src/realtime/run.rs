@@ -87,7 +87,10 @@ impl LinkedVehicle {
             system_id,
             params: opts.params,
         };
-        let sim = SimVehicle::new(&spec, origin)?;
+        let mut sim = SimVehicle::new(&spec, origin)?;
+        // MAVLink FTP and log download serve the instance's data dir.
+        sim.bridge_mut()
+            .set_data_dir(&opts.data_dir.join(i.to_string()));
         // Port overrides are those of the first vehicle; vehicle k of this process adds k.
         let k = i.saturating_sub(opts.instance);
         let shift = |a: SocketAddr| SocketAddr::new(a.ip(), a.port().saturating_add(k));

@@ -149,6 +149,7 @@ impl SimVehicle {
             mav_type: self.mav_type,
             system_id: self.bridge.system_id,
             accel_ned_m_s2: [a.x, a.y, a.z],
+            ftp: self.bridge.ftp.available(),
         }
     }
 

@@ -12,7 +12,9 @@
 //!   peer besides a signed link that may force-disarm in flight, see [`commands`]);
 //! - [`commands`]: COMMAND_LONG / COMMAND_INT and SET_MODE, their COMMAND_ACK;
 //! - [`setpoints`]: SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL;
-//! - [`params`]: the parameter protocol.
+//! - [`params`]: the parameter protocol;
+//! - FILE_TRANSFER_PROTOCOL -> the FTP server ([`crate::mavlink::ftp`]), LOG_* -> the log
+//!   handler ([`crate::mavlink::logs`]), both rooted at the data dir ([`Bridge::set_data_dir`]).
 //!
 //! The submodules add `impl Bridge` blocks and use this module's state; this module uses none of
 //! their items (no cycle). May use the rest of the MAVLink wing below it (wire, context, telemetry, mission, px4, geo),
@@ -28,7 +30,9 @@ pub mod setpoints;
 
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::context::Snapshot;
+use crate::mavlink::ftp::FtpServer;
 use crate::mavlink::geo::GeoOrigin;
+use crate::mavlink::logs::LogHandler;
 use crate::mavlink::mission::MissionLink;
 use crate::mavlink::px4;
 use crate::mavlink::telemetry::{self, Scheduler};
@@ -39,6 +43,7 @@ use ::mavlink::dialects::common::{
 use firmware::commander::Severity;
 use std::collections::HashMap;
 use std::net::SocketAddr;
+use std::path::Path;
 
 /// Links (endpoints) a bridge schedules telemetry for by default: GCS (0) and API (1), as
 /// `realtime::run` binds them.
@@ -98,6 +103,10 @@ pub struct Bridge {
     pub mission: MissionLink,
     /// PARAM_REQUEST_LIST streams in progress (see [`params`]).
     pub param_streams: params::ParamStreams,
+    /// MAVLink FTP (disabled until [`Bridge::set_data_dir`]).
+    pub ftp: FtpServer,
+    /// Log download (no logs until [`Bridge::set_data_dir`]).
+    pub logs: LogHandler,
     /// Messages to send.
     pub out: Vec<Outbound>,
 }
@@ -120,8 +129,18 @@ impl Bridge {
             executed: HashMap::new(),
             mission: MissionLink::new(),
             param_streams: params::ParamStreams::default(),
+            ftp: FtpServer::disabled(),
+            logs: LogHandler::default(),
             out: Vec::new(),
         }
+    }
+
+    /// Serve the vehicle's data dir `dir` (created if missing): FTP rooted there, logs from its
+    /// `log/`.
+    pub fn set_data_dir(&mut self, dir: &Path) {
+        self.ftp = FtpServer::rooted(dir);
+        let root = self.ftp.root().unwrap_or(dir);
+        self.logs = LogHandler::new(Some(root.join("log")));
     }
 
     fn send(&mut self, dest: Dest, msg: MavMessage) {
@@ -174,6 +193,11 @@ impl Bridge {
             MavMessage::PARAM_REQUEST_LIST(_) => self.param_request_list(inb, ctx),
             MavMessage::PARAM_REQUEST_READ(r) => self.param_request_read(inb, r, ctx),
             MavMessage::PARAM_SET(p) => self.param_set(inb, p, ctx),
+            MavMessage::FILE_TRANSFER_PROTOCOL(f) => self.ftp.handle(inb, f, &mut self.out),
+            MavMessage::LOG_REQUEST_LIST(_)
+            | MavMessage::LOG_REQUEST_DATA(_)
+            | MavMessage::LOG_REQUEST_END(_)
+            | MavMessage::LOG_ERASE(_) => self.logs.handle(inb, msg),
             MavMessage::TIMESYNC(t) if t.tc1 == 0 => {
                 let reply = TIMESYNC_DATA {
                     tc1: (now_s * 1e9) as i64,
@@ -225,10 +249,16 @@ impl Bridge {
         self.schedulers.get(endpoint)
     }
 
-    /// Queue the telemetry due at `snap.now_s` (each link's to that link's peers only) and the
-    /// parameter-list values due.
+    /// Queue the telemetry due at `snap.now_s` (each link's to that link's peers only), the
+    /// parameter-list values due, and the FTP and log-download packets due (in the room the
+    /// parameter streams left).
     pub fn telemetry(&mut self, snap: &Snapshot) {
+        let queued = self.out.len();
         self.param_stream_tick(snap.vehicle.params(), snap.now_s);
+        let used = self.out.len().saturating_sub(queued);
+        let mut room = self.param_streams.room.saturating_sub(used);
+        self.ftp.tick(&mut room, &mut self.out);
+        self.logs.tick(&mut room, &mut self.out);
         let mut due = Vec::new();
         for link in 0..self.schedulers.len() {
             due.clear();

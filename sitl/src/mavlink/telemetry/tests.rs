@@ -26,6 +26,7 @@ fn extra() -> SnapExtra {
         mav_type: 13,
         system_id: 3,
         accel_ned_m_s2: [0.0; 3],
+        ftp: false,
     }
 }
 

@@ -77,6 +77,7 @@ impl Rig {
                 mav_type: 2,
                 system_id: 1,
                 accel_ned_m_s2: [0.0; 3],
+                ftp: false,
             },
             now_s: 1.0,
             link_is_signed: false,
