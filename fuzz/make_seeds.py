@@ -123,3 +123,34 @@ c_t = 5.84e-6
 c_q = 3.504e-7
 radius_m = 0.1
 """)
+
+
+# MAVLink FTP and log download (fuzz_targets/ftp.rs): records of FILE_TRANSFER_PROTOCOL payloads
+# (seq, session, opcode, size, req_opcode, burst_complete, pad, offset, data[239]) and LOG_*.
+def ftp(seq, opcode, data=b"", offset=0, session=0, size=None, step=True):
+    n = len(data) if size is None else size
+    body = struct.pack("<HBBBBBBI", seq, session, opcode, n, 0, 0, 0, offset) + data.ljust(239, b"\0")
+    return record(m.MAVLink_file_transfer_protocol_message(0, 1, 1, list(body)), flags=0x11 if step else 0)
+
+
+write("ftp", "upload", b"".join([
+    ftp(1, 9, b"/d\0"), ftp(3, 6, b"/d/f.bin\0"), ftp(5, 7, b"hello" * 40), ftp(7, 7, b"x" * 239, offset=200),
+    ftp(9, 1), ftp(11, 14, b"/d/f.bin\0"), ftp(13, 3, b"/d\0"), ftp(15, 13, b"/d/f.bin\0/d/g.bin\0"),
+    ftp(17, 12, b"/d/g.bin\0", offset=10), ftp(19, 8, b"/d/g.bin\0"), ftp(21, 10, b"/d\0"),
+]))
+write("ftp", "download", b"".join([
+    ftp(1, 3, b"/\0"), ftp(3, 3, b"/log\0"), ftp(5, 4, b"/log/a.ulg\0"), ftp(7, 15, b"", size=239),
+    ftp(9, 5, b"", offset=900, size=100), ftp(11, 5, offset=5000), ftp(13, 1), ftp(15, 2),
+]))
+write("ftp", "hostile", b"".join([
+    ftp(1, 4, b"../../etc/passwd\0"), ftp(3, 6, b"/../x\0"), ftp(5, 7, b"zz", session=3),
+    ftp(7, 6, b"/q\0"), ftp(9, 7, b"y", offset=0xFFFFFF00), ftp(11, 12, b"/q\0", offset=1 << 30),
+    ftp(13, 99), ftp(15, 6, b"/n\0", size=250), ftp(16, 6, b"/n\0"), ftp(16, 6, b"/n\0"),
+]))
+write("ftp", "logs", b"".join([
+    record(m.MAVLink_log_request_list_message(1, 1, 0, 0xFFFF), flags=0x11),
+    record(m.MAVLink_log_request_data_message(1, 1, 0, 0, 0xFFFFFFFF), flags=0x11),
+    record(m.MAVLink_log_request_data_message(1, 1, 0, 2000, 90), flags=0x11),
+    record(m.MAVLink_log_request_end_message(1, 1), flags=0x11),
+    record(m.MAVLink_log_erase_message(1, 1), flags=0x11),
+]))

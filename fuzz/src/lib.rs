@@ -36,6 +36,10 @@ pub fn all_ids() -> &'static [u32] {
     })
 }
 
+/// The ids of MAVLink FTP and log download: FILE_TRANSFER_PROTOCOL, LOG_REQUEST_LIST,
+/// LOG_REQUEST_DATA, LOG_ERASE, LOG_REQUEST_END.
+pub const FILE_IDS: &[u32] = &[110, 117, 119, 121, 122];
+
 /// The ids of the mission protocol (MISSION_*), plus COMMAND_LONG (MISSION_START and friends).
 pub const MISSION_IDS: &[u32] = &[37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 51, 73, 76];
 
@@ -92,6 +96,15 @@ impl Rig {
             now_s: 1.0,
             seq: 0,
         }
+    }
+
+    /// The rig with its bridge serving data dir `dir` (FTP root, `log/`), FTP quota
+    /// `quota_bytes`.
+    pub fn with_data_dir(dir: &std::path::Path, quota_bytes: u64) -> Self {
+        let mut r = Self::new();
+        r.bridge.set_data_dir(dir);
+        r.bridge.ftp.quota_bytes = quota_bytes;
+        r
     }
 
     /// Run the records of `data` (see the crate doc), picking ids from `ids`.
