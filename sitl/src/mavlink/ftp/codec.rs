@@ -205,7 +205,7 @@ impl Payload {
         let mut r = self.ack();
         r.opcode = op::NAK;
         let (bytes, n) = nak.data();
-        r.set_data(&bytes[..usize::from(n).min(2)]);
+        r.set_data(bytes.get(..usize::from(n)).unwrap_or(&[]));
         r
     }
 
