@@ -1,5 +1,5 @@
 //! The layout of `docs/architecture.md` holds: inside `sitl`, no wing imports a wing above it
-//! (main -> realtime -> {mavlink, headless} -> physics -> firmware), and no source file grows past
+//! (main -> realtime -> {mavlink, headless} -> storage -> physics -> firmware), and no source file grows past
 //! one sitting.
 
 use std::fs;
@@ -8,9 +8,13 @@ use std::path::{Path, PathBuf};
 /// The wings below `sitl/src` and the wings each may name with `crate::`.
 const ALLOWED: &[(&str, &[&str])] = &[
     ("physics", &["physics"]),
-    ("mavlink", &["mavlink", "physics"]),
-    ("headless", &["headless", "physics"]),
-    ("realtime", &["realtime", "mavlink", "headless", "physics"]),
+    ("storage", &["storage", "physics"]),
+    ("mavlink", &["mavlink", "storage", "physics"]),
+    ("headless", &["headless", "storage", "physics"]),
+    (
+        "realtime",
+        &["realtime", "mavlink", "headless", "storage", "physics"],
+    ),
 ];
 
 /// Longest source file, lines: one sitting.

@@ -1,13 +1,13 @@
 //! Where signing keys come from and stay: the `--signing-key` file format ([`parse_key`]) and
 //! the record in the vehicle's data dir ([`KeyStore`]: key and last timestamp, mode 0600, written
-//! crash-safely through a temp file, fsync and rename; a corrupt record is reported and renamed
-//! aside, never used). May use the standard library and the `mavlink` crate's CRC.
+//! crash-safely by `storage::atomic`; a corrupt record is reported and renamed aside, never
+//! used). May use the standard library, `storage::atomic` and the `mavlink` crate's CRC.
 
 use super::KEY_LEN;
+use crate::storage::atomic::{set_aside, write_atomic};
 use std::fmt;
 use std::fs;
-use std::io::{self, Write};
-use std::os::unix::fs::{DirBuilderExt, OpenOptionsExt};
+use std::io;
 use std::path::{Path, PathBuf};
 
 /// Name of the signing record in a data dir.
@@ -147,7 +147,8 @@ impl KeyStore {
     }
 
     /// The stored record, if there is a valid one. A corrupt one is reported on stderr and
-    /// renamed to `<name>.corrupt-<unix s>`; an unreadable one is reported and left alone.
+    /// renamed to `<name>.corrupt-<unix s>` ([`set_aside`]); an unreadable one is reported and
+    /// left alone.
     pub fn load(&self) -> Option<Record> {
         let path = self.path();
         let bytes = match fs::read(&path) {
@@ -164,50 +165,17 @@ impl KeyStore {
         if let Some(r) = Record::decode(&bytes) {
             return Some(r);
         }
-        let secs = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs());
-        let aside = self.dir.join(format!("{RECORD_FILE}.corrupt-{secs}"));
-        let moved = fs::rename(&path, &aside);
-        eprintln!(
-            "octolink: warning: signing record {} is corrupt ({} bytes); not used, {}",
-            path.display(),
-            bytes.len(),
-            match moved {
-                Ok(()) => format!("renamed to {}", aside.display()),
-                Err(e) => format!("could not rename it: {e}"),
-            }
+        set_aside(
+            &path,
+            "signing record",
+            &format!("{} bytes, bad magic or CRC", bytes.len()),
         );
         None
     }
 
-    /// Store `record` crash-safely: temp file (mode 0600), write, fsync, rename over the record,
-    /// fsync the directory.
+    /// Store `record` crash-safely ([`write_atomic`]: temp file mode 0600, fsync, rename, fsync
+    /// of the directory, which is created mode 0700).
     pub fn save(&self, record: &Record) -> io::Result<()> {
-        fs::DirBuilder::new()
-            .recursive(true)
-            .mode(0o700)
-            .create(&self.dir)?;
-        let tmp = self.dir.join(format!("{RECORD_FILE}.tmp"));
-        match fs::remove_file(&tmp) {
-            Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
-            _ => {}
-        }
-        let result = (|| {
-            let mut f = fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .mode(0o600)
-                .open(&tmp)?;
-            f.write_all(&record.encode())?;
-            f.sync_all()?;
-            drop(f);
-            fs::rename(&tmp, self.path())?;
-            fs::File::open(&self.dir)?.sync_all()
-        })();
-        if result.is_err() {
-            let _ = fs::remove_file(&tmp);
-        }
-        result
+        write_atomic(&self.path(), &record.encode(), 0o600)
     }
 }
