@@ -2,10 +2,12 @@
 //!
 //! - `octolink` (no arguments) = `octolink sitl`.
 //! - `octolink sitl [--airframe NAME|FILE] [--instance N] [--speed-factor F] [--home LAT,LON,ALT]
-//!   [--signing-key FILE] [--data-dir DIR]`
+//!   [--signing-key FILE] [--data-dir DIR] [--no-tlog]`
 //! - `octolink run SCENARIO.toml [--out DIR]`: headless run; writes DIR/summary.json,
 //!   DIR/timeseries.csv and DIR/*.png, prints the summary JSON. Default DIR: out/<file stem>.
 //! - `octolink airframe NAME|FILE`: prints the airframe JSON.
+//! - `octolink params [--data-dir DIR [--instance N]]`: the parameter table, or the parameters
+//!   stored in DIR/<N>/params (docs/storage.md).
 //! - `octolink sweep [--scenario FILE] [--out DIR] [--orders ..] [--poles ..]`: the wrench
 //!   estimator's r x p sweep (docs/estimator.md).
 //! - `octolink compare [--out DIR]`: the three controllers side by side
@@ -45,8 +47,16 @@ enum Command {
         #[arg(long, short)]
         out: Option<PathBuf>,
     },
-    /// Print the parameter table (name, type, unit, range, default, description) as Markdown.
-    Params,
+    /// Print the parameter table (name, type, unit, range, default, description) as Markdown;
+    /// with --data-dir, the parameters stored in DIR/<instance>/params instead.
+    Params {
+        /// Root of the per-instance data directories (as `octolink sitl --data-dir`).
+        #[arg(long, value_name = "DIR")]
+        data_dir: Option<PathBuf>,
+        /// Instance whose stored parameters to print.
+        #[arg(long, default_value_t = 0, requires = "data_dir")]
+        instance: u16,
+    },
     /// Sweep the wrench estimator's order r and pole p on the Ex. 4 scenario (seed Figs. 3-9):
     /// writes DIR/sweep.md (table), sweep.csv and overlay PNGs.
     Sweep {
@@ -156,9 +166,13 @@ struct SitlArgs {
     /// MAVLink 2 signing key: FILE holds 32 raw bytes or 64 hex characters (docs/security-signing.md).
     #[arg(long, value_name = "FILE")]
     signing_key: Option<PathBuf>,
-    /// Root of the per-instance state (signing key and timestamp): instance i uses DIR/<i>.
+    /// Root of the per-instance state (parameters, ULogs in log/, tlogs in tlog/, signing key
+    /// and timestamp): instance i uses DIR/<i> (docs/storage.md).
     #[arg(long, value_name = "DIR", default_value = "octolink-data")]
     data_dir: PathBuf,
+    /// Do not write the tlog (every MAVLink frame in and out) to DIR/<i>/tlog/.
+    #[arg(long)]
+    no_tlog: bool,
 }
 
 impl Default for SitlArgs {
@@ -178,6 +192,7 @@ impl Default for SitlArgs {
             stats: false,
             signing_key: None,
             data_dir: PathBuf::from("octolink-data"),
+            no_tlog: false,
         }
     }
 }
@@ -196,7 +211,11 @@ fn main() -> ExitCode {
             poles,
         }) => cmd_sweep(scenario.as_deref(), &out, &orders, &poles),
         Some(Command::Compare { out }) => cmd_compare(&out),
-        Some(Command::Params) => {
+        Some(Command::Params {
+            data_dir: Some(dir),
+            instance,
+        }) => cmd_stored_params(&dir, instance),
+        Some(Command::Params { data_dir: None, .. }) => {
             let mut md = String::new();
             // Writing into a String cannot fail.
             let _ = firmware::params::write_markdown(&mut md);
@@ -251,6 +270,7 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         params: firmware::params::Params::new(),
         signing_key,
         data_dir: args.data_dir.clone(),
+        tlog: !args.no_tlog,
     };
     match sitl::realtime::run_sitl(&opts) {
         Ok(_) => ExitCode::SUCCESS,
@@ -259,6 +279,37 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+/// `octolink params --data-dir DIR`: the stored (changed) parameters of instance `instance`, one
+/// `NAME VALUE (default D)` line each. Exit 0 (also with no file: nothing stored), 1 unreadable, 2
+/// corrupt (the file is set aside, as at a SITL start).
+fn cmd_stored_params(root: &Path, instance: u16) -> ExitCode {
+    let data = sitl::storage::DataDir::for_instance(root, instance);
+    let store = sitl::storage::params::ParamStore::new(data.params_path());
+    let entries = match store.read() {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("octolink: error: {e}");
+            return match e {
+                sitl::storage::params::ParamFileError::Io(..) => ExitCode::from(1),
+                sitl::storage::params::ParamFileError::Corrupt { .. } => ExitCode::from(2),
+            };
+        }
+    };
+    println!(
+        "# {}: {} stored parameter(s)",
+        store.path().display(),
+        entries.len()
+    );
+    let defaults = firmware::params::Params::new();
+    for e in entries {
+        let d = defaults
+            .get_by_name(&e.name)
+            .map_or("unknown".to_string(), |d| d.to_string());
+        println!("{} {} (default {d})", e.name, e.value);
+    }
+    ExitCode::SUCCESS
 }
 
 fn cmd_sweep(scenario: Option<&Path>, out: &Path, orders: &[u32], poles: &[f64]) -> ExitCode {

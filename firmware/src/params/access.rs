@@ -198,4 +198,12 @@ impl Params {
     pub fn sim_bat_drain_s(&self) -> Real {
         self.real(ParamId::SimBatDrain)
     }
+    /// SDLOG_MODE: -1 off, 0 arming to disarming, 1 boot to disarming, 2 boot to shutdown.
+    pub fn sdlog_mode(&self) -> i32 {
+        self.int(ParamId::SdlogMode)
+    }
+    /// OCT_LOG_RATE, Hz, 1..1000: ULog rate of the fast topics.
+    pub fn oct_log_rate_hz(&self) -> Real {
+        self.real(ParamId::OctLogRate)
+    }
 }

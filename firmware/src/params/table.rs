@@ -139,6 +139,11 @@ param_table! {
         "Angular velocity gain k_W, roll and pitch.";
     OctKwZ = "OCT_KW_Z", F32, "N m s", [0.0001, 100.0], 0.40,
         "Angular velocity gain k_W, yaw.";
+    // --- Logging ----------------------------------------------------------------------------------
+    SdlogMode = "SDLOG_MODE", I32, "", [-1.0, 2.0], 0.0,
+        "ULog logging: -1 off, 0 from arming to disarming (one file per arming), 1 from boot to disarming, 2 from boot to shutdown (read at start and at each disarm).";
+    OctLogRate = "OCT_LOG_RATE", F32, "Hz", [1.0, 1000.0], 100.0,
+        "ULog rate of the attitude, position, setpoint, actuator and allocation topics (status, battery, land detector, failsafe flags: 10 Hz and on change).";
     // --- Simulation (SITL only) --------------------------------------------------------------------
     SimBatDrain = "SIM_BAT_DRAIN", F32, "s", [0.0, 86400.0], 0.0,
         "SITL battery: a hovering vehicle empties a full pack in this time (current still follows thrust); 0 = the physical 5000 mAh pack.";

@@ -106,7 +106,8 @@ fn us(now_s: f64) -> u64 {
     (now_s * 1e6) as u64
 }
 
-fn quat(state: &VehicleState) -> [f32; 4] {
+/// Attitude quaternion [w, x, y, z] (body FRD -> NED) of `state`, as MAVLink and ULog carry it.
+pub fn quat(state: &VehicleState) -> [f32; 4] {
     let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
         state.rot_frd_to_ned,
     ));

@@ -19,9 +19,10 @@
 use crate::mavlink::guard;
 use crate::mavlink::signing::LinkSigning;
 use crate::mavlink::wire::{Dest, InMsg, Inbound, Outbound};
+use crate::storage::tlog::Tlog;
 use ::mavlink::dialects::common::MavMessage;
 use ::mavlink::MavHeader;
-pub use framing::{decode_datagram, decode_datagram_signed, encode};
+pub use framing::{decode_datagram, decode_datagram_signed, decode_datagram_tapped, encode};
 use peers::PeerTable;
 use queues::{BoundedQueue, OutQueues, Overflow, INBOUND_CAPACITY};
 use std::net::SocketAddr;
@@ -102,6 +103,18 @@ pub fn spawn_signed(
     system_id: u8,
     signing: Arc<LinkSigning>,
 ) -> std::io::Result<LinkHandle> {
+    spawn_logged(endpoints, system_id, signing, None)
+}
+
+/// [`spawn_signed`], writing every frame received (CRC and signature valid, before the peer,
+/// target and rate filters) and every frame sent (once, however many peers it goes to) to
+/// `tlog` (`docs/logging.md`).
+pub fn spawn_logged(
+    endpoints: Vec<EndpointConfig>,
+    system_id: u8,
+    signing: Arc<LinkSigning>,
+    tlog: Option<Arc<Tlog>>,
+) -> std::io::Result<LinkHandle> {
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
@@ -134,6 +147,7 @@ pub fn spawn_signed(
         stats: Arc::new(LinkStats::default()),
         start: Instant::now(),
         signing: signing.clone(),
+        tlog,
     };
     let handle = LinkHandle {
         inbound: link.inbound.clone(),
@@ -174,6 +188,7 @@ struct Link {
     stats: Arc<LinkStats>,
     start: Instant,
     signing: Arc<LinkSigning>,
+    tlog: Option<Arc<Tlog>>,
 }
 
 impl Link {
@@ -186,7 +201,16 @@ impl Link {
         let stats = &self.stats;
         stats.datagrams_rx.fetch_add(1, Ordering::Relaxed);
         let Some((mut frames, errors)) = guard::contain("datagram decode", || {
-            decode_datagram_signed(datagram, Some(&self.signing))
+            let mut log = |f: &[u8]| {
+                if let Some(t) = &self.tlog {
+                    t.frame(f);
+                }
+            };
+            let tap: Option<&mut dyn FnMut(&[u8])> = match self.tlog {
+                Some(_) => Some(&mut log),
+                None => None,
+            };
+            decode_datagram_tapped(datagram, Some(&self.signing), tap)
         }) else {
             stats.decode_panics.fetch_add(1, Ordering::Relaxed);
             stats.malformed.fetch_add(1, Ordering::Relaxed);
@@ -284,6 +308,9 @@ async fn run_link(socks: Vec<Arc<UdpSocket>>, link: Arc<Link>) {
             };
             seq = seq.wrapping_add(1);
             let bytes = link.signing.sign(encode(header, &out.msg));
+            if let Some(t) = &link.tlog {
+                t.frame(&bytes);
+            }
             for (i, addr) in link.targets(out.dest) {
                 if let Some(s) = socks.get(i) {
                     if s.send_to(&bytes, addr).await.is_ok() {

@@ -2,12 +2,15 @@
 //!
 //! Owns one simulated vehicle (plant + firmware `Vehicle` + MAVLink bridge, [`vehicle`]), the
 //! pacing of the lockstep clock against wall time (`--speed-factor`, [`pacing`]), the loop
-//! statistics (`--stats`, [`stats`]), the loop itself with its UDP links ([`run`]) and its errors
+//! statistics (`--stats`, [`stats`]), the data directory side of a vehicle (parameters that
+//! persist, ULogs: [`storage`], fed by [`ulog_topics`]), the loop itself with its UDP links ([`run`]) and its errors
 //! ([`error`]). May use every other wing.
 pub mod error;
 pub mod pacing;
 pub mod run;
 pub mod stats;
+pub mod storage;
+pub mod ulog_topics;
 pub mod vehicle;
 
 pub use error::SitlError;

@@ -10,14 +10,19 @@
 use super::error::SitlError;
 use super::pacing::Pacer;
 use super::stats::{report, report_signing, LoopStats};
+use super::storage::{load_params, VehicleStorage};
 use super::vehicle::{SimVehicle, VehicleSpec};
 use crate::mavlink::geo::GeoOrigin;
 use crate::mavlink::signing::LinkSigning;
 use crate::mavlink::transport::{self as link, EndpointConfig, LinkHandle};
+use crate::storage::params::ParamStore;
+use crate::storage::tlog::Tlog;
+use crate::storage::DataDir;
 use firmware::airframe::Airframe;
 use firmware::params::Params;
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -65,8 +70,11 @@ pub struct SitlOptions {
     /// MAVLink 2 signing key from `--signing-key` (wins over a stored one), see
     /// `docs/security-signing.md`.
     pub signing_key: Option<[u8; 32]>,
-    /// Root of the per-instance data dirs: instance i keeps its state in `data_dir/<i>`.
+    /// Root of the per-instance data dirs: instance i keeps its state in `data_dir/<i>`
+    /// (parameters, ULogs, tlogs, signing record; `docs/storage.md`).
     pub data_dir: PathBuf,
+    /// Write a tlog of every frame in and out (`--no-tlog` turns it off; `docs/logging.md`).
+    pub tlog: bool,
 }
 
 /// A simulated vehicle with its UDP link.
@@ -75,19 +83,24 @@ pub struct LinkedVehicle {
     link: LinkHandle,
     api_remote: SocketAddr,
     gcs_remote: SocketAddr,
+    storage: VehicleStorage,
+    sent: Vec<crate::mavlink::wire::Outbound>,
 }
 
 impl LinkedVehicle {
     /// Instance `i` with local origin `origin`: its vehicle and its GCS and API endpoints.
     pub fn new(opts: &SitlOptions, i: u16, origin: GeoOrigin) -> Result<Self, SitlError> {
         let system_id = u8::try_from(1 + u32::from(i)).map_err(|_| SitlError::Instance(i))?;
+        let data = DataDir::for_instance(&opts.data_dir, i);
         let spec = VehicleSpec {
             airframe: opts.airframe,
             mav_type: opts.mav_type,
             system_id,
-            params: opts.params,
+            params: load_params(&data, &opts.params),
         };
-        let sim = SimVehicle::new(&spec, origin)?;
+        let mut sim = SimVehicle::new(&spec, origin)?;
+        sim.bridge_mut().param_store = Some(ParamStore::new(data.params_path()));
+        let storage = VehicleStorage::new(data.clone(), sim.vehicle().params());
         // Port overrides are those of the first vehicle; vehicle k of this process adds k.
         let k = i.saturating_sub(opts.instance);
         let shift = |a: SocketAddr| SocketAddr::new(a.ip(), a.port().saturating_add(k));
@@ -111,13 +124,20 @@ impl LinkedVehicle {
                 default_remote: api_remote,
             },
         ];
-        let signing = LinkSigning::new(opts.signing_key, Some(opts.data_dir.join(i.to_string())));
-        let link = link::spawn_signed(endpoints, system_id, Arc::new(signing))?;
+        let signing = LinkSigning::new(opts.signing_key, Some(data.path().to_path_buf()));
+        let tlog = if opts.tlog {
+            Some(Arc::new(Tlog::start(data.tlog_dir())?))
+        } else {
+            None
+        };
+        let link = link::spawn_logged(endpoints, system_id, Arc::new(signing), tlog)?;
         Ok(Self {
             sim,
             link,
             api_remote,
             gcs_remote,
+            storage,
+            sent: Vec::new(),
         })
     }
 
@@ -136,10 +156,18 @@ impl LinkedVehicle {
         self.sim.set_link_signed(link.signing.is_active());
         let messages = std::iter::from_fn(|| link.recv()).take(inbound);
         self.sim.tick(now_s, dt_s, messages);
-        for o in self.sim.drain_outbound() {
+        self.sent.clear();
+        self.sent.extend(self.sim.drain_outbound());
+        self.storage.after_tick(&self.sim, now_s, &self.sent);
+        for o in self.sent.drain(..) {
             // Bounded lanes: telemetry drops its oldest, replies count an overflow.
             self.link.send(o);
         }
+    }
+
+    /// The vehicle's data directory side (parameters, ULogs).
+    pub fn storage(&self) -> &VehicleStorage {
+        &self.storage
     }
 }
 
@@ -174,6 +202,7 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         vehicles.push(LinkedVehicle::new(opts, i, instance_origin(&opts.home, i))?);
     }
     print_banner(opts, &vehicles);
+    let stop = stop_on_signal();
     let dt = 1.0 / opts.rate_hz;
     let mut pacer = Pacer::new(dt, opts.speed_factor);
     let nominal_s = pacer.period().as_secs_f64();
@@ -187,7 +216,7 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         for v in vehicles.iter_mut() {
             v.tick(now_s, dt);
         }
-        if opts.duration_s.is_some_and(|d| now_s >= d) {
+        if opts.duration_s.is_some_and(|d| now_s >= d) || stop.load(Ordering::Relaxed) {
             break;
         }
         if opts.stats && now_s >= next_report {
@@ -204,10 +233,46 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         report(&stats, vehicles.iter().map(|v| v.link.report()), nominal_s);
         report_signing(vehicles.iter().map(|v| &v.link.signing.stats));
     }
-    for v in &vehicles {
+    for v in vehicles.iter_mut() {
         v.link.signing.persist();
+        v.storage.close();
     }
     Ok(stats)
+}
+
+/// A flag set by SIGINT or SIGTERM, so the loop ends cleanly (ULogs closed, parameters on disk,
+/// tlogs flushed). Without a handler thread (it could not start) the signals kill as before.
+fn stop_on_signal() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let spawned = std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            let Ok(rt) = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+            else {
+                return;
+            };
+            rt.block_on(async move {
+                use tokio::signal::unix::{signal, SignalKind};
+                let (Ok(mut int), Ok(mut term)) = (
+                    signal(SignalKind::interrupt()),
+                    signal(SignalKind::terminate()),
+                ) else {
+                    return;
+                };
+                tokio::select! {
+                    _ = int.recv() => {}
+                    _ = term.recv() => {}
+                }
+                flag.store(true, Ordering::Relaxed);
+            });
+        });
+    if spawned.is_err() {
+        eprintln!("octolink: warning: no signal handler; SIGINT ends the process at once");
+    }
+    stop
 }
 
 fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle]) {

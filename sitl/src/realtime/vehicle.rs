@@ -21,7 +21,7 @@ use crate::physics::plant::{Plant, PlantParams};
 use firmware::airframe::Airframe;
 use firmware::params::{ParamType, Params};
 use firmware::state::VehicleState;
-use firmware::vehicle::{Sensors, Vehicle, VehicleModel};
+use firmware::vehicle::{Sensors, Vehicle, VehicleModel, VehicleOutput};
 use firmware::{Mat3, Vec3, GRAVITY_M_S2};
 
 /// Height of the default vehicle's centre of mass above its landing gear, m.
@@ -56,6 +56,7 @@ pub struct SimVehicle {
     hover_thrust_n: f64,
     link_is_signed: bool,
     handler_panics: u64,
+    last_output: Option<VehicleOutput>,
 }
 
 impl SimVehicle {
@@ -87,6 +88,7 @@ impl SimVehicle {
             hover_thrust_n: MASS_KG * GRAVITY_M_S2,
             link_is_signed: false,
             handler_panics: 0,
+            last_output: None,
         })
     }
 
@@ -115,6 +117,26 @@ impl SimVehicle {
     /// The bridge, to tell it the link's room before a tick.
     pub fn bridge_mut(&mut self) -> &mut Bridge {
         &mut self.bridge
+    }
+
+    /// What the flight software decided in the last tick (`None` before the first), for the logs.
+    pub fn last_output(&self) -> Option<&VehicleOutput> {
+        self.last_output.as_ref()
+    }
+
+    /// MAV_TYPE reported (2 quad, 13 hexa, 14 octo).
+    pub fn mav_type(&self) -> u8 {
+        self.mav_type
+    }
+
+    /// The battery.
+    pub fn battery(&self) -> &Battery {
+        &self.battery
+    }
+
+    /// The flight software, to load or reset its parameters (the data directory's file).
+    pub fn vehicle_mut(&mut self) -> &mut Vehicle {
+        &mut self.vehicle
     }
 
     /// Inbound messages dropped because handling them panicked (see [`guard::contain`]).
@@ -189,6 +211,7 @@ impl SimVehicle {
             .battery
             .drain_factor_for_hover_time(self.vehicle.params().sim_bat_drain_s());
         self.plant.step(&out.omega_cmd_rad_s, dt_s);
+        self.last_output = Some(out);
         let produced = self.plant.rotor_wrench().thrust_n;
         let armed = self.vehicle.commander().armed();
         self.battery.step(

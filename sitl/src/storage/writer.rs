@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender, TrySendError};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Chunks the queue holds at most (a chunk is one record: a frame, a ULog message).
 pub const QUEUE_CHUNKS: usize = 16_384;
@@ -115,7 +115,8 @@ impl Drop for FileWriter {
     }
 }
 
-fn prune(p: &Prune) {
+/// Remove the oldest files of `p.dir` ending in `p.suffix` beyond `p.keep` (by name).
+pub fn prune_now(p: &Prune) {
     let Ok(entries) = fs::read_dir(&p.dir) else {
         return;
     };
@@ -145,6 +146,7 @@ fn close(file: &mut Option<BufWriter<File>>, stats: &WriterStats) {
 
 fn run(rx: &Receiver<Cmd>, stats: &WriterStats) {
     let mut file: Option<BufWriter<File>> = None;
+    let mut flushed = Instant::now();
     loop {
         let cmd = match rx.recv_timeout(FLUSH_EVERY) {
             Ok(c) => c,
@@ -164,7 +166,7 @@ fn run(rx: &Receiver<Cmd>, stats: &WriterStats) {
                 }
                 if let Some(p) = &pr {
                     // Room for the new file among `keep`.
-                    prune(&Prune {
+                    prune_now(&Prune {
                         keep: p.keep.saturating_sub(1),
                         ..p.clone()
                     });
@@ -189,6 +191,11 @@ fn run(rx: &Receiver<Cmd>, stats: &WriterStats) {
                         stats.bytes.fetch_add(d.len() as u64, Ordering::Relaxed);
                     } else {
                         stats.errors.fetch_add(1, Ordering::Relaxed);
+                    }
+                    // A busy queue never times out: flush on time as well.
+                    if flushed.elapsed() >= FLUSH_EVERY {
+                        let _ = f.flush();
+                        flushed = Instant::now();
                     }
                 }
             }

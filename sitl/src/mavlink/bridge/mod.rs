@@ -12,7 +12,8 @@
 //!   peer besides a signed link that may force-disarm in flight, see [`commands`]);
 //! - [`commands`]: COMMAND_LONG / COMMAND_INT and SET_MODE, their COMMAND_ACK;
 //! - [`setpoints`]: SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL;
-//! - [`params`]: the parameter protocol.
+//! - [`params`]: the parameter protocol;
+//! - [`storage`]: MAV_CMD_PREFLIGHT_STORAGE (load, save, reset the stored parameters).
 //!
 //! The submodules add `impl Bridge` blocks and use this module's state; this module uses none of
 //! their items (no cycle). May use the rest of the MAVLink wing below it (wire, context, telemetry, mission, px4, geo),
@@ -25,6 +26,7 @@
 pub mod commands;
 pub mod params;
 pub mod setpoints;
+pub mod storage;
 
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::context::Snapshot;
@@ -98,6 +100,9 @@ pub struct Bridge {
     pub mission: MissionLink,
     /// PARAM_REQUEST_LIST streams in progress (see [`params`]).
     pub param_streams: params::ParamStreams,
+    /// The data directory's parameter file, for MAV_CMD_PREFLIGHT_STORAGE (`None`: no storage,
+    /// the command is refused), see [`storage`].
+    pub param_store: Option<crate::storage::params::ParamStore>,
     /// Messages to send.
     pub out: Vec<Outbound>,
 }
@@ -120,6 +125,7 @@ impl Bridge {
             executed: HashMap::new(),
             mission: MissionLink::new(),
             param_streams: params::ParamStreams::default(),
+            param_store: None,
             out: Vec::new(),
         }
     }

@@ -44,6 +44,16 @@ pub fn decode_datagram_signed(
     datagram: &[u8],
     signing: Option<&LinkSigning>,
 ) -> (Vec<(MavHeader, InMsg)>, u64) {
+    decode_datagram_tapped(datagram, signing, None)
+}
+
+/// [`decode_datagram_signed`], handing the raw bytes of every frame that passes the CRC and the
+/// signing check to `tap` (the tlog), in order.
+pub fn decode_datagram_tapped(
+    datagram: &[u8],
+    signing: Option<&LinkSigning>,
+    mut tap: Option<&mut dyn FnMut(&[u8])>,
+) -> (Vec<(MavHeader, InMsg)>, u64) {
     let mut refused = 0;
     let mut reader = ::mavlink::MavlinkReader::new(datagram);
     let mut frames = Vec::new();
@@ -60,6 +70,12 @@ pub fn decode_datagram_signed(
         if signing.is_some_and(|s| !s.accept(&raw)) {
             refused += 1;
             continue;
+        }
+        if let Some(t) = tap.as_mut() {
+            match &raw {
+                ::mavlink::MAVLinkMessageRaw::V1(m) => t(m.raw_bytes()),
+                ::mavlink::MAVLinkMessageRaw::V2(m) => t(m.raw_bytes()),
+            }
         }
         let header = MavHeader {
             system_id: raw.system_id(),
