@@ -152,6 +152,13 @@ class Sitl:
             f"127.0.0.1:{self.gcs_remote}",
             *[str(a) for a in args],
         ]
+        # Each SITL keeps its parameters, ULogs and tlogs in the test's tmp dir, never in the
+        # shared ./octolink-data (a parameter one test sets must not leak into the next).
+        self.data_dir = Path(log_dir) / f"data-{name}"
+        if "--data-dir" not in self.args:
+            self.args += ["--data-dir", str(self.data_dir)]
+        else:
+            self.data_dir = Path(self.args[self.args.index("--data-dir") + 1])
         self.proc: subprocess.Popen | None = None
         self.exit_before_stop: int | None = None
         self._log = None

@@ -4,7 +4,7 @@
 //! - `octolink sitl [--airframe NAME|FILE] [--instance N] [--speed-factor F] [--home LAT,LON,ALT]
 //!   [--signing-key FILE] [--data-dir DIR] [--no-tlog]`
 //! - `octolink run SCENARIO.toml [--out DIR]`: headless run; writes DIR/summary.json,
-//!   DIR/timeseries.csv and DIR/*.png, prints the summary JSON. Default DIR: out/<file stem>.
+//!   DIR/timeseries.csv, DIR/flight.ulg (docs/logging.md) and DIR/*.png, prints the summary JSON. Default DIR: out/<file stem>.
 //! - `octolink airframe NAME|FILE`: prints the airframe JSON.
 //! - `octolink params [--data-dir DIR [--instance N]]`: the parameter table, or the parameters
 //!   stored in DIR/<N>/params (docs/storage.md).
@@ -432,6 +432,14 @@ fn cmd_run(path: &Path, out: Option<&Path>) -> ExitCode {
         summary.write(out_dir.join("summary.json"))?;
         result.recorder.write_csv(out_dir.join("timeseries.csv"))?;
         result.recorder.write_plots(&out_dir)?;
+        let ulg = out_dir.join("flight.ulg");
+        sitl::headless::output::ulog::write_ulog(
+            &result.recorder,
+            &ulg,
+            scenario.display_name(),
+            scenario.estimator.active(),
+        )
+        .map_err(|source| OutputError::Io { path: ulg, source })?;
         Ok(())
     };
     if let Err(e) = write() {

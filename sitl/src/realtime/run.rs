@@ -85,6 +85,7 @@ pub struct LinkedVehicle {
     gcs_remote: SocketAddr,
     storage: VehicleStorage,
     sent: Vec<crate::mavlink::wire::Outbound>,
+    tlog: Option<Arc<Tlog>>,
 }
 
 impl LinkedVehicle {
@@ -130,7 +131,7 @@ impl LinkedVehicle {
         } else {
             None
         };
-        let link = link::spawn_logged(endpoints, system_id, Arc::new(signing), tlog)?;
+        let link = link::spawn_logged(endpoints, system_id, Arc::new(signing), tlog.clone())?;
         Ok(Self {
             sim,
             link,
@@ -138,6 +139,7 @@ impl LinkedVehicle {
             gcs_remote,
             storage,
             sent: Vec::new(),
+            tlog,
         })
     }
 
@@ -236,6 +238,9 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
     for v in vehicles.iter_mut() {
         v.link.signing.persist();
         v.storage.close();
+        if let Some(t) = &v.tlog {
+            t.sync();
+        }
     }
     Ok(stats)
 }

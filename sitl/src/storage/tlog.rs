@@ -95,6 +95,11 @@ impl Tlog {
         self.writer.write(rec);
     }
 
+    /// Flush and fsync what was logged so far (at shutdown), waiting at most 2 s.
+    pub fn sync(&self) {
+        self.writer.sync(std::time::Duration::from_secs(2));
+    }
+
     /// Writer counters (bytes written, frames dropped, errors).
     pub fn stats(&self) -> &Arc<WriterStats> {
         &self.writer.stats

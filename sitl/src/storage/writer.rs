@@ -36,6 +36,7 @@ enum Cmd {
     Open(PathBuf, Option<Prune>),
     Data(Vec<u8>),
     Close,
+    Sync(SyncSender<()>),
 }
 
 /// Counters of one writer.
@@ -93,6 +94,15 @@ impl FileWriter {
     pub fn write_blocking(&self, chunk: Vec<u8>) {
         if let Some(tx) = &self.tx {
             let _ = tx.send(Cmd::Data(chunk));
+        }
+    }
+
+    /// Flush and fsync what was queued before, waiting at most `timeout` for it.
+    pub fn sync(&self, timeout: Duration) {
+        let Some(tx) = &self.tx else { return };
+        let (done_tx, done_rx) = sync_channel(1);
+        if tx.send(Cmd::Sync(done_tx)).is_ok() {
+            let _ = done_rx.recv_timeout(timeout);
         }
     }
 
@@ -200,6 +210,13 @@ fn run(rx: &Receiver<Cmd>, stats: &WriterStats) {
                 }
             }
             Cmd::Close => close(&mut file, stats),
+            Cmd::Sync(done) => {
+                if let Some(f) = file.as_mut() {
+                    let _ = f.flush();
+                    let _ = f.get_ref().sync_all();
+                }
+                let _ = done.send(());
+            }
         }
     }
     close(&mut file, stats);

@@ -6,14 +6,16 @@
 //!
 //! Submodules: [`row`] (the sample), [`recorder`] (rows and statistics), [`summary`]
 //! (`summary.json`), [`csv`] (`timeseries.csv`), [`plots`] (the PNGs, drawn by
-//! [`crate::headless::plot`]). This module owns [`OutputError`]. May use
-//! [`crate::headless::plot`], `serde` and `firmware` only.
+//! [`crate::headless::plot`]), [`ulog`] (`flight.ulg`, through [`crate::storage::ulog`]). This
+//! module owns [`OutputError`]. May use [`crate::headless::plot`], [`crate::storage::ulog`],
+//! `serde` and `firmware` only.
 
 pub mod csv;
 pub mod plots;
 pub mod recorder;
 pub mod row;
 pub mod summary;
+pub mod ulog;
 #[cfg(test)]
 mod tests;
 

@@ -53,6 +53,7 @@ pub struct UlogWriter {
     path: PathBuf,
     topics: Vec<&'static Topic>,
     dropped_seen: u64,
+    lossless: bool,
 }
 
 impl UlogWriter {
@@ -92,7 +93,21 @@ impl UlogWriter {
             path: path.to_path_buf(),
             topics: topics.to_vec(),
             dropped_seen: 0,
+            lossless: false,
         })
+    }
+
+    /// Wait for room in the queue instead of dropping samples (offline writers: `octolink run`).
+    pub fn set_lossless(&mut self, lossless: bool) {
+        self.lossless = lossless;
+    }
+
+    fn put(&self, bytes: Vec<u8>) {
+        if self.lossless {
+            self.writer.write_blocking(bytes);
+        } else {
+            self.writer.write(bytes);
+        }
     }
 
     /// The file.
@@ -128,21 +143,20 @@ impl UlogWriter {
         if dropped > self.dropped_seen {
             self.dropped_seen = dropped;
             // Duration unknown to the ms: one period per lost sample would overstate; mark 1 ms.
-            self.writer.write(format::dropout(1));
+            self.put(format::dropout(1));
         }
-        self.writer.write(format::data(id, &rec.into_bytes()));
+        self.put(format::data(id, &rec.into_bytes()));
         true
     }
 
     /// Log a string (a STATUSTEXT) at `timestamp_us`.
     pub fn log(&mut self, level: LogLevel, timestamp_us: u64, text: &str) {
-        self.writer
-            .write(format::logging(level as u8, timestamp_us, text));
+        self.put(format::logging(level as u8, timestamp_us, text));
     }
 
     /// Log a parameter change (a 'P' message in the data section).
     pub fn parameter(&mut self, name: &str, is_int: bool, value: f64) {
-        self.writer.write(format::parameter(name, is_int, value));
+        self.put(format::parameter(name, is_int, value));
     }
 
     /// Writer counters (bytes, dropped samples, errors).
