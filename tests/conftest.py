@@ -203,8 +203,9 @@ class Sitl:
         return self.proc is not None and self.proc.poll() is None
 
     def stop(self) -> None:
-        if self.proc is None:
+        if self.proc is None or getattr(self, "_stopped", False):
             return
+        self._stopped = True
         if self.proc.poll() is not None:
             self.exit_before_stop = self.proc.returncode
         else:
