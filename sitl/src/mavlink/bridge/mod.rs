@@ -13,6 +13,7 @@
 //! - [`commands`]: COMMAND_LONG / COMMAND_INT and SET_MODE, their COMMAND_ACK;
 //! - [`setpoints`]: SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL;
 //! - [`params`]: the parameter protocol;
+//! - [`storage`]: MAV_CMD_PREFLIGHT_STORAGE (load, save, reset the stored parameters);
 //! - FILE_TRANSFER_PROTOCOL -> the FTP server ([`crate::mavlink::ftp`]), LOG_* -> the log
 //!   handler ([`crate::mavlink::logs`]), both rooted at the data dir ([`Bridge::set_data_dir`]).
 //!
@@ -27,6 +28,7 @@
 pub mod commands;
 pub mod params;
 pub mod setpoints;
+pub mod storage;
 
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::context::Snapshot;
@@ -107,6 +109,9 @@ pub struct Bridge {
     pub ftp: FtpServer,
     /// Log download (no logs until [`Bridge::set_data_dir`]).
     pub logs: LogHandler,
+    /// The data directory's parameter file, for MAV_CMD_PREFLIGHT_STORAGE (`None`: no storage,
+    /// the command is refused), see [`storage`].
+    pub param_store: Option<crate::storage::params::ParamStore>,
     /// Messages to send.
     pub out: Vec<Outbound>,
 }
@@ -131,6 +136,7 @@ impl Bridge {
             param_streams: params::ParamStreams::default(),
             ftp: FtpServer::disabled(),
             logs: LogHandler::default(),
+            param_store: None,
             out: Vec::new(),
         }
     }
