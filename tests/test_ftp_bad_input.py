@@ -2,7 +2,8 @@
 traversal (`..`, absolute paths, a symlink leading out), writes past the 64 MiB disk quota,
 malformed payloads (size field over 239, unknown opcodes, sessions never opened). Each gets the
 spec's NAK code, and the files on disk (inside the data directory and beside it) do not change:
-the test compares a full listing (names, types, sizes, mtimes, contents) before and after."""
+the test compares a full listing (names, types, sizes, mtimes, contents) before and after (all
+but the tlog, which records the traffic itself)."""
 
 import hashlib
 import os
@@ -25,9 +26,12 @@ EBADF, EACCES, ENOSPC = 9, 13, 28
 
 
 def snapshot(top):
-    """Every entry under `top`: relative path -> (kind, size, mtime_ns, sha256 of a file)."""
+    """Every entry under `top`: relative path -> (kind, size, mtime_ns, sha256 of a file). The
+    tlog (`<data dir>/<i>/tlog/`), which records every frame of this very traffic, is left out."""
     out = {}
     for dirpath, dirnames, filenames in os.walk(top, followlinks=False):
+        if os.path.basename(dirpath) == "tlog":
+            continue
         for name in dirnames + filenames:
             p = os.path.join(dirpath, name)
             st = os.lstat(p)

@@ -109,3 +109,59 @@ def test_request_data_past_the_end_and_erase(logs_sitl, client_factory):
     c.mav.log_request_list_send(1, 1, 0, 0xFFFF)
     e = c.recv("LOG_ENTRY", 3.0)
     assert (e.num_logs, e.size) == (0, 0)
+
+
+@pytest.mark.timeout(120)
+def test_fly_then_download_the_flights_ulog(sitl_factory, client_factory, tmp_path):
+    """A real flight writes a ULog (the ULog writer, docs/logging.md); MAVSDK lists it and
+    downloads it with LogFiles and with Ftp (burst), both byte-identical to the file on disk."""
+    from mavsdk.plugins.ftp import Ftp, FtpResult
+
+    s = sitl_factory(speed_factor=4.0)
+    gcs = client_factory(s.gcs_pymavlink, name="gcs")
+    gcs.wait_heartbeat()
+    gcs.pump(0.6)
+    gcs.arm_and_takeoff()
+    assert gcs.land().result == mav.MAV_RESULT_ACCEPTED
+    gcs.wait_armed(False, timeout=30.0)
+    gcs.pump(0.5)
+    logs = sorted((s.data_dir / "0" / "log").rglob("*.ulg"))
+    assert len(logs) == 1, logs
+    on_disk = logs[0].read_bytes()
+    assert on_disk[:7] == b"ULog\x01\x12\x35", "a ULog file"
+    m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    try:
+        assert m.add_any_connection(s.api_mavsdk) == ConnectionResult.SUCCESS
+        system = m.first_autopilot(15.0)
+        assert system is not None
+        lf = LogFiles(system)
+        entries = lf.get_entries()
+        assert [e.size_bytes for e in entries] == [len(on_disk)]
+        done, box = threading.Event(), {}
+
+        def cb(result, _progress, _ud=None):
+            if result != LogFilesResult.NEXT:
+                box["r"] = result
+                done.set()
+
+        t0 = time.monotonic()
+        lf.download_log_file_async(entries[0], str(tmp_path / "flight.ulg"), cb)
+        assert done.wait(60) and box["r"] == LogFilesResult.SUCCESS, box
+        dt = time.monotonic() - t0
+        assert (tmp_path / "flight.ulg").read_bytes() == on_disk
+        print(f"flight ULog {len(on_disk)} B via LogFiles in {dt:.2f} s = {len(on_disk) / dt / 1e3:.0f} kB/s")
+
+        ftp = Ftp(system)
+        rel = "/" + str(logs[0].relative_to(s.data_dir / "0"))
+        dl = tmp_path / "ftp"
+        dl.mkdir()
+        done.clear()
+        t0 = time.monotonic()
+        ftp.download_async(rel, str(dl), True, lambda r, _p, _u=None: (r != FtpResult.NEXT) and (box.update(f=r) or done.set()))
+        assert done.wait(60) and box["f"] == FtpResult.SUCCESS, box
+        dt = time.monotonic() - t0
+        assert (dl / logs[0].name).read_bytes() == on_disk
+        assert ftp.are_files_identical(str(dl / logs[0].name), rel) is True
+        print(f"flight ULog {len(on_disk)} B via FTP burst in {dt:.2f} s = {len(on_disk) / dt / 1e3:.0f} kB/s")
+    finally:
+        m.destroy()
