@@ -7,6 +7,11 @@ use std::fs;
 use std::io::{self, Write};
 use std::os::unix::fs::{DirBuilderExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// One atomic write at a time in the process: two writers of one file (the parameter saver and a
+/// PREFLIGHT_STORAGE save) would otherwise share its `.tmp` file.
+static WRITE_LOCK: Mutex<()> = Mutex::new(());
 
 /// Create `dir` and its parents with mode `mode` (e.g. 0o700) if missing.
 pub fn create_dir(dir: &Path, mode: u32) -> io::Result<()> {
@@ -15,8 +20,10 @@ pub fn create_dir(dir: &Path, mode: u32) -> io::Result<()> {
 
 /// Write `bytes` to `path` crash-safely, file mode `mode` (e.g. 0o600): `<path>.tmp` (created
 /// fresh), write, fsync, rename over `path`, fsync the directory. Creates the directory (mode
-/// 0o700) if missing. On error the temporary file is removed and `path` is untouched.
+/// 0o700) if missing. On error the temporary file is removed and `path` is untouched. Writes of
+/// the process are serialised (one data directory belongs to one process, `docs/storage.md`).
 pub fn write_atomic(path: &Path, bytes: &[u8], mode: u32) -> io::Result<()> {
+    let _one_at_a_time = WRITE_LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),

@@ -10,7 +10,8 @@
 //! ```
 //! Line 1 is the magic and format version; one line per changed parameter (name, wire type, value
 //! as Rust prints an `f64`, which reads back exactly); the last line is the CRC-16/MCRF4XX (the
-//! MAVLink CRC) of every byte before it. A file without the magic, without a valid checksum or
+//! MAVLink X.25 CRC, as `mavlink::calculate_crc` with extra byte 0) of every byte before it
+//! followed by one 0x00 byte, in four lowercase hex digits. A file without the magic, without a valid checksum or
 //! not UTF-8 is corrupt or foreign: reported, renamed aside ([`super::atomic::set_aside`]) and not
 //! used. In a valid file, an entry whose name is unknown, whose type differs from the table's or
 //! whose value the table refuses is skipped with a warning (a file from another version), as PX4's
