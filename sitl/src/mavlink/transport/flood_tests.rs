@@ -26,6 +26,7 @@ fn link() -> Link {
         stats: Arc::new(LinkStats::default()),
         start: Instant::now(),
         signing: Arc::new(crate::mavlink::signing::LinkSigning::disabled()),
+        tlog: None,
     }
 }
 
