@@ -310,7 +310,7 @@ fn dispatch(
         op::CREATE_DIRECTORY => ops::create_dir(jail, req, quota_bytes)?,
         op::REMOVE_DIRECTORY => ops::remove_dir(jail, req)?,
         op::TRUNCATE_FILE => ops::truncate(jail, req, quota_bytes)?,
-        op::RENAME => ops::rename(jail, req)?,
+        op::RENAME => ops::rename(jail, req, quota_bytes)?,
         op::CALC_FILE_CRC32 => {
             link.crc = Some((CrcJob::start(jail, req)?, to));
             return Ok(None);

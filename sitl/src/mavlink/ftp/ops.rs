@@ -17,6 +17,26 @@ pub const USAGE_MAX_ENTRIES: usize = 20_000;
 pub const DIR_COST_BYTES: u64 = 4096;
 /// Bytes of a file the CRC32 job reads per tick.
 pub const CRC_BYTES_PER_TICK: usize = 256 * 1024;
+/// The recorders' directories at the top of the data dir (ULogs, tlogs): FTP reads them and
+/// removes files in them, but does not write, truncate, create or rename anything into them, and
+/// they do not count against the quota (the recorders fill them as the vehicle runs).
+pub const RECORDER_DIRS: &[&str] = &["log", "tlog"];
+
+/// The top-level entry of the data dir that `path` (absolute, under the root) is in.
+fn top_entry<'p>(jail: &Jail, path: &'p Path) -> Option<&'p std::ffi::OsStr> {
+    let rel = path.strip_prefix(jail.root()).ok()?;
+    rel.components().next().map(|c| c.as_os_str())
+}
+
+/// `path` is a recorder directory or inside one.
+pub fn in_recorder(jail: &Jail, path: &Path) -> bool {
+    top_entry(jail, path).is_some_and(|t| RECORDER_DIRS.iter().any(|d| t == *d))
+}
+
+/// `path` is a recorder directory itself.
+fn is_recorder_dir(jail: &Jail, path: &Path) -> bool {
+    in_recorder(jail, path) && path.parent() == Some(jail.root())
+}
 
 /// An open file of a session.
 #[derive(Debug)]
@@ -31,12 +51,19 @@ pub struct Session {
     pub quota_left: u64,
 }
 
-/// Bytes the tree under `root` holds: file lengths plus [`DIR_COST_BYTES`] per directory, symlinks
-/// not followed. `u64::MAX` when the walk passes [`USAGE_MAX_ENTRIES`] entries.
+/// Bytes the data dir counts against the quota: [`tree_bytes`] of the root without the
+/// [`RECORDER_DIRS`].
 pub fn usage(root: &Path) -> u64 {
+    tree_bytes(root, true)
+}
+
+/// Bytes the tree under `top` holds: file lengths plus [`DIR_COST_BYTES`] per directory, symlinks
+/// not followed (`skip_recorders`: without the [`RECORDER_DIRS`] directly under `top`).
+/// `u64::MAX` when the walk passes [`USAGE_MAX_ENTRIES`] entries.
+pub fn tree_bytes(top: &Path, skip_recorders: bool) -> u64 {
     let mut total = 0u64;
     let mut seen = 0usize;
-    let mut stack = vec![root.to_path_buf()];
+    let mut stack = vec![top.to_path_buf()];
     while let Some(dir) = stack.pop() {
         let Ok(rd) = std::fs::read_dir(&dir) else {
             continue;
@@ -47,6 +74,12 @@ pub fn usage(root: &Path) -> u64 {
                 return u64::MAX;
             }
             let Ok(ft) = e.file_type() else { continue };
+            let recorder = skip_recorders
+                && dir == top
+                && RECORDER_DIRS.iter().any(|d| e.file_name() == *d);
+            if recorder {
+                continue;
+            }
             if ft.is_dir() {
                 total = total.saturating_add(DIR_COST_BYTES);
                 stack.push(e.path());
@@ -152,6 +185,9 @@ pub fn open_write(
     if r.is_root || std::fs::metadata(&r.path).is_ok_and(|m| m.is_dir()) {
         return Err(Nak::FailErrno(errno::EISDIR));
     }
+    if in_recorder(jail, &r.path) {
+        return Err(Nak::FileProtected);
+    }
     let used = usage(jail.root());
     let old_len = std::fs::metadata(&r.path).map_or(0, |m| m.len());
     let used_after = if truncate {
@@ -238,6 +274,9 @@ pub fn create_dir(jail: &Jail, req: &Payload, quota_bytes: u64) -> Result<Payloa
     if r.is_root {
         return Err(Nak::FileExists);
     }
+    if in_recorder(jail, &r.path) {
+        return Err(Nak::FileProtected);
+    }
     if usage(jail.root()).saturating_add(DIR_COST_BYTES) > quota_bytes {
         return Err(Nak::FailErrno(errno::ENOSPC));
     }
@@ -245,11 +284,14 @@ pub fn create_dir(jail: &Jail, req: &Payload, quota_bytes: u64) -> Result<Payloa
     Ok(req.ack())
 }
 
-/// RemoveDirectory (empty directories only, as rmdir).
+/// RemoveDirectory (empty directories only, as rmdir; not the recorders' own).
 pub fn remove_dir(jail: &Jail, req: &Payload) -> Result<Payload, Nak> {
     let r = jail.resolve(req.bytes(), Follow::Entry)?;
     if r.is_root {
         return Err(Nak::FailErrno(errno::EACCES));
+    }
+    if is_recorder_dir(jail, &r.path) {
+        return Err(Nak::FileProtected);
     }
     std::fs::remove_dir(&r.path).map_err(io)?;
     Ok(req.ack())
@@ -258,6 +300,9 @@ pub fn remove_dir(jail: &Jail, req: &Payload) -> Result<Payload, Nak> {
 /// TruncateFile: set the length of a regular file to `req.offset`, if the quota allows.
 pub fn truncate(jail: &Jail, req: &Payload, quota_bytes: u64) -> Result<Payload, Nak> {
     let path = regular_file(jail, req.bytes())?;
+    if in_recorder(jail, &path) {
+        return Err(Nak::FileProtected);
+    }
     let len_now = std::fs::metadata(&path).map_err(io)?.len();
     let growth = u64::from(req.offset).saturating_sub(len_now);
     if growth > 0 && usage(jail.root()).saturating_add(growth) > quota_bytes {
@@ -270,8 +315,9 @@ pub fn truncate(jail: &Jail, req: &Payload, quota_bytes: u64) -> Result<Payload,
     Ok(r)
 }
 
-/// Rename: data is "old\0new\0".
-pub fn rename(jail: &Jail, req: &Payload) -> Result<Payload, Nak> {
+/// Rename: data is "old\0new\0". Nothing is renamed into a recorder's directory; what leaves
+/// one must fit the quota.
+pub fn rename(jail: &Jail, req: &Payload, quota_bytes: u64) -> Result<Payload, Nak> {
     let bytes = req.bytes();
     let cut = bytes.iter().position(|b| *b == 0);
     let (old, new) = match cut {
@@ -292,6 +338,20 @@ pub fn rename(jail: &Jail, req: &Payload) -> Result<Payload, Nak> {
         return Err(Nak::FailErrno(errno::EACCES));
     }
     std::fs::symlink_metadata(&from.path).map_err(io)?;
+    if in_recorder(jail, &to.path) || is_recorder_dir(jail, &from.path) {
+        return Err(Nak::FileProtected);
+    }
+    if in_recorder(jail, &from.path) {
+        // Out of a recorder's directory: it starts counting against the quota.
+        let moved = match std::fs::symlink_metadata(&from.path) {
+            Ok(m) if m.is_dir() => tree_bytes(&from.path, false).saturating_add(DIR_COST_BYTES),
+            Ok(m) if m.is_file() => m.len(),
+            _ => 0,
+        };
+        if usage(jail.root()).saturating_add(moved) > quota_bytes {
+            return Err(Nak::FailErrno(errno::ENOSPC));
+        }
+    }
     std::fs::rename(&from.path, &to.path).map_err(io)?;
     Ok(req.ack())
 }

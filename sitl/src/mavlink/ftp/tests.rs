@@ -282,3 +282,34 @@ fn disabled_server_naks_fail() {
     assert_eq!(payloads(&out)[0].bytes(), &[1]);
     assert!(!ftp.available());
 }
+
+#[test]
+fn recorder_dirs_are_read_and_cleaned_but_not_written() {
+    let mut r = rig();
+    std::fs::create_dir_all(r.root.join("log")).unwrap();
+    std::fs::create_dir_all(r.root.join("tlog")).unwrap();
+    std::fs::write(r.root.join("log/a.ulg"), vec![7u8; 5000]).unwrap();
+    std::fs::write(r.root.join("log/b.ulg"), vec![7u8; 5000]).unwrap();
+    r.ftp.quota_bytes = 4000;
+    // Logs do not count: an upload fits although log/ holds 10 000 bytes.
+    r.one(op::CREATE_FILE, 0, b"/up");
+    assert_eq!(r.one(op::WRITE_FILE, 0, &[1; 200]).opcode, op::ACK);
+    r.one(op::TERMINATE_SESSION, 0, b"");
+    for (opcode, path) in [
+        (op::CREATE_FILE, &b"/log/x.ulg"[..]),
+        (op::OPEN_FILE_WO, b"/log/a.ulg"),
+        (op::TRUNCATE_FILE, b"/log/a.ulg"),
+        (op::CREATE_DIRECTORY, b"/tlog/d"),
+        (op::REMOVE_DIRECTORY, b"/log"),
+        (op::RENAME, b"/up\0/log/up.ulg"),
+        (op::RENAME, b"/log\0/old-log"),
+    ] {
+        assert_eq!(r.nak(opcode, 0, path), Nak::FileProtected, "{opcode} {path:?}");
+    }
+    assert_eq!(r.nak(op::RENAME, 0, b"/log/a.ulg\0/a.ulg"), Nak::FailErrno(errno::ENOSPC));
+    assert_eq!(r.one(op::OPEN_FILE_RO, 0, b"/log/a.ulg").opcode, op::ACK);
+    r.one(op::TERMINATE_SESSION, 0, b"");
+    assert_eq!(r.one(op::REMOVE_FILE, 0, b"/log/b.ulg").opcode, op::ACK);
+    assert_eq!(std::fs::metadata(r.root.join("log/a.ulg")).unwrap().len(), 5000);
+    assert!(!r.root.join("log/b.ulg").exists());
+}
