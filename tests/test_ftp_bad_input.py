@@ -21,7 +21,8 @@ QUOTA = 64 * 1024 * 1024
 OP_TERMINATE, OP_RESET, OP_LIST, OP_OPEN_RO, OP_READ, OP_CREATE, OP_WRITE = 1, 2, 3, 4, 5, 6, 7
 OP_REMOVE_FILE, OP_MKDIR, OP_RMDIR, OP_OPEN_WO, OP_TRUNCATE, OP_RENAME, OP_CRC, OP_BURST = range(8, 16)
 ACK, NAK = 128, 129
-FAIL_ERRNO, INVALID_DATA_SIZE, INVALID_SESSION, EOF_, UNKNOWN_COMMAND, FILE_NOT_FOUND = 2, 3, 4, 6, 7, 10
+FAIL_ERRNO, INVALID_DATA_SIZE, INVALID_SESSION, EOF_, UNKNOWN_COMMAND = 2, 3, 4, 6, 7
+FILE_PROTECTED, FILE_NOT_FOUND = 9, 10
 EBADF, EACCES, ENOSPC = 9, 13, 28
 
 
@@ -121,6 +122,10 @@ def test_path_traversal_gets_eacces_and_touches_nothing(rig):
     # Absolute paths are relative to the root, as PX4 prefixes its root: this is <root>/etc/passwd.
     assert ftp.nak(OP_OPEN_RO, b"/etc/passwd\0") == (FILE_NOT_FOUND,)
     assert ftp.nak(OP_OPEN_RO, os.fsencode(top / "outside" / "secret") + b"\0") == (FILE_NOT_FOUND,)
+    # The recorders' directories are read-only to FTP (docs/ftp.md).
+    assert ftp.nak(OP_CREATE, b"/log/evil.ulg\0") == (FILE_PROTECTED,)
+    assert ftp.nak(OP_TRUNCATE, b"/log/a.ulg\0", offset=0) == (FILE_PROTECTED,)
+    assert ftp.nak(OP_RMDIR, b"/log\0") == (FILE_PROTECTED,)
     assert snapshot(top) == before
     # The jail still lets honest paths through.
     assert ftp.ack(OP_OPEN_RO, b"/log/a.ulg\0") == struct.pack("<I", 204)
