@@ -74,9 +74,8 @@ pub fn tree_bytes(top: &Path, skip_recorders: bool) -> u64 {
                 return u64::MAX;
             }
             let Ok(ft) = e.file_type() else { continue };
-            let recorder = skip_recorders
-                && dir == top
-                && RECORDER_DIRS.iter().any(|d| e.file_name() == *d);
+            let recorder =
+                skip_recorders && dir == top && RECORDER_DIRS.iter().any(|d| e.file_name() == *d);
             if recorder {
                 continue;
             }

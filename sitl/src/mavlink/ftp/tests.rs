@@ -304,12 +304,22 @@ fn recorder_dirs_are_read_and_cleaned_but_not_written() {
         (op::RENAME, b"/up\0/log/up.ulg"),
         (op::RENAME, b"/log\0/old-log"),
     ] {
-        assert_eq!(r.nak(opcode, 0, path), Nak::FileProtected, "{opcode} {path:?}");
+        assert_eq!(
+            r.nak(opcode, 0, path),
+            Nak::FileProtected,
+            "{opcode} {path:?}"
+        );
     }
-    assert_eq!(r.nak(op::RENAME, 0, b"/log/a.ulg\0/a.ulg"), Nak::FailErrno(errno::ENOSPC));
+    assert_eq!(
+        r.nak(op::RENAME, 0, b"/log/a.ulg\0/a.ulg"),
+        Nak::FailErrno(errno::ENOSPC)
+    );
     assert_eq!(r.one(op::OPEN_FILE_RO, 0, b"/log/a.ulg").opcode, op::ACK);
     r.one(op::TERMINATE_SESSION, 0, b"");
     assert_eq!(r.one(op::REMOVE_FILE, 0, b"/log/b.ulg").opcode, op::ACK);
-    assert_eq!(std::fs::metadata(r.root.join("log/a.ulg")).unwrap().len(), 5000);
+    assert_eq!(
+        std::fs::metadata(r.root.join("log/a.ulg")).unwrap().len(),
+        5000
+    );
     assert!(!r.root.join("log/b.ulg").exists());
 }
