@@ -206,7 +206,7 @@ impl Link {
                     t.frame(f);
                 }
             };
-            let tap: Option<&mut dyn FnMut(&[u8])> = match self.tlog {
+            let tap: framing::FrameTap<'_> = match self.tlog {
                 Some(_) => Some(&mut log),
                 None => None,
             };

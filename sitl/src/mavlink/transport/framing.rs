@@ -47,12 +47,15 @@ pub fn decode_datagram_signed(
     decode_datagram_tapped(datagram, signing, None)
 }
 
+/// What receives the raw bytes of each accepted frame (the tlog), if anything.
+pub type FrameTap<'a> = Option<&'a mut dyn FnMut(&[u8])>;
+
 /// [`decode_datagram_signed`], handing the raw bytes of every frame that passes the CRC and the
 /// signing check to `tap` (the tlog), in order.
 pub fn decode_datagram_tapped(
     datagram: &[u8],
     signing: Option<&LinkSigning>,
-    mut tap: Option<&mut dyn FnMut(&[u8])>,
+    mut tap: FrameTap<'_>,
 ) -> (Vec<(MavHeader, InMsg)>, u64) {
     let mut refused = 0;
     let mut reader = ::mavlink::MavlinkReader::new(datagram);
