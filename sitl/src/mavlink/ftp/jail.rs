@@ -8,7 +8,9 @@
 //! then also land under the root (a dangling link is refused, since opening it could create a
 //! file elsewhere). Operations on the entry itself (remove, rename, mkdir) do not follow it
 //! ([`Follow::Entry`]): they act on the link inside the root, never on what it points to.
-//! Refusals are [`Nak::FailErrno`] with EACCES; see `docs/ftp.md`.
+//! Refusals are [`Nak::FailErrno`] with EACCES; see `docs/ftp.md`. The signing record
+//! ([`HIDDEN`]: the MAVLink 2 secret key) is not served at all: any path that lands on it (or its
+//! temporary copy) is [`Nak::FileProtected`], and listings leave it out.
 //!
 //! The threat is hostile bytes from the network, not a local user racing the checks: the data
 //! directory is the vehicle's own.
@@ -16,6 +18,16 @@
 use super::codec::{errno, Nak};
 use std::io;
 use std::path::{Path, PathBuf};
+
+/// Top-level names of the data dir FTP never serves (prefixes: `<name>.tmp` too): the signing
+/// record, which holds the secret key.
+pub const HIDDEN: &[&str] = &[crate::mavlink::signing::store::RECORD_FILE];
+
+/// `name` (a top-level entry of the root) is one of the [`HIDDEN`] ones.
+pub fn is_hidden(name: &std::ffi::OsStr) -> bool {
+    name.to_str()
+        .is_some_and(|n| HIDDEN.iter().any(|h| n.starts_with(h)))
+}
 
 /// Most path components a client path may have.
 pub const MAX_COMPONENTS: usize = 32;
@@ -96,21 +108,25 @@ impl Jail {
         if !parent.starts_with(&self.root) {
             return Err(DENIED);
         }
-        let path = parent.join(last);
+        let mut path = parent.join(last);
         if follow == Follow::Target {
             if let Ok(meta) = std::fs::symlink_metadata(&path) {
                 if meta.file_type().is_symlink() {
-                    return match path.canonicalize() {
+                    path = match path.canonicalize() {
                         Ok(target) if target.starts_with(&self.root) && target != self.root => {
-                            Ok(Resolved {
-                                path: target,
-                                is_root: false,
-                            })
+                            target
                         }
-                        _ => Err(DENIED),
+                        _ => return Err(DENIED),
                     };
                 }
             }
+        }
+        let top = path
+            .strip_prefix(&self.root)
+            .ok()
+            .and_then(|r| r.iter().next());
+        if top.is_some_and(is_hidden) {
+            return Err(Nak::FileProtected);
         }
         Ok(Resolved {
             path,
@@ -182,6 +198,24 @@ mod tests {
             j.resolve(b"/lin", Follow::Target).unwrap().path,
             j.root().join("in")
         );
+    }
+
+    #[test]
+    fn the_signing_record_is_never_served() {
+        let (_d, j) = jail();
+        std::fs::write(j.root().join(HIDDEN[0]), b"key").unwrap();
+        std::os::unix::fs::symlink(j.root().join(HIDDEN[0]), j.root().join("k")).unwrap();
+        let tmp = format!("/{}.tmp", HIDDEN[0]);
+        for p in [format!("/{}", HIDDEN[0]), tmp, "/k".to_string()] {
+            for f in [Follow::Target, Follow::Entry] {
+                let r = j.resolve(p.as_bytes(), f);
+                if p == "/k" && f == Follow::Entry {
+                    assert!(r.is_ok(), "the link itself may be removed");
+                } else {
+                    assert_eq!(r, Err(Nak::FileProtected), "{p} {f:?}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -103,9 +103,13 @@ pub fn list(jail: &Jail, req: &Payload) -> Result<Payload, Nak> {
         return Err(Nak::FailErrno(errno::ENOTDIR));
     }
     let mut entries: Vec<(String, Vec<u8>)> = Vec::new();
+    let at_root = dir == jail.root();
     for e in std::fs::read_dir(&dir).map_err(io)?.flatten() {
         if entries.len() >= MAX_LIST_ENTRIES {
             break;
+        }
+        if at_root && super::jail::is_hidden(&e.file_name()) {
+            continue;
         }
         let name = e.file_name().to_string_lossy().into_owned();
         let ft = e.file_type().ok();

@@ -323,3 +323,24 @@ fn recorder_dirs_are_read_and_cleaned_but_not_written() {
     );
     assert!(!r.root.join("log/b.ulg").exists());
 }
+
+#[test]
+fn the_signing_record_is_not_listed_read_or_removed() {
+    let mut r = rig();
+    let name = crate::mavlink::signing::store::RECORD_FILE;
+    std::fs::write(r.root.join(name), b"secret key").unwrap();
+    std::fs::write(r.root.join("params"), b"p").unwrap();
+    assert_eq!(r.one(op::LIST_DIRECTORY, 0, b"/").bytes(), b"Fparams\t1\0");
+    let path = format!("/{name}");
+    for opcode in [
+        op::OPEN_FILE_RO,
+        op::CALC_FILE_CRC32,
+        op::REMOVE_FILE,
+        op::CREATE_FILE,
+    ] {
+        assert_eq!(r.nak(opcode, 0, path.as_bytes()), Nak::FileProtected);
+    }
+    let rename = format!("{path}\0/stolen");
+    assert_eq!(r.nak(op::RENAME, 0, rename.as_bytes()), Nak::FileProtected);
+    assert_eq!(std::fs::read(r.root.join(name)).unwrap(), b"secret key");
+}
