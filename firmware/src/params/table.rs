@@ -173,6 +173,11 @@ param_table! {
         "Motor failure: measured speed below (1 - this) times the command, or frozen while the command moves this much.";
     CaFailureMode = "CA_FAILURE_MODE", I32, "", [0.0, 2.0], 1.0,
         "On a detected motor failure: 0 keep allocating to it (PX4 default), 1 remove it when the other rotors keep thrust, roll, pitch and yaw (hexa, octo), 2 remove it always (a quad gives up yaw).";
+    // --- Logging ----------------------------------------------------------------------------------
+    SdlogMode = "SDLOG_MODE", I32, "", [-1.0, 2.0], 0.0,
+        "ULog logging: -1 off, 0 from arming to disarming (one file per arming), 1 from boot to disarming, 2 from boot to shutdown (read at start and at each disarm).";
+    OctLogRate = "OCT_LOG_RATE", F32, "Hz", [1.0, 1000.0], 100.0,
+        "ULog rate of the attitude, position, setpoint, actuator and allocation topics (status, battery, land detector, failsafe flags: 10 Hz and on change).";
     // --- Simulation (SITL only) --------------------------------------------------------------------
     SimBatDrain = "SIM_BAT_DRAIN", F32, "s", [0.0, 86400.0], 0.0,
         "SITL battery: a hovering vehicle empties a full pack in this time (current still follows thrust); 0 = the physical 5000 mAh pack.";

@@ -6,8 +6,9 @@
 //!
 //! Submodules: [`row`] (the sample), [`recorder`] (rows and statistics), [`summary`]
 //! (`summary.json`), [`csv`] (`timeseries.csv`), [`plots`] (the PNGs, drawn by
-//! [`crate::headless::plot`]). This module owns [`OutputError`]. May use
-//! [`crate::headless::plot`], `serde` and `firmware` only.
+//! [`crate::headless::plot`]), [`ulog`] (`flight.ulg`, through [`crate::storage::ulog`]). This
+//! module owns [`OutputError`]. May use [`crate::headless::plot`], [`crate::storage::ulog`],
+//! `serde` and `firmware` only.
 
 pub mod csv;
 pub mod plots;
@@ -16,6 +17,7 @@ pub mod row;
 pub mod summary;
 #[cfg(test)]
 mod tests;
+pub mod ulog;
 
 pub use plots::{ENVIRONMENT_PLOT_FILE, PLOT_FILES};
 pub use recorder::{Recorder, HOVER_WINDOW_S};
