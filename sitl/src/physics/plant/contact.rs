@@ -67,13 +67,14 @@ impl Plant {
     /// FRD, rad/s^2) at the current state: normal force and friction when the gear carries load,
     /// no upward acceleration through a touched ceiling. Refreshes the contact's normal force.
     pub(super) fn apply_contact_reaction(&mut self, a: &mut Vec3, alpha: &mut Vec3) {
+        let mass_kg = self.true_mass_kg();
         if let Some(c) = self.contact.as_mut() {
             let a_n = if self.vel_ned_m_s.z < 0.0 {
                 0.0
             } else {
                 a.z.max(0.0)
             };
-            c.normal_force_n = self.params.mass_kg * a_n;
+            c.normal_force_n = mass_kg * a_n;
             if a_n > 0.0 {
                 a.z = 0.0;
                 let mu_a = self.params.environment.friction_coefficient * a_n;
@@ -158,7 +159,7 @@ impl Plant {
         }
         self.contact = Some(Contact {
             surface_ned_m: s,
-            normal_force_n: self.params.mass_kg * a_n,
+            normal_force_n: self.true_mass_kg() * a_n,
         });
     }
 

@@ -68,29 +68,42 @@
 //! to a ceiling by the ceiling effect stays there, [`Plant::touching_ceiling`]). Not modelled:
 //! box sides (walls), bouncing, tipping over.
 //!
+//! # Disturbances and failures
+//! [`Plant::set_disturbance`]: wind through a body drag model, a seeded gust, a payload (true mass
+//! = mass + payload) and a constant external wrench, on top of the parameters' constant wrench
+//! (`disturbance`). [`Plant::set_rotor_fault`]: a rotor off, stuck or slow (`faults`); the rotor
+//! speeds are the true ones. [`presets::preset`]: consistent mass and inertia per airframe.
+//!
 //! # Submodules
 //! `params` (true parameters and their errors), `rigid_body` (derivative and RK4), `rotors`
 //! (thrust, drag torque, speed limits, motor lag, effect gains), `contact` (projection, friction,
-//! levelling). This module owns [`Plant`] and its public API; it may use `firmware` and
+//! levelling), `disturbance`, `faults`, `presets`. This module owns [`Plant`] and its public API; it may use `firmware` and
 //! [`crate::physics::environment`] only.
 
 mod contact;
+mod disturbance;
+mod faults;
 mod params;
+pub mod presets;
 mod rigid_body;
 mod rotors;
 #[cfg(test)]
 mod tests;
 
 pub use contact::{Contact, CONTACT_TOLERANCE_M, LEVELLING_TIME_CONSTANT_S};
+pub use disturbance::*;
+pub use faults::RotorFault;
 pub use params::{PlantError, PlantParams};
+pub use presets::{preset, PresetVehicle};
 pub use rigid_body::MAX_SUBSTEP_S;
 
 use contact::SUPPORT_TOLERANCE_M;
+use disturbance::Gust;
 use firmware::airframe::MAX_ROTORS;
 use firmware::state::{VehicleState, Wrench};
 use firmware::{Mat3, Real, Vec3};
 use nalgebra::UnitQuaternion;
-use rigid_body::{checked_state, derivative, rk4_step, substeps, Rigid};
+use rigid_body::{checked_state, derivative, rk4_step, substeps, Body, Rigid};
 use rotors::{Actuation, MotorLag, StageInput};
 
 // The plant integrates in f64 (the seed's 1e-6 m tracking figures need it); the firmware types it
@@ -118,6 +131,10 @@ pub struct Plant {
     ang_accel_frd_rad_s2: Vec3,
     contact: Option<Contact>,
     ceiling_contact: bool,
+    disturbance: Disturbance,
+    gust: Gust,
+    rotor_faults: [RotorFault; MAX_ROTORS],
+    stuck_speed_rad_s: [f64; MAX_ROTORS],
 }
 
 impl Plant {
@@ -141,6 +158,10 @@ impl Plant {
             ang_accel_frd_rad_s2: Vec3::zeros(),
             contact: None,
             ceiling_contact: false,
+            disturbance: Disturbance::default(),
+            gust: Gust::new(0),
+            rotor_faults: [RotorFault::Healthy; MAX_ROTORS],
+            stuck_speed_rad_s: [0.0; MAX_ROTORS],
         };
         p.detect_contact();
         p.update_accelerations();
@@ -214,8 +235,9 @@ impl Plant {
         Ok(())
     }
 
-    /// Current rotor speeds, rad/s, in motor order; slots at and beyond the rotor count are
-    /// meaningless (they hold omega_min and produce nothing).
+    /// Current TRUE rotor speeds, rad/s, in motor order (a failed rotor shows its fault, see
+    /// [`RotorFault`]); slots at and beyond the rotor count are meaningless (they produce
+    /// nothing).
     pub fn rotor_speeds_rad_s(&self) -> [f64; MAX_ROTORS] {
         self.omega_rad_s
     }
@@ -224,15 +246,8 @@ impl Plant {
     /// the speed limits; non-finite values count as omega_min.
     pub fn set_rotor_speeds_rad_s(&mut self, omega_rad_s: &[f64; MAX_ROTORS]) {
         self.refresh_params();
-        self.omega_rad_s = self.clamp_commands(omega_rad_s);
+        self.omega_rad_s = self.faulty_targets(self.clamp_commands(omega_rad_s));
         self.update_accelerations();
-    }
-
-    /// Current rotor thrusts `T_i = k_i c_T w_i^2`, N (0 beyond the rotor count), with `k_i` the
-    /// user gain times the ground/ceiling-effect gain at the current state.
-    pub fn rotor_thrusts_n(&self) -> [f64; MAX_ROTORS] {
-        let k = self.gains_at(&self.rigid());
-        rotors::thrusts_n(&self.params.airframe, &self.omega_rad_s, &k)
     }
 
     /// The wrench the actuators really produce now (for the estimator): the sum of the rotor
@@ -241,54 +256,6 @@ impl Plant {
     /// and gravity are not included.
     pub fn rotor_wrench(&self) -> Wrench {
         self.actuator_wrench(&self.rigid())
-    }
-
-    /// The part of [`Plant::rotor_wrench`] the ground and ceiling effect add: the rotor wrench
-    /// minus the one the same speeds give with the user gains alone. Its torque is the moment
-    /// M_ge of seed Ex. 3. Zero without surfaces and with ideal actuators.
-    pub fn proximity_wrench(&self) -> Wrench {
-        match self.actuation {
-            Actuation::Direct(_) => Wrench::default(),
-            Actuation::Rotors => {
-                let with = self.wrench_with_gains(&self.omega_rad_s, &self.gains_at(&self.rigid()));
-                let without = self.wrench_with_gains(&self.omega_rad_s, &self.thrust_gains);
-                Wrench {
-                    thrust_n: with.thrust_n - without.thrust_n,
-                    torque_frd_nm: with.torque_frd_nm - without.torque_frd_nm,
-                }
-            }
-        }
-    }
-
-    /// Per-rotor ground/ceiling-effect gains at the current state (1 without surfaces and at and
-    /// beyond the rotor count), see [`crate::physics::environment`].
-    pub fn proximity_gains(&self) -> [f64; MAX_ROTORS] {
-        let env = &self.params.environment;
-        if !env.rotor_effects_active() {
-            return [1.0; MAX_ROTORS];
-        }
-        let r = self.att_frd_to_ned.to_rotation_matrix().into_inner();
-        rotors::effect_gains(
-            env,
-            &self.params.airframe,
-            &self.pos_ned_m,
-            &r,
-            [1.0; MAX_ROTORS],
-        )
-    }
-
-    /// Per-rotor user thrust gains `k_user,i` (default 1) multiplying `T_i` on top of the ground
-    /// and ceiling effect (e.g. a damaged propeller). Negative gains count as 0, non-finite ones
-    /// as 1.
-    pub fn set_rotor_thrust_gains(&mut self, gains: [f64; MAX_ROTORS]) {
-        self.thrust_gains = gains.map(|k| if k.is_finite() { k.max(0.0) } else { 1.0 });
-        self.update_accelerations();
-    }
-
-    /// The per-rotor user thrust gains (without the ground and ceiling effect, see
-    /// [`Plant::proximity_gains`]).
-    pub fn rotor_thrust_gains(&self) -> [f64; MAX_ROTORS] {
-        self.thrust_gains
     }
 
     /// The landing gear rests on a surface carrying load (normal force > 0): the ground truth for
@@ -344,7 +311,7 @@ impl Plant {
     pub fn step(&mut self, omega_cmd_rad_s: &[f64; MAX_ROTORS], dt_s: f64) {
         self.refresh_params();
         self.actuation = Actuation::Rotors;
-        let target = self.clamp_commands(omega_cmd_rad_s);
+        let target = self.faulty_targets(self.clamp_commands(omega_cmd_rad_s));
         let Some((n, h)) = substeps(dt_s) else {
             return;
         };
@@ -356,6 +323,7 @@ impl Plant {
             self.rk4(h, &StageInput::Speeds(speeds));
             self.omega_rad_s = speeds[2];
             self.resolve_contact(&before, h);
+            self.step_gust(h);
         }
         self.update_accelerations();
     }
@@ -382,6 +350,7 @@ impl Plant {
             let before = self.rigid();
             self.rk4(h, &StageInput::Wrench(w));
             self.resolve_contact(&before, h);
+            self.step_gust(h);
         }
         self.update_accelerations();
     }
@@ -401,8 +370,7 @@ impl Plant {
     }
 
     fn clamp_rotor_speeds(&mut self) {
-        let w = self.omega_rad_s;
-        self.omega_rad_s = self.clamp_commands(&w);
+        self.omega_rad_s = self.clamp_true_speeds(self.omega_rad_s);
     }
 
     fn clamp_commands(&self, cmd: &[f64; MAX_ROTORS]) -> [f64; MAX_ROTORS] {
@@ -444,7 +412,15 @@ impl Plant {
 
     /// Derivative of the free dynamics (no contact) at `x` with the current actuation.
     fn free_derivative(&self, x: &Rigid) -> Rigid {
-        derivative(&self.params, &self.inertia_inv, x, &self.actuator_wrench(x))
+        derivative(&self.body(), &self.loads(), x, &self.actuator_wrench(x))
+    }
+
+    fn body(&self) -> Body<'_> {
+        Body {
+            inertia: &self.params.inertia_frd_kgm2,
+            inertia_inv: &self.inertia_inv,
+            gravity_m_s2: self.params.gravity_m_s2,
+        }
     }
 
     fn rigid(&self) -> Rigid {
@@ -459,13 +435,9 @@ impl Plant {
     /// One classical RK4 step of length `h`; `u` = actuator input at the start, middle and end.
     /// The attitude is renormalised after the step.
     fn rk4(&mut self, h: f64, u: &StageInput) {
+        let (body, loads) = (self.body(), self.loads());
         let x1 = rk4_step(&self.rigid(), h, |x, k| {
-            derivative(
-                &self.params,
-                &self.inertia_inv,
-                x,
-                &self.stage_wrench(x, u, k),
-            )
+            derivative(&body, &loads, x, &self.stage_wrench(x, u, k))
         });
         self.pos_ned_m = x1.pos;
         self.vel_ned_m_s = x1.vel;

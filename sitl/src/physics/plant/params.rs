@@ -34,6 +34,10 @@ pub struct PlantParams {
     pub top_height_m: f64,
     /// Ground, ceiling and boxes (contact, ground and ceiling effect). Default: empty space.
     pub environment: Environment,
+    /// Body drag area `Cd A`, m^2, >= 0: drag `-1/2 rho CdA |v_rel| v_rel` against the air
+    /// (`super::disturbance`). Default 0 (no air); the presets use
+    /// [`super::disturbance::DEFAULT_DRAG_AREA_M2`].
+    pub drag_area_m2: f64,
 }
 
 impl PlantParams {
@@ -50,6 +54,7 @@ impl PlantParams {
             landing_gear_height_m: 0.0,
             top_height_m: 0.0,
             environment: Environment::default(),
+            drag_area_m2: 0.0,
         }
     }
 
@@ -72,6 +77,9 @@ impl PlantParams {
         }
         if !all_finite(&self.torque_frd_nm) {
             return Err(PlantError::ExternalTorque);
+        }
+        if !(self.drag_area_m2.is_finite() && self.drag_area_m2 >= 0.0) {
+            return Err(PlantError::DragArea);
         }
         if !self.gravity_m_s2.is_finite() {
             return Err(PlantError::Gravity);
@@ -131,6 +139,16 @@ pub enum PlantError {
     LandingGear,
     /// An invalid environment (surface or effect parameter).
     Environment(EnvironmentError),
+    /// Drag area not finite or < 0.
+    DragArea,
+    /// Wind not finite or faster than `disturbance::MAX_WIND_M_S`.
+    Wind,
+    /// Gust amplitude not finite, < 0 or above `disturbance::MAX_GUST_M_S`.
+    Gust,
+    /// Payload not finite, < 0, or not below `disturbance::MAX_PAYLOAD_MASS_RATIO` x the mass.
+    Payload,
+    /// Rotor index at or beyond the rotor count.
+    RotorIndex,
 }
 
 impl core::fmt::Display for PlantError {
@@ -139,8 +157,8 @@ impl core::fmt::Display for PlantError {
             Self::Mass => "plant mass must be finite and > 0",
             Self::Inertia => "plant inertia must be finite, symmetric and positive definite",
             Self::MotorTimeConstant => "motor time constant must be finite and >= 0",
-            Self::ExternalForce => "external force must be finite",
-            Self::ExternalTorque => "external torque must be finite",
+            Self::ExternalForce => "external force must be finite (and at most 1000 N)",
+            Self::ExternalTorque => "external torque must be finite (and at most 100 N m)",
             Self::Gravity => "gravity must be finite",
             Self::SpeedLimits => "rotor speed limits must be finite with 0 <= omega_min < omega_max",
             Self::State => {
@@ -148,6 +166,11 @@ impl core::fmt::Display for PlantError {
             }
             Self::LandingGear => "landing gear and top heights must be finite and >= 0",
             Self::Environment(e) => return write!(f, "environment: {e}"),
+            Self::DragArea => "drag area must be finite and >= 0",
+            Self::Wind => "wind must be finite and at most 50 m/s",
+            Self::Gust => "gust amplitude must be finite and in [0, 20] m/s",
+            Self::Payload => "payload must be finite, >= 0 and below 10 times the vehicle mass",
+            Self::RotorIndex => "rotor index must be below the rotor count",
         };
         f.write_str(s)
     }

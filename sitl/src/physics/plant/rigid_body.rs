@@ -20,7 +20,8 @@ use firmware::state::{VehicleState, Wrench};
 use firmware::{Mat3, Vec3};
 use nalgebra::{Quaternion, Rotation3, UnitQuaternion};
 
-use super::params::{PlantError, PlantParams};
+use super::disturbance::Loads;
+use super::params::PlantError;
 
 /// Longest RK4 step, s; a longer `dt` is split into equal sub-steps no longer than this.
 pub const MAX_SUBSTEP_S: f64 = 0.005;
@@ -30,6 +31,15 @@ const MAX_SUBSTEPS: usize = 1_000_000;
 
 /// Tolerance on `R^T R - I` (largest entry) for an attitude given to the plant.
 const ROTATION_TOLERANCE: f64 = 1e-6;
+
+/// The constant rigid-body data of a derivative: true inertia (body FRD, kg m^2), its inverse and
+/// gravity (m/s^2, world +z).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Body<'a> {
+    pub inertia: &'a Mat3,
+    pub inertia_inv: &'a Mat3,
+    pub gravity_m_s2: f64,
+}
 
 /// Rigid-body state, or its time derivative, as RK4 sees it (the quaternion need not be unit).
 #[derive(Clone, Copy, Debug)]
@@ -57,12 +67,14 @@ impl Rigid {
 }
 
 /// Time derivative of the rigid-body state `x` under the actuator wrench `u` (thrust along body
-/// -z, N; torque body FRD, N m) and the constant disturbances of `p` (seed eq. 19 plus
-/// `f_ext`, `tau_ext`). `inertia_inv` is the inverse of `p.inertia_frd_kgm2`. Ground contact is a
+/// -z, N; torque body FRD, N m) and the loads `l` (true mass with payload, drag, constant
+/// `f_ext`, `tau_ext`; seed eq. 19 plus disturbances). `inertia` is the true inertia (body FRD,
+/// kg m^2), `inertia_inv` its inverse, `gravity_m_s2` along world +z. Ground contact is a
 /// projection after each step (see [`super::contact`]); ground and ceiling effect act through the
 /// rotor thrust gains, i.e. inside `u`.
-pub(super) fn derivative(p: &PlantParams, inertia_inv: &Mat3, x: &Rigid, u: &Wrench) -> Rigid {
-    let (f_ext_ned, tau_ext_frd) = (p.force_ned_n, p.torque_frd_nm);
+pub(super) fn derivative(body: &Body, l: &Loads, x: &Rigid, u: &Wrench) -> Rigid {
+    let f_ext_ned = l.force_ned_n + l.drag_ned_n(&x.vel);
+    let tau_ext_frd = l.torque_frd_nm;
     // Third column of R (body z in world) of the possibly non-unit quaternion, normalised.
     let q = &x.att;
     let (qw, qx, qy, qz) = (q.w, q.i, q.j, q.k);
@@ -72,10 +84,10 @@ pub(super) fn derivative(p: &PlantParams, inertia_inv: &Mat3, x: &Rigid, u: &Wre
         2.0 * (qy * qz - qw * qx),
         qw * qw - qx * qx - qy * qy + qz * qz,
     ) / n2;
-    let accel = Vec3::new(0.0, 0.0, p.gravity_m_s2) - z_body_ned * (u.thrust_n / p.mass_kg)
-        + f_ext_ned / p.mass_kg;
-    let i_w = p.inertia_frd_kgm2 * x.rate;
-    let ang_accel = inertia_inv * (u.torque_frd_nm + tau_ext_frd - x.rate.cross(&i_w));
+    let accel = Vec3::new(0.0, 0.0, body.gravity_m_s2) - z_body_ned * (u.thrust_n / l.mass_kg)
+        + f_ext_ned / l.mass_kg;
+    let i_w = body.inertia * x.rate;
+    let ang_accel = body.inertia_inv * (u.torque_frd_nm + tau_ext_frd - x.rate.cross(&i_w));
     let q_dot = q * Quaternion::from_imag(x.rate) * 0.5;
     Rigid {
         pos: x.vel,

@@ -13,6 +13,8 @@ use firmware::airframe::{Airframe, MAX_ROTORS};
 use firmware::state::Wrench;
 use firmware::{Mat3, Vec3};
 
+use super::Plant;
+
 /// What drives the vehicle: its rotors, or (for seed reproductions) an ideal wrench.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) enum Actuation {
@@ -137,5 +139,63 @@ impl MotorLag {
         };
         let w_start = if self.tau_s > 0.0 { *w0 } else { *target };
         [w_start, at(self.a_half), at(self.a_end)]
+    }
+}
+
+/// The per-rotor thrust gains and the ground/ceiling-effect part of the rotor wrench.
+impl Plant {
+    /// Current rotor thrusts `T_i = k_i c_T w_i^2`, N (0 beyond the rotor count), with `k_i` the
+    /// user gain times the ground/ceiling-effect gain at the current state.
+    pub fn rotor_thrusts_n(&self) -> [f64; MAX_ROTORS] {
+        let k = self.gains_at(&self.rigid());
+        thrusts_n(&self.params.airframe, &self.omega_rad_s, &k)
+    }
+
+    /// The part of [`Plant::rotor_wrench`] the ground and ceiling effect add: the rotor wrench
+    /// minus the one the same speeds give with the user gains alone. Its torque is the moment
+    /// M_ge of seed Ex. 3. Zero without surfaces and with ideal actuators.
+    pub fn proximity_wrench(&self) -> Wrench {
+        match self.actuation {
+            Actuation::Direct(_) => Wrench::default(),
+            Actuation::Rotors => {
+                let with = self.wrench_with_gains(&self.omega_rad_s, &self.gains_at(&self.rigid()));
+                let without = self.wrench_with_gains(&self.omega_rad_s, &self.thrust_gains);
+                Wrench {
+                    thrust_n: with.thrust_n - without.thrust_n,
+                    torque_frd_nm: with.torque_frd_nm - without.torque_frd_nm,
+                }
+            }
+        }
+    }
+
+    /// Per-rotor ground/ceiling-effect gains at the current state (1 without surfaces and at and
+    /// beyond the rotor count), see [`crate::physics::environment`].
+    pub fn proximity_gains(&self) -> [f64; MAX_ROTORS] {
+        let env = &self.params.environment;
+        if !env.rotor_effects_active() {
+            return [1.0; MAX_ROTORS];
+        }
+        let r = self.att_frd_to_ned.to_rotation_matrix().into_inner();
+        effect_gains(
+            env,
+            &self.params.airframe,
+            &self.pos_ned_m,
+            &r,
+            [1.0; MAX_ROTORS],
+        )
+    }
+
+    /// Per-rotor user thrust gains `k_user,i` (default 1) multiplying `T_i` on top of the ground
+    /// and ceiling effect (e.g. a damaged propeller). Negative gains count as 0, non-finite ones
+    /// as 1.
+    pub fn set_rotor_thrust_gains(&mut self, gains: [f64; MAX_ROTORS]) {
+        self.thrust_gains = gains.map(|k| if k.is_finite() { k.max(0.0) } else { 1.0 });
+        self.update_accelerations();
+    }
+
+    /// The per-rotor user thrust gains (without the ground and ceiling effect, see
+    /// [`Plant::proximity_gains`]).
+    pub fn rotor_thrust_gains(&self) -> [f64; MAX_ROTORS] {
+        self.thrust_gains
     }
 }
