@@ -350,6 +350,9 @@ fn cmd_run(path: &Path, out: Option<&Path>) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if let Some(w) = sitl::headless::stability::torque_warning(&scenario) {
+        eprintln!("octolink: warning: {w}");
+    }
     let out_dir = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| default_out_dir(path));

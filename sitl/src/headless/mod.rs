@@ -2,7 +2,7 @@
 //!
 //! Owns the scenario schema and validation, the runner, the recorder, `summary.json`, the CSV, the
 //! plots (drawn by [`plot`], the one module that draws PNGs), the airframe JSON of
-//! `octolink airframe`, the studies (`compare`, `sweep`) and their error type
+//! `octolink airframe`, the stability bounds and torque check ([`stability`]), the studies (`compare`, `sweep`) and their error type
 //! ([`error::RunError`]). May use
 //! [`crate::physics`] and `firmware`; never MAVLink or the real-time loop.
 pub mod airframe_json;
@@ -13,4 +13,5 @@ pub mod output;
 pub mod plot;
 pub mod runner;
 pub mod scenario;
+pub mod stability;
 pub mod sweep;

@@ -8,7 +8,8 @@
 use crate::headless::control::{stack_from_scenario, SETTLING_BAND};
 use crate::headless::error::RunError;
 use crate::headless::output::{EnvSample, Recorder, Row, RunInfo, Summary};
-use crate::headless::scenario::{Scenario, TimeLaw, TrajectoryKind};
+use crate::headless::scenario::{DisturbanceSchedule, Scenario, TimeLaw, TrajectoryKind};
+use crate::headless::stability::{torque_warning, StabilityMonitor};
 use crate::physics::plant::Plant;
 use firmware::allocation::Allocator;
 use firmware::so3::{euler_zyx, rot_from_axis_angle, rot_from_euler_zyx};
@@ -26,8 +27,8 @@ pub struct RunResult {
     pub recorder: Recorder,
     /// The statistics written to `summary.json`.
     pub summary: Summary,
-    /// Why the run stopped early when a controller could not go on (the RPY singularity);
-    /// `summary.stable` is then false.
+    /// Why the run stopped early: a controller could not go on (the RPY singularity) or a
+    /// stability bound was broken (`summary.unstable_reason`); `summary.stable` is then false.
     pub failure: Option<String>,
 }
 
@@ -135,22 +136,29 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
     let mut recorder = Recorder::new(sc.record_decimation());
     let n = nominal.rotor_count();
     let mut diverged = false;
+    // Disturbances and rotor failures due at t; the stability bounds (docs/scenarios.md).
+    let mut schedule = DisturbanceSchedule::new(sc);
+    let mut monitor = StabilityMonitor::default();
+    let mut unstable_reason: Option<String> = None;
 
     let started = Instant::now();
     for k in 0..=steps {
         let t = k as f64 * dt_c;
+        schedule.apply(&mut plant, t)?;
         let reference_t = reference.sample(t);
         let state = plant.state();
         let out = match stack.step(&state, &reference_t) {
             Ok(out) => out,
             Err(e) => {
                 failure = Some(format!("t = {t:.3} s: {e}"));
+                unstable_reason.clone_from(&failure);
                 diverged = true;
                 break;
             }
         };
         let allocation = (!sc.plant.ideal_actuators).then(|| allocator.allocate(&out.wrench));
         let omega_cmd = allocation.as_ref().map(|a| a.omega_rad_s);
+        monitor.observe_allocation(allocation.as_ref());
         // What the rotors produce over this period, for the estimator: the allocated wrench, or
         // with motor lag the mean of what the rotor speeds give at both ends of the period.
         let lagged = allocation.is_some() && sc.plant.motor_time_constant_s > 0.0;
@@ -177,7 +185,14 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
         };
         recorder.push(row);
         let e_p = out.pos_err_ned_m.norm();
-        if e_p.is_nan() || e_p >= DIVERGED_POSITION_ERROR_M {
+        let reason = monitor
+            .observe(t, &out.pos_err_ned_m, &state.rot_frd_to_ned)
+            .or_else(|| {
+                (e_p.is_nan() || e_p >= DIVERGED_POSITION_ERROR_M)
+                    .then(|| format!("t = {t:.3} s: position error {e_p} m"))
+            });
+        if reason.is_some() {
+            unstable_reason = reason;
             diverged = true;
             break;
         }
@@ -211,11 +226,15 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
             let (rel, f, t) = SETTLING_BAND;
             recorder.estimator_settling_time_s(rel, f, t)
         }),
+        unstable_reason: unstable_reason.clone(),
+        saturated_fraction: monitor.saturated_fraction(),
+        true_mass_kg: plant.true_mass_kg(),
+        warnings: torque_warning(sc).into_iter().collect(),
     };
     let summary = recorder.summary(&info);
     Ok(RunResult {
         recorder,
         summary,
-        failure,
+        failure: failure.or(unstable_reason),
     })
 }

@@ -50,6 +50,14 @@ pub struct RunInfo {
     /// Time after which the estimate stays in its settling band, s
     /// (see [`Recorder::estimator_settling_time_s`]).
     pub estimator_settling_time_s: Option<f64>,
+    /// Why the run is unstable (`crate::headless::stability`); `None` = stable so far.
+    pub unstable_reason: Option<String>,
+    /// Share of ticks whose allocation fell short of the request, [0, 1].
+    pub saturated_fraction: f64,
+    /// The plant's true mass at the end (mass plus payload), kg.
+    pub true_mass_kg: f64,
+    /// Load-time warnings (e.g. the torque check), printed and kept in `summary.json`.
+    pub warnings: Vec<String>,
 }
 
 /// The `summary.json` keys of the docs/architecture.md contract, in order (never rename or drop one).
@@ -115,6 +123,20 @@ pub struct Summary {
     /// Ground/ceiling effect and contact (runs with an `[environment]` surface); absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub environment: Option<EnvironmentSummary>,
+    /// Why `stable` is false (the bound broken and when, `docs/scenarios.md`); null when stable.
+    #[serde(default)]
+    pub unstable_reason: Option<String>,
+    /// Share of controller ticks whose allocation could not give the requested wrench, [0, 1];
+    /// 0 with ideal actuators.
+    #[serde(default)]
+    pub saturated_fraction: f64,
+    /// True mass at the end of the run (plant mass plus payload), kg: compare
+    /// `estimated_mass_kg` with it.
+    #[serde(default)]
+    pub true_mass_kg: f64,
+    /// Load-time warnings (the torque check of `crate::headless::stability`); absent when none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 impl Summary {
@@ -170,6 +192,12 @@ impl Recorder {
             final_thrust_n: last.thrust_n,
             samples: n,
             environment: self.environment_summary(&last),
+            unstable_reason: info.unstable_reason.clone().or_else(|| {
+                (!self.all_finite).then(|| "a non-finite value was recorded".to_string())
+            }),
+            saturated_fraction: info.saturated_fraction,
+            true_mass_kg: info.true_mass_kg,
+            warnings: info.warnings.clone(),
         }
     }
 

@@ -55,7 +55,20 @@ impl Scenario {
         params.landing_gear_height_m = self.plant.landing_gear_height_m;
         params.top_height_m = self.plant.top_height_m;
         params.environment = self.environment.to_environment();
+        params.drag_area_m2 = self.plant_drag_area_m2();
         Ok(params)
+    }
+
+    /// True body drag area, m^2: `plant.drag_area_m2`, else the presets' value when
+    /// `[disturbance]` moves the air, else 0.
+    pub fn plant_drag_area_m2(&self) -> f64 {
+        self.plant
+            .drag_area_m2
+            .unwrap_or(if self.disturbance.has_air() {
+                crate::physics::plant::DEFAULT_DRAG_AREA_M2
+            } else {
+                0.0
+            })
     }
 
     /// The nominal airframe (`vehicle.airframe`).

@@ -11,8 +11,9 @@
 //! ([`firmware::airframe::PRESET_NAMES`]) or the path of an airframe TOML file
 //! (see [`AirframeFile`]); a relative path is taken relative to the scenario file's directory.
 //!
-//! Extensions over the design sketch (all optional): top-level `name` and `description`, and an
-//! `[output]` table with `record_rate_hz`.
+//! Extensions over the design sketch (all optional): top-level `name` and `description`, an
+//! `[output]` table with `record_rate_hz`, `plant.drag_area_m2`, and a `[disturbance]` table
+//! ([`disturbance`]: wind, gust, payload, timed wrench, rotor failures).
 //!
 //! Submodules: [`schema`] (serde structs with defaults), [`validate`] (the checks),
 //! [`error`] (typed errors naming the key), [`airframe_file`] (custom airframe files),
@@ -21,6 +22,7 @@
 
 pub mod airframe_file;
 pub mod convert;
+pub mod disturbance;
 pub mod error;
 pub mod schema;
 #[cfg(test)]
@@ -28,6 +30,9 @@ mod tests;
 pub mod validate;
 
 pub use airframe_file::{load_airframe, AirframeFile, RotorFile};
+pub use disturbance::{
+    DisturbanceConfig, DisturbanceSchedule, RotorFailureConfig, RotorFailureKind,
+};
 pub use error::{ScenarioError, ScenarioErrorKind};
 pub use schema::{
     BoxConfig, ControllerConfig, ControllerKind, EnvironmentConfig, EstimatorConfig, OutputConfig,

@@ -38,6 +38,8 @@ pub struct Scenario {
     pub trajectory: TrajectoryConfig,
     /// What the recorder keeps.
     pub output: OutputConfig,
+    /// Wind, gust, payload, timed external wrench, rotor failures (extension; default none).
+    pub disturbance: super::disturbance::DisturbanceConfig,
     /// Directory relative airframe paths are resolved against (the scenario file's directory);
     /// `None` = the current directory. Not part of the file format.
     #[serde(skip)]
@@ -57,6 +59,7 @@ impl Default for Scenario {
             estimator: EstimatorConfig::default(),
             trajectory: TrajectoryConfig::default(),
             output: OutputConfig::default(),
+            disturbance: Default::default(),
             base_dir: None,
         }
     }
@@ -121,6 +124,10 @@ pub struct PlantConfig {
     /// Height of the vehicle's top (propeller tips) above the centre of mass, m, >= 0: what
     /// touches a ceiling. Default 0.
     pub top_height_m: f64,
+    /// Body drag area `Cd A`, m^2, >= 0 (`sitl::physics::plant`: drag `-1/2 rho CdA |v_rel|
+    /// v_rel`); `None` = 0.05 when `[disturbance]` sets wind or gust, else 0 (no air, as the seed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drag_area_m2: Option<f64>,
 }
 
 impl Default for PlantConfig {
@@ -139,6 +146,7 @@ impl Default for PlantConfig {
             initial_attitude_error_deg: 0.0,
             landing_gear_height_m: 0.0,
             top_height_m: 0.0,
+            drag_area_m2: None,
         }
     }
 }
