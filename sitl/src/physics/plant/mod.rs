@@ -89,6 +89,8 @@ mod rigid_body;
 mod rotors;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_disturbance;
 
 pub use contact::{Contact, CONTACT_TOLERANCE_M, LEVELLING_TIME_CONSTANT_S};
 pub use disturbance::*;
