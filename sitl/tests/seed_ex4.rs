@@ -223,8 +223,10 @@ fn rpy_controllers_track_ex5() {
     }
 }
 
-/// An RPY controller that is driven through theta = +-90 deg stops the run with a clear reason;
-/// nothing non-finite is recorded. The geometric controller recovers from the same start.
+/// An RPY controller that is driven through theta = +-90 deg stops the run with a clear reason
+/// (a broken stability bound of docs/scenarios.md, or the singularity itself when the bound is
+/// wide enough); nothing non-finite is recorded. The geometric controller recovers from the same
+/// start.
 #[test]
 fn rpy_singularity_stops_the_run_without_nan() {
     for kind in [ControllerKind::Hierarchical, ControllerKind::Passivity] {
@@ -240,14 +242,18 @@ fn rpy_singularity_stops_the_run_without_nan() {
         assert!(
             why.contains("singularity")
                 || why.contains("not finite")
+                || why.contains("above the bound")
                 || r.summary.max_position_error_m >= 1e3,
             "{kind:?}: {why}"
         );
+        assert_eq!(r.summary.unstable_reason.as_deref(), Some(why.as_str()));
     }
     let mut sc = scenario("seed/ex5-geometric.toml");
     sc.controller.kind = ControllerKind::Hierarchical;
     sc.plant.initial_attitude_error_axis = [1.0, 1.0, 0.0];
     sc.plant.initial_attitude_error_deg = 150.0;
+    // 1 m below the start: the position bound is 11 m, and the singularity comes first.
+    sc.plant.initial_position_error_ned_m = [0.0, 0.0, 1.0];
     let r = run(&sc);
     assert!(
         r.failure
