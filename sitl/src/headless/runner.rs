@@ -4,6 +4,10 @@
 //! allocate to rotor speeds (or, with `plant.ideal_actuators`, apply the commanded wrench directly as
 //! the seed's Simulink model does), and hold that command for `physics_substeps` plant steps. The row
 //! recorded at time t holds the state and controller output at t.
+//!
+//! Hooks (issue 13): each period first applies the `[disturbance]` schedule due at t
+//! ([`DisturbanceSchedule`]); [`StabilityMonitor`] counts saturated allocations and stops the run
+//! at the first broken stability bound (`docs/scenarios.md`).
 
 use crate::headless::control::{stack_from_scenario, SETTLING_BAND};
 use crate::headless::error::RunError;

@@ -1,7 +1,8 @@
 //! Physics wing: the simulated vehicle and world.
 //!
-//! Owns the 6-DOF plant (rigid body, rotors with motor lag, ground contact), the environment
-//! (per-rotor ground and ceiling effect) and the battery. May use `firmware` only; never MAVLink,
+//! Owns the 6-DOF plant (rigid body, rotors with motor lag, ground contact, disturbances: wind
+//! through body drag, seeded gust, payload, external wrench; true rotor failures; the preset
+//! vehicles), the environment (per-rotor ground and ceiling effect) and the battery. May use `firmware` only; never MAVLink,
 //! clocks, sockets or files. Units SI, world frame NED, body frame FRD.
 pub mod battery;
 pub mod environment;
