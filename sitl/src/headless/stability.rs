@@ -123,22 +123,31 @@ pub fn max_torque_frd_nm(a: &Airframe) -> Vec3 {
     })
 }
 
-/// The load-time warning of a scenario with rotors: the attitude gain `kr` (N m per unit of
-/// `||e_R||`; the hierarchical and passivity laws give the same torque, `I (kr / I) e`) at a
-/// [`TORQUE_CHECK_ERROR_DEG`] error demands `kr sin(10 deg)` about an axis, more than
-/// [`max_torque_frd_nm`] of the nominal airframe. `None` with ideal actuators or enough torque.
+/// The axes (0 roll, 1 pitch, 2 yaw, body FRD) where the attitude gain `kr_nm` (N m per unit
+/// of `||e_R||`) at a [`TORQUE_CHECK_ERROR_DEG`] error, `kr sin(10 deg)`, asks more torque than
+/// [`max_torque_frd_nm`] of `airframe` gives: `(axis, demanded N m, available N m)`. Also for the
+/// SITL vehicle (its `OCT_KR_*` gains); empty when the rotors suffice.
+pub fn torque_shortfall(airframe: &Airframe, kr_nm: &Vec3) -> Vec<(usize, f64, f64)> {
+    let have = max_torque_frd_nm(airframe);
+    let want = kr_nm * TORQUE_CHECK_ERROR_DEG.to_radians().sin();
+    (0..3)
+        .filter(|&k| want[k] > have[k])
+        .map(|k| (k, want[k], have[k]))
+        .collect()
+}
+
+/// The load-time warning of a scenario with rotors: [`torque_shortfall`] of `controller.kr` on
+/// the nominal airframe (the hierarchical and passivity laws scale `kr / I` back by `I`: the same
+/// torque near hover). `None` with ideal actuators or enough torque.
 pub fn torque_warning(sc: &Scenario) -> Option<String> {
     if sc.plant.ideal_actuators {
         return None;
     }
     let airframe = sc.vehicle_airframe().ok()?;
-    let have = max_torque_frd_nm(&airframe);
-    let e = TORQUE_CHECK_ERROR_DEG.to_radians().sin();
-    let want = Vec3::from(sc.controller.kr) * e;
     let axes = ["roll", "pitch", "yaw"];
-    let short: Vec<String> = (0..3)
-        .filter(|&k| want[k] > have[k])
-        .map(|k| format!("{} {:.2} N m > {:.2} N m", axes[k], want[k], have[k]))
+    let short: Vec<String> = torque_shortfall(&airframe, &Vec3::from(sc.controller.kr))
+        .into_iter()
+        .map(|(k, want, have)| format!("{} {want:.2} N m > {have:.2} N m", axes[k]))
         .collect();
     (!short.is_empty()).then(|| {
         format!(
@@ -150,4 +159,86 @@ pub fn torque_warning(sc: &Scenario) -> Option<String> {
             short.join(", ")
         )
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use firmware::airframe::Airframe;
+
+    #[test]
+    fn quad_x_torque_limits_follow_its_geometry() {
+        let a = Airframe::quad_x();
+        let t = max_torque_frd_nm(&a);
+        let c_t = a.rotors()[0].c_t;
+        let span = a.omega_max_rad_s.powi(2) - a.omega_min_rad_s.powi(2);
+        // Roll arm |y| = 0.22 m, pitch arm |x| = 0.13 m, yaw c_Q = 0.06 m c_T; four rotors.
+        assert!((t.x - 4.0 * 0.22 * c_t * span / 2.0).abs() < 1e-9, "{t}");
+        assert!((t.y - 4.0 * 0.13 * c_t * span / 2.0).abs() < 1e-9, "{t}");
+        assert!((t.z - 4.0 * 0.06 * c_t * span / 2.0).abs() < 1e-9, "{t}");
+    }
+
+    #[test]
+    fn seed_gains_fall_short_on_quad_rotors_and_sitl_gains_do_not() {
+        let a = Airframe::quad_x();
+        let short = torque_shortfall(&a, &Vec3::new(100.0, 100.0, 100.0));
+        assert_eq!(short.iter().map(|s| s.0).collect::<Vec<_>>(), vec![0, 1, 2]);
+        assert!((short[0].1 - 100.0 * 10f64.to_radians().sin()).abs() < 1e-12);
+        assert!(torque_shortfall(&a, &Vec3::new(2.9, 2.9, 0.88)).is_empty());
+        // An octo has more roll and yaw torque than a quad with the same rotors.
+        let o = max_torque_frd_nm(&Airframe::preset("octo-x").unwrap());
+        let q = max_torque_frd_nm(&a);
+        assert!(o.x > q.x && o.z > q.z);
+    }
+
+    #[test]
+    fn bounds_follow_the_initial_error_and_tilt() {
+        let level = Mat3::identity();
+        let mut m = StabilityMonitor::default();
+        assert_eq!(m.observe(0.0, &Vec3::new(0.1, 0.0, 0.0), &level), None);
+        // Bound 1 m + 10 x 0.1 m = 2 m.
+        assert_eq!(m.observe(1.0, &Vec3::new(1.99, 0.0, 0.0), &level), None);
+        let why = m.observe(2.0, &Vec3::new(2.01, 0.0, 0.0), &level).unwrap();
+        assert!(
+            why.contains("t = 2.000 s") && why.contains("2.000 m"),
+            "{why}"
+        );
+        // Tilt: 95 deg is past 90 for a level start ...
+        let tilted = |deg: f64| firmware::so3::rot_from_axis_angle(&Vec3::x(), deg.to_radians());
+        let mut m = StabilityMonitor::default();
+        assert_eq!(m.observe(0.0, &Vec3::zeros(), &level), None);
+        assert!(m
+            .observe(0.1, &Vec3::zeros(), &tilted(95.0))
+            .unwrap()
+            .contains("tilt"));
+        // ... but a recovery from 150 deg may stay up to 160 deg.
+        let mut m = StabilityMonitor::default();
+        assert_eq!(m.observe(0.0, &Vec3::zeros(), &tilted(150.0)), None);
+        assert_eq!(m.observe(0.1, &Vec3::zeros(), &tilted(159.0)), None);
+        assert!(m.observe(0.2, &Vec3::zeros(), &tilted(161.0)).is_some());
+        let mut m = StabilityMonitor::default();
+        let nan = Vec3::new(f64::NAN, 0.0, 0.0);
+        assert!(m.observe(0.0, &nan, &level).unwrap().contains("non-finite"));
+    }
+
+    #[test]
+    fn saturated_fraction_counts_short_allocations() {
+        let a = Airframe::quad_x();
+        let alloc = firmware::allocation::Allocator::new(&a);
+        let mut m = StabilityMonitor::default();
+        assert_eq!(m.saturated_fraction(), 0.0);
+        let hover = firmware::state::Wrench {
+            thrust_n: 14.7,
+            torque_frd_nm: Vec3::zeros(),
+        };
+        let too_much = firmware::state::Wrench {
+            thrust_n: 14.7,
+            torque_frd_nm: Vec3::new(10.0, 0.0, 0.0),
+        };
+        m.observe_allocation(Some(&alloc.allocate(&hover)));
+        m.observe_allocation(Some(&alloc.allocate(&too_much)));
+        m.observe_allocation(None);
+        m.observe_allocation(Some(&alloc.allocate(&hover)));
+        assert_eq!(m.saturated_fraction(), 0.25);
+    }
 }
