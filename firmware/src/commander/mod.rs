@@ -10,7 +10,8 @@
 //! [`FlightMode`] and the mode transitions in `modes`; [`Request`] and [`Refusal`] in `requests`;
 //! [`Event`] in `events`; setpoints and [`Context`] in `inputs`; the failsafes and their latched
 //! state in `failsafe`; [`Guidance`] in `guidance`, through the reference shaper in `shaper`;
-//! the [`LandDetector`] in `land_detector`. Everything the SITL uses is re-exported here.
+//! the [`LandDetector`] in `land_detector`; the [`FailureDetector`] (motor and attitude failure)
+//! in `failure_detector`. Everything the SITL uses is re-exported here.
 //!
 //! # Use, once per control step
 //! 1. feed inputs as they arrive: [`Commander::set_offboard_setpoint`],
@@ -55,6 +56,10 @@
 //! - Data link loss (NAV_DLL_ACT, COM_DL_LOSS_T), battery (COM_LOW_BAT_ACT, BAT_*_THR), geofence
 //!   (GF_ACTION, GF_MAX_*) and loss of the position estimate (auto modes -> Land, Position ->
 //!   Altitude) are failsafes too. PX4's COM_FAIL_ACT_T hold delay is not modelled.
+//! - **Flight termination** ([`Request::FlightTermination`], a Terminate failsafe action, or the
+//!   vehicle's failure detector through [`Commander::terminate_by_failure`]): [`Event::Terminated`],
+//!   disarm, latched: arming is refused ([`Refusal::Terminated`]) until a new commander (reboot).
+//!   Refused while disarmed ([`Refusal::TerminationNotArmed`]). `docs/failure-detection.md`.
 //! - While a failsafe action is in effect [`Commander::system_status`] is Critical; a mode
 //!   request by the user or a disarm clears it.
 //! - **Most severe action wins** (PX4's failsafe order: Position < Altitude < Stabilized < Hold <
@@ -79,6 +84,7 @@ use nalgebra::Vector2;
 
 mod events;
 mod failsafe;
+pub mod failure_detector;
 mod guidance;
 mod inputs;
 mod land_detector;
@@ -87,6 +93,7 @@ mod requests;
 mod shaper;
 
 pub use events::{DisarmReason, Event, Severity};
+pub use failure_detector::{FailureDetector, FailureDetectorInput, FailureReport};
 pub use guidance::Guidance;
 pub use inputs::{
     AttitudeSetpoint, Context, LocalSetpoint, ManualInput, NavTarget, OffboardSetpoint,
@@ -156,6 +163,8 @@ pub struct Commander {
     /// The reference generator while it is live (tracking modes); `None` otherwise.
     shaper: Option<Shaper>,
     events: EventQueue,
+    /// Flight termination latched (until a new commander, i.e. a reboot).
+    terminated: bool,
 }
 
 impl Default for Commander {
@@ -198,7 +207,37 @@ impl Commander {
             rtl_phase: RtlPhase::Climb,
             shaper: None,
             events: EventQueue::new(),
+            terminated: false,
         }
+    }
+
+    /// Time of the last arming, s (`None` while disarmed).
+    pub fn armed_since_s(&self) -> Option<Real> {
+        self.armed.then_some(self.armed_at_s)
+    }
+
+    /// Flight termination is latched: motors off, arming refused until reboot.
+    pub fn is_terminated(&self) -> bool {
+        self.terminated
+    }
+
+    /// Flight termination from the failure detector (the vehicle's critical-failure action):
+    /// see [`Request::FlightTermination`]; also when disarmed (then only latched).
+    pub fn terminate_by_failure(&mut self, ctx: &Context) {
+        self.terminate(ctx);
+    }
+
+    /// Disarm at once by a failsafe (PX4: critical failure during spool-up disarms instead of
+    /// terminating). Does nothing when disarmed.
+    pub fn disarm_by_failure(&mut self, ctx: &Context) {
+        if self.armed {
+            self.disarm(events::DisarmReason::Failsafe, ctx);
+        }
+    }
+
+    /// Queue an event (the vehicle's failure detector reports through the commander's queue).
+    pub fn push_event(&mut self, event: Event) {
+        self.events.push(event);
     }
 
     /// Armed.
