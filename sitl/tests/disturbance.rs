@@ -98,6 +98,32 @@ fn a_quad_that_loses_a_rotor_is_reported_unstable_after_the_failure() {
 }
 
 #[test]
+fn octo_and_hexa_survive_a_rotor_off_once_the_allocator_drops_it() {
+    for n in ["octo", "hexa"] {
+        let blind = run(&scenario(&format!("disturbance/{n}-rotor3-off.toml"))).summary;
+        assert!(
+            !blind.stable,
+            "{n}: without reallocation the 1 m bound breaks"
+        );
+        let sc = scenario(&format!("disturbance/{n}-rotor3-off-detected.toml"));
+        let s = run(&sc).summary;
+        assert!(s.stable, "{n}: {:?}", s.unstable_reason);
+        assert_eq!(s.sim_time_s, sc.duration_s);
+        // Detected 0.1 s after the failure: the excursion stays well inside the bound.
+        assert!(
+            s.max_position_error_m < 0.5,
+            "{n}: {}",
+            s.max_position_error_m
+        );
+        assert!(
+            s.final_position_error_m < 0.01,
+            "{n}: {}",
+            s.final_position_error_m
+        );
+    }
+}
+
+#[test]
 fn hover_and_seed_runs_stay_stable_with_their_bounds() {
     for rel in ["recovery-150deg.toml", "seed/ex5-geometric.toml"] {
         let s = run(&scenario(rel)).summary;
@@ -152,6 +178,11 @@ fn bad_disturbance_keys_are_named() {
         (
             "[[disturbance.rotor_failure]]\nmotor = 1\nkind = \"off\"\nat_s = -1.0\n",
             "disturbance.rotor_failure[0].at_s",
+        ),
+        (
+            "[[disturbance.rotor_failure]]\nmotor = 1\nkind = \"off\"\nat_s = 1.0\n\
+             detected_after_s = -0.1\n",
+            "disturbance.rotor_failure[0].detected_after_s",
         ),
     ] {
         let e = invalid(text);

@@ -6,7 +6,8 @@
 //! recorded at time t holds the state and controller output at t.
 //!
 //! Hooks (issue 13): each period first applies the `[disturbance]` schedule due at t
-//! ([`DisturbanceSchedule`]); [`StabilityMonitor`] counts saturated allocations and stops the run
+//! ([`DisturbanceSchedule`]) and gives the allocator the rotors it knows healthy (a detected
+//! `[[disturbance.rotor_failure]]`); [`StabilityMonitor`] counts saturated allocations and stops the run
 //! at the first broken stability bound (`docs/scenarios.md`).
 
 use crate::headless::control::{stack_from_scenario, SETTLING_BAND};
@@ -127,7 +128,7 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
     // Controller (controller.kind) and momentum-based estimator: firmware::control::ControlStack.
     let mut stack = stack_from_scenario(sc).map_err(RunError::Control)?;
     let mut failure: Option<String> = None;
-    let allocator = Allocator::new(&nominal);
+    let mut allocator = Allocator::new(&nominal);
     let params = sc.plant_params()?;
     let record_env = params.environment.has_surfaces();
 
@@ -149,6 +150,7 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
     for k in 0..=steps {
         let t = k as f64 * dt_c;
         schedule.apply(&mut plant, t)?;
+        allocator.set_mask(schedule.known_healthy_mask(t, nominal.rotor_count()));
         let reference_t = reference.sample(t);
         let state = plant.state();
         let out = match stack.step(&state, &reference_t) {

@@ -54,6 +54,11 @@ pub struct RotorFailureConfig {
     pub kind: RotorFailureKind,
     /// When, s, >= 0.
     pub at_s: f64,
+    /// The allocator learns of it this long after `at_s`, s, >= 0, and reallocates without the
+    /// rotor (the latency of a failure detector; `kind = "ok"` gives the rotor back the same way);
+    /// absent = never: the headless runner has no failure detector of its own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detected_after_s: Option<f64>,
 }
 
 /// The failure of one rotor (`kind = "off" | "stuck" | "slow" | "ok"`), see
@@ -184,6 +189,9 @@ impl Scenario {
                 ));
             }
             non_negative(&format!("{key}.at_s"), f.at_s)?;
+            if let Some(d) = f.detected_after_s {
+                non_negative(&format!("{key}.detected_after_s"), d)?;
+            }
         }
         Ok(())
     }
@@ -228,5 +236,26 @@ impl DisturbanceSchedule {
             }
         }
         Ok(())
+    }
+
+    /// The healthy-rotor mask the allocator knows at `t_s` for `rotor_count` rotors (bit i =
+    /// motor i + 1): every rotor, minus those whose failure has been detected
+    /// (`at_s + detected_after_s <= t_s`, in file order; `kind = "ok"` restores the bit).
+    pub fn known_healthy_mask(&self, t_s: f64, rotor_count: usize) -> u16 {
+        let mut mask = firmware::allocation::all_rotors_mask(rotor_count);
+        for f in &self.config.rotor_failure {
+            let Some(d) = f.detected_after_s else {
+                continue;
+            };
+            if t_s >= f.at_s + d && (1..=rotor_count).contains(&f.motor) {
+                let bit = 1u16 << (f.motor - 1);
+                if f.kind == RotorFailureKind::Ok {
+                    mask |= bit;
+                } else {
+                    mask &= !bit;
+                }
+            }
+        }
+        mask
     }
 }
