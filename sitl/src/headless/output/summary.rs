@@ -110,7 +110,8 @@ pub struct Summary {
     pub real_time_factor: Option<f64>,
     /// Mean commanded u_T over the last 2 s of the run, N.
     pub hover_thrust_n: f64,
-    /// false when the run diverged (runner said so, or a non-finite value was recorded).
+    /// false when the run diverged: a stability bound broke (`crate::headless::stability`,
+    /// `docs/scenarios.md`; the reason in `unstable_reason`), or a non-finite value was recorded.
     pub stable: bool,
     /// max_t ||e_w||, rad/s.
     pub max_angular_velocity_error_rad_s: f64,
