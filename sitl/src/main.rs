@@ -10,6 +10,8 @@
 //!   estimator's r x p sweep (docs/estimator.md).
 //! - `octolink compare [--out DIR]`: the three controllers side by side
 //!   (docs/controller-comparison.md).
+//! - `octolink batch SPEC.toml [--out DIR]` and `batch plan|run|merge|replay`: Monte Carlo
+//!   campaigns, sharded for cluster engines (docs/batch.md; `sitl::headless::batch::cli`).
 //!
 //! Exit codes: 0 success; 1 the run or writing results failed; 2 bad input (bad scenario or
 //! airframe file, bad arguments).
@@ -71,6 +73,9 @@ enum Command {
         #[arg(long, short, default_value = "out/compare")]
         out: PathBuf,
     },
+    /// Monte Carlo campaign over a base scenario (docs/batch.md): `batch SPEC.toml --out DIR`,
+    /// or `batch plan|run --shard i/n|merge|replay`.
+    Batch(sitl::headless::batch::cli::BatchArgs),
     /// Print an airframe's geometry and effectiveness matrix as JSON.
     Airframe {
         /// Preset name (quad-x, quad-plus, hexa-x, octo-x) or airframe TOML file.
@@ -196,6 +201,7 @@ fn main() -> ExitCode {
             poles,
         }) => cmd_sweep(scenario.as_deref(), &out, &orders, &poles),
         Some(Command::Compare { out }) => cmd_compare(&out),
+        Some(Command::Batch(args)) => sitl::headless::batch::cli::run(&args),
         Some(Command::Params) => {
             let mut md = String::new();
             // Writing into a String cannot fail.

@@ -2,15 +2,17 @@
 //!
 //! Owns the scenario schema and validation, the runner, the recorder, `summary.json`, the CSV, the
 //! plots (drawn by [`plot`], the one module that draws PNGs), the airframe JSON of
-//! `octolink airframe`, the studies (`compare`, `sweep`) and their error type
+//! `octolink airframe`, the studies (`compare`, `sweep`, `batch`), their progress display ([`progress`]) and their error type
 //! ([`error::RunError`]). May use
 //! [`crate::physics`] and `firmware`; never MAVLink or the real-time loop.
 pub mod airframe_json;
+pub mod batch;
 pub mod compare;
 pub mod control;
 pub mod error;
 pub mod output;
 pub mod plot;
+pub mod progress;
 pub mod runner;
 pub mod scenario;
 pub mod sweep;
