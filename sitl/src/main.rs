@@ -23,6 +23,7 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand};
 use sitl::headless::airframe_json::airframe_json;
 use sitl::headless::output::OutputError;
+use sitl::headless::progress::Progress;
 use sitl::headless::scenario::{load_airframe, Scenario};
 use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::signing::store::load_key_file;
@@ -278,7 +279,8 @@ fn cmd_sweep(scenario: Option<&Path>, out: &Path, orders: &[u32], poles: &[f64])
             return ExitCode::from(2);
         }
     };
-    let runs = match sitl::headless::sweep::run_sweep(&base, orders, poles) {
+    let progress = Progress::new("sweep", orders.len() * poles.len());
+    let runs = match sitl::headless::sweep::run_sweep(&base, orders, poles, &progress) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("octolink: error: sweep: {e}");
@@ -305,8 +307,10 @@ fn cmd_sweep(scenario: Option<&Path>, out: &Path, orders: &[u32], poles: &[f64])
 }
 
 fn cmd_compare(out: &Path) -> ExitCode {
-    let both = sitl::headless::compare::run_compare()
-        .and_then(|runs| sitl::headless::compare::run_components().map(|c| (runs, c)));
+    let progress = Progress::new("compare", sitl::headless::compare::RUNS);
+    let both = sitl::headless::compare::run_compare(&progress).and_then(|runs| {
+        sitl::headless::compare::run_components(&progress).map(|c| (runs, c))
+    });
     let (runs, components) = match both {
         Ok(r) => r,
         Err(e) => {

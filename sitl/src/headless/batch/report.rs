@@ -68,6 +68,11 @@ impl Table<'_> {
     fn ok(&self) -> impl Iterator<Item = &ResultRow> {
         self.rows.iter().filter(|r| self.field(r, "status") == "ok")
     }
+    /// The samples that ran and stayed stable: a diverged run's figures (1 km errors) say only
+    /// that it diverged, and would squash every histogram.
+    fn stable(&self) -> impl Iterator<Item = &ResultRow> {
+        self.ok().filter(|r| self.field(r, "stable") == "true")
+    }
 }
 
 /// A number for the report: 4 decimals, or 4 significant digits in exponent form when small.
@@ -125,7 +130,11 @@ fn write_figures(dir: &Path, spec: &Spec, t: &Table<'_>) -> Result<Vec<String>, 
     };
     let mut files = Vec::new();
     for m in reported_metrics(spec) {
-        let mut v: Vec<f64> = t.ok().filter_map(|r| t.num(r, &m)).filter(|x| x.is_finite()).collect();
+        let mut v: Vec<f64> = t
+            .stable()
+            .filter_map(|r| t.num(r, &m))
+            .filter(|x| x.is_finite())
+            .collect();
         if v.is_empty() {
             continue;
         }
@@ -154,7 +163,7 @@ fn write_figures(dir: &Path, spec: &Spec, t: &Table<'_>) -> Result<Vec<String>, 
         pts.push((hi, 0.0));
         let top = counts.iter().copied().max().unwrap_or(1) as f64;
         let mut lines = vec![Line {
-            label: format!("{} samples", v.len()),
+            label: format!("{} stable samples", v.len()),
             points: pts,
             color: Some(DATA_COLOR),
             markers: false,
@@ -180,7 +189,7 @@ fn write_figures(dir: &Path, spec: &Spec, t: &Table<'_>) -> Result<Vec<String>, 
     let by = &spec.worst_by;
     for key in spec.value_keys() {
         let pts: Vec<(f64, f64)> = t
-            .ok()
+            .stable()
             .filter_map(|r| Some((t.num(r, &key)?, t.num(r, by)?)))
             .filter(|(x, y)| x.is_finite() && y.is_finite())
             .collect();
@@ -194,7 +203,7 @@ fn write_figures(dir: &Path, spec: &Spec, t: &Table<'_>) -> Result<Vec<String>, 
             title: format!("{}: {by} against {key}", spec.name),
             y_label: by.clone(),
             lines: vec![Line {
-                label: format!("{} samples", pts.len()),
+                label: format!("{} stable samples", pts.len()),
                 points: pts,
                 color: Some(DATA_COLOR),
                 markers: true,
@@ -267,15 +276,25 @@ fn report_markdown(meta: &Meta, spec: &Spec, t: &Table<'_>, figures: &[String]) 
     if !spec.thresholds.is_empty() {
         let _ = writeln!(s, "| threshold | samples meeting it | rate |\n|---|---|---|");
         for th in &spec.thresholds {
-            let k = t.ok().filter(|r| th.passes(t.num(r, &th.metric))).count();
+            let k = t.stable().filter(|r| th.passes(t.num(r, &th.metric))).count();
             let _ = writeln!(s, "| `{}` | {k} | {:.1} % |", th.describe(), pct(k));
         }
         s.push('\n');
     }
-    let _ = writeln!(s, "## Statistics over the samples that ran\n");
+    let _ = writeln!(
+        s,
+        "## Statistics over the {} stable samples\n\nDiverged samples are left out here and in \
+         the figures (their errors only say they diverged); they rank first among the worst \
+         cases.\n",
+        t.stable().count()
+    );
     let _ = writeln!(s, "| metric | min | median | p95 | max | mean |\n|---|---|---|---|---|---|");
     for m in reported_metrics(spec) {
-        let mut v: Vec<f64> = t.ok().filter_map(|r| t.num(r, &m)).filter(|x| x.is_finite()).collect();
+        let mut v: Vec<f64> = t
+            .stable()
+            .filter_map(|r| t.num(r, &m))
+            .filter(|x| x.is_finite())
+            .collect();
         if v.is_empty() {
             continue;
         }
@@ -295,8 +314,18 @@ fn report_markdown(meta: &Meta, spec: &Spec, t: &Table<'_>, figures: &[String]) 
     let by = &spec.worst_by;
     let mut ranked: Vec<&ResultRow> = t.ok().collect();
     // Largest first; NaN (diverged) counts as the worst; ties by index.
-    let key = |r: &ResultRow| t.num(r, by).map_or(f64::INFINITY, |v| if v.is_nan() { f64::INFINITY } else { v });
-    ranked.sort_by(|a, b| key(b).total_cmp(&key(a)).then(a.index.cmp(&b.index)));
+    // Unstable runs first (largest error first among them), then the stable ones by the metric.
+    let key = |r: &ResultRow| {
+        let v = t.num(r, by).filter(|v| !v.is_nan()).unwrap_or(f64::INFINITY);
+        (t.field(r, "stable") != "true", v)
+    };
+    ranked.sort_by(|a, b| {
+        let (ua, va) = key(a);
+        let (ub, vb) = key(b);
+        ub.cmp(&ua)
+            .then(vb.total_cmp(&va))
+            .then(a.index.cmp(&b.index))
+    });
     let keys = spec.value_keys();
     let _ = writeln!(s, "## Worst cases by `{by}`\n");
     let mut head = format!("| rank | index | `{by}` | stable |");

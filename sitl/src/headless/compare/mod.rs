@@ -24,7 +24,7 @@
 
 //!
 //! Submodule [`report`] (tables, CSV, figures). This module owns the cases, the reference of the
-//! circle and the runs. May use [`crate::headless::runner`], [`crate::headless::scenario`],
+//! circle and the runs. May use [`crate::headless::runner`], [`crate::headless::progress`], [`crate::headless::scenario`],
 //! [`crate::headless::output`], [`crate::headless::plot`] (through `report`) and `firmware` only.
 
 pub mod report;
@@ -36,6 +36,7 @@ use firmware::{Vec3, GRAVITY_M_S2};
 
 use crate::headless::error::RunError;
 use crate::headless::output::{norm, Row};
+use crate::headless::progress::Progress;
 use crate::headless::runner::{run_scenario_with, Reference};
 use crate::headless::scenario::{ControllerKind, Scenario, TrajectoryKind};
 
@@ -342,13 +343,17 @@ pub fn run_one(
     })
 }
 
-/// Every controller on every case and disturbance.
-pub fn run_compare() -> Result<Vec<CompareRun>, RunError> {
+/// Runs of [`run_compare`] plus [`run_components`] (the total of their progress).
+pub const RUNS: usize = Case::ALL.len() * Disturbance::ALL.len() * CONTROLLERS.len() + 3 * 3;
+
+/// Every controller on every case and disturbance, one `progress` step per run.
+pub fn run_compare(progress: &Progress) -> Result<Vec<CompareRun>, RunError> {
     let mut out = Vec::new();
     for case in Case::ALL {
         for dist in Disturbance::ALL {
             for kind in CONTROLLERS {
                 out.push(run_one(kind, case, dist)?);
+                progress.inc();
             }
         }
     }
@@ -357,7 +362,7 @@ pub fn run_compare() -> Result<Vec<CompareRun>, RunError> {
 
 /// The compensated circle with one Ex. 4 disturbance at a time, for every controller: which part
 /// of the disturbance compensation leaves behind (the mass error; docs/controller-comparison.md).
-pub fn run_components() -> Result<Vec<CompareRun>, RunError> {
+pub fn run_components(progress: &Progress) -> Result<Vec<CompareRun>, RunError> {
     let mut out = Vec::new();
     for dist in [
         Disturbance::MassOnlyCompensated,
@@ -366,8 +371,10 @@ pub fn run_components() -> Result<Vec<CompareRun>, RunError> {
     ] {
         for kind in CONTROLLERS {
             out.push(run_one(kind, Case::Circle, dist)?);
+            progress.inc();
         }
     }
+    progress.finish();
     Ok(out)
 }
 

@@ -21,6 +21,7 @@
 //!
 //! Submodules: [`analytic`] (the theory), [`report`] (table, CSV, figures). This module owns the
 //! cases, their runs and figures of merit. May use [`crate::headless::runner`],
+//! [`crate::headless::progress`],
 //! [`crate::headless::scenario`], [`crate::headless::output`], [`crate::headless::plot`] (through
 //! `report`) and `firmware` only.
 
@@ -34,6 +35,7 @@ pub use report::{table_markdown, write_outputs, write_step_response_figure};
 
 use crate::headless::error::RunError;
 use crate::headless::output::Row;
+use crate::headless::progress::Progress;
 use crate::headless::runner::run_scenario;
 use crate::headless::scenario::Scenario;
 use firmware::GRAVITY_M_S2;
@@ -246,18 +248,21 @@ pub fn run_case(base: &Scenario, order: u32, pole: f64) -> Result<SweepRun, RunE
     })
 }
 
-/// Every (r, p) of `orders` x `poles` on `base`.
+/// Every (r, p) of `orders` x `poles` on `base`, one `progress` step per case.
 pub fn run_sweep(
     base: &Scenario,
     orders: &[u32],
     poles: &[f64],
+    progress: &Progress,
 ) -> Result<Vec<SweepRun>, RunError> {
     let mut out = Vec::new();
     for &p in poles {
         for &r in orders {
             out.push(run_case(base, r, p)?);
+            progress.inc();
         }
     }
+    progress.finish();
     Ok(out)
 }
 
