@@ -16,7 +16,7 @@ use super::BatchError;
 use crate::headless::output::Summary;
 
 /// The metric columns, in order: `summary.json` keys without the wall-clock ones.
-pub const METRICS: [&str; 19] = [
+pub const METRICS: [&str; 20] = [
     "max_position_error_m",
     "rms_position_error_m",
     "final_position_error_m",
@@ -36,10 +36,11 @@ pub const METRICS: [&str; 19] = [
     "final_position_ned_m[0]",
     "final_position_ned_m[1]",
     "final_position_ned_m[2]",
+    "sim_time_s",
 ];
 
 /// The metric values of a summary, in [`METRICS`] order.
-pub fn metric_values(s: &Summary) -> [Option<f64>; 19] {
+pub fn metric_values(s: &Summary) -> [Option<f64>; 20] {
     let f = s.estimated_force_n;
     let t = s.estimated_torque_nm;
     let p = s.final_position_ned_m;
@@ -63,6 +64,7 @@ pub fn metric_values(s: &Summary) -> [Option<f64>; 19] {
         Some(p[0]),
         Some(p[1]),
         Some(p[2]),
+        Some(s.sim_time_s),
     ]
 }
 
