@@ -308,9 +308,8 @@ fn cmd_sweep(scenario: Option<&Path>, out: &Path, orders: &[u32], poles: &[f64])
 
 fn cmd_compare(out: &Path) -> ExitCode {
     let progress = Progress::new("compare", sitl::headless::compare::RUNS);
-    let both = sitl::headless::compare::run_compare(&progress).and_then(|runs| {
-        sitl::headless::compare::run_components(&progress).map(|c| (runs, c))
-    });
+    let both = sitl::headless::compare::run_compare(&progress)
+        .and_then(|runs| sitl::headless::compare::run_components(&progress).map(|c| (runs, c)));
     let (runs, components) = match both {
         Ok(r) => r,
         Err(e) => {

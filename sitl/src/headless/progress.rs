@@ -32,7 +32,8 @@ impl Progress {
     /// `total` is the number of items, >= 0.
     pub fn new(label: &str, total: usize) -> Self {
         if std::io::stderr().is_terminal() {
-            let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+            let bar =
+                ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
             let style = ProgressStyle::with_template(
                 "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} ({percent}%, eta {eta})",
             )

@@ -168,7 +168,11 @@ fn run_campaign(
     let pass_col = head.iter().position(|h| h == "pass");
     let passed = rows
         .iter()
-        .filter(|r| pass_col.and_then(|c| r.fields.get(c)).is_some_and(|f| f == "true"))
+        .filter(|r| {
+            pass_col
+                .and_then(|c| r.fields.get(c))
+                .is_some_and(|f| f == "true")
+        })
         .count();
     eprintln!("batch: {n} samples of shard {shard} in {wall:.2} s wall time");
     say(&format!(
@@ -185,7 +189,9 @@ fn run_campaign(
 
 fn plan(spec: &Path, shards: Option<u32>, out: Option<&Path>) -> Result<(), BatchError> {
     let c = Campaign::load(spec)?;
-    let out = out.map(Path::to_path_buf).unwrap_or_else(|| default_out(spec));
+    let out = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| default_out(spec));
     let lines = plan_lines(&c, shards.map(|s| s as usize), &out.display().to_string());
     let mut stdout = std::io::stdout().lock();
     for l in lines {

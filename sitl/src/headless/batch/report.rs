@@ -198,7 +198,9 @@ fn write_figures(dir: &Path, spec: &Spec, t: &Table<'_>) -> Result<Vec<String>, 
         }
         let (lo, hi) = pts
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.0), b.max(p.0))
+            });
         let chart = Chart {
             title: format!("{}: {by} against {key}", spec.name),
             y_label: by.clone(),
@@ -223,7 +225,10 @@ fn describe(d: &Dispersion) -> String {
         Dispersion::Normal { mean, sigma } => format!("normal, mean {mean}, sigma {sigma}"),
         Dispersion::List(v) => format!(
             "one of {}",
-            v.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ")
+            v.iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     }
 }
@@ -231,7 +236,13 @@ fn describe(d: &Dispersion) -> String {
 fn report_markdown(meta: &Meta, spec: &Spec, t: &Table<'_>, figures: &[String]) -> String {
     let mut s = String::new();
     let n = t.rows.len();
-    let pct = |k: usize| if n == 0 { 0.0 } else { 100.0 * k as f64 / n as f64 };
+    let pct = |k: usize| {
+        if n == 0 {
+            0.0
+        } else {
+            100.0 * k as f64 / n as f64
+        }
+    };
     let count = |col: &str, val: &str| t.rows.iter().filter(|r| t.field(r, col) == val).count();
     // Writing into a String cannot fail.
     let _ = writeln!(s, "# Batch `{}`\n", spec.name);
@@ -274,9 +285,15 @@ fn report_markdown(meta: &Meta, spec: &Spec, t: &Table<'_>, figures: &[String]) 
         count("stable", "true")
     );
     if !spec.thresholds.is_empty() {
-        let _ = writeln!(s, "| threshold | samples meeting it | rate |\n|---|---|---|");
+        let _ = writeln!(
+            s,
+            "| threshold | samples meeting it | rate |\n|---|---|---|"
+        );
         for th in &spec.thresholds {
-            let k = t.stable().filter(|r| th.passes(t.num(r, &th.metric))).count();
+            let k = t
+                .stable()
+                .filter(|r| th.passes(t.num(r, &th.metric)))
+                .count();
             let _ = writeln!(s, "| `{}` | {k} | {:.1} % |", th.describe(), pct(k));
         }
         s.push('\n');
@@ -288,7 +305,10 @@ fn report_markdown(meta: &Meta, spec: &Spec, t: &Table<'_>, figures: &[String]) 
          cases.\n",
         t.stable().count()
     );
-    let _ = writeln!(s, "| metric | min | median | p95 | max | mean |\n|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| metric | min | median | p95 | max | mean |\n|---|---|---|---|---|---|"
+    );
     for m in reported_metrics(spec) {
         let mut v: Vec<f64> = t
             .stable()
@@ -316,7 +336,10 @@ fn report_markdown(meta: &Meta, spec: &Spec, t: &Table<'_>, figures: &[String]) 
     // Largest first; NaN (diverged) counts as the worst; ties by index.
     // Unstable runs first (largest error first among them), then the stable ones by the metric.
     let key = |r: &ResultRow| {
-        let v = t.num(r, by).filter(|v| !v.is_nan()).unwrap_or(f64::INFINITY);
+        let v = t
+            .num(r, by)
+            .filter(|v| !v.is_nan())
+            .unwrap_or(f64::INFINITY);
         (t.field(r, "stable") != "true", v)
     };
     ranked.sort_by(|a, b| {
@@ -345,12 +368,20 @@ fn report_markdown(meta: &Meta, spec: &Spec, t: &Table<'_>, figures: &[String]) 
         );
         for k in &keys {
             let v = t.field(r, k);
-            let _ = write!(line, " {} |", v.parse::<f64>().map_or_else(|_| v.to_string(), fmt_num));
+            let _ = write!(
+                line,
+                " {} |",
+                v.parse::<f64>().map_or_else(|_| v.to_string(), fmt_num)
+            );
         }
         let _ = writeln!(s, "{line} `{}` |", replay_command(&meta.spec, r.index));
     }
     s.push('\n');
-    let failed: Vec<&ResultRow> = t.rows.iter().filter(|r| t.field(r, "status") != "ok").collect();
+    let failed: Vec<&ResultRow> = t
+        .rows
+        .iter()
+        .filter(|r| t.field(r, "status") != "ok")
+        .collect();
     if !failed.is_empty() {
         let _ = writeln!(s, "## Samples that did not run ({} in all)\n", failed.len());
         let _ = writeln!(s, "| index | status | why |\n|---|---|---|");

@@ -172,12 +172,10 @@ impl Campaign {
             base: value,
             base_dir,
         };
-        campaign
-            .build(&[])
-            .map_err(|m| BatchError::Spec {
-                key: "set".to_string(),
-                message: m,
-            })?;
+        campaign.build(&[]).map_err(|m| BatchError::Spec {
+            key: "set".to_string(),
+            message: m,
+        })?;
         campaign.check_keys()?;
         Ok(campaign)
     }
@@ -192,10 +190,16 @@ impl Campaign {
                 Dispersion::Normal { mean, .. } => vec![toml::Value::Float(*mean)],
                 Dispersion::List(v) => v.clone(),
             };
-            tries.extend(vals.into_iter().map(|v| (format!("dispersion.{k}"), k.clone(), v)));
+            tries.extend(
+                vals.into_iter()
+                    .map(|v| (format!("dispersion.{k}"), k.clone(), v)),
+            );
         }
         for (k, vals) in &self.spec.grid {
-            tries.extend(vals.iter().map(|v| (format!("grid.{k}"), k.clone(), v.clone())));
+            tries.extend(
+                vals.iter()
+                    .map(|v| (format!("grid.{k}"), k.clone(), v.clone())),
+            );
         }
         for (name, key, v) in tries {
             self.build(&[(key.clone(), v.clone())])
@@ -213,9 +217,9 @@ impl Campaign {
         for (k, x) in values {
             set_path(&mut v, k, x.clone())?;
         }
-        let mut sc: Scenario = v.try_into().map_err(|e: toml::de::Error| {
-            e.to_string().trim_end().replace('\n', " ")
-        })?;
+        let mut sc: Scenario = v
+            .try_into()
+            .map_err(|e: toml::de::Error| e.to_string().trim_end().replace('\n', " "))?;
         sc.base_dir = self.base_dir.clone();
         sc.validate().map_err(|e| e.to_string())?;
         Ok(sc)

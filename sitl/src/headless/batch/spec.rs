@@ -204,7 +204,10 @@ fn dispersion_of(key: &str, v: &toml::Value) -> Result<Dispersion, BatchError> {
             let b = fields(&["min", "max"])?;
             let (min, max) = (number(key, b, "min")?, number(key, b, "max")?);
             if min > max {
-                return Err(bad(key, format!("uniform needs min <= max, got {min} > {max}")));
+                return Err(bad(
+                    key,
+                    format!("uniform needs min <= max, got {min} > {max}"),
+                ));
             }
             Ok(Dispersion::Uniform { min, max })
         }
@@ -262,7 +265,10 @@ impl Spec {
         if samples.saturating_mul(cells) > MAX_TASKS {
             return Err(bad(
                 "samples",
-                format!("samples x grid cells = {} x {cells} exceeds {MAX_TASKS}", samples),
+                format!(
+                    "samples x grid cells = {} x {cells} exceeds {MAX_TASKS}",
+                    samples
+                ),
             ));
         }
         for (i, t) in f.threshold.iter().enumerate() {

@@ -66,7 +66,10 @@ fn bad_campaigns_name_the_key() {
         assert!(e.to_string().starts_with(key), "{e}");
     }
     let e = campaign(d.path(), &format!("{head}bogus = 1\n")).unwrap_err();
-    assert!(matches!(e, BatchError::Parse(ref m) if m.contains("bogus")), "{e}");
+    assert!(
+        matches!(e, BatchError::Parse(ref m) if m.contains("bogus")),
+        "{e}"
+    );
 }
 
 #[test]
@@ -114,7 +117,12 @@ fn grid_cells_vary_the_last_key_fastest() {
     .unwrap();
     assert_eq!(c.spec.cells(), 6);
     assert_eq!(c.spec.total(), 12);
-    let v = |k: usize| c.values(k).into_iter().map(|(_, v)| v.to_string()).collect::<Vec<_>>();
+    let v = |k: usize| {
+        c.values(k)
+            .into_iter()
+            .map(|(_, v)| v.to_string())
+            .collect::<Vec<_>>()
+    };
     assert_eq!(v(0), ["1", "10.0"]);
     assert_eq!(v(1), ["1", "10.0"]);
     assert_eq!(v(2), ["1", "20.0"]);
