@@ -99,7 +99,14 @@ def test_merge_refuses_gaps_overlaps_and_foreign_shards(single, tmp_path):
     write_spec(d, seed=99, name="other.toml")
     assert octolink("batch", "run", "other.toml", "--shard", "1/2", "--out", "foreign-1",
                     cwd=d).returncode == 0
+    (d / "empty").mkdir(exist_ok=True)
+    (d / "corrupt").mkdir(exist_ok=True)
+    (d / "corrupt" / "batch.json").write_bytes((d / "half-1" / "batch.json").read_bytes())
+    lines = (d / "half-1" / "results.csv").read_text().splitlines(keepends=True)
+    (d / "corrupt" / "results.csv").write_text("".join(lines[:3]) + "13,1,2\n")
     cases = {
+        "not a shard": ["half-0", "empty"],
+        "corrupt": ["half-0", "corrupt"],
         "missing": ["half-0"],
         "twice": ["half-0", "half-0", "half-1"],
         "another campaign": ["half-0", "foreign-1"],

@@ -192,15 +192,17 @@ fn plan(spec: &Path, shards: Option<u32>, out: Option<&Path>) -> Result<(), Batc
     let out = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| default_out(spec));
-    let lines = plan_lines(&c, shards.map(|s| s as usize), &out.display().to_string());
     let mut stdout = std::io::stdout().lock();
-    for l in lines {
-        use std::io::Write;
-        // A closed pipe (`| head`) ends the listing, not the process with a panic.
-        if writeln!(stdout, "{l}").is_err() {
-            break;
-        }
-    }
+    // A closed pipe (`| head`) ends the listing, not the process with a panic.
+    plan_lines(
+        &c,
+        shards.map(|s| s as usize),
+        &out.display().to_string(),
+        &mut |line| {
+            use std::io::Write;
+            writeln!(stdout, "{line}").is_ok()
+        },
+    );
     Ok(())
 }
 

@@ -105,39 +105,49 @@ impl Meta {
 }
 
 /// The plan: one JSON line per sample (`index`, `values`, `replay` command), or with `shards`
-/// one per shard (`shard`, `first`, `end`, `command`; each writes `OUT/shard-i`).
-pub fn plan_lines(c: &Campaign, shards: Option<usize>, out: &str) -> Vec<String> {
+/// one per shard (`shard`, `first`, `end`, `command`; each writes `OUT/shard-i`), handed to
+/// `emit` one at a time (a campaign may have millions of samples); `emit` returns false to stop.
+pub fn plan_lines(
+    c: &Campaign,
+    shards: Option<usize>,
+    out: &str,
+    emit: &mut dyn FnMut(String) -> bool,
+) {
     let spec = shell_quote(&c.spec_path);
     match shards {
-        Some(n) => (0..n)
-            .map(|i| {
+        Some(n) => {
+            for i in 0..n {
                 let s = Shard { index: i, count: n };
                 let r = s.range(c.spec.total());
                 let dir = shell_quote(&format!("{out}/shard-{i}"));
-                serde_json::json!({
+                let line = serde_json::json!({
                     "shard": s.to_string(),
                     "first": r.start,
                     "end": r.end,
                     "command": format!("octolink batch run {spec} --shard {s} --out {dir}"),
-                })
-                .to_string()
-            })
-            .collect(),
-        None => (0..c.spec.total())
-            .map(|k| {
+                });
+                if !emit(line.to_string()) {
+                    return;
+                }
+            }
+        }
+        None => {
+            for k in 0..c.spec.total() {
                 let values: serde_json::Map<String, serde_json::Value> = c
                     .values(k)
                     .into_iter()
                     .map(|(key, v)| (key, serde_json::to_value(v).unwrap_or_default()))
                     .collect();
-                serde_json::json!({
+                let line = serde_json::json!({
                     "index": k,
                     "values": values,
                     "replay": replay_command(&c.spec_path, k),
-                })
-                .to_string()
-            })
-            .collect(),
+                });
+                if !emit(line.to_string()) {
+                    return;
+                }
+            }
+        }
     }
 }
 
@@ -163,7 +173,8 @@ pub fn shell_quote(s: &str) -> String {
 
 fn read_meta(dir: &Path) -> Result<Meta, BatchError> {
     let p = dir.join(META_FILE);
-    let text = std::fs::read_to_string(&p).map_err(|e| BatchError::io(&p, e))?;
+    let text = std::fs::read_to_string(&p)
+        .map_err(|e| BatchError::Merge(format!("{}: {e} (not a shard directory?)", p.display())))?;
     serde_json::from_str(&text)
         .map_err(|e| BatchError::Merge(format!("{}: not a batch.json: {e}", p.display())))
 }
@@ -186,7 +197,9 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, BatchError> {
     let mut parts = Vec::new();
     for d in dirs {
         let meta = read_meta(d)?;
-        let (header, rows) = read_csv(&d.join(RESULTS_FILE))?;
+        // A shard whose results.csv cannot be read is bad input to merge, not a failure of it.
+        let (header, rows) =
+            read_csv(&d.join(RESULTS_FILE)).map_err(|e| BatchError::Merge(e.to_string()))?;
         parts.push((d, meta, header, rows));
     }
     let (_, m0, h0, _) = &parts[0];
