@@ -201,6 +201,17 @@ def test_bad_input_exits_2_naming_it_and_writes_nothing(tmp_path, case, form):
     assert sorted(f.name for f in tmp_path.iterdir()) == ["spec.toml"]
 
 
+@pytest.mark.parametrize("content", [None, b"\xff\xfe\x00garbage", b"samples = [1, 2"])
+def test_unreadable_or_garbage_spec_exits_2(tmp_path, content):
+    spec = tmp_path / "spec.toml"
+    if content is not None:
+        spec.write_bytes(content)
+    p = octolink("batch", spec, "--out", tmp_path / "out")
+    assert p.returncode == 2, p.stderr
+    assert "octolink: error: batch:" in p.stderr and "panicked" not in p.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_sweep_reports_progress_lines(tmp_path):
     p = octolink("sweep", "--orders", "1", "--poles", "500", "--out", tmp_path / "sweep", cwd=REPO)
     assert p.returncode == 0, p.stderr

@@ -142,7 +142,12 @@ impl Campaign {
     /// `[dispersion]` and `[grid]` key against the scenario schema and its ranges (each list
     /// value, each grid value, both ends of a uniform and the mean of a normal are tried).
     pub fn load(path: &Path) -> Result<Self, BatchError> {
-        let text = std::fs::read_to_string(path).map_err(|e| BatchError::io(path, e))?;
+        // An unreadable or non-UTF-8 spec is bad input (exit 2), as `octolink run` treats a
+        // scenario file.
+        let text = std::fs::read_to_string(path).map_err(|e| BatchError::Spec {
+            key: "SPEC".into(),
+            message: format!("{}: cannot read: {e}", path.display()),
+        })?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
