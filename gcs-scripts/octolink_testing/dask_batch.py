@@ -9,7 +9,8 @@ runs ``octolink batch merge``. The merged ``OUT`` is byte for byte what ``octoli
 
 Workers need the ``octolink`` binary and the campaign files (the spec and the scenario it
 names) at the same path as the client, relative to ``cwd`` (a shared file system or the same
-checkout); outputs travel back through Dask, so no shared output directory is needed.
+checkout); outputs travel back through Dask, so no shared output directory is needed. The
+task's code is shipped by value (cloudpickle), so workers need dask, not this package.
 
 Command line::
 
@@ -89,6 +90,10 @@ def run_campaign(
     campaign (nothing is written then) or a shard fails.
     """
     cwd = os.fspath(cwd) if cwd is not None else os.getcwd()
+    # Ship this module's functions by value: workers need Python and dask, not this package.
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
     octolink = os.path.abspath(octolink) if os.sep in octolink else octolink
     n = shards or max(1, len(client.scheduler_info()["workers"]))
     plan = plan_shards(spec, n, octolink, cwd)
