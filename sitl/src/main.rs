@@ -12,6 +12,8 @@
 //!   estimator's r x p sweep (docs/estimator.md).
 //! - `octolink compare [--out DIR]`: the three controllers side by side
 //!   (docs/controller-comparison.md).
+//! - `octolink batch SPEC.toml [--out DIR]` and `batch plan|run|merge|replay`: Monte Carlo
+//!   campaigns, sharded for cluster engines (docs/batch.md; `sitl::headless::batch::cli`).
 //!
 //! Exit codes: 0 success; 1 the run or writing results failed; 2 bad input (bad scenario or
 //! airframe file, bad arguments).
@@ -23,6 +25,7 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand};
 use sitl::headless::airframe_json::airframe_json;
 use sitl::headless::output::OutputError;
+use sitl::headless::progress::Progress;
 use sitl::headless::scenario::{load_airframe, Scenario};
 use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::signing::store::load_key_file;
@@ -81,6 +84,9 @@ enum Command {
         #[arg(long, short, default_value = "out/compare")]
         out: PathBuf,
     },
+    /// Monte Carlo campaign over a base scenario (docs/batch.md): `batch SPEC.toml --out DIR`,
+    /// or `batch plan|run --shard i/n|merge|replay`.
+    Batch(sitl::headless::batch::cli::BatchArgs),
     /// Print an airframe's geometry and effectiveness matrix as JSON.
     Airframe {
         /// Preset name (quad-x, quad-plus, hexa-x, octo-x) or airframe TOML file.
@@ -211,6 +217,7 @@ fn main() -> ExitCode {
             poles,
         }) => cmd_sweep(scenario.as_deref(), &out, &orders, &poles),
         Some(Command::Compare { out }) => cmd_compare(&out),
+        Some(Command::Batch(args)) => sitl::headless::batch::cli::run(&args),
         Some(Command::Params {
             data_dir: Some(dir),
             instance,
@@ -323,7 +330,8 @@ fn cmd_sweep(scenario: Option<&Path>, out: &Path, orders: &[u32], poles: &[f64])
             return ExitCode::from(2);
         }
     };
-    let runs = match sitl::headless::sweep::run_sweep(&base, orders, poles) {
+    let progress = Progress::new("sweep", orders.len() * poles.len());
+    let runs = match sitl::headless::sweep::run_sweep(&base, orders, poles, &progress) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("octolink: error: sweep: {e}");
@@ -350,8 +358,9 @@ fn cmd_sweep(scenario: Option<&Path>, out: &Path, orders: &[u32], poles: &[f64])
 }
 
 fn cmd_compare(out: &Path) -> ExitCode {
-    let both = sitl::headless::compare::run_compare()
-        .and_then(|runs| sitl::headless::compare::run_components().map(|c| (runs, c)));
+    let progress = Progress::new("compare", sitl::headless::compare::RUNS);
+    let both = sitl::headless::compare::run_compare(&progress)
+        .and_then(|runs| sitl::headless::compare::run_components(&progress).map(|c| (runs, c)));
     let (runs, components) = match both {
         Ok(r) => r,
         Err(e) => {
