@@ -281,35 +281,23 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
     }
 }
 
-/// `octolink params --data-dir DIR`: the stored (changed) parameters of instance `instance`, one
-/// `NAME VALUE (default D)` line each. Exit 0 (also with no file: nothing stored), 1 unreadable, 2
-/// corrupt (the file is set aside, as at a SITL start).
+/// `octolink params --data-dir DIR`: the stored parameters of instance `instance`
+/// (docs/storage.md). Exit 0 (also with no file), 1 unreadable, 2 corrupt (set aside).
 fn cmd_stored_params(root: &Path, instance: u16) -> ExitCode {
     let data = sitl::storage::DataDir::for_instance(root, instance);
-    let store = sitl::storage::params::ParamStore::new(data.params_path());
-    let entries = match store.read() {
-        Ok(e) => e,
+    match sitl::storage::params::listing(&data.params_path()) {
+        Ok(text) => {
+            print!("{text}");
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("octolink: error: {e}");
-            return match e {
+            match e {
                 sitl::storage::params::ParamFileError::Io(..) => ExitCode::from(1),
                 sitl::storage::params::ParamFileError::Corrupt { .. } => ExitCode::from(2),
-            };
+            }
         }
-    };
-    println!(
-        "# {}: {} stored parameter(s)",
-        store.path().display(),
-        entries.len()
-    );
-    let defaults = firmware::params::Params::new();
-    for e in entries {
-        let d = defaults
-            .get_by_name(&e.name)
-            .map_or("unknown".to_string(), |d| d.to_string());
-        println!("{} {} (default {d})", e.name, e.value);
     }
-    ExitCode::SUCCESS
 }
 
 fn cmd_sweep(scenario: Option<&Path>, out: &Path, orders: &[u32], poles: &[f64]) -> ExitCode {

@@ -64,7 +64,12 @@ fn kill_9_during_saves_leaves_old_or_new_never_corrupt() {
     let started = Instant::now();
     for round in 0..ROUNDS {
         let mut child = Command::new(&exe)
-            .args(["--exact", "child_saves_forever", "--nocapture", "--test-threads=1"])
+            .args([
+                "--exact",
+                "child_saves_forever",
+                "--nocapture",
+                "--test-threads=1",
+            ])
             .env(ENV, dir.path())
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -89,7 +94,10 @@ fn kill_9_during_saves_leaves_old_or_new_never_corrupt() {
     // Only params and (perhaps) params.tmp: nothing was ever set aside.
     for e in std::fs::read_dir(dir.path()).expect("dir") {
         let name = e.expect("entry").file_name().into_string().expect("utf-8");
-        assert!(name == "params" || name == "params.tmp", "unexpected {name}");
+        assert!(
+            name == "params" || name == "params.tmp",
+            "unexpected {name}"
+        );
     }
     println!(
         "{ROUNDS} kills in {:.1} s: old set {got_a}, new set {got_b}",

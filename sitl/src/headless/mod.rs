@@ -4,7 +4,8 @@
 //! plots (drawn by [`plot`], the one module that draws PNGs), the airframe JSON of
 //! `octolink airframe`, the studies (`compare`, `sweep`) and their error type
 //! ([`error::RunError`]). May use
-//! [`crate::physics`] and `firmware`; never MAVLink or the real-time loop.
+//! [`crate::physics`], [`crate::storage`] (the ULog writer of `flight.ulg`) and `firmware`; never
+//! MAVLink or the real-time loop.
 pub mod airframe_json;
 pub mod compare;
 pub mod control;

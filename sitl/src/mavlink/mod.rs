@@ -6,8 +6,8 @@
 //! that maps messages and wire units to firmware requests and back ([`bridge`]: commands,
 //! setpoints, parameters), telemetry ([`telemetry`]), the mission protocol ([`mission`]) and
 //! PX4's local projection ([`geo`]) and the panic boundary around hostile input ([`guard`]).
-//! May use [`crate::physics`] (battery state) and `firmware`; never the headless tools or the
-//! real-time loop.
+//! May use [`crate::physics`] (battery state), [`crate::storage`] (the tlog, the parameter file,
+//! the crash-safe write) and `firmware`; never the headless tools or the real-time loop.
 //!
 //! Inside the wing: `bridge` -> { `mission`, `telemetry` } -> { `context`, `px4`, `geo`, `wire` };
 //! `transport` -> { `signing`, `wire`, `guard` }; `signing` -> `wire`; the real-time loop runs

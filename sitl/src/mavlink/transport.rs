@@ -206,11 +206,7 @@ impl Link {
                     t.frame(f);
                 }
             };
-            let tap: Option<&mut dyn FnMut(&[u8])> = match self.tlog {
-                Some(_) => Some(&mut log),
-                None => None,
-            };
-            decode_datagram_tapped(datagram, Some(&self.signing), tap)
+            decode_datagram_tapped(datagram, Some(&self.signing), &mut log)
         }) else {
             stats.decode_panics.fetch_add(1, Ordering::Relaxed);
             stats.malformed.fetch_add(1, Ordering::Relaxed);

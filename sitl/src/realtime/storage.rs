@@ -45,10 +45,7 @@ pub fn load_params(data: &DataDir, defaults: &Params) -> Params {
     match store.load() {
         Ok((stored, n)) => {
             if n > 0 {
-                println!(
-                    "    parameters: {n} loaded from {}",
-                    store.path().display()
-                );
+                println!("    parameters: {n} loaded from {}", store.path().display());
             }
             let base = Params::new();
             let mut p = *defaults;
@@ -135,7 +132,10 @@ impl VehicleStorage {
                 self.next_slow_s = now_s;
                 self.times.last = None;
             }
-            Err(e) => eprintln!("octolink: warning: cannot start ULog {}: {e}", path.display()),
+            Err(e) => eprintln!(
+                "octolink: warning: cannot start ULog {}: {e}",
+                path.display()
+            ),
         }
     }
 

@@ -72,7 +72,12 @@ pub fn status(sim: &SimVehicle, ts_us: u64, times: &StatusTimes) -> (&'static To
 }
 
 /// The slow topics (10 Hz and on change): status, battery, land detector, failsafe flags.
-pub fn slow(sim: &SimVehicle, now_s: f64, ts_us: u64, times: &StatusTimes) -> Vec<(&'static Topic, Rec)> {
+pub fn slow(
+    sim: &SimVehicle,
+    now_s: f64,
+    ts_us: u64,
+    times: &StatusTimes,
+) -> Vec<(&'static Topic, Rec)> {
     let v = sim.vehicle();
     let c = v.commander();
     let p = v.params();
@@ -145,7 +150,11 @@ fn attitude_of(thrust_ned: Vec3, yaw_rad: f64) -> [f64; 4] {
     let b3 = if n > 1e-9 { -thrust_ned / n } else { Vec3::z() };
     let c = Vec3::new(yaw_rad.cos(), yaw_rad.sin(), 0.0);
     let b2 = b3.cross(&c);
-    let b2 = if b2.norm() > 1e-9 { b2.normalize() } else { Vec3::y() };
+    let b2 = if b2.norm() > 1e-9 {
+        b2.normalize()
+    } else {
+        Vec3::y()
+    };
     let b1 = b2.cross(&b3);
     let r = firmware::Mat3::from_columns(&[b1, b2, b3]);
     let st = firmware::state::VehicleState {
@@ -251,11 +260,7 @@ pub fn fast(sim: &SimVehicle, ts_us: u64) -> Vec<(&'static Topic, Rec)> {
         ),
         (
             &t::VEHICLE_ATTITUDE,
-            Rec::at(ts_us)
-                .u64(ts_us)
-                .f32s(q64)
-                .f32s([0.0; 4])
-                .u8(0),
+            Rec::at(ts_us).u64(ts_us).f32s(q64).f32s([0.0; 4]).u8(0),
         ),
         (
             &t::VEHICLE_ATTITUDE_SETPOINT,
@@ -306,10 +311,7 @@ pub fn fast(sim: &SimVehicle, ts_us: u64) -> Vec<(&'static Topic, Rec)> {
         ),
         (
             &t::GROUND_EFFECT,
-            Rec::at(ts_us)
-                .u8(n as u8)
-                .f32s(arr8(&gains, n))
-                .f32(effect),
+            Rec::at(ts_us).u8(n as u8).f32s(arr8(&gains, n)).f32(effect),
         ),
         (
             &t::ALLOCATION,

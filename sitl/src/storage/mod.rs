@@ -13,6 +13,12 @@
 //! Knows files, not MAVLink messages or sockets: the wings above hand it bytes and plain values.
 //! May use [`crate::physics`] (nothing yet), `firmware` (the parameter table, flight modes) and the
 //! standard library.
+// Files on disk are hostile input like datagrams: code that reads them never indexes, slices
+// strings or unwraps (as the MAVLink wing). Tests may.
+#![cfg_attr(
+    not(test),
+    deny(clippy::indexing_slicing, clippy::string_slice, clippy::unwrap_used)
+)]
 
 pub mod atomic;
 pub mod datadir;

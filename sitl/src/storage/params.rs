@@ -6,7 +6,7 @@
 //! octolink-params 1
 //! MIS_TAKEOFF_ALT f32 10
 //! COM_DL_LOSS_T i32 20
-//! crc16 3a5f
+//! crc16 3b5a
 //! ```
 //! Line 1 is the magic and format version; one line per changed parameter (name, wire type, value
 //! as Rust prints an `f64`, which reads back exactly); the last line is the CRC-16/MCRF4XX (the
@@ -214,6 +214,26 @@ impl ParamStore {
     }
 }
 
+/// What `octolink params --data-dir` prints for the file at `path`: a `# <file>: k stored
+/// parameter(s)` line, then `NAME VALUE (default D)` per stored parameter. No file: zero stored.
+/// A corrupt file is set aside, as at a SITL start.
+pub fn listing(path: &Path) -> Result<String, ParamFileError> {
+    let entries = ParamStore::new(path.to_path_buf()).read()?;
+    let defaults = Params::new();
+    let mut s = format!(
+        "# {}: {} stored parameter(s)\n",
+        path.display(),
+        entries.len()
+    );
+    for e in entries {
+        let d = defaults
+            .get_by_name(&e.name)
+            .map_or("unknown".to_string(), |d| d.to_string());
+        let _ = writeln!(s, "{} {} (default {d})", e.name, e.value);
+    }
+    Ok(s)
+}
+
 #[derive(Default)]
 struct SaverState {
     pending: Option<Params>,
@@ -346,6 +366,20 @@ mod tests {
         store.save(&p).unwrap();
         assert_eq!(store.load().unwrap(), (p, 3));
         assert_eq!(encode(&Params::new()).lines().count(), 2);
+    }
+
+    #[test]
+    fn the_documented_example_is_valid() {
+        // docs/storage.md and this module's doc show this file.
+        let doc = "octolink-params 1\nMIS_TAKEOFF_ALT f32 7.5\nCOM_DL_LOSS_T i32 20\ncrc16 011e\n";
+        assert_eq!(decode(doc.as_bytes()).unwrap().len(), 2);
+        let module =
+            "octolink-params 1\nMIS_TAKEOFF_ALT f32 10\nCOM_DL_LOSS_T i32 20\ncrc16 3b5a\n";
+        assert_eq!(decode(module.as_bytes()).unwrap().len(), 2);
+        let mut p = Params::new();
+        p.set("MIS_TAKEOFF_ALT", 7.5, ParamType::F32).unwrap();
+        p.set("COM_DL_LOSS_T", 20.0, ParamType::I32).unwrap();
+        assert_eq!(encode(&p), doc);
     }
 
     #[test]

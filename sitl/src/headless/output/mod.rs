@@ -15,9 +15,9 @@ pub mod plots;
 pub mod recorder;
 pub mod row;
 pub mod summary;
-pub mod ulog;
 #[cfg(test)]
 mod tests;
+pub mod ulog;
 
 pub use plots::{ENVIRONMENT_PLOT_FILE, PLOT_FILES};
 pub use recorder::{Recorder, HOVER_WINDOW_S};

@@ -96,10 +96,7 @@ fn samples(row: &Row, estimator: bool) -> Vec<(&'static Topic, Rec)> {
         ),
         (
             &t::VEHICLE_ANGULAR_VELOCITY,
-            Rec::at(ts)
-                .u64(ts)
-                .f32s(row.rate_frd_rad_s)
-                .f32s(nan3),
+            Rec::at(ts).u64(ts).f32s(row.rate_frd_rad_s).f32s(nan3),
         ),
         (
             &t::TRAJECTORY_SETPOINT,

@@ -26,6 +26,7 @@ fn link() -> Link {
         stats: Arc::new(LinkStats::default()),
         start: Instant::now(),
         signing: Arc::new(crate::mavlink::signing::LinkSigning::disabled()),
+        tlog: None,
     }
 }
 
@@ -107,4 +108,26 @@ fn foreign_frames_adopt_nobody_and_a_churn_cannot_push_out_a_gcs() {
         l.stats.refused_frames.load(Ordering::Relaxed),
         t.counters.refused
     );
+}
+
+#[test]
+fn every_valid_frame_in_goes_to_the_tlog_garbage_does_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let tlog = Arc::new(crate::storage::tlog::Tlog::start(dir.path().to_path_buf()).unwrap());
+    let mut l = link();
+    l.tlog = Some(tlog.clone());
+    let hb = frame(MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
+    let foreign = request_list(7);
+    let mut d = hb.clone();
+    d.extend_from_slice(b"garbage!");
+    d.extend_from_slice(&foreign);
+    l.receive(0, addr(41_000), &d);
+    let path = tlog.current_path();
+    drop(l);
+    drop(tlog);
+    let b = std::fs::read(path).unwrap();
+    // Heartbeat and the foreign frame (both valid on the wire), each after its 8-byte timestamp.
+    assert_eq!(b.len(), 8 + hb.len() + 8 + foreign.len());
+    assert_eq!(&b[8..8 + hb.len()], &hb[..]);
+    assert_eq!(&b[16 + hb.len()..], &foreign[..]);
 }

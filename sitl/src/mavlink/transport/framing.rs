@@ -1,7 +1,9 @@
 //! MAVLink framing of the transport: every valid MAVLink 1/2 frame of a datagram decoded (with
 //! the frames a signing key refuses dropped), and outbound messages encoded as MAVLink 2, including
 //! the raw COMMAND_ACK for command ids the dialect does not know. Hostile bytes are counted, never a
-//! panic. May use [`crate::mavlink::wire`], [`crate::mavlink::signing`] and the `mavlink` crate.
+//! panic; the raw bytes of each accepted frame can be tapped for the tlog
+//! ([`decode_datagram_tapped`]). May use [`crate::mavlink::wire`], [`crate::mavlink::signing`] and
+//! the `mavlink` crate.
 
 use crate::mavlink::signing::LinkSigning;
 use crate::mavlink::wire::{InMsg, OutMsg, UndecodedItem};
@@ -44,7 +46,7 @@ pub fn decode_datagram_signed(
     datagram: &[u8],
     signing: Option<&LinkSigning>,
 ) -> (Vec<(MavHeader, InMsg)>, u64) {
-    decode_datagram_tapped(datagram, signing, None)
+    decode_datagram_tapped(datagram, signing, &mut |_| {})
 }
 
 /// [`decode_datagram_signed`], handing the raw bytes of every frame that passes the CRC and the
@@ -52,7 +54,7 @@ pub fn decode_datagram_signed(
 pub fn decode_datagram_tapped(
     datagram: &[u8],
     signing: Option<&LinkSigning>,
-    mut tap: Option<&mut dyn FnMut(&[u8])>,
+    tap: &mut dyn FnMut(&[u8]),
 ) -> (Vec<(MavHeader, InMsg)>, u64) {
     let mut refused = 0;
     let mut reader = ::mavlink::MavlinkReader::new(datagram);
@@ -71,11 +73,9 @@ pub fn decode_datagram_tapped(
             refused += 1;
             continue;
         }
-        if let Some(t) = tap.as_mut() {
-            match &raw {
-                ::mavlink::MAVLinkMessageRaw::V1(m) => t(m.raw_bytes()),
-                ::mavlink::MAVLinkMessageRaw::V2(m) => t(m.raw_bytes()),
-            }
+        match &raw {
+            ::mavlink::MAVLinkMessageRaw::V1(m) => tap(m.raw_bytes()),
+            ::mavlink::MAVLinkMessageRaw::V2(m) => tap(m.raw_bytes()),
         }
         let header = MavHeader {
             system_id: raw.system_id(),
