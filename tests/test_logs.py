@@ -91,7 +91,7 @@ def test_sitl_ulog_matches_telemetry_and_tlog_reads_back(sitl_factory, client_fa
     assert params["MIS_TAKEOFF_ALT"] == pytest.approx(2.5) and params["SDLOG_MODE"] == 0
     assert params["OCT_LOG_RATE"] == pytest.approx(1000.0)
 
-    # Position: every LOCAL_POSITION_NED of a tick the ULog sampled (within 1 ms) matches.
+    # Position: every LOCAL_POSITION_NED of a tick the ULog sampled (same ms) matches.
     lp = ulog.get_dataset("vehicle_local_position").data
     ts = list(lp["timestamp"])
     gaps = [b - a for a, b in zip(ts, ts[1:])]
@@ -101,8 +101,8 @@ def test_sitl_ulog_matches_telemetry_and_tlog_reads_back(sitl_factory, client_fa
         if m.get_type() != "LOCAL_POSITION_NED":
             continue
         t_us = m.time_boot_ms * 1000
-        i = bisect.bisect_left(ts, t_us - 999)
-        if i < len(ts) and abs(ts[i] - t_us) < 1000:
+        i = bisect.bisect_left(ts, t_us)
+        if i < len(ts) and ts[i] == t_us:
             d = max(abs(lp["x"][i] - m.x), abs(lp["y"][i] - m.y), abs(lp["z"][i] - m.z))
             worst = max(worst, d)
             matched += 1

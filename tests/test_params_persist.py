@@ -71,6 +71,12 @@ def test_preflight_storage_load_save_reset_as_px4(sitl_factory, client_factory):
     params_path = sitl.data_dir / "0" / "params"
 
     api.param_set("MIS_TAKEOFF_ALT", 7.5)
+    # The background autosave is done once the file shows the value (nothing else is pending, so
+    # it cannot overwrite the hand-written file below).
+    deadline = time.monotonic() + 5.0
+    while stored(sitl.data_dir) != {"MIS_TAKEOFF_ALT": 7.5}:
+        assert time.monotonic() < deadline, "autosave within 5 s"
+        api.pump(0.05)
     assert api.command_long(STORAGE, 1).result == ACCEPTED  # save
     assert stored(sitl.data_dir) == {"MIS_TAKEOFF_ALT": 7.5}
 

@@ -98,12 +98,14 @@ pub fn base_mode(mode: FlightMode, armed: bool) -> u8 {
     b
 }
 
+// Rounded, not truncated: tick k of the 1 kHz loop is k ms (k * 0.001 * 1000 may land just below
+// k), the timestamp the ULog gives the same tick.
 fn ms(now_s: f64) -> u32 {
-    (now_s * 1000.0) as u32
+    (now_s * 1000.0).round() as u32
 }
 
 fn us(now_s: f64) -> u64 {
-    (now_s * 1e6) as u64
+    (now_s * 1e6).round() as u64
 }
 
 /// Attitude quaternion [w, x, y, z] (body FRD -> NED) of `state`, as MAVLink and ULog carry it.
