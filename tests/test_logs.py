@@ -197,13 +197,14 @@ def test_no_tlog_and_default_rate_and_one_ulog_per_arming(sitl_factory, client_f
     api = client_factory(sitl.api_pymavlink, name="api")
     api.wait_heartbeat()
     api.wait_position_valid()
-    for _ in range(2):
+    for k in range(2):
         assert api.arm().result == ACCEPTED
         api.wait_armed(True)
         api.pump(0.5)
-        assert api.disarm().result == ACCEPTED
-        api.wait_armed(False)
-    sitl.stop()
+        if k == 0:
+            assert api.disarm().result == ACCEPTED
+            api.wait_armed(False)
+    sitl.stop()  # SIGINT while armed: the second file is closed cleanly
     assert list((sitl.data_dir / "0" / "tlog").glob("*.tlog")) == []
     logs = sorted((sitl.data_dir / "0" / "log").glob("*.ulg"))
     assert len(logs) == 2, f"two armings, two files: {logs}"
@@ -214,7 +215,28 @@ def test_no_tlog_and_default_rate_and_one_ulog_per_arming(sitl_factory, client_f
         assert len(ts) > 100 and max(gaps) <= 10_500 and min(gaps) >= 9_500, (
             f"default 100 Hz: {len(ts)} samples, gaps {min(gaps)}..{max(gaps)} us")
         st = u.get_dataset("vehicle_status").data
-        assert st["arming_state"][0] == 2 and st["arming_state"][-1] == 1
+        assert st["arming_state"][0] == 2
+    assert ULog(str(logs[0])).get_dataset("vehicle_status").data["arming_state"][-1] == 1
+
+
+def test_sdlog_mode_2_logs_from_boot(sitl_factory, client_factory, tmp_path):
+    from test_params_persist import param_file
+
+    data = tmp_path / "data"
+    (data / "0").mkdir(parents=True)
+    (data / "0" / "params").write_bytes(param_file({"SDLOG_MODE": ("i32", 2)}))
+    sitl = sitl_factory("--data-dir", data, speed_factor=4.0)
+    api = client_factory(sitl.api_pymavlink, name="api")
+    api.wait_heartbeat()
+    api.pump(0.5)
+    sitl.stop()
+    logs = sorted((data / "0" / "log").glob("*.ulg"))
+    assert len(logs) == 1, logs
+    u = ULog(str(logs[0]))
+    assert u.initial_parameters["SDLOG_MODE"] == 2
+    st = u.get_dataset("vehicle_status").data
+    assert set(st["arming_state"]) == {1}, "never armed, logged from boot"
+    assert u.start_timestamp < 20_000, f"starts at boot: {u.start_timestamp} us"
 
 
 @pytest.mark.timeout(60)

@@ -17,7 +17,10 @@ use firmware::params::{ParamType, Params};
 use std::path::PathBuf;
 
 /// ULog files kept in `log/` (the oldest are removed when a new one opens).
-pub const KEEP_ULOGS: usize = 100;
+pub const KEEP_ULOGS: usize = 50;
+/// Largest ULog file, bytes: at this size the file is closed (with a logged message saying so)
+/// and the next one opens at the next arming. `log/` thus never passes 50 x 256 MiB.
+pub const MAX_ULOG_BYTES: u64 = 256 * 1024 * 1024;
 /// Rate of the slow topics (status, battery, land detector, failsafe flags), Hz.
 pub const SLOW_RATE_HZ: f64 = 10.0;
 
@@ -187,6 +190,21 @@ impl VehicleStorage {
                 let text = bytes.split(|b| *b == 0).next().unwrap_or(&[]);
                 w.log(level(t.severity), ts, &String::from_utf8_lossy(text));
             }
+        }
+        if w.stats().bytes.load(std::sync::atomic::Ordering::Relaxed) >= MAX_ULOG_BYTES {
+            w.log(
+                LogLevel::Warning,
+                ts,
+                "Log size limit reached, logging stopped",
+            );
+            eprintln!(
+                "octolink: warning: {} reached {MAX_ULOG_BYTES} bytes; closed",
+                w.path().display()
+            );
+            if let Some(w) = self.ulog.take() {
+                w.close();
+            }
+            return;
         }
         let changed = self.times.update(sim, ts);
         let rate = sim.vehicle().params().oct_log_rate_hz().max(1.0);
