@@ -17,6 +17,7 @@ import pytest
 from pyulog import ULog
 
 from conftest import OCTOLINK_BIN, PX4_MODE, REPO, mav, mavutil
+from missionlib import ned_to_geodetic
 
 ACCEPTED = mav.MAV_RESULT_ACCEPTED
 
@@ -74,6 +75,13 @@ def test_sitl_ulog_matches_telemetry_and_tlog_reads_back(sitl_factory, client_fa
     assert api.param_set("OCT_LOG_RATE", 1000.0).param_value == pytest.approx(1000.0)
     api.pump(0.6)  # heartbeats before arming
     api.arm_and_takeoff()
+    # A reposition 4 m north: the vehicle tilts, so attitude and rate setpoints have something to
+    # show.
+    lat, lon = ned_to_geodetic(4.0, 0.0)
+    ack = api.command_int(mav.MAV_CMD_DO_REPOSITION, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, -1, 1, 0,
+                          math.nan, round(lat * 1e7), round(lon * 1e7), 2.5)
+    assert ack.result == ACCEPTED
+    api.wait_reach(4.0, 0.0, -2.5, tol=0.3, timeout=20.0)
     ack = api.land()
     assert ack.result == ACCEPTED
     api.wait_armed(False, timeout=30.0)
@@ -111,6 +119,31 @@ def test_sitl_ulog_matches_telemetry_and_tlog_reads_back(sitl_factory, client_fa
     print(f"ULog vs LOCAL_POSITION_NED: {matched} samples, max difference {worst:.3g} m")
     # The flight is in the log: it climbed to the takeoff altitude.
     assert min(lp["z"]) < -2.2, min(lp["z"])
+    # The attitude setpoint is the controller's, in PX4's convention (w-x-y-z, FRD -> NED): where
+    # the vehicle tilts more than 5 deg, the attitude follows it (median error a few degrees, the
+    # lag where the reference's acceleration reverses); a conjugated or NED-FRD swapped setpoint
+    # would be about twice the tilt away (about 40 deg in this flight).
+    att = ulog.get_dataset("vehicle_attitude").data
+    asp = ulog.get_dataset("vehicle_attitude_setpoint").data
+    assert list(att["timestamp"]) == list(asp["timestamp"])
+    errs, tilts = [], []
+    for i in range(len(ts)):
+        q = [float(att[f"q[{k}]"][i]) for k in range(4)]
+        qd = [float(asp[f"q_d[{k}]"][i]) for k in range(4)]
+        tilt = math.degrees(2 * math.asin(min(1.0, math.hypot(q[1], q[2]))))
+        if math.isnan(qd[0]) or tilt < 5.0:
+            continue
+        dot = abs(sum(a * b for a, b in zip(q, qd)))
+        errs.append(math.degrees(2 * math.acos(min(1.0, dot))))
+        tilts.append(tilt)
+    assert len(errs) > 500, f"the reposition tilts the vehicle: {len(errs)} samples above 5 deg"
+    errs.sort()
+    tilts.sort()
+    median, tilt_median = errs[len(errs) // 2], tilts[len(tilts) // 2]
+    assert median < 5.0 and median < tilt_median / 2, (
+        f"attitude vs setpoint where tilted: median {median:.2f} deg, median tilt {tilt_median:.1f}")
+    print(f"attitude vs vehicle_attitude_setpoint where tilted > 5 deg ({len(errs)} samples): "
+          f"median {median:.2f}, max {errs[-1]:.1f} deg; median tilt {tilt_median:.1f} deg")
 
     # Arming, disarming and mode changes: each ULog change lies between the heartbeats around it.
     hb = []  # (time_boot_ms of the latest timestamped message before it, armed, nav_state)
@@ -178,7 +211,8 @@ def test_sitl_ulog_matches_telemetry_and_tlog_reads_back(sitl_factory, client_fa
     assert n == len(got), f"frame {n} of {len(got)} the client received is not in the tlog"
     ours = [f for f in frames if f[0] == 255]
     acks = sum(1 for m in seen if m.get_type() == "COMMAND_ACK")
-    assert sum(1 for f in ours if f[1] == "COMMAND_LONG") == acks, "every command sent is in the tlog"
+    n_cmds = sum(1 for f in ours if f[1] in ("COMMAND_LONG", "COMMAND_INT"))
+    assert n_cmds == acks, f"every command sent is in the tlog: {n_cmds} commands, {acks} ACKs"
     assert any(f[1] == "HEARTBEAT" for f in ours), "the client's heartbeats are in the tlog"
 
     dump = subprocess.run(

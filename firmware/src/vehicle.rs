@@ -52,6 +52,10 @@ pub struct VehicleOutput {
     pub reference: Option<FlatOutput>,
     /// Attitude error ||e_R|| of this step (0 when not flying).
     pub att_err: Real,
+    /// Desired attitude (FRD -> NED) and body rate (FRD, rad/s) of this step, for the logs:
+    /// the geometric controller's R_d, w_d in position modes, the setpoint in attitude modes;
+    /// rate mode gives (`None`, rate); `None` when idle or with an RPY controller.
+    pub attitude_desired: (Option<Mat3>, Option<Vec3>),
 }
 
 /// Commander, controller and allocator with their parameters.
@@ -200,18 +204,23 @@ impl Vehicle {
         );
         self.mission.update(now_s, &mut self.commander, &ctx);
         let guidance = self.commander.update(now_s, &ctx);
+        let mut attitude_desired = (None, None);
         let (commanded, reference, att_err, idle) = match guidance {
             Guidance::Idle => (Wrench::default(), None, 0.0, Some(0.0)),
             Guidance::SpoolIdle => (Wrench::default(), None, 0.0, Some(IDLE_SPEED_FRACTION)),
             Guidance::Track(reference) => {
-                let (w, e) = self.track(state, &reference);
+                let (w, e, d) = self.track(state, &reference);
+                attitude_desired = (d.map(|d| d.0), d.map(|d| d.1));
                 (w, Some(reference), e, None)
             }
             Guidance::Attitude(sp) | Guidance::Offboard(OffboardSetpoint::Attitude(sp)) => {
                 let (w, e) = self.attitude_wrench(state, &sp);
+                let w_d = sp.rot_frd_to_ned.transpose() * Vec3::z() * sp.yaw_rate_rad_s;
+                attitude_desired = (Some(sp.rot_frd_to_ned), Some(w_d));
                 (w, None, e, None)
             }
             Guidance::Offboard(OffboardSetpoint::Rates(sp)) => {
+                attitude_desired = (None, Some(sp.rate_frd_rad_s));
                 let tau = self.control.rate_torque(state, &sp.rate_frd_rad_s);
                 let thrust = sp.thrust.clamp(0.0, 1.0) * self.model.airframe.max_thrust_n();
                 (
@@ -230,7 +239,8 @@ impl Vehicle {
                     state.pos_ned_m,
                     crate::so3::euler_zyx(&state.rot_frd_to_ned).z,
                 );
-                let (w, e) = self.track(state, &hold);
+                let (w, e, d) = self.track(state, &hold);
+                attitude_desired = (d.map(|d| d.0), d.map(|d| d.1));
                 (w, Some(hold), e, None)
             }
         };
@@ -263,16 +273,22 @@ impl Vehicle {
             allocation,
             reference,
             att_err,
+            attitude_desired,
         }
     }
 
-    /// Track `reference` through the control stack: (wrench, ||e_R||). The geometric controller
+    /// Track `reference` through the control stack: (wrench, ||e_R||, (R_d, w_d)). The geometric controller
     /// cannot fail; an RPY controller at its singularity commands zero wrench (the commander's
     /// failsafes take over).
-    fn track(&mut self, state: &VehicleState, reference: &FlatOutput) -> (Wrench, Real) {
+    #[allow(clippy::type_complexity)]
+    fn track(
+        &mut self,
+        state: &VehicleState,
+        reference: &FlatOutput,
+    ) -> (Wrench, Real, Option<(Mat3, Vec3)>) {
         match self.control.step(state, reference) {
-            Ok(out) => (out.wrench, out.att_err.norm()),
-            Err(_) => (Wrench::default(), 0.0),
+            Ok(out) => (out.wrench, out.att_err.norm(), out.attitude_desired),
+            Err(_) => (Wrench::default(), 0.0, None),
         }
     }
 

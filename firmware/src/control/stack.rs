@@ -166,6 +166,9 @@ pub struct ControlOutput {
     pub rate_err_frd_rad_s: Vec3,
     /// The estimate at this step (`None` without estimator).
     pub estimate: Option<WrenchEstimate>,
+    /// Desired attitude R_d (FRD -> NED, seed eq. 53-55) and desired body rate w_d (FRD, rad/s)
+    /// of the geometric controller, for the logs; `None` for the RPY controllers.
+    pub attitude_desired: Option<(Mat3, Vec3)>,
 }
 
 /// Why a controller step failed.
@@ -320,6 +323,7 @@ impl<const N: usize> ControlStack<N> {
                     att_err: o.att_err,
                     rate_err_frd_rad_s: o.rate_err_frd_rad_s,
                     estimate,
+                    attitude_desired: Some((o.rot_desired, o.rate_desired_rad_s)),
                 })
             }
             Controller::Hierarchical(c) => c
@@ -366,6 +370,7 @@ fn rpy_output(o: &RpyOutput, estimate: Option<WrenchEstimate>) -> ControlOutput 
         att_err: o.att_err,
         rate_err_frd_rad_s: o.rate_err_frd_rad_s,
         estimate,
+        attitude_desired: None,
     }
 }
 

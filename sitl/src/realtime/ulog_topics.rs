@@ -143,22 +143,10 @@ fn arr8(v: &[f64; MAX_ROTORS], n: usize) -> [f64; 8] {
     a
 }
 
-/// Quaternion [w, x, y, z] of the attitude whose thrust axis (body -z) points along `thrust_ned`
-/// with heading `yaw_rad` (the flat-output attitude of the reference, seed eq. 53-55 feed-forward).
-fn attitude_of(thrust_ned: Vec3, yaw_rad: f64) -> [f64; 4] {
-    let n = thrust_ned.norm();
-    let b3 = if n > 1e-9 { -thrust_ned / n } else { Vec3::z() };
-    let c = Vec3::new(yaw_rad.cos(), yaw_rad.sin(), 0.0);
-    let b2 = b3.cross(&c);
-    let b2 = if b2.norm() > 1e-9 {
-        b2.normalize()
-    } else {
-        Vec3::y()
-    };
-    let b1 = b2.cross(&b3);
-    let r = firmware::Mat3::from_columns(&[b1, b2, b3]);
+/// Quaternion [w, x, y, z] of the attitude `rot` (FRD -> NED).
+fn quat_of(rot: firmware::Mat3) -> [f64; 4] {
     let st = firmware::state::VehicleState {
-        rot_frd_to_ned: r,
+        rot_frd_to_ned: rot,
         ..firmware::state::VehicleState::at_rest(Vec3::zeros())
     };
     let q = quat(&st);
@@ -184,7 +172,6 @@ pub fn fast(sim: &SimVehicle, ts_us: u64) -> Vec<(&'static Topic, Rec)> {
     let max_thrust = v.model().airframe.max_thrust_n().max(1e-9);
     let n = v.model().airframe.rotor_count();
     let omega_max = v.model().airframe.omega_max_rad_s.max(1e-9);
-    let mass = v.model().mass_kg;
     let thrust_n = out.map_or(0.0, |o| o.commanded.thrust_n);
     let thrust_body = [0.0, 0.0, -thrust_n / max_thrust];
     let reference = out.and_then(|o| o.reference);
@@ -200,13 +187,9 @@ pub fn fast(sim: &SimVehicle, ts_us: u64) -> Vec<(&'static Topic, Rec)> {
         ),
         None => (nan3, nan3, nan3, nan3, f64::NAN, f64::NAN),
     };
-    let q_d = match reference {
-        Some(r) => attitude_of(
-            (r.acc_ned_m_s2 - Vec3::z() * firmware::GRAVITY_M_S2) * mass,
-            r.yaw_rad,
-        ),
-        None => q64,
-    };
+    let (rot_d, rate_d) = out.map_or((None, None), |o| o.attitude_desired);
+    let q_d = rot_d.map_or([f64::NAN; 4], quat_of);
+    let rate_sp = rate_d.map_or(nan3, Into::into);
     let omega_cmd = out.map_or([0.0; MAX_ROTORS], |o| o.allocation.omega_rad_s);
     let mut motors = [f64::NAN; 12];
     for (i, m) in motors.iter_mut().enumerate().take(n.min(MAX_ROTORS)) {
@@ -278,10 +261,7 @@ pub fn fast(sim: &SimVehicle, ts_us: u64) -> Vec<(&'static Topic, Rec)> {
         ),
         (
             &t::VEHICLE_RATES_SETPOINT,
-            Rec::at(ts_us)
-                .f32s([0.0, 0.0, if sp_yawrate.is_nan() { 0.0 } else { sp_yawrate }])
-                .f32s(thrust_body)
-                .bool(false),
+            Rec::at(ts_us).f32s(rate_sp).f32s(thrust_body).bool(false),
         ),
         (
             &t::TRAJECTORY_SETPOINT,
