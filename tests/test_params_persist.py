@@ -77,8 +77,13 @@ def test_preflight_storage_load_save_reset_as_px4(sitl_factory, client_factory):
     while stored(sitl.data_dir) != {"MIS_TAKEOFF_ALT": 7.5}:
         assert time.monotonic() < deadline, "autosave within 5 s"
         api.pump(0.05)
-    assert api.command_long(STORAGE, 1).result == ACCEPTED  # save
-    assert stored(sitl.data_dir) == {"MIS_TAKEOFF_ALT": 7.5}
+    # Save: written by the saver thread; proven by removing the file first.
+    params_path.unlink()
+    assert api.command_long(STORAGE, 1).result == ACCEPTED
+    deadline = time.monotonic() + 5.0
+    while stored(sitl.data_dir) != {"MIS_TAKEOFF_ALT": 7.5}:
+        assert time.monotonic() < deadline, "PREFLIGHT_STORAGE save writes the file within 5 s"
+        api.pump(0.05)
 
     # Load: what the file says (written by hand here), on top of the defaults.
     params_path.write_bytes(param_file({"MIS_TAKEOFF_ALT": ("f32", 9.0), "MPC_XY_CRUISE": ("f32", 6.0)}))
@@ -97,8 +102,10 @@ def test_preflight_storage_load_save_reset_as_px4(sitl_factory, client_factory):
     assert api.param_value("MIS_TAKEOFF_ALT") == 2.5
     assert api.param_value("MPC_XY_CRUISE") == 5.0
     assert api.param_value("MAV_SYS_ID") == 1, "the instance's system id stays"
-    api.pump(0.3)
-    assert stored(sitl.data_dir) == {}
+    deadline = time.monotonic() + 5.0
+    while stored(sitl.data_dir) != {}:
+        assert time.monotonic() < deadline, "the reset is saved within 5 s"
+        api.pump(0.05)
     assert any("reset" in t for t in api.statustexts), api.statustexts
 
     # A corrupt file: load FAILS, the file is set aside, values unchanged.

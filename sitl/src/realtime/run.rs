@@ -160,7 +160,9 @@ impl LinkedVehicle {
         self.sim.tick(now_s, dt_s, messages);
         self.sent.clear();
         self.sent.extend(self.sim.drain_outbound());
-        self.storage.after_tick(&self.sim, now_s, &self.sent);
+        let save_now = std::mem::take(&mut self.sim.bridge_mut().save_requested);
+        self.storage
+            .after_tick(&self.sim, now_s, &self.sent, save_now);
         for o in self.sent.drain(..) {
             // Bounded lanes: telemetry drops its oldest, replies count an overflow.
             self.link.send(o);

@@ -142,10 +142,16 @@ impl VehicleStorage {
         }
     }
 
-    /// After a tick at `now_s` (s since boot): save changed parameters, open or close the ULog
-    /// by SDLOG_MODE, log the samples due and the STATUSTEXTs among `sent`.
-    pub fn after_tick(&mut self, sim: &SimVehicle, now_s: f64, sent: &[Outbound]) {
+    /// After a tick at `now_s` (s since boot): save changed parameters (or all of them when
+    /// `save_now`: a PREFLIGHT_STORAGE save), open or close the ULog by SDLOG_MODE, log the
+    /// samples due and the STATUSTEXTs among `sent`.
+    pub fn after_tick(&mut self, sim: &SimVehicle, now_s: f64, sent: &[Outbound], save_now: bool) {
         let params = *sim.vehicle().params();
+        if save_now && params == self.saved {
+            if let Some(s) = &self.saver {
+                s.save(params);
+            }
+        }
         if params != self.saved {
             if let Some(w) = self.ulog.as_mut() {
                 for i in 0..Params::count() {

@@ -103,6 +103,9 @@ pub struct Bridge {
     /// The data directory's parameter file, for MAV_CMD_PREFLIGHT_STORAGE (`None`: no storage,
     /// the command is refused), see [`storage`].
     pub param_store: Option<crate::storage::params::ParamStore>,
+    /// A PREFLIGHT_STORAGE save or reset asked for the parameters to be written now; the loop
+    /// hands them to its saver thread and clears this.
+    pub save_requested: bool,
     /// Messages to send.
     pub out: Vec<Outbound>,
 }
@@ -126,6 +129,7 @@ impl Bridge {
             mission: MissionLink::new(),
             param_streams: params::ParamStreams::default(),
             param_store: None,
+            save_requested: false,
             out: Vec::new(),
         }
     }

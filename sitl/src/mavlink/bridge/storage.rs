@@ -1,7 +1,8 @@
 //! MAV_CMD_PREFLIGHT_STORAGE (245) as PX4's Commander answers it: refused while armed
 //! (TEMPORARILY_REJECTED); param1 0 = load the stored parameters (defaults, then the file, as
-//! PX4's `param_load`), 1 = save them now, 2 = reset every parameter to its default and save
-//! (PX4 `param_reset_all`). MAV_SYS_ID keeps the instance's value through load and reset (it is the
+//! PX4's `param_load`; read here, a small file), 1 = save them now, 2 = reset every parameter to
+//! its default and save (PX4 `param_reset_all`). Saving is asked of the loop
+//! ([`Bridge::save_requested`]), whose saver thread writes the file: no fsync in the loop. MAV_SYS_ID keeps the instance's value through load and reset (it is the
 //! vehicle's identity on the link). param1 is truncated toward zero as PX4's `(int)param1`; NaN,
 //! infinite or any other value is DENIED with no change. Without a parameter file configured
 //! (tests, headless) the command FAILS. The file's logic is `crate::storage::params`; decisions in
@@ -46,25 +47,22 @@ impl Bridge {
                     MavResult::MAV_RESULT_FAILED
                 }
             },
-            1 => match store.save(ctx.vehicle.params()) {
-                Ok(()) => MavResult::MAV_RESULT_ACCEPTED,
-                Err(_) => {
-                    self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Error saving settings");
-                    MavResult::MAV_RESULT_FAILED
-                }
-            },
+            1 => {
+                // The saver thread writes it (never the loop: an fsync per command would let a
+                // client stretch the loop period); PX4 also answers before its worker saves.
+                self.save_requested = true;
+                MavResult::MAV_RESULT_ACCEPTED
+            }
             _ => {
                 let mut defaults = Params::new();
                 let _ = defaults.set_id(ParamId::MavSysId, sys_id);
                 apply(ctx, &defaults);
+                self.save_requested = true;
                 self.statustext(
                     MavSeverity::MAV_SEVERITY_CRITICAL,
                     "Onboard parameters reset",
                 );
-                match store.save(ctx.vehicle.params()) {
-                    Ok(()) => MavResult::MAV_RESULT_ACCEPTED,
-                    Err(_) => MavResult::MAV_RESULT_FAILED,
-                }
+                MavResult::MAV_RESULT_ACCEPTED
             }
         }
     }

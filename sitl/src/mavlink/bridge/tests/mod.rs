@@ -9,6 +9,7 @@ mod params;
 mod per_peer;
 mod per_peer_mission;
 mod setpoints;
+mod storage;
 mod telemetry;
 
 use super::*;
