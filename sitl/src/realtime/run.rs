@@ -101,6 +101,7 @@ impl LinkedVehicle {
         };
         let mut sim = SimVehicle::new(&spec, origin)?;
         sim.bridge_mut().param_store = Some(ParamStore::new(data.params_path()));
+        sim.bridge_mut().data_dir = Some(data.clone());
         let storage = VehicleStorage::new(data.clone(), sim.vehicle().params());
         // Port overrides are those of the first vehicle; vehicle k of this process adds k.
         let k = i.saturating_sub(opts.instance);

@@ -103,6 +103,9 @@ pub struct Bridge {
     /// The data directory's parameter file, for MAV_CMD_PREFLIGHT_STORAGE (`None`: no storage,
     /// the command is refused), see [`storage`].
     pub param_store: Option<crate::storage::params::ParamStore>,
+    /// The vehicle's data directory (`docs/storage.md`: `params`, `log/`, `tlog/`), for the
+    /// protocols that serve files (log download, FTP); `None` without one (tests, fuzzing).
+    pub data_dir: Option<crate::storage::DataDir>,
     /// A PREFLIGHT_STORAGE save or reset asked for the parameters to be written now; the loop
     /// hands them to its saver thread and clears this.
     pub save_requested: bool,
@@ -129,6 +132,7 @@ impl Bridge {
             mission: MissionLink::new(),
             param_streams: params::ParamStreams::default(),
             param_store: None,
+            data_dir: None,
             save_requested: false,
             out: Vec::new(),
         }
