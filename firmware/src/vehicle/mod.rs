@@ -30,7 +30,7 @@ use crate::mission::Mission;
 use crate::params::{ParamError, ParamType, Params};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
-use crate::{Mat3, Real, GRAVITY_M_S2};
+use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
 
 mod config;
 mod failures;
@@ -65,6 +65,10 @@ pub struct VehicleOutput {
     pub reference: Option<FlatOutput>,
     /// Attitude error ||e_R|| of this step (0 when not flying).
     pub att_err: Real,
+    /// Desired attitude (FRD -> NED) and body rate (FRD, rad/s) of this step, for the logs:
+    /// the geometric controller's R_d, w_d in position modes, the setpoint in attitude modes;
+    /// rate mode gives (`None`, rate); `None` when idle or with an RPY controller.
+    pub attitude_desired: (Option<Mat3>, Option<Vec3>),
 }
 
 /// Commander, controller and allocator with their parameters.

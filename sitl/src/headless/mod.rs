@@ -5,7 +5,8 @@
 //! `octolink airframe`, the stability bounds and torque check ([`stability`]), the studies
 //! (`compare`, `sweep`, `batch`), their progress display ([`progress`]) and their error type
 //! ([`error::RunError`]). May use
-//! [`crate::physics`] and `firmware`; never MAVLink or the real-time loop.
+//! [`crate::physics`], [`crate::storage`] (the ULog writer of `flight.ulg`) and `firmware`; never
+//! MAVLink or the real-time loop.
 pub mod airframe_json;
 pub mod batch;
 pub mod compare;

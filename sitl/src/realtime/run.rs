@@ -101,6 +101,7 @@ impl LinkedVehicle {
         };
         let mut sim = SimVehicle::new(&spec, origin)?;
         sim.bridge_mut().param_store = Some(ParamStore::new(data.params_path()));
+        sim.bridge_mut().data_dir = Some(data.clone());
         let storage = VehicleStorage::new(data.clone(), sim.vehicle().params());
         // MAVLink FTP and log download serve the instance's data dir.
         sim.bridge_mut().set_data_dir(data.path());
@@ -162,7 +163,9 @@ impl LinkedVehicle {
         self.sim.tick(now_s, dt_s, messages);
         self.sent.clear();
         self.sent.extend(self.sim.drain_outbound());
-        self.storage.after_tick(&self.sim, now_s, &self.sent);
+        let save_now = std::mem::take(&mut self.sim.bridge_mut().save_requested);
+        self.storage
+            .after_tick(&self.sim, now_s, &self.sent, save_now);
         for o in self.sent.drain(..) {
             // Bounded lanes: telemetry drops its oldest, replies count an overflow.
             self.link.send(o);

@@ -17,7 +17,10 @@ use firmware::params::{ParamType, Params};
 use std::path::PathBuf;
 
 /// ULog files kept in `log/` (the oldest are removed when a new one opens).
-pub const KEEP_ULOGS: usize = 100;
+pub const KEEP_ULOGS: usize = 50;
+/// Largest ULog file, bytes: at this size the file is closed (with a logged message saying so)
+/// and the next one opens at the next arming. `log/` thus never passes 50 x 256 MiB.
+pub const MAX_ULOG_BYTES: u64 = 256 * 1024 * 1024;
 /// Rate of the slow topics (status, battery, land detector, failsafe flags), Hz.
 pub const SLOW_RATE_HZ: f64 = 10.0;
 
@@ -139,10 +142,16 @@ impl VehicleStorage {
         }
     }
 
-    /// After a tick at `now_s` (s since boot): save changed parameters, open or close the ULog
-    /// by SDLOG_MODE, log the samples due and the STATUSTEXTs among `sent`.
-    pub fn after_tick(&mut self, sim: &SimVehicle, now_s: f64, sent: &[Outbound]) {
+    /// After a tick at `now_s` (s since boot): save changed parameters (or all of them when
+    /// `save_now`: a PREFLIGHT_STORAGE save), open or close the ULog by SDLOG_MODE, log the
+    /// samples due and the STATUSTEXTs among `sent`.
+    pub fn after_tick(&mut self, sim: &SimVehicle, now_s: f64, sent: &[Outbound], save_now: bool) {
         let params = *sim.vehicle().params();
+        if save_now && params == self.saved {
+            if let Some(s) = &self.saver {
+                s.save(params);
+            }
+        }
         if params != self.saved {
             if let Some(w) = self.ulog.as_mut() {
                 for i in 0..Params::count() {
@@ -187,6 +196,21 @@ impl VehicleStorage {
                 let text = bytes.split(|b| *b == 0).next().unwrap_or(&[]);
                 w.log(level(t.severity), ts, &String::from_utf8_lossy(text));
             }
+        }
+        if w.stats().bytes.load(std::sync::atomic::Ordering::Relaxed) >= MAX_ULOG_BYTES {
+            w.log(
+                LogLevel::Warning,
+                ts,
+                "Log size limit reached, logging stopped",
+            );
+            eprintln!(
+                "octolink: warning: {} reached {MAX_ULOG_BYTES} bytes; closed",
+                w.path().display()
+            );
+            if let Some(w) = self.ulog.take() {
+                w.close();
+            }
+            return;
         }
         let changed = self.times.update(sim, ts);
         let rate = sim.vehicle().params().oct_log_rate_hz().max(1.0);

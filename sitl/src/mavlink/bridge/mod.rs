@@ -112,6 +112,12 @@ pub struct Bridge {
     /// The data directory's parameter file, for MAV_CMD_PREFLIGHT_STORAGE (`None`: no storage,
     /// the command is refused), see [`storage`].
     pub param_store: Option<crate::storage::params::ParamStore>,
+    /// The vehicle's data directory (`docs/storage.md`: `params`, `log/`, `tlog/`), for the
+    /// protocols that serve files (log download, FTP); `None` without one (tests, fuzzing).
+    pub data_dir: Option<crate::storage::DataDir>,
+    /// A PREFLIGHT_STORAGE save or reset asked for the parameters to be written now; the loop
+    /// hands them to its saver thread and clears this.
+    pub save_requested: bool,
     /// Messages to send.
     pub out: Vec<Outbound>,
 }
@@ -137,6 +143,8 @@ impl Bridge {
             ftp: FtpServer::disabled(),
             logs: LogHandler::default(),
             param_store: None,
+            data_dir: None,
+            save_requested: false,
             out: Vec::new(),
         }
     }

@@ -1,7 +1,9 @@
 //! MAVLink framing of the transport: every valid MAVLink 1/2 frame of a datagram decoded (with
 //! the frames a signing key refuses dropped), and outbound messages encoded as MAVLink 2, including
 //! the raw COMMAND_ACK for command ids the dialect does not know. Hostile bytes are counted, never a
-//! panic. May use [`crate::mavlink::wire`], [`crate::mavlink::signing`] and the `mavlink` crate.
+//! panic; the raw bytes of each accepted frame can be tapped for the tlog
+//! ([`decode_datagram_tapped`]). May use [`crate::mavlink::wire`], [`crate::mavlink::signing`] and
+//! the `mavlink` crate.
 
 use crate::mavlink::signing::LinkSigning;
 use crate::mavlink::wire::{InMsg, OutMsg, UndecodedItem};
@@ -44,7 +46,7 @@ pub fn decode_datagram_signed(
     datagram: &[u8],
     signing: Option<&LinkSigning>,
 ) -> (Vec<(MavHeader, InMsg)>, u64) {
-    decode_datagram_tapped(datagram, signing, None)
+    decode_datagram_tapped(datagram, signing, &mut |_| {})
 }
 
 /// What receives the raw bytes of each accepted frame (the tlog), if anything.
@@ -55,7 +57,7 @@ pub type FrameTap<'a> = Option<&'a mut dyn FnMut(&[u8])>;
 pub fn decode_datagram_tapped(
     datagram: &[u8],
     signing: Option<&LinkSigning>,
-    mut tap: FrameTap<'_>,
+    tap: &mut dyn FnMut(&[u8]),
 ) -> (Vec<(MavHeader, InMsg)>, u64) {
     let mut refused = 0;
     let mut reader = ::mavlink::MavlinkReader::new(datagram);
@@ -74,11 +76,9 @@ pub fn decode_datagram_tapped(
             refused += 1;
             continue;
         }
-        if let Some(t) = tap.as_mut() {
-            match &raw {
-                ::mavlink::MAVLinkMessageRaw::V1(m) => t(m.raw_bytes()),
-                ::mavlink::MAVLinkMessageRaw::V2(m) => t(m.raw_bytes()),
-            }
+        match &raw {
+            ::mavlink::MAVLinkMessageRaw::V1(m) => tap(m.raw_bytes()),
+            ::mavlink::MAVLinkMessageRaw::V2(m) => tap(m.raw_bytes()),
         }
         let header = MavHeader {
             system_id: raw.system_id(),
