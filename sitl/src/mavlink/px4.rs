@@ -1,6 +1,7 @@
 //! PX4's MAVLink encodings of firmware types: flight mode <-> HEARTBEAT `custom_mode`, system
 //! status -> MAV_STATE, landed state -> MAV_LANDED_STATE, mission item errors ->
-//! MAV_MISSION_RESULT, mission state -> MISSION_STATE, event severities -> MAV_SEVERITY.
+//! MAV_MISSION_RESULT, mission state -> MISSION_STATE, event severities -> MAV_SEVERITY, and
+//! the failure units and types of MAV_CMD_INJECT_FAILURE.
 //!
 //! The firmware knows what these states mean; only this module knows how PX4 writes them on the
 //! wire. May use `firmware` types and the `mavlink` crate's enums; nothing else of the crate.
@@ -39,6 +40,46 @@ pub mod auto_sub_mode {
     pub const RTL: u8 = 5;
     /// AUTO.LAND.
     pub const LAND: u8 = 6;
+}
+
+/// MAV_CMD_INJECT_FAILURE p1: failure units (MAVLink `FAILURE_UNIT`, PX4's
+/// `vehicle_command_s::FAILURE_UNIT_*`).
+pub mod failure_unit {
+    /// Sensors: gyro 0, accel 1, mag 2, baro 3, GPS 4, optical flow 5, VIO 6, distance 7,
+    /// airspeed 8 (all of them: `0..=SENSOR_LAST`).
+    pub const SENSOR_LAST: u8 = 8;
+    /// Battery.
+    pub const SYSTEM_BATTERY: u8 = 100;
+    /// Motor (instance 1-based, 0 = all).
+    pub const SYSTEM_MOTOR: u8 = 101;
+    /// Servo.
+    pub const SYSTEM_SERVO: u8 = 102;
+    /// Avoidance.
+    pub const SYSTEM_AVOIDANCE: u8 = 103;
+    /// RC signal.
+    pub const SYSTEM_RC_SIGNAL: u8 = 104;
+    /// MAVLink signal.
+    pub const SYSTEM_MAVLINK_SIGNAL: u8 = 105;
+}
+
+/// MAV_CMD_INJECT_FAILURE p2: failure types (MAVLink `FAILURE_TYPE`).
+pub mod failure_type {
+    /// No failure: restores the unit.
+    pub const OK: u8 = 0;
+    /// The unit is off / gives nothing.
+    pub const OFF: u8 = 1;
+    /// Stuck at its current value.
+    pub const STUCK: u8 = 2;
+    /// Garbage data.
+    pub const GARBAGE: u8 = 3;
+    /// Wrong values.
+    pub const WRONG: u8 = 4;
+    /// Slow (a motor: half its thrust).
+    pub const SLOW: u8 = 5;
+    /// Delayed.
+    pub const DELAYED: u8 = 6;
+    /// Intermittent.
+    pub const INTERMITTENT: u8 = 7;
 }
 
 /// PX4 (main mode, sub mode) of `mode`; the sub mode is 0 outside AUTO.

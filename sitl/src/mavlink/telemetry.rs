@@ -23,7 +23,7 @@ use num_traits::FromPrimitive;
 pub const FLIGHT_SW_VERSION: u32 = (1 << 24) | (15 << 16) | (255);
 
 /// Messages streamed by default and their intervals, s (PX4 SITL's defaults on the onboard link).
-pub const DEFAULT_STREAMS: [(u32, f64); 14] = [
+pub const DEFAULT_STREAMS: [(u32, f64); 16] = [
     (HEARTBEAT_DATA::ID, 1.0),
     (SYS_STATUS_DATA::ID, 0.2),
     (GPS_RAW_INT_DATA::ID, 0.2),
@@ -40,7 +40,18 @@ pub const DEFAULT_STREAMS: [(u32, f64); 14] = [
     (BATTERY_STATUS_DATA::ID, 1.0),
     (HOME_POSITION_DATA::ID, 2.0),
     (EXTENDED_SYS_STATE_DATA::ID, 0.2),
+    // The wrench estimate, 10 Hz while the estimator runs (OCT_EST_EN): DEBUG_VECT EST_F and
+    // EST_T, NAMED_VALUE_FLOAT EST_MASS (see `build_all`, docs/sitl.md).
+    (DEBUG_VECT_DATA::ID, 0.1),
+    (NAMED_VALUE_FLOAT_DATA::ID, 0.1),
 ];
+
+/// DEBUG_VECT name of the estimated external force (x, y, z = north, east, down, N).
+pub const EST_FORCE_NAME: &str = "EST_F";
+/// DEBUG_VECT name of the estimated external torque (x, y, z = body FRD axes, N m).
+pub const EST_TORQUE_NAME: &str = "EST_T";
+/// NAMED_VALUE_FLOAT name of the estimated true mass (kg).
+pub const EST_MASS_NAME: &str = "EST_MASS";
 
 /// Whether `id` is one of the streamed messages ([`DEFAULT_STREAMS`]).
 pub fn streamable(id: u32) -> bool {
@@ -134,6 +145,43 @@ fn heading_cdeg(yaw_rad: f64) -> u16 {
 fn relative_alt_m(s: &Snapshot) -> f64 {
     let home_z = s.vehicle.commander().home_ned_m().map_or(0.0, |h| h.z);
     home_z - s.state.pos_ned_m.z
+}
+
+/// Every message `id` stands for in the current snapshot, appended to `out`: DEBUG_VECT is two
+/// messages (EST_F and EST_T), any other id at most one ([`build`]). Nothing while the
+/// estimator is off.
+pub fn build_all(id: u32, s: &Snapshot, out: &mut Vec<MavMessage>) {
+    if id == DEBUG_VECT_DATA::ID {
+        if let Some((f, t)) = estimate_vectors(s) {
+            out.push(debug_vect(s.now_s, EST_FORCE_NAME, f));
+            out.push(debug_vect(s.now_s, EST_TORQUE_NAME, t));
+        }
+    } else if let Some(m) = build(id, s) {
+        out.push(m);
+    }
+}
+
+/// The estimated external force (NED, N) and torque (FRD, N m), or `None` while the estimator is
+/// off. The torque is the estimator's generalized (roll-pitch-yaw) torque mapped to body axes,
+/// `tau_b = Q(eta)^-T tau_eta` (seed eq. 17); at the RPY singularity (pitch +-90 deg) it is NaN.
+fn estimate_vectors(s: &Snapshot) -> Option<([f64; 3], [f64; 3])> {
+    let e = s.vehicle.wrench_estimate()?;
+    let eta = euler_zyx(&s.state.rot_frd_to_ned);
+    let t = e
+        .torque_frd_nm(&eta)
+        .unwrap_or_else(|_| firmware::Vec3::repeat(f64::NAN));
+    let f = e.force_ned_n;
+    Some(([f.x, f.y, f.z], [t.x, t.y, t.z]))
+}
+
+fn debug_vect(now_s: f64, name: &str, v: [f64; 3]) -> MavMessage {
+    MavMessage::DEBUG_VECT(DEBUG_VECT_DATA {
+        time_usec: us(now_s),
+        x: v[0] as f32,
+        y: v[1] as f32,
+        z: v[2] as f32,
+        name: name.into(),
+    })
 }
 
 /// Build message `id` for the current snapshot; `None` if Octolink does not produce it.
@@ -359,6 +407,15 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
         EXTENDED_SYS_STATE_DATA::ID => MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
             vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
             landed_state: px4::mav_landed_state(c.landed_state()),
+        }),
+        DEBUG_VECT_DATA::ID => {
+            let (f, _) = estimate_vectors(s)?;
+            debug_vect(s.now_s, EST_FORCE_NAME, f)
+        }
+        NAMED_VALUE_FLOAT_DATA::ID => MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
+            time_boot_ms: ms(s.now_s),
+            value: s.vehicle.estimated_mass_kg()? as f32,
+            name: EST_MASS_NAME.into(),
         }),
         _ => return None,
     })

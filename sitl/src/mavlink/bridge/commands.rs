@@ -264,6 +264,8 @@ impl Bridge {
                     DENIED
                 };
             }
+            MavCmd::MAV_CMD_INJECT_FAILURE => return self.inject_failure(c, ctx),
+            MavCmd::MAV_CMD_DO_FLIGHTTERMINATION => return self.flight_termination(c, ctx),
             MavCmd::MAV_CMD_MISSION_START | MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => {
                 let (r, refusal) = self.mission.command(c.command, p, ctx);
                 if let Some(x) = refusal {

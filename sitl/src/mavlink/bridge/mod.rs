@@ -12,7 +12,10 @@
 //!   peer besides a signed link that may force-disarm in flight, see [`commands`]);
 //! - [`commands`]: COMMAND_LONG / COMMAND_INT and SET_MODE, their COMMAND_ACK;
 //! - [`setpoints`]: SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL;
-//! - [`params`]: the parameter protocol.
+//! - [`params`]: the parameter protocol, over the firmware's table and the SITL's own
+//!   ([`sim_params`]: SIM_*, SYS_FAILURE_EN);
+//! - [`failure`]: MAV_CMD_INJECT_FAILURE and DO_FLIGHTTERMINATION; the injected signal failures
+//!   drop inbound messages here, before dispatch.
 //!
 //! The submodules add `impl Bridge` blocks and use this module's state; this module uses none of
 //! their items (no cycle). May use the rest of the MAVLink wing below it (wire, context, telemetry, mission, px4, geo),
@@ -23,8 +26,10 @@
 #![allow(deprecated)]
 
 pub mod commands;
+pub mod failure;
 pub mod params;
 pub mod setpoints;
+pub mod sim_params;
 
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::context::Snapshot;
@@ -98,6 +103,10 @@ pub struct Bridge {
     pub mission: MissionLink,
     /// PARAM_REQUEST_LIST streams in progress (see [`params`]).
     pub param_streams: params::ParamStreams,
+    /// The SITL's own parameters (wind, payload, external wrench, SYS_FAILURE_EN).
+    pub sim_params: sim_params::SimParams,
+    /// Failures injected with MAV_CMD_INJECT_FAILURE (see [`failure`]).
+    pub failures: failure::InjectedFailures,
     /// Messages to send.
     pub out: Vec<Outbound>,
 }
@@ -120,6 +129,8 @@ impl Bridge {
             executed: HashMap::new(),
             mission: MissionLink::new(),
             param_streams: params::ParamStreams::default(),
+            sim_params: sim_params::SimParams::default(),
+            failures: failure::InjectedFailures::default(),
             out: Vec::new(),
         }
     }
@@ -138,6 +149,10 @@ impl Bridge {
 
     /// Handle one inbound message in `ctx`; replies are queued in [`Bridge::out`].
     pub fn handle(&mut self, inb: &Inbound, ctx: &mut LinkCtx<'_>) {
+        if !self.failures.admits(inb) {
+            self.failures.dropped += 1;
+            return;
+        }
         let msg = match &inb.msg {
             InMsg::Msg(m) => m,
             InMsg::UnknownCommand {
@@ -230,13 +245,15 @@ impl Bridge {
     pub fn telemetry(&mut self, snap: &Snapshot) {
         self.param_stream_tick(snap.vehicle.params(), snap.now_s);
         let mut due = Vec::new();
+        let mut msgs = Vec::new();
         for link in 0..self.schedulers.len() {
             due.clear();
             if let Some(schedule) = self.schedulers.get_mut(link) {
                 schedule.due(snap.now_s, &mut due);
             }
             for id in &due {
-                if let Some(m) = telemetry::build(*id, snap) {
+                telemetry::build_all(*id, snap, &mut msgs);
+                for m in msgs.drain(..) {
                     self.send(Dest::Endpoint(link), m);
                 }
             }

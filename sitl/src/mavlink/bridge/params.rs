@@ -10,8 +10,12 @@
 //! at most [`PARAM_STREAM_RATE_HZ`] per second and [`PARAM_STREAM_MAX_PER_TICK`] per tick, one
 //! stream per requester; a repeated request restarts that requester's list from index 0 (PX4
 //! resets its send index), and requesters beyond [`MAX_PARAM_STREAMS`] are ignored and counted.
-//! May use the bridge, the context and `firmware::params`.
+//! The list is the firmware's table then the SITL's ([`super::sim_params`]: SIM_*,
+//! SYS_FAILURE_EN), one index space of [`TOTAL_PARAM_COUNT`] entries.
+//!
+//! May use the bridge, the context, [`super::sim_params`] and `firmware::params`.
 
+use super::sim_params::{SimParams, SIM_PARAM_DEFS, TOTAL_PARAM_COUNT};
 use super::Bridge;
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::wire::{Dest, Inbound};
@@ -19,7 +23,7 @@ use ::mavlink::dialects::common::{
     MavMessage, MavParamType, PARAM_REQUEST_READ_DATA, PARAM_SET_DATA, PARAM_VALUE_DATA,
 };
 use ::mavlink::types::CharArray;
-use firmware::params::{ParamType, Params};
+use firmware::params::{ParamType, Params, PARAM_COUNT};
 
 impl Bridge {
     pub(super) fn param_request_list(&mut self, inb: &Inbound, ctx: &LinkCtx) {
@@ -31,7 +35,7 @@ impl Bridge {
         let mut due = Vec::new();
         self.param_streams.due(now_s, &mut due);
         for (dest, i) in due {
-            if let Some(m) = param_value(params, i) {
+            if let Some(m) = param_value(params, &self.sim_params, i) {
                 self.send(dest, m);
             }
         }
@@ -46,16 +50,16 @@ impl Bridge {
         let idx = if r.param_index >= 0 {
             Some(r.param_index as usize)
         } else {
-            Params::index_of(&char16(&r.param_id))
+            index_of(&char16(&r.param_id))
         };
-        if let Some(m) = idx.and_then(|i| param_value(ctx.vehicle.params(), i)) {
+        if let Some(m) = idx.and_then(|i| param_value(ctx.vehicle.params(), &self.sim_params, i)) {
             self.send(inb.reply_dest(), m);
         }
     }
 
     pub(super) fn param_set(&mut self, inb: &Inbound, p: &PARAM_SET_DATA, ctx: &mut LinkCtx) {
         let name = char16(&p.param_id);
-        let Some(index) = Params::index_of(&name) else {
+        let Some(index) = index_of(&name) else {
             self.warn(&format!("unknown parameter {name}"));
             return;
         };
@@ -66,15 +70,21 @@ impl Bridge {
             }
             _ => (f64::NAN, ParamType::F32),
         };
-        match ctx.vehicle.set_param(&name, value, ty) {
-            Ok(_) => {
-                if let Some(m) = param_value(ctx.vehicle.params(), index) {
+        let result = if index < PARAM_COUNT {
+            ctx.vehicle.set_param(&name, value, ty).map(|_| ())
+        } else {
+            self.sim_params.set(&name, value, ty).map(|_| ())
+        };
+        let reply = param_value(ctx.vehicle.params(), &self.sim_params, index);
+        match result {
+            Ok(()) => {
+                if let Some(m) = reply {
                     self.send(Dest::All, m);
                 }
             }
             Err(e) => {
                 self.warn(&format!("{name}: {e}"));
-                if let Some(m) = param_value(ctx.vehicle.params(), index) {
+                if let Some(m) = reply {
                     self.send(inb.reply_dest(), m);
                 }
             }
@@ -151,7 +161,7 @@ impl ParamStreams {
     /// Append the (destination, parameter index) pairs due at `now_s` (s) to `out`, at most
     /// [`ParamStreams::room`] in all; finished streams end.
     pub fn due(&mut self, now_s: f64, out: &mut Vec<(Dest, usize)>) {
-        let count = Params::count();
+        let count = TOTAL_PARAM_COUNT;
         let cap = PARAM_STREAM_MAX_PER_TICK as f64;
         let mut room = self.room;
         for s in self.streams.iter_mut() {
@@ -176,10 +186,18 @@ pub fn char16(c: &CharArray<16>) -> String {
     String::from_utf8_lossy(name).into_owned()
 }
 
-/// PARAM_VALUE for parameter `index` (INT32 values bytewise in the float, PX4 style).
-pub fn param_value(params: &Params, index: usize) -> Option<MavMessage> {
-    let def = Params::def(index)?;
-    let value = params.get(index)?;
+/// Index in the whole list (firmware, then SITL) of the parameter called `name`.
+pub fn index_of(name: &str) -> Option<usize> {
+    Params::index_of(name).or_else(|| SimParams::index_of(name).map(|i| PARAM_COUNT + i))
+}
+
+/// PARAM_VALUE for parameter `index` of the whole list (firmware `params`, then SITL `sim`;
+/// INT32 values bytewise in the float, PX4 style).
+pub fn param_value(params: &Params, sim: &SimParams, index: usize) -> Option<MavMessage> {
+    let (def, value) = match index.checked_sub(PARAM_COUNT) {
+        None => (Params::def(index)?, params.get(index)?),
+        Some(k) => (SIM_PARAM_DEFS.get(k)?, sim.get(k)?),
+    };
     let (param_value, param_type) = match def.ty {
         ParamType::F32 => (value as f32, MavParamType::MAV_PARAM_TYPE_REAL32),
         ParamType::I32 => (
@@ -189,7 +207,7 @@ pub fn param_value(params: &Params, index: usize) -> Option<MavMessage> {
     };
     Some(MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
         param_value,
-        param_count: Params::count() as u16,
+        param_count: TOTAL_PARAM_COUNT as u16,
         param_index: index as u16,
         param_id: def.name.into(),
         param_type,
