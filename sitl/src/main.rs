@@ -24,6 +24,7 @@ use sitl::headless::output::OutputError;
 use sitl::headless::scenario::{load_airframe, Scenario};
 use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::signing::store::load_key_file;
+use sitl::realtime::spec::VehicleDescription;
 
 /// Octolink: a MAVLink-compatible multirotor flight-controller emulator.
 #[derive(Debug, Parser)]
@@ -117,9 +118,13 @@ fn parse_speed_factor(s: &str) -> Result<f64, String> {
 /// Options of `octolink sitl` (mapped onto `sitl::realtime::SitlOptions`).
 #[derive(Clone, Debug, Args)]
 struct SitlArgs {
-    /// Airframe preset name or airframe TOML file.
+    /// Airframe preset name or airframe TOML file (flown with the preset's mass and inertia).
     #[arg(long, default_value = "quad-x")]
     airframe: String,
+    /// Vehicle file: the [vehicle], [plant] and [environment] tables of a scenario file (nominal
+    /// model, true model and its errors, motor lag, ground/ceiling/boxes). Wins over --airframe.
+    #[arg(long, value_name = "FILE.toml")]
+    vehicle: Option<PathBuf>,
     /// Instance i: ports 18570+i / 14580+i, MAVLink system id 1+i.
     #[arg(long, default_value_t = 0)]
     instance: u16,
@@ -165,6 +170,7 @@ impl Default for SitlArgs {
     fn default() -> Self {
         Self {
             airframe: "quad-x".to_string(),
+            vehicle: None,
             instance: 0,
             speed_factor: 1.0,
             home: None,
@@ -208,8 +214,12 @@ fn main() -> ExitCode {
 
 fn cmd_sitl(args: &SitlArgs) -> ExitCode {
     let home = args.home.unwrap_or(GeoOrigin::PX4_DEFAULT);
-    let airframe = match load_airframe(&args.airframe, None) {
-        Ok((_, a)) => a,
+    let loaded = match &args.vehicle {
+        Some(path) => VehicleDescription::from_file(path),
+        None => VehicleDescription::from_airframe(&args.airframe),
+    };
+    let vehicle = match loaded {
+        Ok(v) => v,
         Err(e) => {
             eprintln!("octolink: error: {e}");
             return ExitCode::from(2);
@@ -229,14 +239,8 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let mav_type = match airframe.rotor_count() {
-        6 => 13,
-        8 => 14,
-        _ => 2,
-    };
     let opts = sitl::realtime::SitlOptions {
-        airframe,
-        mav_type,
+        vehicle,
         instance: args.instance,
         vehicles: args.vehicles,
         speed_factor: args.speed_factor,

@@ -1,12 +1,14 @@
 //! Real-time wing: the SITL vehicle and its lockstep loop.
 //!
-//! Owns one simulated vehicle (plant + firmware `Vehicle` + MAVLink bridge, [`vehicle`]), the
+//! Owns what vehicle is flown (preset or `--vehicle` file, [`spec`]), one simulated vehicle
+//! (plant + firmware `Vehicle` + MAVLink bridge, [`vehicle`]), the
 //! pacing of the lockstep clock against wall time (`--speed-factor`, [`pacing`]), the loop
 //! statistics (`--stats`, [`stats`]), the loop itself with its UDP links ([`run`]) and its errors
 //! ([`error`]). May use every other wing.
 pub mod error;
 pub mod pacing;
 pub mod run;
+pub mod spec;
 pub mod stats;
 pub mod vehicle;
 

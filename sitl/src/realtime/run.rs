@@ -10,11 +10,11 @@
 use super::error::SitlError;
 use super::pacing::Pacer;
 use super::stats::{report, report_signing, LoopStats};
+use super::spec::VehicleDescription;
 use super::vehicle::{SimVehicle, VehicleSpec};
 use crate::mavlink::geo::GeoOrigin;
 use crate::mavlink::signing::LinkSigning;
 use crate::mavlink::transport::{self as link, EndpointConfig, LinkHandle};
-use firmware::airframe::Airframe;
 use firmware::params::Params;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -34,10 +34,8 @@ const REPORT_EVERY_S: f64 = 10.0;
 /// Options of `octolink sitl`.
 #[derive(Clone, Debug)]
 pub struct SitlOptions {
-    /// Airframe of every vehicle.
-    pub airframe: Airframe,
-    /// MAV_TYPE reported (2 quad, 13 hexa, 14 octo).
-    pub mav_type: u8,
+    /// Every vehicle's nominal model and true plant (`--airframe` preset or `--vehicle` file).
+    pub vehicle: VehicleDescription,
     /// First instance number i (ports 18570+i, 14580+i; sysid 1+i).
     pub instance: u16,
     /// Number of vehicles (instances i..i+n-1); instance j spawns 2 j m east of `home`.
@@ -82,8 +80,7 @@ impl LinkedVehicle {
     pub fn new(opts: &SitlOptions, i: u16, origin: GeoOrigin) -> Result<Self, SitlError> {
         let system_id = u8::try_from(1 + u32::from(i)).map_err(|_| SitlError::Instance(i))?;
         let spec = VehicleSpec {
-            airframe: opts.airframe,
-            mav_type: opts.mav_type,
+            vehicle: opts.vehicle.clone(),
             system_id,
             params: opts.params,
         };

@@ -5,9 +5,10 @@
 //!
 //! Each tick: hand the inbound messages to the bridge (each under the panic boundary
 //! [`guard::contain`]: one whose handling panics is counted and dropped), step the flight
-//! software on the true state, forward its events as STATUSTEXT, step the mission protocol, step
-//! the plant with the rotor commands, drain the battery, queue the telemetry that is due. May use
-//! every lower wing.
+//! software on the true state (ESC telemetry: the plant's true rotor speeds), forward its events
+//! as STATUSTEXT, step the mission protocol, step the plant with the rotor commands, drain the
+//! battery, queue the telemetry that is due. Changed SITL parameters (SIM_*) and injected motor
+//! failures reach the plant before the flight software steps. May use every lower wing.
 
 use super::error::SitlError;
 use crate::mavlink::bridge::Bridge;
@@ -16,33 +17,24 @@ use crate::mavlink::geo::GeoOrigin;
 use crate::mavlink::guard;
 use crate::mavlink::wire::{Inbound, Outbound};
 use crate::physics::battery::Battery;
-use crate::physics::environment::Environment;
-use crate::physics::plant::{Plant, PlantParams};
-use firmware::airframe::Airframe;
+use super::spec::VehicleDescription;
+use crate::mavlink::bridge::sim_params::SimParams;
+use crate::physics::plant::{Disturbance, Plant};
+use firmware::commander::Severity;
 use firmware::params::{ParamType, Params};
 use firmware::state::VehicleState;
-use firmware::vehicle::{Sensors, Vehicle, VehicleModel};
-use firmware::{Mat3, Vec3, GRAVITY_M_S2};
-
-/// Height of the default vehicle's centre of mass above its landing gear, m.
-pub const LANDING_GEAR_HEIGHT_M: f64 = 0.1;
-/// Mass of the default vehicle, kg.
-pub const MASS_KG: f64 = 1.5;
-/// Diagonal of the default vehicle's inertia (FRD body axes), kg m^2.
-pub const INERTIA_DIAG_KGM2: [f64; 3] = [0.029125, 0.029125, 0.055225];
-/// Motor time constant of the default vehicle, s.
-pub const MOTOR_TIME_CONSTANT_S: f64 = 0.02;
+use firmware::vehicle::{Sensors, Vehicle};
+use firmware::{Vec3, GRAVITY_M_S2};
 
 /// What one simulated vehicle is.
 #[derive(Clone, Debug)]
 pub struct VehicleSpec {
-    /// Airframe (rotor geometry).
-    pub airframe: Airframe,
-    /// MAV_TYPE reported (2 quad, 13 hexa, 14 octo).
-    pub mav_type: u8,
+    /// Nominal model and true plant (preset or `--vehicle` file).
+    pub vehicle: VehicleDescription,
     /// MAVLink system id (also written to MAV_SYS_ID).
     pub system_id: u8,
-    /// Parameters to start with.
+    /// Parameters to start with (OCT_K* still at their defaults are scaled to the vehicle, see
+    /// [`VehicleDescription::tune`]).
     pub params: Params,
 }
 
@@ -53,40 +45,38 @@ pub struct SimVehicle {
     battery: Battery,
     bridge: Bridge,
     mav_type: u8,
-    hover_thrust_n: f64,
+    gear_height_m: f64,
     link_is_signed: bool,
     handler_panics: u64,
+    /// `SimParams::generation` / `InjectedFailures::generation` last applied to the plant.
+    applied: (u64, u64),
 }
 
 impl SimVehicle {
     /// A vehicle at rest on the ground at the origin of its local frame; `origin` is that point's
     /// geodetic position (home).
     pub fn new(spec: &VehicleSpec, origin: GeoOrigin) -> Result<Self, SitlError> {
-        let inertia = Mat3::from_diagonal(&Vec3::from(INERTIA_DIAG_KGM2));
-        let mut params = PlantParams::new(spec.airframe, MASS_KG, inertia);
-        params.motor_time_constant_s = MOTOR_TIME_CONSTANT_S;
-        params.landing_gear_height_m = LANDING_GEAR_HEIGHT_M;
-        params.environment = Environment::ground();
-        let start = VehicleState::at_rest(Vec3::new(0.0, 0.0, -LANDING_GEAR_HEIGHT_M));
-        let plant = Plant::new(params, start).map_err(|e| SitlError::Plant(e.to_string()))?;
-        let model = VehicleModel {
-            airframe: spec.airframe,
-            mass_kg: MASS_KG,
-            inertia_frd_kgm2: inertia,
-        };
-        let mut vparams = spec.params;
+        let d = &spec.vehicle;
+        let gear_height_m = d.plant.landing_gear_height_m;
+        let start = VehicleState::at_rest(Vec3::new(0.0, 0.0, -gear_height_m));
+        let plant = Plant::new(d.plant.clone(), start).map_err(|e| SitlError::Plant(e.to_string()))?;
+        let mut vparams = d.tune(spec.params);
         vparams
             .set("MAV_SYS_ID", f64::from(spec.system_id), ParamType::I32)
             .ok();
+        vparams
+            .set("MAV_TYPE", f64::from(d.mav_type()), ParamType::I32)
+            .ok();
         Ok(Self {
             plant,
-            vehicle: Vehicle::new(model, vparams),
+            vehicle: Vehicle::new(d.model, vparams),
             battery: Battery::default(),
             bridge: Bridge::new(spec.system_id, origin),
-            mav_type: spec.mav_type,
-            hover_thrust_n: MASS_KG * GRAVITY_M_S2,
+            mav_type: d.mav_type(),
+            gear_height_m,
             link_is_signed: false,
             handler_panics: 0,
+            applied: (0, 0),
         })
     }
 
@@ -127,25 +117,35 @@ impl SimVehicle {
     /// (ground-plane) frame shifted up by the landing-gear height. On the ground z = 0.
     pub fn estimate(&self) -> VehicleState {
         let mut s = self.plant.state();
-        s.pos_ned_m.z += LANDING_GEAR_HEIGHT_M;
+        s.pos_ned_m.z += self.gear_height_m;
         s
+    }
+
+    /// The battery as the vehicle reads it: empty while a SYSTEM_BATTERY OFF failure is injected.
+    fn battery_reading(&self) -> Battery {
+        if self.bridge.failures.battery_off {
+            drained(self.battery)
+        } else {
+            self.battery
+        }
     }
 
     fn sensors(&self) -> Sensors {
         let st = self.estimate();
         Sensors {
             alt_above_ground_m: Some((-st.pos_ned_m.z).max(0.0)),
-            battery_remaining: Some(self.battery.remaining()),
+            battery_remaining: Some(self.battery_reading().remaining()),
             gcs_heartbeat_s: self.bridge.gcs_heartbeat_s,
             mission_valid: false,
-            rotor_speed_rad_s: None,
+            // ESC telemetry: the true (plant) rotor speeds, so a failed rotor shows.
+            rotor_speed_rad_s: Some(self.plant.rotor_speeds_rad_s()),
         }
     }
 
     fn extra(&self) -> SnapExtra {
         let a = self.plant.accel_ned_m_s2();
         SnapExtra {
-            battery: self.battery,
+            battery: self.battery_reading(),
             origin: self.bridge.origin,
             mav_type: self.mav_type,
             system_id: self.bridge.system_id,
@@ -178,6 +178,7 @@ impl SimVehicle {
                 self.handler_panics += 1;
             }
         }
+        self.apply_world();
         let sensors = self.sensors();
         let out = self.vehicle.step(now_s, &state, &sensors);
         while let Some(ev) = self.vehicle.pop_event() {
@@ -192,21 +193,67 @@ impl SimVehicle {
         self.plant.step(&out.omega_cmd_rad_s, dt_s);
         let produced = self.plant.rotor_wrench().thrust_n;
         let armed = self.vehicle.commander().armed();
-        self.battery.step(
-            dt_s,
-            if armed { produced } else { 0.0 },
-            self.hover_thrust_n,
-        );
+        let p = self.plant.params();
+        let hover_thrust_n = (p.mass_kg + self.plant.disturbance().payload_kg) * GRAVITY_M_S2;
+        self.battery
+            .step(dt_s, if armed { produced } else { 0.0 }, hover_thrust_n);
         let st = self.estimate();
         let extra = self.extra();
         let snap = extra.snapshot(now_s, &st, &self.vehicle);
         self.bridge.telemetry(&snap);
     }
 
+    /// Hand the SITL parameters (wind, payload, external wrench) and the injected motor faults to
+    /// the plant when they changed. A value the plant refuses (cannot happen within the
+    /// parameters' ranges) is reported by STATUSTEXT and the plant keeps its previous one.
+    fn apply_world(&mut self) {
+        let sim = self.bridge.sim_params;
+        let failures = self.bridge.failures;
+        if sim.generation() != self.applied.0 {
+            self.applied.0 = sim.generation();
+            if let Err(e) = self.plant.set_disturbance(disturbance(&sim, self.bridge.system_id)) {
+                self.bridge
+                    .event(Severity::Warning, &format!("SIM parameters refused: {e:?}"));
+            }
+        }
+        if failures.generation() != self.applied.1 {
+            self.applied.1 = failures.generation();
+            let n = self.plant.params().airframe.rotor_count();
+            for (i, f) in failures.motors.iter().enumerate().take(n) {
+                if self.plant.rotor_faults().get(i) != Some(f) {
+                    self.plant.set_rotor_fault(i, *f).ok();
+                }
+            }
+        }
+    }
+
     /// The messages queued since the last call, in order.
     pub fn drain_outbound(&mut self) -> std::vec::Drain<'_, Outbound> {
         self.bridge.out.drain(..)
     }
+}
+
+/// The plant disturbance the SITL parameters describe; the gust process is seeded with the
+/// system id, so each instance gets its own, reproducible gusts.
+pub fn disturbance(sim: &SimParams, system_id: u8) -> Disturbance {
+    Disturbance {
+        wind_ned_m_s: Vec3::from(sim.wind_ned_m_s()),
+        gust_amplitude_m_s: sim.gust_amplitude_m_s(),
+        gust_seed: u64::from(system_id),
+        payload_kg: sim.payload_kg(),
+        ext_force_ned_n: Vec3::from(sim.ext_force_ned_n()),
+        ext_torque_frd_nm: Vec3::from(sim.ext_torque_frd_nm()),
+    }
+}
+
+/// A copy of `b` that reads empty (SYSTEM_BATTERY OFF): the same pack with all of its charge
+/// consumed.
+fn drained(b: Battery) -> Battery {
+    let mut d = b;
+    d.drain_factor = 1e12;
+    // 1 s at idle current with a huge drain factor consumes the whole capacity (capped).
+    d.step(1.0, 0.0, 1.0);
+    d
 }
 
 #[cfg(test)]
