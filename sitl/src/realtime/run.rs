@@ -9,8 +9,8 @@
 
 use super::error::SitlError;
 use super::pacing::Pacer;
-use super::stats::{report, report_signing, LoopStats};
 use super::spec::VehicleDescription;
+use super::stats::{report, report_signing, LoopStats};
 use super::vehicle::{SimVehicle, VehicleSpec};
 use crate::mavlink::geo::GeoOrigin;
 use crate::mavlink::signing::LinkSigning;

@@ -12,7 +12,7 @@
 //!   are real) and `[environment]` (ground, ceiling, boxes, rotor ground/ceiling effect). Keys
 //!   left out take the airframe preset's values (not the headless seed defaults), and the ground
 //!   is on unless the file says otherwise; `ground = false` is refused (the SITL spawns on the
-//!   ground). The other tables (`[controller]`, `[estimator]`, `[trajectory]`, `[output]`) are
+//!   ground). Body drag (wind): the presets' `Cd A` ([`DEFAULT_DRAG_AREA_M2`]). The other tables (`[controller]`, `[estimator]`, `[trajectory]`, `[output]`) are
 //!   ignored: in the SITL those are parameters (OCT_*).
 //!
 //! Gains: the OCT_K* defaults are tuned for the 1.5 kg Iris-like quad ([`firmware::params`]:
@@ -24,7 +24,7 @@
 use crate::headless::scenario::{load_airframe, Scenario, ScenarioError, ScenarioErrorKind};
 use crate::physics::environment::Environment;
 use crate::physics::plant::presets::{preset, PresetVehicle};
-use crate::physics::plant::PlantParams;
+use crate::physics::plant::{PlantParams, DEFAULT_DRAG_AREA_M2};
 use firmware::params::{ParamId, Params};
 use firmware::vehicle::VehicleModel;
 use firmware::{Mat3, Vec3};
@@ -73,9 +73,7 @@ impl VehicleDescription {
         let (name, airframe) = load_airframe(spec, None)?;
         let p = preset_for(&name, airframe.rotor_count()).ok_or_else(|| no_preset("airframe"))?;
         let inertia = p.inertia_frd_kgm2;
-        let mut plant = PlantParams::new(airframe, p.mass_kg, inertia);
-        plant.motor_time_constant_s = p.motor_time_constant_s;
-        plant.landing_gear_height_m = p.landing_gear_height_m;
+        let mut plant = PresetVehicle { airframe, ..p }.plant_params();
         plant.environment = Environment::ground();
         Ok(Self {
             name,
@@ -134,7 +132,10 @@ impl VehicleDescription {
             }));
         }
         sc.validate().map_err(at)?;
-        let plant = sc.plant_params().map_err(at)?;
+        let mut plant = sc.plant_params().map_err(at)?;
+        if !has("plant", "drag_area_m2") {
+            plant.drag_area_m2 = DEFAULT_DRAG_AREA_M2;
+        }
         plant.validate().map_err(|e| {
             at(ScenarioError {
                 path: None,

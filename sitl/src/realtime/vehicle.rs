@@ -11,14 +11,14 @@
 //! failures reach the plant before the flight software steps. May use every lower wing.
 
 use super::error::SitlError;
+use super::spec::VehicleDescription;
+use crate::mavlink::bridge::sim_params::SimParams;
 use crate::mavlink::bridge::Bridge;
 use crate::mavlink::context::{LinkCtx, SnapExtra};
 use crate::mavlink::geo::GeoOrigin;
 use crate::mavlink::guard;
 use crate::mavlink::wire::{Inbound, Outbound};
 use crate::physics::battery::Battery;
-use super::spec::VehicleDescription;
-use crate::mavlink::bridge::sim_params::SimParams;
 use crate::physics::plant::{Disturbance, Plant};
 use firmware::commander::Severity;
 use firmware::params::{ParamType, Params};
@@ -50,6 +50,8 @@ pub struct SimVehicle {
     handler_panics: u64,
     /// `SimParams::generation` / `InjectedFailures::generation` last applied to the plant.
     applied: (u64, u64),
+    /// The SITL parameters the plant last accepted (put back when it refuses new ones).
+    accepted_sim: SimParams,
 }
 
 impl SimVehicle {
@@ -59,7 +61,8 @@ impl SimVehicle {
         let d = &spec.vehicle;
         let gear_height_m = d.plant.landing_gear_height_m;
         let start = VehicleState::at_rest(Vec3::new(0.0, 0.0, -gear_height_m));
-        let plant = Plant::new(d.plant.clone(), start).map_err(|e| SitlError::Plant(e.to_string()))?;
+        let plant =
+            Plant::new(d.plant.clone(), start).map_err(|e| SitlError::Plant(e.to_string()))?;
         let mut vparams = d.tune(spec.params);
         vparams
             .set("MAV_SYS_ID", f64::from(spec.system_id), ParamType::I32)
@@ -77,6 +80,7 @@ impl SimVehicle {
             link_is_signed: false,
             handler_panics: 0,
             applied: (0, 0),
+            accepted_sim: SimParams::default(),
         })
     }
 
@@ -210,11 +214,22 @@ impl SimVehicle {
         let sim = self.bridge.sim_params;
         let failures = self.bridge.failures;
         if sim.generation() != self.applied.0 {
-            self.applied.0 = sim.generation();
-            if let Err(e) = self.plant.set_disturbance(disturbance(&sim, self.bridge.system_id)) {
-                self.bridge
-                    .event(Severity::Warning, &format!("SIM parameters refused: {e:?}"));
+            match self
+                .plant
+                .set_disturbance(disturbance(&sim, self.bridge.system_id))
+            {
+                Ok(()) => self.accepted_sim = sim,
+                Err(e) => {
+                    self.bridge.sim_params = self.accepted_sim;
+                    self.bridge.event(
+                        Severity::Warning,
+                        &format!(
+                            "SIM parameter refused by the plant ({e:?}), previous values kept"
+                        ),
+                    );
+                }
             }
+            self.applied.0 = self.bridge.sim_params.generation();
         }
         if failures.generation() != self.applied.1 {
             self.applied.1 = failures.generation();

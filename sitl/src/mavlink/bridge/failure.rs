@@ -33,9 +33,9 @@ use firmware::airframe::MAX_ROTORS;
 use firmware::commander::Request;
 
 /// STATUSTEXT of an INJECT_FAILURE refused because `SYS_FAILURE_EN` is 0.
-pub const DISABLED_TEXT: &str = "Failure injection disabled (set SYS_FAILURE_EN to 1)";
+pub const DISABLED_TEXT: &str = "Failure injection disabled: SYS_FAILURE_EN is 0";
 /// STATUSTEXT of an INJECT_FAILURE for a sensor unit.
-pub const SENSOR_TEXT: &str = "Failure injection: no simulated sensors (true state is used)";
+pub const SENSOR_TEXT: &str = "Failure injection: sensors not simulated";
 
 /// What has been injected and not restored.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -111,7 +111,8 @@ impl Bridge {
             self.warn(DISABLED_TEXT);
             return DENIED;
         }
-        let (Some(u), Some(t), Some(instance)) = (small_int(p[0]), small_int(p[1]), small_int(p[2]))
+        let (Some(u), Some(t), Some(instance)) =
+            (small_int(p[0]), small_int(p[1]), small_int(p[2]))
         else {
             return DENIED;
         };
@@ -173,9 +174,7 @@ impl Bridge {
     }
 
     fn unsupported(&mut self, what: &str, t: u8) -> MavResult {
-        self.warn(&format!(
-            "Failure injection: failure type {t} not simulated for {what}"
-        ));
+        self.warn(&format!("Failure type {t} not simulated for {what}"));
         MavResult::MAV_RESULT_UNSUPPORTED
     }
 
@@ -187,10 +186,12 @@ impl Bridge {
         if !(p1.is_finite() && p1 > 0.5) {
             return MavResult::MAV_RESULT_DENIED;
         }
-        match ctx
-            .vehicle
-            .request(ctx.now_s, Request::FlightTermination, ctx.state, ctx.sensors)
-        {
+        match ctx.vehicle.request(
+            ctx.now_s,
+            Request::FlightTermination,
+            ctx.state,
+            ctx.sensors,
+        ) {
             Ok(()) => MavResult::MAV_RESULT_ACCEPTED,
             Err(r) if r.is_no_op() => MavResult::MAV_RESULT_ACCEPTED,
             Err(r) => {

@@ -15,7 +15,7 @@
 //! set changes nothing. The real-time vehicle applies a change at its next tick
 //! ([`SimParams::generation`] moves on every accepted set) through `Plant::set_disturbance`.
 //!
-//! May use `firmware::params` only.
+//! May use `firmware::params` and the plant's bounds ([`crate::physics::plant`]).
 
 use firmware::params::{ParamDef, ParamError, ParamType, PARAM_COUNT};
 
@@ -38,14 +38,18 @@ const fn def(
     }
 }
 
-/// Largest wind component and gust amplitude accepted, m/s (a 1-2 kg multirotor cannot hold
-/// position far beyond ~15 m/s; 30 m/s leaves room for failure tests).
-pub const MAX_WIND_M_S: f64 = 30.0;
-/// Largest payload accepted, kg.
+/// Largest wind component accepted, m/s (so |wind| <= 43 m/s, inside the plant's
+/// [`crate::physics::plant::MAX_WIND_M_S`]; a 1-2 kg multirotor cannot hold position far beyond
+/// ~15 m/s).
+pub const MAX_WIND_M_S: f64 = 25.0;
+/// Largest gust amplitude accepted, m/s (the plant's bound).
+pub const MAX_GUST_M_S: f64 = crate::physics::plant::MAX_GUST_M_S;
+/// Largest payload accepted, kg (the plant also refuses 10x its own mass or more: a refused value
+/// is put back, see `realtime::vehicle`).
 pub const MAX_PAYLOAD_KG: f64 = 10.0;
-/// Largest external force component accepted, N.
+/// Largest external force component accepted, N (|F| <= 173 N, inside the plant's bound).
 pub const MAX_EXT_FORCE_N: f64 = 100.0;
-/// Largest external torque component accepted, N m.
+/// Largest external torque component accepted, N m (|tau| <= 17 N m, inside the plant's bound).
 pub const MAX_EXT_TORQUE_NM: f64 = 10.0;
 
 /// Typed handle of a SITL parameter; `id as usize` is its index in [`SIM_PARAM_DEFS`].
@@ -91,7 +95,7 @@ pub static SIM_PARAM_DEFS: [ParamDef; SIM_PARAM_COUNT] = [
         "SITL: mean wind towards east (NED y), m/s."),
     def("SIM_WIND_D", ParamType::F32, "m/s", -MAX_WIND_M_S, MAX_WIND_M_S,
         "SITL: mean wind downwards (NED z), m/s."),
-    def("SIM_WIND_GUST", ParamType::F32, "m/s", 0.0, MAX_WIND_M_S,
+    def("SIM_WIND_GUST", ParamType::F32, "m/s", 0.0, MAX_GUST_M_S,
         "SITL: gust amplitude (standard deviation of the seeded random gust process), m/s."),
     def("SIM_PAYLOAD_KG", ParamType::F32, "kg", 0.0, MAX_PAYLOAD_KG,
         "SITL: mass added to the true vehicle (picked up or dropped in flight), kg, >= 0."),
@@ -256,7 +260,8 @@ mod tests {
         for (name, v, ty) in [
             ("SIM_PAYLOAD_KG", -5.0, ParamType::F32),
             ("SIM_PAYLOAD_KG", f64::NAN, ParamType::F32),
-            ("SIM_WIND_N", 31.0, ParamType::F32),
+            ("SIM_WIND_N", 26.0, ParamType::F32),
+            ("SIM_WIND_GUST", 21.0, ParamType::F32),
             ("SIM_WIND_GUST", -0.1, ParamType::F32),
             ("SYS_FAILURE_EN", 1.0, ParamType::F32),
             ("SYS_FAILURE_EN", 2.0, ParamType::I32),
@@ -265,7 +270,10 @@ mod tests {
             assert!(p.set(name, v, ty).is_err(), "{name} {v}");
             assert_eq!(p, before);
         }
-        assert_eq!(p.set("SIM_PAYLOAD_KG", 0.3, ParamType::F32), Ok(0.3_f32 as f64));
+        assert_eq!(
+            p.set("SIM_PAYLOAD_KG", 0.3, ParamType::F32),
+            Ok(0.3_f32 as f64)
+        );
         assert_eq!(p.generation(), 1);
         assert!(!p.failure_injection_enabled());
         p.set_id(SimParamId::FailureEn, 1.0).unwrap();

@@ -12,8 +12,7 @@ const DT_S: f64 = 0.001;
 
 fn spec() -> VehicleSpec {
     VehicleSpec {
-        airframe: Airframe::quad_x(),
-        mav_type: 2,
+        vehicle: VehicleDescription::from_airframe("quad-x").unwrap(),
         system_id: 1,
         params: Params::new(),
     }
@@ -118,7 +117,7 @@ fn arm_and_takeoff_through_the_bridge_climb_to_mis_takeoff_alt() {
     assert_eq!(v.vehicle().commander().mode(), FlightMode::Hold);
     // The plant itself moved (not only the estimate): gear height below the centre of mass.
     let plant_z = v.plant().state().pos_ned_m.z;
-    assert!((plant_z + LANDING_GEAR_HEIGHT_M + alt).abs() < 1e-9);
+    assert!((plant_z + v.plant().params().landing_gear_height_m + alt).abs() < 1e-9);
 }
 
 thread_local! {

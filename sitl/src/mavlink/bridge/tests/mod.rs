@@ -3,6 +3,7 @@
 //! [`mission`], telemetry through the bridge in [`telemetry`], hostile input off the wire in
 //! [`hostile`].
 
+mod failure;
 mod hostile;
 mod mission;
 mod params;

@@ -2,6 +2,7 @@
 
 use super::{param_values, texts, Rig};
 use crate::mavlink::bridge::params;
+use crate::mavlink::bridge::sim_params::TOTAL_PARAM_COUNT;
 use crate::mavlink::wire::{Dest, InMsg, Outbound};
 use ::mavlink::dialects::common::{
     MavMessage, MavParamType, MavSeverity, PARAM_REQUEST_LIST_DATA, PARAM_REQUEST_READ_DATA,
@@ -32,7 +33,7 @@ fn param_request_list_streams_every_parameter_with_consecutive_indices() {
     let mut r = Rig::new();
     // Nothing at once: the list is streamed by the per-tick pass.
     assert!(param_values(&request_list(&mut r)).is_empty());
-    let n = Params::count();
+    let n = TOTAL_PARAM_COUNT;
     assert!(n > 10);
     let mut values = Vec::new();
     for _ in 0..1000 {
@@ -81,13 +82,13 @@ fn a_repeated_request_restarts_the_list_and_never_runs_two() {
     assert_eq!(r.bridge.param_streams.active(), 1);
     assert_eq!(r.bridge.param_streams.restarted, 4000);
     let mut values = Vec::new();
-    while values.len() < Params::count() {
+    while values.len() < TOTAL_PARAM_COUNT {
         let v = tick(&mut r, 0.001);
-        assert!(!v.is_empty() || values.len() == Params::count());
+        assert!(!v.is_empty() || values.len() == TOTAL_PARAM_COUNT);
         values.extend(v);
     }
     assert_eq!(values[0].1.param_index, 0);
-    assert_eq!(values.len(), Params::count());
+    assert_eq!(values.len(), TOTAL_PARAM_COUNT);
     assert!(tick(&mut r, 1.0).is_empty());
 }
 
@@ -106,7 +107,7 @@ fn the_stream_waits_while_the_transport_has_no_room() {
     while s.active() > 0 {
         s.due(3.0 + due.len() as f64, &mut due);
     }
-    assert_eq!(due.len(), Params::count());
+    assert_eq!(due.len(), TOTAL_PARAM_COUNT);
 }
 
 #[test]

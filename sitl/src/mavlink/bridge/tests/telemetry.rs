@@ -3,7 +3,7 @@
 use super::{acks, Rig, ACCEPTED, DENIED, FAILED};
 use crate::mavlink::telemetry;
 use crate::mavlink::wire::{Dest, OutMsg};
-use ::mavlink::dialects::common::MavCmd;
+use ::mavlink::dialects::common::{MavCmd, MavMessage};
 use std::collections::HashMap;
 
 /// Per link (GCS 0, API 1), count each message id the bridge streams over `seconds` at 1 kHz.
@@ -59,8 +59,49 @@ fn telemetry_follows_the_default_rates() {
     expect(245, 0.2); // EXTENDED_SYS_STATE
     assert_eq!(c.get(&0), Some(&10));
     assert_eq!(c.get(&30), Some(&500));
-    // Only the default streams.
-    assert_eq!(c.len(), telemetry::DEFAULT_STREAMS.len());
+    // Only the default streams; the estimate (DEBUG_VECT 250, NAMED_VALUE_FLOAT 251) only while
+    // the estimator runs (OCT_EST_EN 0 here).
+    assert_eq!(c.len(), telemetry::DEFAULT_STREAMS.len() - 2);
+    assert!(!c.contains_key(&250) && !c.contains_key(&251));
+}
+
+#[test]
+fn the_estimate_goes_out_at_10_hz_while_the_estimator_runs() {
+    let mut r = Rig::new();
+    r.vehicle
+        .set_param("OCT_EST_EN", 1.0, firmware::params::ParamType::I32)
+        .unwrap();
+    r.step();
+    let mut names = std::collections::HashMap::<String, usize>::new();
+    for _ in 0..10_000 {
+        r.now_s += 0.001;
+        let snap = r.extra.snapshot(r.now_s, &r.state, &r.vehicle);
+        r.bridge.telemetry(&snap);
+        for o in r.bridge.out.drain(..) {
+            let name = match &o.msg {
+                OutMsg::Msg(MavMessage::DEBUG_VECT(d)) if o.dest == Dest::Endpoint(0) => {
+                    assert!(d.x.is_finite() && d.y.is_finite() && d.z.is_finite());
+                    d.name.to_str().unwrap_or_default().to_string()
+                }
+                OutMsg::Msg(MavMessage::NAMED_VALUE_FLOAT(n)) if o.dest == Dest::Endpoint(0) => {
+                    // At rest the estimate is the nominal mass.
+                    assert!((n.value - 1.5).abs() < 0.05, "{}", n.value);
+                    n.name.to_str().unwrap_or_default().to_string()
+                }
+                _ => continue,
+            };
+            *names.entry(name).or_default() += 1;
+        }
+    }
+    for n in [
+        telemetry::EST_FORCE_NAME,
+        telemetry::EST_TORQUE_NAME,
+        telemetry::EST_MASS_NAME,
+    ] {
+        let k = names.get(n).copied().unwrap_or(0);
+        assert!((99..=101).contains(&k), "{n}: {k} in 10 s");
+    }
+    assert_eq!(names.len(), 3, "{names:?}");
 }
 
 #[test]
