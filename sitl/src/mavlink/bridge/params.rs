@@ -23,7 +23,11 @@ use ::mavlink::dialects::common::{
     MavMessage, MavParamType, PARAM_REQUEST_READ_DATA, PARAM_SET_DATA, PARAM_VALUE_DATA,
 };
 use ::mavlink::types::CharArray;
-use firmware::params::{ParamType, Params, PARAM_COUNT};
+use firmware::params::{ParamError, ParamType, Params, PARAM_COUNT};
+
+/// STATUSTEXT (after "NAME: ") of a parameter that may change only on the ground (OCT_CTRL) set
+/// in the air.
+pub const REFUSED_IN_FLIGHT_TEXT: &str = "refused in flight, land or disarm first";
 
 impl Bridge {
     pub(super) fn param_request_list(&mut self, inb: &Inbound, ctx: &LinkCtx) {
@@ -83,7 +87,13 @@ impl Bridge {
                 }
             }
             Err(e) => {
-                self.warn(&format!("{name}: {e}"));
+                // STATUSTEXT holds 50 characters: the in-flight refusal says it in fewer.
+                match e {
+                    ParamError::RefusedInFlight => {
+                        self.warn(&format!("{name}: {REFUSED_IN_FLIGHT_TEXT}"))
+                    }
+                    _ => self.warn(&format!("{name}: {e}")),
+                }
                 if let Some(m) = reply {
                     self.send(inb.reply_dest(), m);
                 }

@@ -1,0 +1,115 @@
+"""Failure injection and the SITL parameters over real UDP with pymavlink, on a quad-x:
+
+- the SITL's own parameters (SIM_*, SYS_FAILURE_EN) are in the one parameter list, after the
+  firmware's, with stable indices; SIM_PAYLOAD_KG -5, OCT_EST_ORDER 0 and 9 are refused with the
+  value unchanged;
+- MAV_CMD_INJECT_FAILURE is DENIED while SYS_FAILURE_EN = 0; DO_FLIGHTTERMINATION is DENIED while
+  disarmed;
+- in flight: OCT_CTRL is refused with a STATUSTEXT saying why; INJECT_FAILURE with an unknown
+  unit, an instance out of range or NaN is DENIED and the hover goes on unchanged;
+- quad-x, rotor 1 OFF: the failure detector reports the motor, then the attitude failure, and
+  (CBRK_FLIGHTTERM 0) terminates; the delays are measured in simulated ms (ATTITUDE time_boot_ms)
+  and printed (docs/flight-stack.md).
+"""
+
+import math
+
+from conftest import mav
+
+SPEED = 3.0
+INJECT = 420  # MAV_CMD_INJECT_FAILURE
+TERMINATE = 185  # MAV_CMD_DO_FLIGHTTERMINATION
+MOTOR, OFF = 101, 1
+INT32 = mav.MAV_PARAM_TYPE_INT32
+
+
+def refused(c, name, value, ptype=9):
+    """PARAM_SET name = value is refused: the echo carries the old value and a STATUSTEXT names it."""
+    before = c.param_value(name)
+    n0 = len(c.statustexts)
+    echo = c.param_set(name, value, ptype)
+    c.pump(0.2)
+    assert c.param_value(name) == before, f"{name} changed to {c.param_value(name)}"
+    texts = c.statustexts[n0:]
+    assert any(name in t for t in texts), f"no STATUSTEXT for {name}: {texts}"
+    return echo, texts
+
+
+def test_failure_injection_refusals_and_the_quad_rotor_failure(sitl_factory, client_factory):
+    s = sitl_factory(speed_factor=SPEED)
+    c = client_factory(s.api_pymavlink, name="api")
+    c.wait_heartbeat()
+
+    # One list: SIM_* after the firmware's table, read back by index.
+    first = c.param_read("MIS_TAKEOFF_ALT")
+    count = first.param_count
+    names = {}
+    for n in ("SIM_WIND_N", "SIM_PAYLOAD_KG", "SIM_EXT_TZ", "SYS_FAILURE_EN"):
+        v = c.param_read(n)
+        assert v.param_count == count and v.param_index < count, (n, v.param_index, count)
+        names[n] = v.param_index
+        assert c.param_read_index(v.param_index).param_id == n
+    assert names["SIM_WIND_N"] == count - 12 and names["SYS_FAILURE_EN"] == count - 1, names
+    assert c.param_value("SYS_FAILURE_EN") == 0 and c.param_value("SIM_PAYLOAD_KG") == 0.0
+
+    # Bad values refused, nothing changed.
+    refused(c, "SIM_PAYLOAD_KG", -5.0)
+    refused(c, "OCT_EST_ORDER", 0, INT32)
+    refused(c, "OCT_EST_ORDER", 9, INT32)
+
+    # Failure injection disabled by default (PX4): DENIED with a reason.
+    n0 = len(c.statustexts)
+    ack = c.command_long(INJECT, MOTOR, OFF, 1)
+    assert ack.result == mav.MAV_RESULT_DENIED, ack
+    c.pump(0.2)
+    assert any("SYS_FAILURE_EN" in t for t in c.statustexts[n0:]), c.statustexts[n0:]
+    # Termination while disarmed: DENIED.
+    assert c.command_long(TERMINATE, 1).result == mav.MAV_RESULT_DENIED
+
+    c.param_set("SYS_FAILURE_EN", 1, INT32)
+    assert c.param_value("SYS_FAILURE_EN") == 1
+    c.param_set("CBRK_FLIGHTTERM", 0, INT32)  # let the failure detector terminate (PX4: 121212 off)
+    c.arm_and_takeoff(expect_alt=2.5, tol=0.3)
+
+    # OCT_CTRL only on the ground.
+    _, texts = refused(c, "OCT_CTRL", 1, INT32)
+    assert any("in flight" in t for t in texts), texts
+
+    # Bad injections: DENIED, and the hover goes on as before (no failure, same place).
+    lp0 = c.local_position()
+    n0 = len(c.statustexts)
+    for p in ((50, OFF, 1), (MOTOR, OFF, 5), (MOTOR, OFF, math.nan), (math.nan, OFF, 1), (MOTOR, math.nan, 1),
+              (MOTOR, 9, 1), (4, OFF, 0)):
+        ack = c.command_long(INJECT, *p)
+        assert ack.result == mav.MAV_RESULT_DENIED, (p, ack)
+    c.pump(2.0 / SPEED)
+    lp1 = c.local_position()
+    assert math.dist((lp0.x, lp0.y, lp0.z), (lp1.x, lp1.y, lp1.z)) < 0.05, (lp0, lp1)
+    assert not any("failure detected" in t.lower() for t in c.statustexts[n0:]), c.statustexts[n0:]
+    assert c.armed()
+
+    # Rotor 1 OFF: what the failure detector does, and when (simulated ms).
+    events = []
+
+    def hook(m):
+        if m.get_type() == "STATUSTEXT":
+            att = c.last.get("ATTITUDE")
+            events.append((m.text, att.time_boot_ms if att else None))
+
+    c.hooks.append(hook)
+    ack = c.command_long(INJECT, MOTOR, OFF, 1)
+    t_fail = c.last["ATTITUDE"].time_boot_ms
+    assert ack.result == mav.MAV_RESULT_ACCEPTED, ack
+    c.wait_armed(False, timeout=10.0 / SPEED + 3.0)
+    c.pump(0.3)
+    c.hooks.remove(hook)
+    delay = {}
+    for text, t in events:
+        for key in ("Motor failure detected: motor 1", "attitude", "Flight termination"):
+            if key in text and key not in delay:
+                delay[key] = t - t_fail
+    print(f"quad-x rotor 1 OFF: STATUSTEXTs after the failure {[(txt, t - t_fail) for txt, t in events]}; "
+          f"delays (ms, +-20 ms) {delay}")
+    assert "Motor failure detected: motor 1" in delay, events
+    assert "Flight termination" in delay, events
+    assert delay["Motor failure detected: motor 1"] < delay["Flight termination"] < 3000, delay
