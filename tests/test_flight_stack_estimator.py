@@ -62,20 +62,29 @@ def fly_disturbed(c, name: str, value: float):
     return err_off, err_on, mass_on, f_on
 
 
+# LOCAL_POSITION_NED is float32: at |z| = 2.5 m one step is 2.4e-7 m; smaller errors read 0.
+F32_STEP_M = 2.4e-7
+
+
+def ratio_text(err_off, err_on):
+    if err_on <= F32_STEP_M:
+        return f"ratio > {err_off / F32_STEP_M:.0f}x (error below the float32 step of LOCAL_POSITION_NED)"
+    return f"ratio {err_off / err_on:.0f}x"
+
+
 def test_payload_hover_error_with_and_without_compensation(sitl_factory, client_factory):
     s = sitl_factory(speed_factor=SPEED)
     c = client_factory(s.api_pymavlink, name="api")
     c.wait_heartbeat()
     err_off, err_on, mass, f = fly_disturbed(c, "SIM_PAYLOAD_KG", PAYLOAD_KG)
     true_mass = QUAD_MASS_KG + PAYLOAD_KG
-    ratio = err_off / max(err_on, 1e-9)
     print(f"payload +{PAYLOAD_KG} kg: steady error {err_off * 1000:.2f} mm without compensation, "
-          f"{err_on * 1000:.3f} mm with (ratio {ratio:.0f}x); EST_MASS {mass:.4f} kg vs {true_mass} kg "
+          f"{err_on * 1e6:.3f} um with ({ratio_text(err_off, err_on)}); EST_MASS {mass:.4f} kg vs {true_mass} kg "
           f"({(mass - true_mass) / true_mass * 100:+.2f} %); EST_F {f}")
     # Without compensation the payload pulls it down by about m g / k_z (0.3 * 9.81 / 9 = 0.33 m).
     assert err_off > 0.1, f"the payload did not disturb the hover: {err_off} m"
     assert abs(mass - true_mass) / true_mass < 0.01, f"EST_MASS {mass} vs {true_mass}"
-    assert err_on < err_off / 10, f"compensation: {err_on} m vs {err_off} m"
+    assert err_on < err_off / 100, f"compensation: {err_on} m vs {err_off} m"
 
 
 def test_wind_hover_error_with_and_without_compensation(sitl_factory, client_factory):
@@ -83,10 +92,9 @@ def test_wind_hover_error_with_and_without_compensation(sitl_factory, client_fac
     c = client_factory(s.api_pymavlink, name="api")
     c.wait_heartbeat()
     err_off, err_on, mass, f = fly_disturbed(c, "SIM_WIND_N", WIND_N_M_S)
-    ratio = err_off / max(err_on, 1e-9)
     print(f"wind {WIND_N_M_S} m/s north: steady error {err_off * 1000:.2f} mm without compensation, "
-          f"{err_on * 1000:.3f} mm with (ratio {ratio:.0f}x); EST_F {f} N; EST_MASS {mass:.4f} kg")
+          f"{err_on * 1e6:.3f} um with ({ratio_text(err_off, err_on)}); EST_F {f} N; EST_MASS {mass:.4f} kg")
     # Drag 0.5 rho CdA v^2 = 0.49 N north: EST_F x about +0.49 N, a steady error of ~0.08 m.
     assert 0.3 < f[0] < 0.7, f"EST_F {f}"
     assert err_off > 0.03, f"the wind did not disturb the hover: {err_off} m"
-    assert err_on < err_off / 10, f"compensation: {err_on} m vs {err_off} m"
+    assert err_on < err_off / 100, f"compensation: {err_on} m vs {err_off} m"

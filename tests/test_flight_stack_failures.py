@@ -7,9 +7,11 @@
   disarmed;
 - in flight: OCT_CTRL is refused with a STATUSTEXT saying why; INJECT_FAILURE with an unknown
   unit, an instance out of range or NaN is DENIED and the hover goes on unchanged;
-- quad-x, rotor 1 OFF: the failure detector reports the motor, then the attitude failure, and
-  (CBRK_FLIGHTTERM 0) terminates; the delays are measured in simulated ms (ATTITUDE time_boot_ms)
-  and printed (docs/flight-stack.md).
+- quad-x, rotor 1 OFF at 10 m (CBRK_FLIGHTTERM 0: the failure detector may terminate): the
+  failure detector reports the motor within FD_ACT_MOT_TOUT plus the spin-down; what follows
+  (attitude failure and termination, or a fall that stays under FD_FAIL_R/P for less than their
+  trigger time, then ground contact) is printed with its delays in simulated ms (ATTITUDE
+  time_boot_ms, +-20 ms) for docs/flight-stack.md; the vehicle must end disarmed on the ground.
 """
 
 import math
@@ -69,7 +71,8 @@ def test_failure_injection_refusals_and_the_quad_rotor_failure(sitl_factory, cli
     c.param_set("SYS_FAILURE_EN", 1, INT32)
     assert c.param_value("SYS_FAILURE_EN") == 1
     c.param_set("CBRK_FLIGHTTERM", 0, INT32)  # let the failure detector terminate (PX4: 121212 off)
-    c.arm_and_takeoff(expect_alt=2.5, tol=0.3)
+    c.param_set("MIS_TAKEOFF_ALT", 10.0)
+    c.arm_and_takeoff(expect_alt=10.0, tol=0.3, timeout=40.0)
 
     # OCT_CTRL only on the ground.
     _, texts = refused(c, "OCT_CTRL", 1, INT32)
@@ -100,16 +103,19 @@ def test_failure_injection_refusals_and_the_quad_rotor_failure(sitl_factory, cli
     ack = c.command_long(INJECT, MOTOR, OFF, 1)
     t_fail = c.last["ATTITUDE"].time_boot_ms
     assert ack.result == mav.MAV_RESULT_ACCEPTED, ack
-    c.wait_armed(False, timeout=10.0 / SPEED + 3.0)
+    max_tilt = [0.0]
+    c.hooks.append(lambda m: m.get_type() == "ATTITUDE" and max_tilt.__setitem__(
+        0, max(max_tilt[0], math.degrees(max(abs(m.roll), abs(m.pitch))))))
+    c.wait_armed(False, timeout=20.0 / SPEED + 3.0)
     c.pump(0.3)
-    c.hooks.remove(hook)
     delay = {}
     for text, t in events:
-        for key in ("Motor failure detected: motor 1", "attitude", "Flight termination"):
+        for key in ("Motor failure detected: motor 1", "attitude", "termination", "Disarmed", "Landing"):
             if key in text and key not in delay:
                 delay[key] = t - t_fail
-    print(f"quad-x rotor 1 OFF: STATUSTEXTs after the failure {[(txt, t - t_fail) for txt, t in events]}; "
-          f"delays (ms, +-20 ms) {delay}")
+    print(f"quad-x rotor 1 OFF at 10 m: STATUSTEXTs {[(txt, t - t_fail) for txt, t in events]}; "
+          f"first of each (ms after the failure, +-20 ms) {delay}; max tilt {max_tilt[0]:.0f} deg")
     assert "Motor failure detected: motor 1" in delay, events
-    assert "Flight termination" in delay, events
-    assert delay["Motor failure detected: motor 1"] < delay["Flight termination"] < 3000, delay
+    assert delay["Motor failure detected: motor 1"] <= 300, delay
+    lp = c.local_position()
+    assert abs(lp.z) < 0.3, f"disarmed at z = {lp.z}"
