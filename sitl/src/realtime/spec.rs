@@ -21,7 +21,9 @@
 //!
 //! May use [`crate::headless::scenario`] (parsing, validation), [`crate::physics`] and `firmware`.
 
-use crate::headless::scenario::{load_airframe, Scenario, ScenarioError, ScenarioErrorKind};
+use crate::headless::scenario::{
+    load_airframe, Scenario, ScenarioError, ScenarioErrorKind, TrajectoryKind,
+};
 use crate::physics::environment::Environment;
 use crate::physics::plant::presets::{preset, PresetVehicle};
 use crate::physics::plant::{PlantParams, DEFAULT_DRAG_AREA_M2};
@@ -89,18 +91,29 @@ impl VehicleDescription {
     /// `--vehicle FILE`: the `[vehicle]`, `[plant]` and `[environment]` tables of a scenario
     /// file (see the module docs). Errors name the file and the key.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
-        let mut sc = Scenario::from_file(path)?;
-        // Which keys the file sets (it parsed as a scenario, so it is valid TOML).
-        let text = std::fs::read_to_string(path).unwrap_or_default();
+        let at = |e: ScenarioError| ScenarioError {
+            path: Some(path.to_path_buf()),
+            ..e
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            at(ScenarioError {
+                path: None,
+                kind: ScenarioErrorKind::Read(e),
+            })
+        })?;
+        // Parse (unknown keys, wrong types); validation follows once the SITL defaults are in.
+        let mut sc = Scenario::parse_toml_str(&text).map_err(at)?;
+        sc.base_dir = Some(
+            path.parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| ".".into()),
+        );
+        // Which keys the file sets (it parsed, so it is valid TOML).
         let raw: toml::Table = text.parse().unwrap_or_default();
         let has = |table: &str, key: &str| {
             raw.get(table)
                 .and_then(|t| t.as_table())
                 .is_some_and(|t| t.contains_key(key))
-        };
-        let at = |e: ScenarioError| ScenarioError {
-            path: Some(path.to_path_buf()),
-            ..e
         };
         let nominal = sc.vehicle_airframe().map_err(at)?;
         let p = preset_for(&sc.vehicle.airframe, nominal.rotor_count())
@@ -120,6 +133,13 @@ impl VehicleDescription {
         }
         if !has("environment", "ground") {
             sc.environment.ground = true;
+        }
+        if !raw.contains_key("trajectory") {
+            // Ignored by the SITL; validated as a hover at the spawn point (on the ground).
+            let spawn = [0.0, 0.0, -sc.plant.landing_gear_height_m];
+            sc.trajectory.kind = TrajectoryKind::Hover;
+            sc.trajectory.start_ned_m = spawn;
+            sc.trajectory.end_ned_m = spawn;
         }
         if !sc.environment.ground {
             return Err(at(ScenarioError {
@@ -191,5 +211,84 @@ impl VehicleDescription {
             }
         }
         params
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(name: &str, text: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("octolink-spec-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn presets_fly_their_own_numbers_not_the_quads() {
+        let quad = VehicleDescription::from_airframe("quad-x").unwrap();
+        let octo = VehicleDescription::from_airframe("octo-x").unwrap();
+        let hexa = VehicleDescription::from_airframe("hexa-x").unwrap();
+        assert_eq!(quad.model.mass_kg, 1.5);
+        assert!(octo.model.mass_kg > hexa.model.mass_kg && hexa.model.mass_kg > 1.5);
+        let p = preset("octo-x").unwrap();
+        assert_eq!(octo.plant.mass_kg, p.mass_kg);
+        assert_eq!(octo.model.inertia_frd_kgm2, p.inertia_frd_kgm2);
+        assert_eq!(octo.plant.inertia_frd_kgm2, p.inertia_frd_kgm2);
+        assert!(octo.plant.environment.ground);
+        assert_eq!(
+            (quad.mav_type(), hexa.mav_type(), octo.mav_type()),
+            (2, 13, 14)
+        );
+        // Gains scale with the vehicle: the octo's attitude gains are larger than the quad's.
+        let q = quad.tune(Params::new());
+        let o = octo.tune(Params::new());
+        assert_eq!(
+            q,
+            Params::new(),
+            "the quad is what the defaults are tuned for"
+        );
+        assert!(o.oct_kp().x > q.oct_kp().x && o.oct_kr().x > q.oct_kr().x);
+        // A gain the user set is left alone.
+        let mut set = Params::new();
+        set.set_id(ParamId::OctKrXy, 4.0).unwrap();
+        assert_eq!(octo.tune(set).get_id(ParamId::OctKrXy), 4.0_f32 as f64);
+    }
+
+    #[test]
+    fn a_vehicle_file_gives_nominal_and_true_models_with_preset_defaults() {
+        let p = write(
+            "err.toml",
+            "[vehicle]\nairframe = \"hexa-x\"\n[plant]\nmass_kg = 2.4\nmotor_time_constant_s = 0.03\n\
+             [environment]\nceiling_ned_m = -3.0\n",
+        );
+        let d = VehicleDescription::from_file(&p).unwrap();
+        let hexa = preset("hexa-x").unwrap();
+        assert_eq!(d.model.mass_kg, hexa.mass_kg, "nominal from the preset");
+        assert_eq!(d.model.inertia_frd_kgm2, hexa.inertia_frd_kgm2);
+        assert_eq!(d.plant.mass_kg, 2.4, "true mass from [plant]");
+        assert_eq!(d.plant.motor_time_constant_s, 0.03);
+        assert_eq!(d.plant.landing_gear_height_m, hexa.landing_gear_height_m);
+        assert!(d.plant.environment.ground);
+        assert_eq!(d.plant.environment.ceiling_ned_m, Some(-3.0));
+        assert_eq!(d.plant.drag_area_m2, DEFAULT_DRAG_AREA_M2);
+        assert_eq!(d.mav_type(), 13);
+    }
+
+    #[test]
+    fn a_bad_vehicle_file_names_the_key() {
+        for (text, key) in [
+            ("[vehicle]\nmas_kg = 1.0\n", "mas_kg"),
+            ("[plant]\nmass_kg = -1.0\n", "plant.mass_kg"),
+            ("[environment]\nground = false\n", "environment.ground"),
+            ("[vehicle]\nairframe = \"tri-y\"\n", "tri-y"),
+        ] {
+            let p = write("bad.toml", text);
+            let e = VehicleDescription::from_file(&p).unwrap_err().to_string();
+            assert!(e.contains(key), "{text:?}: {e}");
+            assert!(e.contains("bad.toml"), "{e}");
+        }
     }
 }
