@@ -225,6 +225,12 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    for t in &vehicle.ignored_tables {
+        eprintln!(
+            "octolink: warning: {}: [{t}] is not used by `octolink sitl` (set OCT_*/SIM_* parameters)",
+            vehicle.name
+        );
+    }
     if !(args.rate_hz.is_finite() && (50.0..=10_000.0).contains(&args.rate_hz)) {
         eprintln!(
             "octolink: error: --rate-hz must be in [50, 10000], got {}",

@@ -46,7 +46,19 @@ pub struct VehicleDescription {
     pub model: VehicleModel,
     /// The true vehicle and world.
     pub plant: PlantParams,
+    /// Tables of a `--vehicle` file the SITL does not use (`controller`, `estimator`,
+    /// `trajectory`, `output`, `disturbance`), for a warning.
+    pub ignored_tables: Vec<String>,
 }
+
+/// Scenario tables `--vehicle` parses and checks but does not use.
+pub const IGNORED_TABLES: [&str; 5] = [
+    "controller",
+    "estimator",
+    "trajectory",
+    "output",
+    "disturbance",
+];
 
 /// The preset that gives a rotor geometry its mass and inertia: by name, else by rotor count.
 fn preset_for(name: &str, rotor_count: usize) -> Option<PresetVehicle> {
@@ -85,6 +97,7 @@ impl VehicleDescription {
                 inertia_frd_kgm2: inertia,
             },
             plant,
+            ignored_tables: Vec::new(),
         })
     }
 
@@ -173,6 +186,11 @@ impl VehicleDescription {
                 inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::from(sc.vehicle.inertia_kgm2)),
             },
             plant,
+            ignored_tables: IGNORED_TABLES
+                .iter()
+                .filter(|t| raw.contains_key(**t))
+                .map(|t| t.to_string())
+                .collect(),
         })
     }
 
@@ -275,6 +293,13 @@ mod tests {
         assert_eq!(d.plant.environment.ceiling_ned_m, Some(-3.0));
         assert_eq!(d.plant.drag_area_m2, DEFAULT_DRAG_AREA_M2);
         assert_eq!(d.mav_type(), 13);
+        assert!(d.ignored_tables.is_empty());
+        let p = write(
+            "more.toml",
+            "[controller]\nkind = \"passivity\"\n[disturbance]\npayload_kg = 0.1\n",
+        );
+        let d = VehicleDescription::from_file(&p).unwrap();
+        assert_eq!(d.ignored_tables, ["controller", "disturbance"]);
     }
 
     #[test]
