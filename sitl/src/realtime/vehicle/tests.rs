@@ -168,3 +168,69 @@ fn a_panicking_handler_is_counted_and_the_tick_goes_on() {
     }
     assert_eq!(v.handler_panics(), 1);
 }
+
+#[test]
+fn sim_parameters_and_injected_failures_reach_the_plant_and_the_battery_reading() {
+    use crate::mavlink::bridge::sim_params::SimParamId;
+    use crate::physics::plant::RotorFault;
+    let mut v = SimVehicle::new(&spec(), GeoOrigin::PX4_DEFAULT).unwrap();
+    v.tick(DT_S, DT_S, [gcs_heartbeat()]);
+    assert_eq!(v.plant().disturbance().payload_kg, 0.0);
+    // The bridge takes the sets; the plant gets them at the next tick.
+    let b = v.bridge_mut();
+    b.sim_params.set_id(SimParamId::PayloadKg, 0.3).unwrap();
+    b.sim_params.set_id(SimParamId::WindN, 4.0).unwrap();
+    b.sim_params.set_id(SimParamId::FailureEn, 1.0).unwrap();
+    v.tick(2.0 * DT_S, DT_S, []);
+    let d = v.plant().disturbance();
+    assert_eq!(d.payload_kg, 0.3_f32 as f64);
+    assert_eq!(d.wind_ned_m_s.x, 4.0);
+    assert_eq!(d.gust_seed, 1, "gusts seeded with the system id");
+    // Motor 3 OFF and the battery OFF through MAV_CMD_INJECT_FAILURE.
+    let inject = |p1: f32, p2: f32, p3: f32| {
+        from_gcs(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            param1: p1,
+            param2: p2,
+            param3: p3,
+            command: MavCmd::MAV_CMD_INJECT_FAILURE,
+            target_system: 1,
+            target_component: 1,
+            ..Default::default()
+        }))
+    };
+    v.tick(
+        3.0 * DT_S,
+        DT_S,
+        [inject(101.0, 1.0, 3.0), inject(100.0, 1.0, 0.0)],
+    );
+    assert_eq!(v.plant().rotor_faults()[2], RotorFault::Off);
+    assert_eq!(v.plant().rotor_faults()[0], RotorFault::Healthy);
+    assert_eq!(v.sensors().battery_remaining, Some(0.0));
+    assert_eq!(v.extra().battery.remaining(), 0.0);
+    assert!(v.battery.remaining() > 0.99, "the pack itself is untouched");
+    // ESC telemetry is the plant's true rotor speeds.
+    assert_eq!(
+        v.sensors().rotor_speed_rad_s,
+        Some(v.plant().rotor_speeds_rad_s())
+    );
+    // OK restores both.
+    v.tick(
+        4.0 * DT_S,
+        DT_S,
+        [inject(101.0, 0.0, 0.0), inject(100.0, 0.0, 0.0)],
+    );
+    assert_eq!(v.plant().rotor_faults()[2], RotorFault::Healthy);
+    assert!(v.sensors().battery_remaining.unwrap() > 0.99);
+    // A value in the table's range that the plant refuses (6 kg on a 0.5 kg plant: over 10x its
+    // mass; no preset is that light) is put back and the plant keeps the previous disturbance.
+    let mut light = spec();
+    light.vehicle.plant.mass_kg = 0.5;
+    let mut w = SimVehicle::new(&light, GeoOrigin::PX4_DEFAULT).unwrap();
+    w.bridge_mut()
+        .sim_params
+        .set_id(SimParamId::PayloadKg, 6.0)
+        .unwrap();
+    w.tick(DT_S, DT_S, []);
+    assert_eq!(w.plant().disturbance().payload_kg, 0.0);
+    assert_eq!(w.bridge().sim_params.payload_kg(), 0.0, "put back");
+}
