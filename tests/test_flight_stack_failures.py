@@ -17,7 +17,7 @@
 
 import math
 
-from conftest import mav
+from conftest import int32_to_param_float, mav
 
 SPEED = 3.0
 INJECT = 420  # MAV_CMD_INJECT_FAILURE
@@ -122,3 +122,49 @@ def test_failure_injection_refusals_and_the_quad_rotor_failure(sitl_factory, cli
     assert abs(lp.z) < 0.3, f"not on the ground 6 s after losing a rotor: z = {lp.z}"
     if c.armed():
         c.disarm(force=True)
+
+
+def test_battery_and_mavlink_signal_failures_fire_the_failsafes(sitl_factory, client_factory):
+    """SYSTEM_BATTERY OFF: the battery reads empty (BATTERY_STATUS, SYS_STATUS) and the battery
+    failsafe acts (COM_LOW_BAT_ACT 2: Land); SYSTEM_MAVLINK_SIGNAL OFF: inbound is dropped, the
+    data-link-loss failsafe fires after COM_DL_LOSS_T (NAV_DLL_ACT 2: Return); OK restores both.
+    Then DO_FLIGHTTERMINATION in the air: ACCEPTED, motors off, the vehicle falls, arming refused."""
+    s = sitl_factory(speed_factor=SPEED)
+    c = client_factory(s.api_pymavlink, name="api")
+    c.wait_heartbeat()
+    for name, v in (("SYS_FAILURE_EN", 1), ("COM_DL_LOSS_T", 5), ("NAV_DLL_ACT", 2)):
+        c.param_set(name, v, INT32)
+    c.arm_and_takeoff(expect_alt=2.5, tol=0.3)
+    assert c.recv("BATTERY_STATUS", 3.0).battery_remaining > 90
+
+    # MAVLink signal lost: nothing the client sends arrives (heartbeats included).
+    ack = c.command_long(INJECT, 105, OFF, 0)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED, ack
+    # Dropped: no echo, and the action stays Return.
+    c.mav.param_set_send(c.target_system, c.target_component, b"NAV_DLL_ACT", int32_to_param_float(3), INT32)
+    c.wait_mode("RTL", timeout=(5.0 + 2.0) / SPEED + 3.0)
+    assert any("ground station lost" in t for t in c.statustexts), c.statustexts
+    ack = c.command_long(INJECT, 105, 0, 0)  # the one message that gets through
+    assert ack.result == mav.MAV_RESULT_ACCEPTED, ack
+    assert c.param_value("NAV_DLL_ACT") == 2, "the PARAM_SET sent while the signal was off was dropped"
+
+    # Battery off: reads empty, the battery failsafe lands.
+    c.param_set("COM_LOW_BAT_ACT", 2, INT32)
+    ack = c.command_long(INJECT, 100, OFF, 0)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED, ack
+    b = c.fresh("BATTERY_STATUS", 3.0)
+    assert b.battery_remaining == 0, b
+    assert c.fresh("SYS_STATUS", 2.0).battery_remaining == 0
+    c.wait_mode("LAND", timeout=3.0)
+    ack = c.command_long(INJECT, 100, 0, 0)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED
+    assert c.fresh("BATTERY_STATUS", 3.0).battery_remaining > 90
+
+    # Still descending in Land: DO_FLIGHTTERMINATION cuts the motors, the plant falls.
+    alt = c.relative_alt_m()
+    assert alt > 0.8, alt
+    ack = c.command_long(TERMINATE, 1)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED, ack
+    c.wait_armed(False, timeout=2.0)
+    c.wait_until(lambda: c.relative_alt_m() < 0.05, timeout=3.0, what="on the ground after termination")
+    assert c.arm().result != mav.MAV_RESULT_ACCEPTED, "arming refused until a restart"
