@@ -2,10 +2,12 @@
 //!
 //! - `octolink` (no arguments) = `octolink sitl`.
 //! - `octolink sitl [--airframe NAME|FILE] [--instance N] [--speed-factor F] [--home LAT,LON,ALT]
-//!   [--signing-key FILE] [--data-dir DIR]`
+//!   [--signing-key FILE] [--data-dir DIR] [--no-tlog]`
 //! - `octolink run SCENARIO.toml [--out DIR]`: headless run; writes DIR/summary.json,
-//!   DIR/timeseries.csv and DIR/*.png, prints the summary JSON. Default DIR: out/<file stem>.
+//!   DIR/timeseries.csv, DIR/flight.ulg (docs/logging.md) and DIR/*.png, prints the summary JSON. Default DIR: out/<file stem>.
 //! - `octolink airframe NAME|FILE`: prints the airframe JSON.
+//! - `octolink params [--data-dir DIR [--instance N]]`: the parameter table, or the parameters
+//!   stored in DIR/<N>/params (docs/storage.md).
 //! - `octolink sweep [--scenario FILE] [--out DIR] [--orders ..] [--poles ..]`: the wrench
 //!   estimator's r x p sweep (docs/estimator.md).
 //! - `octolink compare [--out DIR]`: the three controllers side by side
@@ -24,6 +26,7 @@ use sitl::headless::output::OutputError;
 use sitl::headless::scenario::{load_airframe, Scenario};
 use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::signing::store::load_key_file;
+use sitl::realtime::cli::{parse_home, parse_speed_factor};
 use sitl::realtime::spec::VehicleDescription;
 
 /// Octolink: a MAVLink-compatible multirotor flight-controller emulator.
@@ -46,8 +49,16 @@ enum Command {
         #[arg(long, short)]
         out: Option<PathBuf>,
     },
-    /// Print the parameter table (name, type, unit, range, default, description) as Markdown.
-    Params,
+    /// Print the parameter table (name, type, unit, range, default, description) as Markdown;
+    /// with --data-dir, the parameters stored in DIR/<instance>/params instead.
+    Params {
+        /// Root of the per-instance data directories (as `octolink sitl --data-dir`).
+        #[arg(long, value_name = "DIR")]
+        data_dir: Option<PathBuf>,
+        /// Instance whose stored parameters to print.
+        #[arg(long, default_value_t = 0, requires = "data_dir")]
+        instance: u16,
+    },
     /// Sweep the wrench estimator's order r and pole p on the Ex. 4 scenario (seed Figs. 3-9):
     /// writes DIR/sweep.md (table), sweep.csv and overlay PNGs.
     Sweep {
@@ -77,42 +88,6 @@ enum Command {
         /// Preset name (quad-x, quad-plus, hexa-x, octo-x) or airframe TOML file.
         airframe: String,
     },
-}
-
-/// `--home LAT,LON,ALT` (deg, deg, m AMSL). Errors are strings because clap's value parser
-/// prints them.
-fn parse_home(s: &str) -> Result<GeoOrigin, String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(format!(
-            "expected LAT,LON,ALT (deg, deg, m AMSL), got {s:?}"
-        ));
-    }
-    let num = |name: &str, v: &str| -> Result<f64, String> {
-        v.parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("{name} must be a finite number, got {v:?}"))
-    };
-    let home = GeoOrigin {
-        lat_deg: num("LAT", parts[0])?,
-        lon_deg: num("LON", parts[1])?,
-        alt_amsl_m: num("ALT", parts[2])?,
-    };
-    if !(-90.0..=90.0).contains(&home.lat_deg) {
-        return Err(format!("LAT must be in [-90, 90], got {}", home.lat_deg));
-    }
-    if !(-180.0..=180.0).contains(&home.lon_deg) {
-        return Err(format!("LON must be in [-180, 180], got {}", home.lon_deg));
-    }
-    Ok(home)
-}
-
-fn parse_speed_factor(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(f) if f.is_finite() && f > 0.0 => Ok(f),
-        _ => Err(format!("must be a number > 0 (1.0 = real time), got {s:?}")),
-    }
 }
 
 /// Options of `octolink sitl` (mapped onto `sitl::realtime::SitlOptions`).
@@ -161,9 +136,13 @@ struct SitlArgs {
     /// MAVLink 2 signing key: FILE holds 32 raw bytes or 64 hex characters (docs/security-signing.md).
     #[arg(long, value_name = "FILE")]
     signing_key: Option<PathBuf>,
-    /// Root of the per-instance state (signing key and timestamp): instance i uses DIR/<i>.
+    /// Root of the per-instance state (parameters, ULogs in log/, tlogs in tlog/, signing key
+    /// and timestamp): instance i uses DIR/<i> (docs/storage.md).
     #[arg(long, value_name = "DIR", default_value = "octolink-data")]
     data_dir: PathBuf,
+    /// Do not write the tlog (every MAVLink frame in and out) to DIR/<i>/tlog/.
+    #[arg(long)]
+    no_tlog: bool,
 }
 
 impl Default for SitlArgs {
@@ -184,6 +163,7 @@ impl Default for SitlArgs {
             stats: false,
             signing_key: None,
             data_dir: PathBuf::from("octolink-data"),
+            no_tlog: false,
         }
     }
 }
@@ -202,7 +182,11 @@ fn main() -> ExitCode {
             poles,
         }) => cmd_sweep(scenario.as_deref(), &out, &orders, &poles),
         Some(Command::Compare { out }) => cmd_compare(&out),
-        Some(Command::Params) => {
+        Some(Command::Params {
+            data_dir: Some(dir),
+            instance,
+        }) => cmd_stored_params(&dir, instance),
+        Some(Command::Params { data_dir: None, .. }) => {
             let mut md = String::new();
             // Writing into a String cannot fail.
             let _ = firmware::params::write_markdown(&mut md);
@@ -214,23 +198,16 @@ fn main() -> ExitCode {
 
 fn cmd_sitl(args: &SitlArgs) -> ExitCode {
     let home = args.home.unwrap_or(GeoOrigin::PX4_DEFAULT);
-    let loaded = match &args.vehicle {
-        Some(path) => VehicleDescription::from_file(path),
-        None => VehicleDescription::from_airframe(&args.airframe),
-    };
-    let vehicle = match loaded {
+    let vehicle = match VehicleDescription::load(args.vehicle.as_deref(), &args.airframe) {
         Ok(v) => v,
         Err(e) => {
             eprintln!("octolink: error: {e}");
             return ExitCode::from(2);
         }
     };
-    for t in &vehicle.ignored_tables {
-        eprintln!(
-            "octolink: warning: {}: [{t}] is not used by `octolink sitl` (set OCT_*/SIM_* parameters)",
-            vehicle.name
-        );
-    }
+    vehicle
+        .warnings()
+        .for_each(|w| eprintln!("octolink: warning: {w}"));
     if !(args.rate_hz.is_finite() && (50.0..=10_000.0).contains(&args.rate_hz)) {
         eprintln!(
             "octolink: error: --rate-hz must be in [50, 10000], got {}",
@@ -261,6 +238,7 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         params: firmware::params::Params::new(),
         signing_key,
         data_dir: args.data_dir.clone(),
+        tlog: !args.no_tlog,
     };
     match sitl::realtime::run_sitl(&opts) {
         Ok(_) => ExitCode::SUCCESS,
@@ -269,6 +247,37 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+/// `octolink params --data-dir DIR`: the stored (changed) parameters of instance `instance`, one
+/// `NAME VALUE (default D)` line each. Exit 0 (also with no file: nothing stored), 1 unreadable, 2
+/// corrupt (the file is set aside, as at a SITL start).
+fn cmd_stored_params(root: &Path, instance: u16) -> ExitCode {
+    let data = sitl::storage::DataDir::for_instance(root, instance);
+    let store = sitl::storage::params::ParamStore::new(data.params_path());
+    let entries = match store.read() {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("octolink: error: {e}");
+            return match e {
+                sitl::storage::params::ParamFileError::Io(..) => ExitCode::from(1),
+                sitl::storage::params::ParamFileError::Corrupt { .. } => ExitCode::from(2),
+            };
+        }
+    };
+    println!(
+        "# {}: {} stored parameter(s)",
+        store.path().display(),
+        entries.len()
+    );
+    let defaults = firmware::params::Params::new();
+    for e in entries {
+        let d = defaults
+            .get_by_name(&e.name)
+            .map_or("unknown".to_string(), |d| d.to_string());
+        println!("{} {} (default {d})", e.name, e.value);
+    }
+    ExitCode::SUCCESS
 }
 
 fn cmd_sweep(scenario: Option<&Path>, out: &Path, orders: &[u32], poles: &[f64]) -> ExitCode {
@@ -394,6 +403,14 @@ fn cmd_run(path: &Path, out: Option<&Path>) -> ExitCode {
         summary.write(out_dir.join("summary.json"))?;
         result.recorder.write_csv(out_dir.join("timeseries.csv"))?;
         result.recorder.write_plots(&out_dir)?;
+        let ulg = out_dir.join("flight.ulg");
+        sitl::headless::output::ulog::write_ulog(
+            &result.recorder,
+            &ulg,
+            scenario.display_name(),
+            scenario.estimator.active(),
+        )
+        .map_err(|source| OutputError::Io { path: ulg, source })?;
         Ok(())
     };
     if let Err(e) = write() {

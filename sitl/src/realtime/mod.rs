@@ -3,13 +3,17 @@
 //! Owns what vehicle is flown (preset or `--vehicle` file, [`spec`]), one simulated vehicle
 //! (plant + firmware `Vehicle` + MAVLink bridge, [`vehicle`]), the
 //! pacing of the lockstep clock against wall time (`--speed-factor`, [`pacing`]), the loop
-//! statistics (`--stats`, [`stats`]), the loop itself with its UDP links ([`run`]) and its errors
-//! ([`error`]). May use every other wing.
+//! statistics (`--stats`, [`stats`]), the data directory side of a vehicle (parameters that
+//! persist, ULogs: [`storage`], fed by [`ulog_topics`]), the loop itself with its UDP links ([`run`]) and its errors
+//! ([`error`]), and the parsers of its CLI values ([`cli`]). May use every other wing.
+pub mod cli;
 pub mod error;
 pub mod pacing;
 pub mod run;
 pub mod spec;
 pub mod stats;
+pub mod storage;
+pub mod ulog_topics;
 pub mod vehicle;
 
 pub use error::SitlError;

@@ -23,7 +23,7 @@ use crate::physics::plant::{Disturbance, Plant};
 use firmware::commander::Severity;
 use firmware::params::{ParamType, Params};
 use firmware::state::VehicleState;
-use firmware::vehicle::{Sensors, Vehicle};
+use firmware::vehicle::{Sensors, Vehicle, VehicleOutput};
 use firmware::{Vec3, GRAVITY_M_S2};
 
 /// What one simulated vehicle is.
@@ -52,6 +52,7 @@ pub struct SimVehicle {
     applied: (u64, u64),
     /// The SITL parameters the plant last accepted (put back when it refuses new ones).
     accepted_sim: SimParams,
+    last_output: Option<VehicleOutput>,
 }
 
 impl SimVehicle {
@@ -81,6 +82,7 @@ impl SimVehicle {
             handler_panics: 0,
             applied: (0, 0),
             accepted_sim: SimParams::default(),
+            last_output: None,
         })
     }
 
@@ -109,6 +111,26 @@ impl SimVehicle {
     /// The bridge, to tell it the link's room before a tick.
     pub fn bridge_mut(&mut self) -> &mut Bridge {
         &mut self.bridge
+    }
+
+    /// What the flight software decided in the last tick (`None` before the first), for the logs.
+    pub fn last_output(&self) -> Option<&VehicleOutput> {
+        self.last_output.as_ref()
+    }
+
+    /// MAV_TYPE reported (2 quad, 13 hexa, 14 octo).
+    pub fn mav_type(&self) -> u8 {
+        self.mav_type
+    }
+
+    /// The battery.
+    pub fn battery(&self) -> &Battery {
+        &self.battery
+    }
+
+    /// The flight software, to load or reset its parameters (the data directory's file).
+    pub fn vehicle_mut(&mut self) -> &mut Vehicle {
+        &mut self.vehicle
     }
 
     /// Inbound messages dropped because handling them panicked (see [`guard::contain`]).
@@ -154,6 +176,7 @@ impl SimVehicle {
             mav_type: self.mav_type,
             system_id: self.bridge.system_id,
             accel_ned_m_s2: [a.x, a.y, a.z],
+            ftp: self.bridge.ftp.available(),
         }
     }
 
@@ -195,6 +218,7 @@ impl SimVehicle {
             .battery
             .drain_factor_for_hover_time(self.vehicle.params().sim_bat_drain_s());
         self.plant.step(&out.omega_cmd_rad_s, dt_s);
+        self.last_output = Some(out);
         let produced = self.plant.rotor_wrench().thrust_n;
         let armed = self.vehicle.commander().armed();
         let p = self.plant.params();

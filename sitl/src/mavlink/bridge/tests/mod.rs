@@ -4,6 +4,7 @@
 //! [`hostile`].
 
 mod failure;
+mod files;
 mod hostile;
 mod mission;
 mod params;
@@ -79,6 +80,7 @@ impl Rig {
                 mav_type: 2,
                 system_id: 1,
                 accel_ned_m_s2: [0.0; 3],
+                ftp: false,
             },
             now_s: 1.0,
             link_is_signed: false,
