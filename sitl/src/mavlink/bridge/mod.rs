@@ -12,6 +12,10 @@
 //!   peer besides a signed link that may force-disarm in flight, see [`commands`]);
 //! - [`commands`]: COMMAND_LONG / COMMAND_INT and SET_MODE, their COMMAND_ACK;
 //! - [`setpoints`]: SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL;
+//! - [`params`]: the parameter protocol, over the firmware's table and the SITL's own
+//!   ([`sim_params`]: SIM_*, SYS_FAILURE_EN);
+//! - [`failure`]: MAV_CMD_INJECT_FAILURE and DO_FLIGHTTERMINATION; the injected signal failures
+//!   drop inbound messages here, before dispatch.
 //! - [`params`]: the parameter protocol;
 //! - [`storage`]: MAV_CMD_PREFLIGHT_STORAGE (load, save, reset the stored parameters);
 //! - FILE_TRANSFER_PROTOCOL -> the FTP server ([`crate::mavlink::ftp`]), LOG_* -> the log
@@ -26,8 +30,10 @@
 #![allow(deprecated)]
 
 pub mod commands;
+pub mod failure;
 pub mod params;
 pub mod setpoints;
+pub mod sim_params;
 pub mod storage;
 
 use crate::mavlink::context::LinkCtx;
@@ -105,6 +111,10 @@ pub struct Bridge {
     pub mission: MissionLink,
     /// PARAM_REQUEST_LIST streams in progress (see [`params`]).
     pub param_streams: params::ParamStreams,
+    /// The SITL's own parameters (wind, payload, external wrench, SYS_FAILURE_EN).
+    pub sim_params: sim_params::SimParams,
+    /// Failures injected with MAV_CMD_INJECT_FAILURE (see [`failure`]).
+    pub failures: failure::InjectedFailures,
     /// MAVLink FTP (disabled until [`Bridge::set_data_dir`]).
     pub ftp: FtpServer,
     /// Log download (no logs until [`Bridge::set_data_dir`]).
@@ -140,6 +150,8 @@ impl Bridge {
             executed: HashMap::new(),
             mission: MissionLink::new(),
             param_streams: params::ParamStreams::default(),
+            sim_params: sim_params::SimParams::default(),
+            failures: failure::InjectedFailures::default(),
             ftp: FtpServer::disabled(),
             logs: LogHandler::default(),
             param_store: None,
@@ -171,6 +183,10 @@ impl Bridge {
 
     /// Handle one inbound message in `ctx`; replies are queued in [`Bridge::out`].
     pub fn handle(&mut self, inb: &Inbound, ctx: &mut LinkCtx<'_>) {
+        if !self.failures.admits(inb) {
+            self.failures.dropped += 1;
+            return;
+        }
         let msg = match &inb.msg {
             InMsg::Msg(m) => m,
             InMsg::UnknownCommand {
@@ -274,13 +290,15 @@ impl Bridge {
         self.ftp.tick(&mut room, &mut self.out);
         self.logs.tick(&mut room, &mut self.out);
         let mut due = Vec::new();
+        let mut msgs = Vec::new();
         for link in 0..self.schedulers.len() {
             due.clear();
             if let Some(schedule) = self.schedulers.get_mut(link) {
                 schedule.due(snap.now_s, &mut due);
             }
             for id in &due {
-                if let Some(m) = telemetry::build(*id, snap) {
+                telemetry::build_all(*id, snap, &mut msgs);
+                for m in msgs.drain(..) {
                     self.send(Dest::Endpoint(link), m);
                 }
             }

@@ -1,0 +1,41 @@
+//! The value parsers of `octolink sitl`'s options (`--home`, `--speed-factor`), for clap: errors
+//! are strings because clap prints them. May use the MAVLink wing's geodesy only.
+
+use crate::mavlink::geo::GeoOrigin;
+
+/// `--home LAT,LON,ALT` (deg, deg, m AMSL). Errors are strings because clap's value parser
+/// prints them.
+pub fn parse_home(s: &str) -> Result<GeoOrigin, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!(
+            "expected LAT,LON,ALT (deg, deg, m AMSL), got {s:?}"
+        ));
+    }
+    let num = |name: &str, v: &str| -> Result<f64, String> {
+        v.parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("{name} must be a finite number, got {v:?}"))
+    };
+    let home = GeoOrigin {
+        lat_deg: num("LAT", parts[0])?,
+        lon_deg: num("LON", parts[1])?,
+        alt_amsl_m: num("ALT", parts[2])?,
+    };
+    if !(-90.0..=90.0).contains(&home.lat_deg) {
+        return Err(format!("LAT must be in [-90, 90], got {}", home.lat_deg));
+    }
+    if !(-180.0..=180.0).contains(&home.lon_deg) {
+        return Err(format!("LON must be in [-180, 180], got {}", home.lon_deg));
+    }
+    Ok(home)
+}
+
+/// `--speed-factor F`: simulated seconds per wall-clock second, finite and > 0.
+pub fn parse_speed_factor(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(f) if f.is_finite() && f > 0.0 => Ok(f),
+        _ => Err(format!("must be a number > 0 (1.0 = real time), got {s:?}")),
+    }
+}
