@@ -7,10 +7,12 @@
 
 use crate::headless::control::{stack_from_scenario, SETTLING_BAND};
 use crate::headless::error::RunError;
-use crate::headless::output::{EnvSample, Recorder, Row, RunInfo, Summary};
+use crate::headless::output::{EnvSample, Recorder, Row, RunInfo, StepSample, Summary};
 use crate::headless::scenario::{Scenario, TimeLaw, TrajectoryKind};
 use crate::physics::plant::Plant;
+use firmware::airframe::MAX_ROTORS;
 use firmware::allocation::Allocator;
+use firmware::control::stack::{ControlOutput, Controller};
 use firmware::so3::{euler_zyx, rot_from_axis_angle, rot_from_euler_zyx};
 use firmware::state::{VehicleState, Wrench};
 use firmware::trajectory::{FlatOutput, LineTrajectory, TimeLaw as FwTimeLaw};
@@ -97,6 +99,108 @@ fn arr(v: &Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
+/// What one controller step of the loop produced, borrowed from the loop: the input of the
+/// recorder (and of any other per-step observer). Frames and units as in [`Row`].
+#[derive(Clone, Copy, Debug)]
+pub struct Tick<'a> {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// The plant's true state the controller ran on.
+    pub state: &'a VehicleState,
+    /// Desired position, world NED, m.
+    pub pos_des_ned_m: &'a Vec3,
+    /// The controller's output (wrench, errors, estimate).
+    pub out: &'a ControlOutput,
+    /// Commanded rotor speeds in motor order, rad/s (the plant's speeds with ideal actuators).
+    pub rotor_omega_rad_s: &'a [f64; MAX_ROTORS],
+    /// Valid entries of `rotor_omega_rad_s`.
+    pub rotor_count: usize,
+    /// Ground/ceiling effect and contact (runs with environment surfaces).
+    pub env: Option<&'a EnvSample>,
+}
+
+impl Tick<'_> {
+    /// The recorded row (computes the Euler angles: only for the rows the recorder keeps).
+    pub fn row(&self) -> Row {
+        let (s, o) = (&self.state, &self.out);
+        let est = o.estimate.unwrap_or_default();
+        Row {
+            time_s: self.time_s,
+            pos_ned_m: arr(&s.pos_ned_m),
+            pos_des_ned_m: arr(self.pos_des_ned_m),
+            pos_err_m: arr(&o.pos_err_ned_m),
+            vel_err_m_s: arr(&o.vel_err_ned_m_s),
+            euler_rpy_rad: arr(&euler_zyx(&s.rot_frd_to_ned)),
+            att_err: arr(&o.att_err),
+            rate_frd_rad_s: arr(&s.rate_frd_rad_s),
+            rate_err_rad_s: arr(&o.rate_err_frd_rad_s),
+            thrust_n: o.wrench.thrust_n,
+            torque_frd_nm: arr(&o.wrench.torque_frd_nm),
+            rotor_omega_rad_s: *self.rotor_omega_rad_s,
+            rotor_count: self.rotor_count,
+            est_force_n: arr(&est.force_ned_n),
+            est_torque_nm: arr(&est.torque_rpy_nm),
+            env: self.env.copied(),
+        }
+    }
+
+    /// The statistics of this step, with `finite` exactly as [`Row::all_finite`] of
+    /// [`Tick::row`] says, without computing the Euler angles.
+    pub fn sample(&self) -> StepSample<'_> {
+        let o = &self.out;
+        StepSample {
+            time_s: self.time_s,
+            pos_err_m: arr(&o.pos_err_ned_m),
+            vel_err_m_s: arr(&o.vel_err_ned_m_s),
+            att_err: arr(&o.att_err),
+            rate_err_rad_s: arr(&o.rate_err_frd_rad_s),
+            thrust_n: o.wrench.thrust_n,
+            finite: self.all_finite(),
+            env: self.env,
+        }
+    }
+
+    fn all_finite(&self) -> bool {
+        let (s, o) = (&self.state, &self.out);
+        let est = o.estimate.unwrap_or_default();
+        // x * 0 is 0 for finite x and NaN otherwise; the sum of those is NaN iff one is.
+        let zero = |v: &Vec3| v * 0.0;
+        let vectors = zero(&s.pos_ned_m)
+            + zero(self.pos_des_ned_m)
+            + zero(&o.pos_err_ned_m)
+            + zero(&o.vel_err_ned_m_s)
+            + zero(&o.att_err)
+            + zero(&s.rate_frd_rad_s)
+            + zero(&o.rate_err_frd_rad_s)
+            + zero(&o.wrench.torque_frd_nm)
+            + zero(&est.force_ned_n)
+            + zero(&est.torque_rpy_nm);
+        let rotors = self.rotor_omega_rad_s[..self.rotor_count.min(MAX_ROTORS)]
+            .iter()
+            .fold(0.0, |acc, w| acc + w * 0.0);
+        let scalars = self.time_s * 0.0 + o.wrench.thrust_n * 0.0 + rotors;
+        // The Euler angles (so3::euler_zyx) are NaN exactly when one of the entries they read is
+        // NaN (asin of the clamped (2,0), atan2 of (2,1)/(2,2) and (1,0)/(0,0)); an infinite
+        // entry gives finite angles.
+        let r = &s.rot_frd_to_ned;
+        let euler_nan = r[(2, 0)].is_nan()
+            || r[(2, 1)].is_nan()
+            || r[(2, 2)].is_nan()
+            || r[(1, 0)].is_nan()
+            || r[(0, 0)].is_nan();
+        let env_finite = self.env.is_none_or(|e| {
+            e.rotor_gain[..self.rotor_count.min(MAX_ROTORS)]
+                .iter()
+                .copied()
+                .chain([e.effect_thrust_n])
+                .chain(e.effect_torque_frd_nm)
+                .chain(e.gear_height_m)
+                .all(f64::is_finite)
+        });
+        (vectors.sum() + scalars) == 0.0 && !euler_nan && env_finite
+    }
+}
+
 /// Ground/ceiling effect and contact of the plant now (the effect as the rotors produce it at
 /// the speeds of the last step).
 pub fn env_sample(plant: &Plant) -> EnvSample {
@@ -132,9 +236,13 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
     let dt_p = sc.physics_dt_s();
     let substeps = sc.physics_substeps();
     let steps = (sc.duration_s / dt_c).round() as usize;
-    let mut recorder = Recorder::new(sc.record_decimation());
+    let mut recorder = Recorder::with_capacity(sc.record_decimation(), steps + 1, dt_c);
     let n = nominal.rotor_count();
     let mut diverged = false;
+    // Only the RPY controllers can fail (their singularity); the run then ends on the step
+    // before, whose row must be at hand.
+    let may_fail = !matches!(stack.controller, Controller::Geometric(_));
+    let mut previous_row: Option<Row> = None;
 
     let started = Instant::now();
     for k in 0..=steps {
@@ -146,6 +254,9 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
             Err(e) => {
                 failure = Some(format!("t = {t:.3} s: {e}"));
                 diverged = true;
+                if let Some(row) = previous_row {
+                    recorder.finish(row);
+                }
                 break;
             }
         };
@@ -156,33 +267,27 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
         let lagged = allocation.is_some() && sc.plant.motor_time_constant_s > 0.0;
         let produced_start = lagged.then(|| allocator.wrench_of(&plant.rotor_speeds_rad_s()));
         stack.set_produced(allocation.as_ref().map_or(out.wrench, |a| a.produced));
-        let est = out.estimate.unwrap_or_default();
-        let row = Row {
+        // The per-step observation: the recorder's statistics now, the full row only when kept.
+        let rotor_omega_rad_s = omega_cmd.unwrap_or_else(|| plant.rotor_speeds_rad_s());
+        let env = record_env.then(|| env_sample(&plant));
+        let tick = Tick {
             time_s: t,
-            pos_ned_m: arr(&state.pos_ned_m),
-            pos_des_ned_m: arr(&reference_t.pos_ned_m),
-            pos_err_m: arr(&out.pos_err_ned_m),
-            vel_err_m_s: arr(&out.vel_err_ned_m_s),
-            euler_rpy_rad: arr(&euler_zyx(&state.rot_frd_to_ned)),
-            att_err: arr(&out.att_err),
-            rate_frd_rad_s: arr(&state.rate_frd_rad_s),
-            rate_err_rad_s: arr(&out.rate_err_frd_rad_s),
-            thrust_n: out.wrench.thrust_n,
-            torque_frd_nm: arr(&out.wrench.torque_frd_nm),
-            rotor_omega_rad_s: omega_cmd.unwrap_or_else(|| plant.rotor_speeds_rad_s()),
+            state: &state,
+            pos_des_ned_m: &reference_t.pos_ned_m,
+            out: &out,
+            rotor_omega_rad_s: &rotor_omega_rad_s,
             rotor_count: n,
-            est_force_n: arr(&est.force_ned_n),
-            est_torque_nm: arr(&est.torque_rpy_nm),
-            env: record_env.then(|| env_sample(&plant)),
+            env: env.as_ref(),
         };
-        recorder.push(row);
+        recorder.push_step(&tick.sample(), || tick.row());
         let e_p = out.pos_err_ned_m.norm();
-        if e_p.is_nan() || e_p >= DIVERGED_POSITION_ERROR_M {
-            diverged = true;
+        diverged = e_p.is_nan() || e_p >= DIVERGED_POSITION_ERROR_M;
+        if diverged || k == steps {
+            recorder.finish(tick.row());
             break;
         }
-        if k == steps {
-            break;
+        if may_fail {
+            previous_row = Some(tick.row());
         }
         for _ in 0..substeps {
             match &omega_cmd {

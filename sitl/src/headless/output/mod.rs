@@ -19,7 +19,7 @@ mod tests;
 
 pub use plots::{ENVIRONMENT_PLOT_FILE, PLOT_FILES};
 pub use recorder::{Recorder, HOVER_WINDOW_S};
-pub use row::{norm, EnvSample, Row};
+pub use row::{norm, EnvSample, Row, StepSample};
 pub use summary::{EnvironmentSummary, RunInfo, Summary, CONTRACT_KEYS};
 
 use std::fmt;

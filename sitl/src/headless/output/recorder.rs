@@ -1,5 +1,11 @@
-//! The [`Recorder`]: collects the runner's [`Row`]s, keeps every `decimation`-th for CSV and
-//! plots, and running statistics of all of them for the summary; the estimator settling time.
+//! The [`Recorder`]: running statistics of every controller step for the summary, every
+//! `decimation`-th [`Row`] (and the last) for CSV and plots; the estimator settling time.
+//!
+//! Two ways in. [`Recorder::push`] takes a full row per step. The headless runner's fast path,
+//! [`Recorder::push_step`], takes the cheap [`StepSample`] of every step and builds the full row
+//! (Euler angles and all) only for the steps it keeps, into rows preallocated by
+//! [`Recorder::with_capacity`]; [`Recorder::finish`] then hands it the last row. Both give the
+//! same statistics and rows, bit for bit. Files are written after the loop (`csv`, `plots`).
 //!
 //! May use the sibling [`super::row`] and `firmware` (the rotor count) only.
 
@@ -7,7 +13,7 @@ use std::collections::VecDeque;
 
 use firmware::airframe::MAX_ROTORS;
 
-use super::row::{norm, EnvSample, Row};
+use super::row::{norm, EnvSample, Row, StepSample};
 
 /// Window over which `hover_thrust_n` averages the commanded thrust, s (docs/architecture.md).
 pub const HOVER_WINDOW_S: f64 = 2.0;
@@ -47,12 +53,37 @@ fn nan_max(acc: f64, v: f64) -> f64 {
     }
 }
 
+/// Append (time_s, value) and drop the entries older than [`HOVER_WINDOW_S`] before it.
+fn push_windowed<T>(window: &mut VecDeque<(f64, T)>, time_s: f64, value: T) {
+    window.push_back((time_s, value));
+    while let Some(&(t0, _)) = window.front() {
+        if t0 < time_s - HOVER_WINDOW_S - 1e-9 {
+            window.pop_front();
+        } else {
+            break;
+        }
+    }
+}
+
 impl Recorder {
     /// Keep one row in `decimation` (>= 1; 0 is treated as 1) for CSV and plots.
     pub fn new(decimation: usize) -> Self {
+        Self::with_capacity(decimation, 0, 0.0)
+    }
+
+    /// As [`Recorder::new`], with room allocated up front for `steps` pushed steps (the kept rows)
+    /// and for the [`HOVER_WINDOW_S`] windows of steps `step_dt_s` apart (s; 0 = unknown), so
+    /// that recording allocates nothing in the loop.
+    pub fn with_capacity(decimation: usize, steps: usize, step_dt_s: f64) -> Self {
+        let decimation = decimation.max(1);
+        let window = if step_dt_s > 0.0 {
+            ((HOVER_WINDOW_S / step_dt_s).ceil() as usize + 2).min(steps + 1)
+        } else {
+            0
+        };
         Self {
-            decimation: decimation.max(1),
-            rows: Vec::new(),
+            decimation,
+            rows: Vec::with_capacity(steps / decimation + 2),
             pushed: 0,
             last: None,
             last_stored: false,
@@ -62,7 +93,7 @@ impl Recorder {
             max_vel_err: 0.0,
             max_att_err: 0.0,
             max_rate_err: 0.0,
-            thrust_window: VecDeque::new(),
+            thrust_window: VecDeque::with_capacity(window),
             env_window: VecDeque::new(),
             max_effect_torque: 0.0,
         }
@@ -70,41 +101,47 @@ impl Recorder {
 
     /// Record one sample (call once per controller step, in time order).
     pub fn push(&mut self, row: Row) {
-        let e_p = norm(&row.pos_err_m);
-        if row.all_finite() {
+        self.push_step(&row.step_sample(), || row);
+        self.last = Some(row);
+    }
+
+    /// Will the row of the next pushed step be kept for CSV and plots?
+    pub fn keeps_next(&self) -> bool {
+        self.pushed.is_multiple_of(self.decimation)
+    }
+
+    /// Record one controller step (in time order) from its statistics; `row` is called for the
+    /// full row only when that row is kept ([`Recorder::keeps_next`]). After the last step, call
+    /// [`Recorder::finish`] with its row (the summary's final values and the CSV's last line).
+    pub fn push_step(&mut self, s: &StepSample, row: impl FnOnce() -> Row) {
+        let e_p = norm(&s.pos_err_m);
+        if s.finite {
             self.sum_sq_pos_err += e_p * e_p;
         } else {
             self.all_finite = false;
         }
         self.max_pos_err = nan_max(self.max_pos_err, e_p);
-        self.max_vel_err = nan_max(self.max_vel_err, norm(&row.vel_err_m_s));
-        self.max_att_err = nan_max(self.max_att_err, norm(&row.att_err));
-        self.max_rate_err = nan_max(self.max_rate_err, norm(&row.rate_err_rad_s));
-        self.thrust_window.push_back((row.time_s, row.thrust_n));
-        while let Some(&(t0, _)) = self.thrust_window.front() {
-            if t0 < row.time_s - HOVER_WINDOW_S - 1e-9 {
-                self.thrust_window.pop_front();
-            } else {
-                break;
-            }
-        }
-        if let Some(e) = row.env {
+        self.max_vel_err = nan_max(self.max_vel_err, norm(&s.vel_err_m_s));
+        self.max_att_err = nan_max(self.max_att_err, norm(&s.att_err));
+        self.max_rate_err = nan_max(self.max_rate_err, norm(&s.rate_err_rad_s));
+        push_windowed(&mut self.thrust_window, s.time_s, s.thrust_n);
+        if let Some(e) = s.env {
             self.max_effect_torque = nan_max(self.max_effect_torque, norm(&e.effect_torque_frd_nm));
-            self.env_window.push_back((row.time_s, e));
-            while let Some(&(t0, _)) = self.env_window.front() {
-                if t0 < row.time_s - HOVER_WINDOW_S - 1e-9 {
-                    self.env_window.pop_front();
-                } else {
-                    break;
-                }
-            }
+            push_windowed(&mut self.env_window, s.time_s, *e);
         }
-        self.last_stored = self.pushed.is_multiple_of(self.decimation);
+        self.last_stored = self.keeps_next();
         if self.last_stored {
-            self.rows.push(row);
+            let r = row();
+            self.rows.push(r);
+            self.last = Some(r);
         }
-        self.last = Some(row);
         self.pushed += 1;
+    }
+
+    /// The row of the last step pushed with [`Recorder::push_step`] (its final values; kept for
+    /// the CSV when it was not kept already).
+    pub fn finish(&mut self, last: Row) {
+        self.last = Some(last);
     }
 
     /// Rows kept for CSV and plots (every `decimation`-th pushed row, starting with the first).

@@ -1,6 +1,7 @@
 //! One sample of a run: [`Row`] (tracking errors, commands, rotor speeds, estimate) and its
-//! [`EnvSample`] (ground/ceiling effect and contact), with the small helpers on them ([`norm`],
-//! [`Row::est6`]) that the recorder, the studies and the tests share.
+//! [`EnvSample`] (ground/ceiling effect and contact), the [`StepSample`] every controller step
+//! gives the summary statistics, with the small helpers on them ([`norm`], [`Row::est6`]) that
+//! the recorder, the studies and the tests share.
 //!
 //! May use `firmware` (the rotor count) only.
 
@@ -61,7 +62,44 @@ pub struct Row {
     pub env: Option<EnvSample>,
 }
 
+/// The part of one controller step that the summary statistics need from every step (max, RMS,
+/// hover thrust, environment means), also on the steps whose [`Row`] is not kept. Frames and
+/// units as in [`Row`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepSample<'a> {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Position error e_p, world NED, m.
+    pub pos_err_m: [f64; 3],
+    /// Velocity error e_v, world NED, m/s.
+    pub vel_err_m_s: [f64; 3],
+    /// Attitude error e_R (dimensionless).
+    pub att_err: [f64; 3],
+    /// Angular-velocity error e_w, body FRD, rad/s.
+    pub rate_err_rad_s: [f64; 3],
+    /// Commanded total thrust u_T, N.
+    pub thrust_n: f64,
+    /// Every value of the step's [`Row`] is finite (as [`Row::all_finite`] would say).
+    pub finite: bool,
+    /// Ground/ceiling effect and contact (runs with an environment).
+    pub env: Option<&'a EnvSample>,
+}
+
 impl Row {
+    /// The [`StepSample`] of this row.
+    pub fn step_sample(&self) -> StepSample<'_> {
+        StepSample {
+            time_s: self.time_s,
+            pos_err_m: self.pos_err_m,
+            vel_err_m_s: self.vel_err_m_s,
+            att_err: self.att_err,
+            rate_err_rad_s: self.rate_err_rad_s,
+            thrust_n: self.thrust_n,
+            finite: self.all_finite(),
+            env: self.env.as_ref(),
+        }
+    }
+
     /// The six estimate components: force (world NED, N) then generalized torque (roll, pitch,
     /// yaw; N m).
     pub fn est6(&self) -> [f64; 6] {
@@ -70,7 +108,7 @@ impl Row {
     }
 
     /// Every valid value (rotor entries up to `rotor_count`) is finite.
-    pub(super) fn all_finite(&self) -> bool {
+    pub fn all_finite(&self) -> bool {
         let n = self.rotor_count.min(MAX_ROTORS);
         core::iter::once(self.time_s)
             .chain(self.pos_ned_m)
