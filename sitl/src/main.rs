@@ -10,6 +10,8 @@
 //!   estimator's r x p sweep (docs/estimator.md).
 //! - `octolink compare [--out DIR]`: the three controllers side by side
 //!   (docs/controller-comparison.md).
+//! - `octolink bench [--scenario FILE] [--runs N]`: real-time factors with recording on and off,
+//!   controller (+ allocation) step time (docs/performance.md).
 //!
 //! Exit codes: 0 success; 1 the run or writing results failed; 2 bad input (bad scenario or
 //! airframe file, bad arguments).
@@ -70,6 +72,16 @@ enum Command {
         /// Output directory.
         #[arg(long, short, default_value = "out/compare")]
         out: PathBuf,
+    },
+    /// Print the headless loop's figures: real-time factor of a scenario with recording on and
+    /// off, controller and controller + allocation step time (docs/performance.md).
+    Bench {
+        /// Scenario [default: scenarios/seed/ex5-geometric.toml, built in].
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Runs of each kind.
+        #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        runs: u32,
     },
     /// Print an airframe's geometry and effectiveness matrix as JSON.
     Airframe {
@@ -196,6 +208,7 @@ fn main() -> ExitCode {
             poles,
         }) => cmd_sweep(scenario.as_deref(), &out, &orders, &poles),
         Some(Command::Compare { out }) => cmd_compare(&out),
+        Some(Command::Bench { scenario, runs }) => cmd_bench(scenario.as_deref(), runs),
         Some(Command::Params) => {
             let mut md = String::new();
             // Writing into a String cannot fail.
@@ -329,6 +342,33 @@ fn cmd_airframe(spec: &str) -> ExitCode {
         Err(e) => {
             eprintln!("octolink: error: {e}");
             ExitCode::from(2)
+        }
+    }
+}
+
+/// Seed Ex. 5, the default scenario of `octolink bench`.
+const EX5_SCENARIO: &str = include_str!("../../scenarios/seed/ex5-geometric.toml");
+
+fn cmd_bench(scenario: Option<&Path>, runs: u32) -> ExitCode {
+    let sc = match scenario {
+        Some(p) => Scenario::from_file(p),
+        None => Scenario::from_toml_str(EX5_SCENARIO),
+    };
+    let sc = match sc {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("octolink: error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match sitl::headless::bench::run_bench(&sc, runs as usize) {
+        Ok(report) => {
+            println!("{report}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("octolink: error: bench: {e}");
+            ExitCode::from(1)
         }
     }
 }

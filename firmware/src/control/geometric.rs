@@ -88,6 +88,13 @@ pub struct FlatAttitude {
     pub rate_dot_rad_s2: Vec3,
 }
 
+/// `a x h` for a horizontal `h` = (h_x, h_y, 0) (the heading direction and its derivatives): the
+/// cross product without the products by h_z = 0 (the same values as `a.cross(&h)`).
+#[inline(always)]
+fn cross_horizontal(a: &Vec3, hx: Real, hy: Real) -> Vec3 {
+    Vec3::new(-(a.z * hy), a.z * hx, a.x * hy - a.y * hx)
+}
+
 /// u = v/||v|| and its first two time derivatives, given v, v_dot, v_ddot.
 fn normalize_d2(v: Vec3, v1: Vec3, v2: Vec3) -> Option<(Vec3, Vec3, Vec3)> {
     let n = v.norm();
@@ -126,12 +133,15 @@ pub fn attitude_from_thrust_direction(b: [Vec3; 3], yaw: [Real; 3]) -> Option<Fl
     let (z, z1, z2) = normalize_d2(b[0], b[1], b[2])?;
     let (s, c) = (ComplexField::sin(yaw[0]), ComplexField::cos(yaw[0]));
     let (r, ra) = (yaw[1], yaw[2]);
-    let xc = Vec3::new(c, s, 0.0);
-    let xc1 = Vec3::new(-s, c, 0.0) * r;
-    let xc2 = Vec3::new(-s, c, 0.0) * ra - Vec3::new(c, s, 0.0) * (r * r);
-    let v = z.cross(&xc);
-    let v1 = z1.cross(&xc) + z.cross(&xc1);
-    let v2 = z2.cross(&xc) + z1.cross(&xc1) * 2.0 + z.cross(&xc2);
+    // x_c = (c, s, 0) and its derivatives are horizontal: the crosses skip their zero z.
+    let (xc1x, xc1y) = (-s * r, c * r);
+    let r2 = r * r;
+    let (xc2x, xc2y) = (-s * ra - c * r2, c * ra - s * r2);
+    let v = cross_horizontal(&z, c, s);
+    let v1 = cross_horizontal(&z1, c, s) + cross_horizontal(&z, xc1x, xc1y);
+    let v2 = cross_horizontal(&z2, c, s)
+        + cross_horizontal(&z1, xc1x, xc1y) * 2.0
+        + cross_horizontal(&z, xc2x, xc2y);
     let (y, y1, y2) = normalize_d2(v, v1, v2)?;
     let x = y.cross(&z);
     let x1 = y1.cross(&z) + y.cross(&z1);
@@ -195,7 +205,9 @@ impl GeometricController {
         if let Some(tilt) = p.max_tilt_rad {
             f = limit_tilt(f, tilt, m);
         }
-        let z_b = r * e3;
+        // R e3 is the third column of R; R (w x e3) = w_y R e1 - w_x R e2 (same values as the
+        // products, without the terms multiplied by zero).
+        let z_b: Vec3 = r.column(2).into_owned();
         let thrust_raw = -f.dot(&z_b);
         let thrust = thrust_raw.max(0.0);
 
@@ -207,7 +219,7 @@ impl GeometricController {
         let e_a = acc - reference.acc_ned_m_s2;
         let f1 =
             -gk.kp.component_mul(&e_v) - gk.kv.component_mul(&e_a) + reference.jerk_ned_m_s3 * m;
-        let z_b1 = r * w.cross(&e3);
+        let z_b1: Vec3 = r.column(0) * w.y - r.column(1) * w.x;
         let thrust1 = if thrust_raw > 0.0 {
             -f1.dot(&z_b) - f.dot(&z_b1)
         } else {

@@ -2,10 +2,11 @@
 //!
 //! Owns the scenario schema and validation, the runner, the recorder, `summary.json`, the CSV, the
 //! plots (drawn by [`plot`], the one module that draws PNGs), the airframe JSON of
-//! `octolink airframe`, the studies (`compare`, `sweep`) and their error type
+//! `octolink airframe`, the figures of `octolink bench` ([`bench`]), the studies (`compare`, `sweep`) and their error type
 //! ([`error::RunError`]). May use
 //! [`crate::physics`] and `firmware`; never MAVLink or the real-time loop.
 pub mod airframe_json;
+pub mod bench;
 pub mod compare;
 pub mod control;
 pub mod error;

@@ -219,9 +219,29 @@ pub fn run_scenario(sc: &Scenario) -> Result<RunResult, RunError> {
     run_scenario_with(sc, Reference::from_scenario(sc))
 }
 
+/// Whether the loop feeds the recorder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Recording {
+    /// Statistics of every step and rows at `record_rate_hz` (`octolink run`).
+    On,
+    /// Nothing recorded (the summary is empty but for the wall time): the loop's floor, for
+    /// `octolink bench`.
+    Off,
+}
+
 /// Run `scenario` with `reference` instead of its `[trajectory]` (the initial state is still the
 /// reference's start displaced by the scenario's initial errors).
 pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResult, RunError> {
+    run_scenario_recording(sc, reference, Recording::On)
+}
+
+/// [`run_scenario_with`], with the recorder on or off.
+pub fn run_scenario_recording(
+    sc: &Scenario,
+    reference: Reference,
+    recording: Recording,
+) -> Result<RunResult, RunError> {
+    let record = recording == Recording::On;
     let nominal = sc.vehicle_airframe()?;
     // Controller (controller.kind) and momentum-based estimator: firmware::control::ControlStack.
     let mut stack = stack_from_scenario(sc).map_err(RunError::Control)?;
@@ -236,12 +256,13 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
     let dt_p = sc.physics_dt_s();
     let substeps = sc.physics_substeps();
     let steps = (sc.duration_s / dt_c).round() as usize;
-    let mut recorder = Recorder::with_capacity(sc.record_decimation(), steps + 1, dt_c);
+    let capacity = if record { steps + 1 } else { 0 };
+    let mut recorder = Recorder::with_capacity(sc.record_decimation(), capacity, dt_c);
     let n = nominal.rotor_count();
     let mut diverged = false;
     // Only the RPY controllers can fail (their singularity); the run then ends on the step
     // before, whose row must be at hand.
-    let may_fail = !matches!(stack.controller, Controller::Geometric(_));
+    let may_fail = record && !matches!(stack.controller, Controller::Geometric(_));
     let mut previous_row: Option<Row> = None;
 
     let started = Instant::now();
@@ -279,11 +300,15 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
             rotor_count: n,
             env: env.as_ref(),
         };
-        recorder.push_step(&tick.sample(), || tick.row());
+        if record {
+            recorder.push_step(&tick.sample(), || tick.row());
+        }
         let e_p = out.pos_err_ned_m.norm();
         diverged = e_p.is_nan() || e_p >= DIVERGED_POSITION_ERROR_M;
         if diverged || k == steps {
-            recorder.finish(tick.row());
+            if record {
+                recorder.finish(tick.row());
+            }
             break;
         }
         if may_fail {
