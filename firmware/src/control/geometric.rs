@@ -215,7 +215,13 @@ impl GeometricController {
         // Lee et al. (2010): F_dot and F_ddot from the model-predicted acceleration and jerk (no
         // accelerometer needed), the flat outputs' jerk and snap, and the yaw rates.
         let gk = &p.gains;
-        let acc = e3 * GRAVITY_M_S2 - z_b * (thrust / m) + ext_force_ned_n / m;
+        // Without an external force estimate (the usual case) skip its three divisions by m.
+        let ext_accel = if *ext_force_ned_n == Vec3::zeros() {
+            Vec3::zeros()
+        } else {
+            ext_force_ned_n / m
+        };
+        let acc = e3 * GRAVITY_M_S2 - z_b * (thrust / m) + ext_accel;
         let e_a = acc - reference.acc_ned_m_s2;
         let f1 =
             -gk.kp.component_mul(&e_v) - gk.kv.component_mul(&e_a) + reference.jerk_ned_m_s3 * m;
@@ -286,7 +292,7 @@ impl GeometricController {
         let r = state.rot_frd_to_ned;
         let w = state.rate_frd_rad_s;
         let inertia = p.inertia_frd_kgm2;
-        let rt_rd = r.transpose() * rot_d;
+        let rt_rd = r.tr_mul(rot_d);
         // e_R = 1/2 vee(R_d^T R - R^T R_d) (so3::attitude_error) with R_d^T R = (R^T R_d)^T: one
         // 3x3 product serves e_R, e_w and the feed-forward.
         let e_r = vee(&(rt_rd.transpose() - rt_rd)) * 0.5;
