@@ -162,32 +162,33 @@ impl Tick<'_> {
 
     fn all_finite(&self) -> bool {
         let (s, o) = (&self.state, &self.out);
-        let est = o.estimate.unwrap_or_default();
-        // x * 0 is 0 for finite x and NaN otherwise; the sum of those is NaN iff one is.
+        // x * 0 is 0 for finite x and NaN otherwise; a sum of those is NaN iff one is (no
+        // overflow, no branch per value).
         let zero = |v: &Vec3| v * 0.0;
-        let vectors = zero(&s.pos_ned_m)
+        let mut vectors = zero(&s.pos_ned_m)
             + zero(self.pos_des_ned_m)
             + zero(&o.pos_err_ned_m)
             + zero(&o.vel_err_ned_m_s)
             + zero(&o.att_err)
             + zero(&s.rate_frd_rad_s)
             + zero(&o.rate_err_frd_rad_s)
-            + zero(&o.wrench.torque_frd_nm)
-            + zero(&est.force_ned_n)
-            + zero(&est.torque_rpy_nm);
+            + zero(&o.wrench.torque_frd_nm);
+        if let Some(est) = &o.estimate {
+            vectors += zero(&est.force_ned_n) + zero(&est.torque_rpy_nm);
+        }
         let rotors = self.rotor_omega_rad_s[..self.rotor_count.min(MAX_ROTORS)]
             .iter()
             .fold(0.0, |acc, w| acc + w * 0.0);
-        let scalars = self.time_s * 0.0 + o.wrench.thrust_n * 0.0 + rotors;
         // The Euler angles (so3::euler_zyx) are NaN exactly when one of the entries they read is
         // NaN (asin of the clamped (2,0), atan2 of (2,1)/(2,2) and (1,0)/(0,0)); an infinite
-        // entry gives finite angles.
+        // entry gives finite angles, so only NaN counts here.
         let r = &s.rot_frd_to_ned;
         let euler_nan = r[(2, 0)].is_nan()
-            || r[(2, 1)].is_nan()
-            || r[(2, 2)].is_nan()
-            || r[(1, 0)].is_nan()
-            || r[(0, 0)].is_nan();
+            | r[(2, 1)].is_nan()
+            | r[(2, 2)].is_nan()
+            | r[(1, 0)].is_nan()
+            | r[(0, 0)].is_nan();
+        let scalars = self.time_s * 0.0 + o.wrench.thrust_n * 0.0 + rotors;
         let env_finite = self.env.is_none_or(|e| {
             e.rotor_gain[..self.rotor_count.min(MAX_ROTORS)]
                 .iter()

@@ -29,9 +29,11 @@ pub struct Recorder {
     pub(super) all_finite: bool,
     pub(super) sum_sq_pos_err: f64,
     pub(super) max_pos_err: f64,
-    pub(super) max_vel_err: f64,
-    pub(super) max_att_err: f64,
-    pub(super) max_rate_err: f64,
+    /// Squared maxima (sqrt is monotonic: the root of the largest square is the largest norm,
+    /// bit for bit, with one root per run instead of one per step).
+    pub(super) max_sq_vel_err: f64,
+    pub(super) max_sq_att_err: f64,
+    pub(super) max_sq_rate_err: f64,
     /// (time_s, thrust_n) of the rows within HOVER_WINDOW_S of the latest.
     pub(super) thrust_window: VecDeque<(f64, f64)>,
     /// (time_s, sample) of the rows with an environment sample within HOVER_WINDOW_S.
@@ -43,6 +45,11 @@ impl Default for Recorder {
     fn default() -> Self {
         Self::new(1)
     }
+}
+
+/// ||v||^2, computed as [`norm`] does before its root.
+fn norm_sq(v: &[f64; 3]) -> f64 {
+    v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
 }
 
 fn nan_max(acc: f64, v: f64) -> f64 {
@@ -90,9 +97,9 @@ impl Recorder {
             all_finite: true,
             sum_sq_pos_err: 0.0,
             max_pos_err: 0.0,
-            max_vel_err: 0.0,
-            max_att_err: 0.0,
-            max_rate_err: 0.0,
+            max_sq_vel_err: 0.0,
+            max_sq_att_err: 0.0,
+            max_sq_rate_err: 0.0,
             thrust_window: VecDeque::with_capacity(window),
             env_window: VecDeque::new(),
             max_effect_torque: 0.0,
@@ -121,9 +128,9 @@ impl Recorder {
             self.all_finite = false;
         }
         self.max_pos_err = nan_max(self.max_pos_err, e_p);
-        self.max_vel_err = nan_max(self.max_vel_err, norm(&s.vel_err_m_s));
-        self.max_att_err = nan_max(self.max_att_err, norm(&s.att_err));
-        self.max_rate_err = nan_max(self.max_rate_err, norm(&s.rate_err_rad_s));
+        self.max_sq_vel_err = nan_max(self.max_sq_vel_err, norm_sq(&s.vel_err_m_s));
+        self.max_sq_att_err = nan_max(self.max_sq_att_err, norm_sq(&s.att_err));
+        self.max_sq_rate_err = nan_max(self.max_sq_rate_err, norm_sq(&s.rate_err_rad_s));
         push_windowed(&mut self.thrust_window, s.time_s, s.thrust_n);
         if let Some(e) = s.env {
             self.max_effect_torque = nan_max(self.max_effect_torque, norm(&e.effect_torque_frd_nm));
