@@ -218,3 +218,52 @@ fn plots_are_non_empty_pngs() {
         Err(OutputError::NoSamples)
     ));
 }
+
+/// The runner's fast path (statistics of every step, rows built only when kept, the last one
+/// handed over by `finish`) gives the same summary and output rows as pushing every full row.
+#[test]
+fn push_step_and_finish_equal_push() {
+    let mut rows: Vec<Row> = (0..=1234)
+        .map(|k| {
+            let t = k as f64 * 0.001;
+            row(t, (t * 7.0).sin() * 1e-3, 14.0 + t)
+        })
+        .collect();
+    rows[700].att_err[1] = f64::NAN;
+    for r in rows.iter_mut().skip(1000) {
+        r.env = Some(EnvSample {
+            rotor_gain: [1.1; MAX_ROTORS],
+            effect_thrust_n: r.time_s,
+            effect_torque_frd_nm: [0.0, r.time_s * 1e-3, 0.0],
+            gear_height_m: Some(0.2),
+            on_ground: false,
+        });
+    }
+    for decimation in [1, 10, 7] {
+        let mut full = Recorder::new(decimation);
+        let mut fast = Recorder::with_capacity(decimation, rows.len(), 0.001);
+        let mut built = 0;
+        for r in &rows {
+            full.push(*r);
+            fast.push_step(&r.step_sample(), || {
+                built += 1;
+                *r
+            });
+        }
+        fast.finish(*rows.last().unwrap());
+        assert_eq!(built, rows.len().div_ceil(decimation), "rows built");
+        let info = RunInfo::default();
+        assert_eq!(full.summary(&info), fast.summary(&info));
+        assert!(!fast.all_finite());
+        let a: Vec<Row> = full.output_rows().copied().collect();
+        let b: Vec<Row> = fast.output_rows().copied().collect();
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(&b) {
+            assert!(x.time_s == y.time_s && x.pos_err_m == y.pos_err_m);
+        }
+        assert_eq!(
+            full.estimator_settling_time_s(0.05, 0.01, 0.01),
+            fast.estimator_settling_time_s(0.05, 0.01, 0.01)
+        );
+    }
+}
