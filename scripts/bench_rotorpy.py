@@ -14,7 +14,7 @@ rate given (controller rate = simulation rate, as RotorPy's `sim_rate` does).
   once as shipped (ideal actuators: the seed's model) and once with real rotors (quad-x
   allocation, 20 ms motor lag). The figure is the `real_time_factor` the run reports (its loop,
   recording included; not the process start nor the PNG plots written after the loop), best of
-  `--repeats`.
+  `--octolink-repeats`.
 
 Install (not in tests/requirements.txt: RotorPy pulls numpy, scipy, matplotlib, pandas, cvxopt
 and gymnasium, about 200 MB):
@@ -167,13 +167,23 @@ def main() -> int:
         help="octolink binary [$OCTOLINK_BIN or target/release/octolink]",
     )
     ap.add_argument("--rates", default="100,1000", help="rates, Hz, comma separated")
-    ap.add_argument("--repeats", type=int, default=3, help="runs per figure (best is kept)")
+    ap.add_argument("--repeats", type=int, default=3, help="RotorPy runs per figure (best kept)")
+    ap.add_argument(
+        "--octolink-repeats",
+        type=int,
+        default=15,
+        help="Octolink runs per figure (best kept; a run takes milliseconds, so one preemption "
+        "on a shared machine spoils it)",
+    )
     args = ap.parse_args()
     if not Path(args.octolink).is_file():
         print(f"bench_rotorpy: no octolink binary at {args.octolink}", file=sys.stderr)
         return 2
     rates = [int(r) for r in args.rates.split(",") if r]
-    print(f"Seed Ex. 5 line, {DURATION_S:.0f} s simulated; best of {args.repeats} runs each.\n")
+    print(
+        f"Seed Ex. 5 line, {DURATION_S:.0f} s simulated; best of {args.repeats} RotorPy and "
+        f"{args.octolink_repeats} Octolink runs.\n"
+    )
     print(
         "| rate | RotorPy RTF | Octolink RTF (ideal actuators) | ratio | "
         "Octolink RTF (rotors, motor lag) | ratio | final error RotorPy / Octolink, m |"
@@ -181,8 +191,8 @@ def main() -> int:
     print("|---|---|---|---|---|---|---|")
     for rate in rates:
         rp, rp_err = rotorpy_rtf(rate, args.repeats)
-        oi, oi_err = octolink_rtf(args.octolink, rate, False, args.repeats)
-        orot, _ = octolink_rtf(args.octolink, rate, True, args.repeats)
+        oi, oi_err = octolink_rtf(args.octolink, rate, False, args.octolink_repeats)
+        orot, _ = octolink_rtf(args.octolink, rate, True, args.octolink_repeats)
         print(
             f"| {rate} Hz | {rp:.2f}x | {oi:.0f}x | {oi / rp:.0f} | {orot:.0f}x | {orot / rp:.0f} "
             f"| {rp_err:.1e} / {oi_err:.1e} |",
