@@ -140,7 +140,11 @@ pub fn run_bench(sc: &Scenario, runs: usize) -> Result<BenchReport, RunError> {
 impl fmt::Display for BenchReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let cpu = |c: Option<f64>| c.map_or_else(|| "n/a".to_string(), |v| format!("{v:.0}x"));
-        writeln!(f, "octolink bench: {} ({} runs each)", self.scenario, self.runs)?;
+        writeln!(
+            f,
+            "octolink bench: {} ({} runs each)",
+            self.scenario, self.runs
+        )?;
         for (name, r) in [
             ("run, recording on ", &self.recording_on),
             ("run, recording off", &self.recording_off),
@@ -153,7 +157,11 @@ impl fmt::Display for BenchReport {
                 cpu(r.cpu_rtf)
             )?;
         }
-        writeln!(f, "controller step:              {:.0} ns", self.controller_step_ns)?;
+        writeln!(
+            f,
+            "controller step:              {:.0} ns",
+            self.controller_step_ns
+        )?;
         write!(
             f,
             "controller + allocation step: {:.0} ns",
