@@ -146,6 +146,7 @@ impl Tick<'_> {
 
     /// The statistics of this step, with `finite` exactly as [`Row::all_finite`] of
     /// [`Tick::row`] says, without computing the Euler angles.
+    #[inline]
     pub fn sample(&self) -> StepSample<'_> {
         let o = &self.out;
         StepSample {
@@ -160,6 +161,7 @@ impl Tick<'_> {
         }
     }
 
+    #[inline]
     fn all_finite(&self) -> bool {
         let (s, o) = (&self.state, &self.out);
         // x * 0 is 0 for finite x and NaN otherwise; a sum of those is NaN iff one is (no

@@ -120,6 +120,7 @@ impl Recorder {
     /// Record one controller step (in time order) from its statistics; `row` is called for the
     /// full row only when that row is kept ([`Recorder::keeps_next`]). After the last step, call
     /// [`Recorder::finish`] with its row (the summary's final values and the CSV's last line).
+    #[inline]
     pub fn push_step(&mut self, s: &StepSample, row: impl FnOnce() -> Row) {
         let e_p = norm(&s.pos_err_m);
         if s.finite {
