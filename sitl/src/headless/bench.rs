@@ -27,9 +27,10 @@ use crate::headless::runner::{run_scenario_recording, Recording, Reference};
 use crate::headless::scenario::Scenario;
 
 /// Controller steps per timed batch of the step benchmarks.
-const STEP_BATCH: usize = 20_000;
-/// Timed batches of the step benchmarks (the best one is reported).
-const STEP_BATCHES: usize = 25;
+const STEP_BATCH: usize = 10_000;
+/// Timed batches of each step benchmark, the two interleaved so that both see the same machine
+/// load (the best batch is reported).
+const STEP_BATCHES: usize = 60;
 /// Time of the reference at which the step benchmarks run, as a fraction of the duration.
 const STEP_AT_FRACTION: f64 = 0.365;
 
@@ -88,17 +89,13 @@ fn run_figures(sc: &Scenario, runs: usize, recording: Recording) -> Result<RunFi
     })
 }
 
-/// Best ns per call of `f` over [`STEP_BATCHES`] batches of [`STEP_BATCH`] calls.
-fn best_ns(mut f: impl FnMut()) -> f64 {
-    let mut best = f64::INFINITY;
-    for _ in 0..STEP_BATCHES {
-        let t0 = Instant::now();
-        for _ in 0..STEP_BATCH {
-            f();
-        }
-        best = best.min(t0.elapsed().as_secs_f64() * 1e9 / STEP_BATCH as f64);
+/// ns per call of `f` over one batch of [`STEP_BATCH`] calls.
+fn batch_ns(f: &mut impl FnMut()) -> f64 {
+    let t0 = Instant::now();
+    for _ in 0..STEP_BATCH {
+        f();
     }
-    best
+    t0.elapsed().as_secs_f64() * 1e9 / STEP_BATCH as f64
 }
 
 /// Measure `sc` (`runs` >= 1 runs with and without recording) and its controller step.
@@ -116,17 +113,24 @@ pub fn run_bench(sc: &Scenario, runs: usize) -> Result<BenchReport, RunError> {
         rot_frd_to_ned: rot_from_euler_zyx(1e-5, -2e-5, reference.yaw_rad + 5e-6),
         rate_frd_rad_s: Vec3::new(1e-4, -2e-4, 5e-4),
     };
-    let mut stack = stack_from_scenario(sc).map_err(RunError::Control)?;
     let allocator = Allocator::new(&sc.vehicle_airframe()?);
-    let controller_step_ns = best_ns(|| {
-        black_box(stack.step(black_box(&state), black_box(&reference)).ok());
-    });
-    let mut stack = stack_from_scenario(sc).map_err(RunError::Control)?;
-    let controller_allocation_step_ns = best_ns(|| {
-        if let Ok(out) = stack.step(black_box(&state), black_box(&reference)) {
+    let mut stack_a = stack_from_scenario(sc).map_err(RunError::Control)?;
+    let mut stack_b = stack_a.clone();
+    let mut step = || {
+        black_box(stack_a.step(black_box(&state), black_box(&reference)).ok());
+    };
+    let mut step_allocate = || {
+        if let Ok(out) = stack_b.step(black_box(&state), black_box(&reference)) {
             black_box(allocator.allocate(&out.wrench).omega_rad_s);
         }
-    });
+    };
+    let (mut controller_step_ns, mut controller_allocation_step_ns) =
+        (f64::INFINITY, f64::INFINITY);
+    for _ in 0..STEP_BATCHES {
+        controller_step_ns = controller_step_ns.min(batch_ns(&mut step));
+        controller_allocation_step_ns =
+            controller_allocation_step_ns.min(batch_ns(&mut step_allocate));
+    }
     Ok(BenchReport {
         scenario: sc.display_name().to_string(),
         runs,
