@@ -16,6 +16,11 @@ rate given (controller rate = simulation rate, as RotorPy's `sim_rate` does).
   recording included; not the process start nor the PNG plots written after the loop), best of
   `--octolink-repeats`.
 
+Each figure is given on wall time and on CPU time (RotorPy: `time.process_time()` around `run()`;
+Octolink: the on-CPU figure of `octolink bench --scenario` with recording on). On a shared machine
+the CPU-time ratio is the fair one: a RotorPy run lasts tens of seconds and takes whatever load
+the machine has, while the best of many Octolink runs of milliseconds finds a quiet moment.
+
 Install (not in tests/requirements.txt: RotorPy pulls numpy, scipy, matplotlib, pandas, cvxopt
 and gymnasium, about 200 MB):
 
@@ -89,8 +94,9 @@ class QuinticLine:
         }
 
 
-def rotorpy_rtf(rate_hz: int, repeats: int) -> tuple[float, float]:
-    """Best RotorPy real-time factor at `rate_hz` and the final position error of that run, m."""
+def rotorpy_rtf(rate_hz: int, repeats: int) -> tuple[float, float, float]:
+    """Best RotorPy real-time factor at `rate_hz` on wall time and on CPU time (of this process),
+    and the final position error of the last run, m."""
     from rotorpy.controllers.quadrotor_control import SE3Control
     from rotorpy.environments import Environment
     from rotorpy.vehicles.hummingbird_params import quad_params as hb_params
@@ -100,6 +106,7 @@ def rotorpy_rtf(rate_hz: int, repeats: int) -> tuple[float, float]:
     # NED (n, e, d) -> RotorPy (x, y, z) = (n, e, -d).
     flip = np.array([1.0, 1.0, -1.0])
     best = float("inf")
+    best_cpu = float("inf")
     err = float("nan")
     for _ in range(repeats):
         line = QuinticLine(LINE_START * flip, LINE_END * flip, YAW_END_RAD, DURATION_S)
@@ -118,12 +125,13 @@ def rotorpy_rtf(rate_hz: int, repeats: int) -> tuple[float, float]:
             sim_rate=rate_hz,
             world=World.empty((-10, 10, -10, 10, -10, 10)),
         )
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = env.run(t_final=DURATION_S, plot=False, animate_bool=False, verbose=False)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         best = min(best, wall)
+        best_cpu = min(best_cpu, cpu)
         err = float(np.linalg.norm(result["state"]["x"][-1] - LINE_END * flip))
-    return DURATION_S / best, err
+    return DURATION_S / best, DURATION_S / best_cpu, err
 
 
 def octolink_scenario(rate_hz: int, rotors: bool) -> str:
@@ -139,8 +147,11 @@ def octolink_scenario(rate_hz: int, rotors: bool) -> str:
     return text + f"\n[output]\nrecord_rate_hz = {min(100, rate_hz)}\n"
 
 
-def octolink_rtf(binary: str, rate_hz: int, rotors: bool, repeats: int) -> tuple[float, float]:
-    """Best `real_time_factor` of `octolink run` and its `final_position_error_m`."""
+def octolink_rtf(
+    binary: str, rate_hz: int, rotors: bool, repeats: int
+) -> tuple[float, float, float]:
+    """Best `real_time_factor` of `octolink run`, the on-CPU real-time factor of the same run
+    with recording (from `octolink bench --scenario`), and the `final_position_error_m`."""
     best, err = 0.0, float("nan")
     with tempfile.TemporaryDirectory() as tmp:
         sc = Path(tmp) / f"ex5-{rate_hz}hz.toml"
@@ -156,7 +167,16 @@ def octolink_rtf(binary: str, rate_hz: int, rotors: bool, repeats: int) -> tuple
             summary = json.loads(out.stdout)
             best = max(best, summary["real_time_factor"])
             err = summary["final_position_error_m"]
-    return best, err
+        bench = subprocess.run(
+            [binary, "bench", "--scenario", str(sc), "--runs", str(repeats)],
+            check=True,
+            capture_output=True,
+            text=True,
+            timeout=600,
+        ).stdout
+        cpu = re.search(r"recording on : .*on-CPU (\d+)x", bench)
+        cpu_rtf = float(cpu.group(1)) if cpu else float("nan")
+    return best, cpu_rtf, err
 
 
 def main() -> int:
@@ -185,17 +205,19 @@ def main() -> int:
         f"{args.octolink_repeats} Octolink runs.\n"
     )
     print(
-        "| rate | RotorPy RTF | Octolink RTF (ideal actuators) | ratio | "
-        "Octolink RTF (rotors, motor lag) | ratio | final error RotorPy / Octolink, m |"
+        "| rate | RotorPy RTF wall / CPU | Octolink (ideal actuators) wall / CPU | ratio wall / CPU "
+        "| Octolink (rotors, motor lag) wall / CPU | ratio wall / CPU "
+        "| final error RotorPy / Octolink, m |"
     )
     print("|---|---|---|---|---|---|---|")
     for rate in rates:
-        rp, rp_err = rotorpy_rtf(rate, args.repeats)
-        oi, oi_err = octolink_rtf(args.octolink, rate, False, args.octolink_repeats)
-        orot, _ = octolink_rtf(args.octolink, rate, True, args.octolink_repeats)
+        rp, rp_cpu, rp_err = rotorpy_rtf(rate, args.repeats)
+        oi, oi_cpu, oi_err = octolink_rtf(args.octolink, rate, False, args.octolink_repeats)
+        orot, orot_cpu, _ = octolink_rtf(args.octolink, rate, True, args.octolink_repeats)
         print(
-            f"| {rate} Hz | {rp:.2f}x | {oi:.0f}x | {oi / rp:.0f} | {orot:.0f}x | {orot / rp:.0f} "
-            f"| {rp_err:.1e} / {oi_err:.1e} |",
+            f"| {rate} Hz | {rp:.2f}x / {rp_cpu:.2f}x | {oi:.0f}x / {oi_cpu:.0f}x "
+            f"| {oi / rp:.0f} / {oi_cpu / rp_cpu:.0f} | {orot:.0f}x / {orot_cpu:.0f}x "
+            f"| {orot / rp:.0f} / {orot_cpu / rp_cpu:.0f} | {rp_err:.1e} / {oi_err:.1e} |",
             flush=True,
         )
     return 0
