@@ -273,7 +273,9 @@ pub fn run_scenario_recording(
         let t = k as f64 * dt_c;
         let reference_t = reference.sample(t);
         let state = plant.state();
-        let out = match stack.step(&state, &reference_t) {
+        // Borrowed from the result: no copy of the output per step.
+        let result = stack.step(&state, &reference_t);
+        let out = match &result {
             Ok(out) => out,
             Err(e) => {
                 failure = Some(format!("t = {t:.3} s: {e}"));
@@ -298,7 +300,7 @@ pub fn run_scenario_recording(
             time_s: t,
             state: &state,
             pos_des_ned_m: &reference_t.pos_ned_m,
-            out: &out,
+            out,
             rotor_omega_rad_s: &rotor_omega_rad_s,
             rotor_count: n,
             env: env.as_ref(),
