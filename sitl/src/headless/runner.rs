@@ -4,20 +4,29 @@
 //! allocate to rotor speeds (or, with `plant.ideal_actuators`, apply the commanded wrench directly as
 //! the seed's Simulink model does), and hold that command for `physics_substeps` plant steps. The row
 //! recorded at time t holds the state and controller output at t.
+//!
+//! Each step's [`Tick`] (submodule `tick`) goes to the recorder ([`Recording::On`]): statistics
+//! of every step, the full row only at `output.record_rate_hz` and for the last step; files are
+//! written by the caller after the loop. Other per-step observers hook in where the tick is made.
 
 use crate::headless::control::{stack_from_scenario, SETTLING_BAND};
 use crate::headless::error::RunError;
-use crate::headless::output::{EnvSample, Recorder, Row, RunInfo, StepSample, Summary};
+use crate::headless::output::{EnvSample, Recorder, Row, RunInfo, Summary};
 use crate::headless::scenario::{Scenario, TimeLaw, TrajectoryKind};
 use crate::physics::plant::Plant;
-use firmware::airframe::MAX_ROTORS;
 use firmware::allocation::Allocator;
-use firmware::control::stack::{ControlOutput, Controller};
-use firmware::so3::{euler_zyx, rot_from_axis_angle, rot_from_euler_zyx};
+use firmware::control::stack::Controller;
+use firmware::so3::{rot_from_axis_angle, rot_from_euler_zyx};
 use firmware::state::{VehicleState, Wrench};
 use firmware::trajectory::{FlatOutput, LineTrajectory, TimeLaw as FwTimeLaw};
 use firmware::Vec3;
 use std::time::Instant;
+
+#[cfg(test)]
+mod tests;
+mod tick;
+
+pub use tick::Tick;
 
 /// A run is declared diverged (and stopped) when the position error exceeds this, m.
 const DIVERGED_POSITION_ERROR_M: f64 = 1e3;
@@ -97,111 +106,6 @@ pub fn initial_state(sc: &Scenario, reference: &FlatOutput) -> VehicleState {
 
 fn arr(v: &Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
-}
-
-/// What one controller step of the loop produced, borrowed from the loop: the input of the
-/// recorder (and of any other per-step observer). Frames and units as in [`Row`].
-#[derive(Clone, Copy, Debug)]
-pub struct Tick<'a> {
-    /// Simulated time, s.
-    pub time_s: f64,
-    /// The plant's true state the controller ran on.
-    pub state: &'a VehicleState,
-    /// Desired position, world NED, m.
-    pub pos_des_ned_m: &'a Vec3,
-    /// The controller's output (wrench, errors, estimate).
-    pub out: &'a ControlOutput,
-    /// Commanded rotor speeds in motor order, rad/s (the plant's speeds with ideal actuators).
-    pub rotor_omega_rad_s: &'a [f64; MAX_ROTORS],
-    /// Valid entries of `rotor_omega_rad_s`.
-    pub rotor_count: usize,
-    /// Ground/ceiling effect and contact (runs with environment surfaces).
-    pub env: Option<&'a EnvSample>,
-}
-
-impl Tick<'_> {
-    /// The recorded row (computes the Euler angles: only for the rows the recorder keeps).
-    pub fn row(&self) -> Row {
-        let (s, o) = (&self.state, &self.out);
-        let est = o.estimate.unwrap_or_default();
-        Row {
-            time_s: self.time_s,
-            pos_ned_m: arr(&s.pos_ned_m),
-            pos_des_ned_m: arr(self.pos_des_ned_m),
-            pos_err_m: arr(&o.pos_err_ned_m),
-            vel_err_m_s: arr(&o.vel_err_ned_m_s),
-            euler_rpy_rad: arr(&euler_zyx(&s.rot_frd_to_ned)),
-            att_err: arr(&o.att_err),
-            rate_frd_rad_s: arr(&s.rate_frd_rad_s),
-            rate_err_rad_s: arr(&o.rate_err_frd_rad_s),
-            thrust_n: o.wrench.thrust_n,
-            torque_frd_nm: arr(&o.wrench.torque_frd_nm),
-            rotor_omega_rad_s: *self.rotor_omega_rad_s,
-            rotor_count: self.rotor_count,
-            est_force_n: arr(&est.force_ned_n),
-            est_torque_nm: arr(&est.torque_rpy_nm),
-            env: self.env.copied(),
-        }
-    }
-
-    /// The statistics of this step, with `finite` exactly as [`Row::all_finite`] of
-    /// [`Tick::row`] says, without computing the Euler angles.
-    #[inline]
-    pub fn sample(&self) -> StepSample<'_> {
-        let o = &self.out;
-        StepSample {
-            time_s: self.time_s,
-            pos_err_m: arr(&o.pos_err_ned_m),
-            vel_err_m_s: arr(&o.vel_err_ned_m_s),
-            att_err: arr(&o.att_err),
-            rate_err_rad_s: arr(&o.rate_err_frd_rad_s),
-            thrust_n: o.wrench.thrust_n,
-            finite: self.all_finite(),
-            env: self.env,
-        }
-    }
-
-    #[inline]
-    fn all_finite(&self) -> bool {
-        let (s, o) = (&self.state, &self.out);
-        // x * 0 is 0 for finite x and NaN otherwise; a sum of those is NaN iff one is (no
-        // overflow, no branch per value).
-        let zero = |v: &Vec3| v * 0.0;
-        let mut vectors = zero(&s.pos_ned_m)
-            + zero(self.pos_des_ned_m)
-            + zero(&o.pos_err_ned_m)
-            + zero(&o.vel_err_ned_m_s)
-            + zero(&o.att_err)
-            + zero(&s.rate_frd_rad_s)
-            + zero(&o.rate_err_frd_rad_s)
-            + zero(&o.wrench.torque_frd_nm);
-        if let Some(est) = &o.estimate {
-            vectors += zero(&est.force_ned_n) + zero(&est.torque_rpy_nm);
-        }
-        let rotors = self.rotor_omega_rad_s[..self.rotor_count.min(MAX_ROTORS)]
-            .iter()
-            .fold(0.0, |acc, w| acc + w * 0.0);
-        // The Euler angles (so3::euler_zyx) are NaN exactly when one of the entries they read is
-        // NaN (asin of the clamped (2,0), atan2 of (2,1)/(2,2) and (1,0)/(0,0)); an infinite
-        // entry gives finite angles, so only NaN counts here.
-        let r = &s.rot_frd_to_ned;
-        let euler_nan = r[(2, 0)].is_nan()
-            | r[(2, 1)].is_nan()
-            | r[(2, 2)].is_nan()
-            | r[(1, 0)].is_nan()
-            | r[(0, 0)].is_nan();
-        let scalars = self.time_s * 0.0 + o.wrench.thrust_n * 0.0 + rotors;
-        let env_finite = self.env.is_none_or(|e| {
-            e.rotor_gain[..self.rotor_count.min(MAX_ROTORS)]
-                .iter()
-                .copied()
-                .chain([e.effect_thrust_n])
-                .chain(e.effect_torque_frd_nm)
-                .chain(e.gear_height_m)
-                .all(f64::is_finite)
-        });
-        (vectors.sum() + scalars) == 0.0 && !euler_nan && env_finite
-    }
 }
 
 /// Ground/ceiling effect and contact of the plant now (the effect as the rotors produce it at
@@ -353,93 +257,4 @@ pub fn run_scenario_recording(
         summary,
         failure,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use firmware::control::estimator::WrenchEstimate;
-
-    /// `Tick::sample` says "finite" exactly when the row it would build is all finite, for a NaN
-    /// or an infinity in each input, without computing the Euler angles.
-    #[test]
-    fn tick_finiteness_matches_its_row() {
-        let state = VehicleState::at_rest(Vec3::new(0.1, -0.2, -1.0));
-        let out = ControlOutput {
-            wrench: Wrench {
-                thrust_n: 14.7,
-                torque_frd_nm: Vec3::new(0.01, 0.0, -0.02),
-            },
-            pos_err_ned_m: Vec3::new(1e-3, 0.0, 0.0),
-            vel_err_ned_m_s: Vec3::zeros(),
-            att_err: Vec3::zeros(),
-            rate_err_frd_rad_s: Vec3::zeros(),
-            estimate: Some(WrenchEstimate::default()),
-        };
-        let omega = [500.0; MAX_ROTORS];
-        let env = EnvSample {
-            gear_height_m: Some(0.3),
-            ..EnvSample::default()
-        };
-        let pos_des = Vec3::new(0.0, 0.0, -1.0);
-        let check = |s: &VehicleState, o: &ControlOutput, w: &[f64; MAX_ROTORS], e: &EnvSample| {
-            let tick = Tick {
-                time_s: 0.5,
-                state: s,
-                pos_des_ned_m: &pos_des,
-                out: o,
-                rotor_omega_rad_s: w,
-                rotor_count: 4,
-                env: Some(e),
-            };
-            (tick.sample().finite, tick.row().all_finite())
-        };
-        assert_eq!(check(&state, &out, &omega, &env), (true, true));
-        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            for i in 0..9 {
-                let mut s = state;
-                s.rot_frd_to_ned[i] = bad;
-                let (fast, row) = check(&s, &out, &omega, &env);
-                assert_eq!(fast, row, "rot[{i}] = {bad}");
-            }
-            let mut s = state;
-            s.rate_frd_rad_s.y = bad;
-            assert_eq!(check(&s, &out, &omega, &env), (false, false));
-            let mut o = out;
-            o.wrench.thrust_n = bad;
-            assert_eq!(check(&state, &o, &omega, &env), (false, false));
-            let mut o = out;
-            o.estimate = Some(WrenchEstimate {
-                torque_rpy_nm: Vec3::new(0.0, bad, 0.0),
-                ..WrenchEstimate::default()
-            });
-            assert_eq!(check(&state, &o, &omega, &env), (false, false));
-            let mut w = omega;
-            w[3] = bad;
-            assert_eq!(check(&state, &out, &w, &env), (false, false));
-            // Beyond rotor_count: ignored, as in the row.
-            let mut w = omega;
-            w[4] = bad;
-            assert_eq!(check(&state, &out, &w, &env), (true, true));
-            let mut e = env;
-            e.gear_height_m = Some(bad);
-            assert_eq!(check(&state, &out, &omega, &e), (false, false));
-        }
-    }
-
-    /// With recording off the loop runs the same flight and records nothing.
-    #[test]
-    fn recording_off_records_nothing() {
-        let text = include_str!("../../../scenarios/seed/ex5-geometric.toml")
-            .replace("duration_s = 20.0", "duration_s = 1.0");
-        let sc = Scenario::from_toml_str(&text).expect("scenario");
-        let off = run_scenario_recording(&sc, Reference::from_scenario(&sc), Recording::Off)
-            .expect("runs");
-        assert_eq!(off.recorder.len(), 0);
-        assert_eq!(off.recorder.rows().len(), 0);
-        assert!(off.summary.wall_time_s > 0.0);
-        let on = run_scenario(&sc).expect("runs");
-        assert_eq!(on.summary.samples, 1001);
-        assert_eq!(on.recorder.rows().len(), 101);
-    }
 }
