@@ -14,6 +14,8 @@
 //!   (docs/controller-comparison.md).
 //! - `octolink batch SPEC.toml [--out DIR]` and `batch plan|run|merge|replay`: Monte Carlo
 //!   campaigns, sharded for cluster engines (docs/batch.md; `sitl::headless::batch::cli`).
+//! - `octolink bench [--scenario FILE] [--runs N]`: real-time factors with recording on and off,
+//!   controller (+ allocation) step time (docs/performance.md).
 //!
 //! Exit codes: 0 success; 1 the run or writing results failed; 2 bad input (bad scenario or
 //! airframe file, bad arguments).
@@ -23,14 +25,14 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
-use sitl::headless::airframe_json::airframe_json;
+mod studies;
 use sitl::headless::output::OutputError;
-use sitl::headless::progress::Progress;
-use sitl::headless::scenario::{load_airframe, Scenario};
+use sitl::headless::scenario::Scenario;
 use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::signing::store::load_key_file;
 use sitl::realtime::cli::{parse_home, parse_speed_factor};
 use sitl::realtime::spec::VehicleDescription;
+use studies::{cmd_airframe, cmd_bench, cmd_compare, cmd_sweep};
 
 /// Octolink: a MAVLink-compatible multirotor flight-controller emulator.
 #[derive(Debug, Parser)]
@@ -89,6 +91,16 @@ enum Command {
     /// Monte Carlo campaign over a base scenario (docs/batch.md): `batch SPEC.toml --out DIR`,
     /// or `batch plan|run --shard i/n|merge|replay`.
     Batch(sitl::headless::batch::cli::BatchArgs),
+    /// Print the headless loop's figures: real-time factor of a scenario with recording on and
+    /// off, controller and controller + allocation step time (docs/performance.md).
+    Bench {
+        /// Scenario [default: scenarios/seed/ex5-geometric.toml, built in].
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Runs of each kind.
+        #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        runs: u32,
+    },
     /// Print an airframe's geometry and effectiveness matrix as JSON.
     Airframe {
         /// Preset name (quad-x, quad-plus, hexa-x, octo-x) or airframe TOML file.
@@ -193,6 +205,7 @@ fn main() -> ExitCode {
             data_dir: Some(dir),
             instance,
         }) => cmd_stored_params(&dir, instance),
+        Some(Command::Bench { scenario, runs }) => cmd_bench(scenario.as_deref(), runs),
         Some(Command::Params { data_dir: None, .. }) => {
             let mut md = String::new();
             // Writing into a String cannot fail.
@@ -271,80 +284,6 @@ fn cmd_stored_params(root: &Path, instance: u16) -> ExitCode {
                 sitl::storage::params::ParamFileError::Io(..) => ExitCode::from(1),
                 sitl::storage::params::ParamFileError::Corrupt { .. } => ExitCode::from(2),
             }
-        }
-    }
-}
-
-fn cmd_sweep(scenario: Option<&Path>, out: &Path, orders: &[u32], poles: &[f64]) -> ExitCode {
-    let path = scenario
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("scenarios/seed/ex4-estimator.toml"));
-    let base = match Scenario::from_file(&path) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("octolink: error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let progress = Progress::new("sweep", orders.len() * poles.len());
-    let runs = match sitl::headless::sweep::run_sweep(&base, orders, poles, &progress) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("octolink: error: sweep: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    if let Err(e) = sitl::headless::sweep::write_outputs(out, &runs) {
-        eprintln!("octolink: error: writing results: {e}");
-        return ExitCode::from(1);
-    }
-    let step = out.join("step_response.png");
-    if let Err(e) = sitl::headless::sweep::write_step_response_figure(
-        &step,
-        &base,
-        &[(1, 50.0), (3, 50.0)],
-        0.3,
-    ) {
-        eprintln!("octolink: error: writing {}: {e}", step.display());
-        return ExitCode::from(1);
-    }
-    let results: Vec<_> = runs.into_iter().map(|r| r.result).collect();
-    print!("{}", sitl::headless::sweep::table_markdown(&results));
-    ExitCode::SUCCESS
-}
-
-fn cmd_compare(out: &Path) -> ExitCode {
-    let progress = Progress::new("compare", sitl::headless::compare::RUNS);
-    let both = sitl::headless::compare::run_compare(&progress)
-        .and_then(|runs| sitl::headless::compare::run_components(&progress).map(|c| (runs, c)));
-    let (runs, components) = match both {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("octolink: error: compare: {e}");
-            return ExitCode::from(1);
-        }
-    };
-    if let Err(e) = sitl::headless::compare::write_outputs(out, &runs, &components) {
-        eprintln!("octolink: error: writing results: {e}");
-        return ExitCode::from(1);
-    }
-    let results: Vec<_> = runs.into_iter().map(|r| r.result).collect();
-    print!("{}", sitl::headless::compare::table_markdown(&results));
-    let components: Vec<_> = components.into_iter().map(|r| r.result).collect();
-    println!();
-    print!("{}", sitl::headless::compare::table_markdown(&components));
-    ExitCode::SUCCESS
-}
-
-fn cmd_airframe(spec: &str) -> ExitCode {
-    match load_airframe(spec, None) {
-        Ok((name, airframe)) => {
-            println!("{}", airframe_json(&name, &airframe));
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("octolink: error: {e}");
-            ExitCode::from(2)
         }
     }
 }

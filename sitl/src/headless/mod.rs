@@ -2,13 +2,15 @@
 //!
 //! Owns the scenario schema and validation, the runner, the recorder, `summary.json`, the CSV, the
 //! plots (drawn by [`plot`], the one module that draws PNGs), the airframe JSON of
-//! `octolink airframe`, the stability bounds and torque check ([`stability`]), the studies
-//! (`compare`, `sweep`, `batch`), their progress display ([`progress`]) and their error type
+//! `octolink airframe`, the stability bounds and torque check ([`stability`]), the figures of
+//! `octolink bench` ([`bench`]), the studies (`compare`, `sweep`, `batch`), their progress display
+//! ([`progress`]) and their error type
 //! ([`error::RunError`]). May use
 //! [`crate::physics`], [`crate::storage`] (the ULog writer of `flight.ulg`) and `firmware`; never
 //! MAVLink or the real-time loop.
 pub mod airframe_json;
 pub mod batch;
+pub mod bench;
 pub mod compare;
 pub mod control;
 pub mod error;

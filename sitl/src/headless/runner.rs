@@ -9,6 +9,10 @@
 //! ([`DisturbanceSchedule`]) and gives the allocator the rotors it knows healthy (a detected
 //! `[[disturbance.rotor_failure]]`); [`StabilityMonitor`] counts saturated allocations and stops the run
 //! at the first broken stability bound (`docs/scenarios.md`).
+//!
+//! Each step's [`Tick`] (submodule `tick`) goes to the recorder ([`Recording::On`]): statistics
+//! of every step, the full row only at `output.record_rate_hz` and for the last step; files are
+//! written by the caller after the loop. Other per-step observers hook in where the tick is made.
 
 use crate::headless::control::{stack_from_scenario, SETTLING_BAND};
 use crate::headless::error::RunError;
@@ -17,11 +21,18 @@ use crate::headless::scenario::{DisturbanceSchedule, Scenario, TimeLaw, Trajecto
 use crate::headless::stability::{torque_warning, StabilityMonitor};
 use crate::physics::plant::Plant;
 use firmware::allocation::Allocator;
-use firmware::so3::{euler_zyx, rot_from_axis_angle, rot_from_euler_zyx};
+use firmware::control::stack::Controller;
+use firmware::so3::{rot_from_axis_angle, rot_from_euler_zyx};
 use firmware::state::{VehicleState, Wrench};
 use firmware::trajectory::{FlatOutput, LineTrajectory, TimeLaw as FwTimeLaw};
 use firmware::Vec3;
 use std::time::Instant;
+
+#[cfg(test)]
+mod tests;
+mod tick;
+
+pub use tick::Tick;
 
 /// A run is declared diverged (and stopped) when the position error exceeds this, m.
 const DIVERGED_POSITION_ERROR_M: f64 = 1e3;
@@ -121,9 +132,29 @@ pub fn run_scenario(sc: &Scenario) -> Result<RunResult, RunError> {
     run_scenario_with(sc, Reference::from_scenario(sc))
 }
 
+/// Whether the loop feeds the recorder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Recording {
+    /// Statistics of every step and rows at `record_rate_hz` (`octolink run`).
+    On,
+    /// Nothing recorded (the summary is empty but for the wall time): the loop's floor, for
+    /// `octolink bench`.
+    Off,
+}
+
 /// Run `scenario` with `reference` instead of its `[trajectory]` (the initial state is still the
 /// reference's start displaced by the scenario's initial errors).
 pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResult, RunError> {
+    run_scenario_recording(sc, reference, Recording::On)
+}
+
+/// [`run_scenario_with`], with the recorder on or off.
+pub fn run_scenario_recording(
+    sc: &Scenario,
+    reference: Reference,
+    recording: Recording,
+) -> Result<RunResult, RunError> {
+    let record = recording == Recording::On;
     let nominal = sc.vehicle_airframe()?;
     // Controller (controller.kind) and momentum-based estimator: firmware::control::ControlStack.
     let mut stack = stack_from_scenario(sc).map_err(RunError::Control)?;
@@ -138,13 +169,18 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
     let dt_p = sc.physics_dt_s();
     let substeps = sc.physics_substeps();
     let steps = (sc.duration_s / dt_c).round() as usize;
-    let mut recorder = Recorder::new(sc.record_decimation());
+    let capacity = if record { steps + 1 } else { 0 };
+    let mut recorder = Recorder::with_capacity(sc.record_decimation(), capacity, dt_c);
     let n = nominal.rotor_count();
     let mut diverged = false;
     // Disturbances and rotor failures due at t; the stability bounds (docs/scenarios.md).
     let mut schedule = DisturbanceSchedule::new(sc);
     let mut monitor = StabilityMonitor::default();
     let mut unstable_reason: Option<String> = None;
+    // Only the RPY controllers can fail (their singularity); the run then ends on the step
+    // before, whose row must be at hand.
+    let may_fail = record && !matches!(stack.controller, Controller::Geometric(_));
+    let mut previous_row: Option<Row> = None;
 
     let started = Instant::now();
     for k in 0..=steps {
@@ -153,12 +189,17 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
         allocator.set_mask(schedule.known_healthy_mask(t, nominal.rotor_count()));
         let reference_t = reference.sample(t);
         let state = plant.state();
-        let out = match stack.step(&state, &reference_t) {
+        // Borrowed from the result: no copy of the output per step.
+        let result = stack.step(&state, &reference_t);
+        let out = match &result {
             Ok(out) => out,
             Err(e) => {
                 failure = Some(format!("t = {t:.3} s: {e}"));
                 unstable_reason.clone_from(&failure);
                 diverged = true;
+                if let Some(row) = previous_row {
+                    recorder.finish(row);
+                }
                 break;
             }
         };
@@ -170,26 +211,21 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
         let lagged = allocation.is_some() && sc.plant.motor_time_constant_s > 0.0;
         let produced_start = lagged.then(|| allocator.wrench_of(&plant.rotor_speeds_rad_s()));
         stack.set_produced(allocation.as_ref().map_or(out.wrench, |a| a.produced));
-        let est = out.estimate.unwrap_or_default();
-        let row = Row {
+        // The per-step observation: the recorder's statistics now, the full row only when kept.
+        let rotor_omega_rad_s = omega_cmd.unwrap_or_else(|| plant.rotor_speeds_rad_s());
+        let env = record_env.then(|| env_sample(&plant));
+        let tick = Tick {
             time_s: t,
-            pos_ned_m: arr(&state.pos_ned_m),
-            pos_des_ned_m: arr(&reference_t.pos_ned_m),
-            pos_err_m: arr(&out.pos_err_ned_m),
-            vel_err_m_s: arr(&out.vel_err_ned_m_s),
-            euler_rpy_rad: arr(&euler_zyx(&state.rot_frd_to_ned)),
-            att_err: arr(&out.att_err),
-            rate_frd_rad_s: arr(&state.rate_frd_rad_s),
-            rate_err_rad_s: arr(&out.rate_err_frd_rad_s),
-            thrust_n: out.wrench.thrust_n,
-            torque_frd_nm: arr(&out.wrench.torque_frd_nm),
-            rotor_omega_rad_s: omega_cmd.unwrap_or_else(|| plant.rotor_speeds_rad_s()),
+            state: &state,
+            pos_des_ned_m: &reference_t.pos_ned_m,
+            out,
+            rotor_omega_rad_s: &rotor_omega_rad_s,
             rotor_count: n,
-            est_force_n: arr(&est.force_ned_n),
-            est_torque_nm: arr(&est.torque_rpy_nm),
-            env: record_env.then(|| env_sample(&plant)),
+            env: env.as_ref(),
         };
-        recorder.push(row);
+        if record {
+            recorder.push_step(&tick.sample(), || tick.row());
+        }
         let e_p = out.pos_err_ned_m.norm();
         let reason = monitor
             .observe(t, &out.pos_err_ned_m, &state.rot_frd_to_ned)
@@ -200,10 +236,15 @@ pub fn run_scenario_with(sc: &Scenario, reference: Reference) -> Result<RunResul
         if reason.is_some() {
             unstable_reason = reason;
             diverged = true;
+        }
+        if diverged || k == steps {
+            if record {
+                recorder.finish(tick.row());
+            }
             break;
         }
-        if k == steps {
-            break;
+        if may_fail {
+            previous_row = Some(tick.row());
         }
         for _ in 0..substeps {
             match &omega_cmd {
