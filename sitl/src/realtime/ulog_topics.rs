@@ -283,11 +283,18 @@ pub fn fast(sim: &SimVehicle, ts_us: u64) -> Vec<(&'static Topic, Rec)> {
         ),
         (
             &t::EXTERNAL_WRENCH_ESTIMATE,
-            Rec::at(ts_us)
-                .f32s(nan3)
-                .f32s(nan3)
-                .f32(f64::NAN)
-                .bool(false),
+            match v.wrench_estimate() {
+                Some(e) => Rec::at(ts_us)
+                    .f32s(e.force_ned_n.into())
+                    .f32s(e.torque_rpy_nm.into())
+                    .f32(v.estimated_mass_kg().unwrap_or(f64::NAN))
+                    .bool(true),
+                None => Rec::at(ts_us)
+                    .f32s(nan3)
+                    .f32s(nan3)
+                    .f32(f64::NAN)
+                    .bool(false),
+            },
         ),
         (
             &t::GROUND_EFFECT,
