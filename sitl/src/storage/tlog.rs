@@ -18,6 +18,17 @@ pub const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
 /// Tlog files kept per data directory.
 pub const KEEP_FILES: usize = 8;
 
+/// MAVLink 2 message id of SETUP_SIGNING (the 32-byte secret key in clear).
+const SETUP_SIGNING_ID: u32 = 256;
+
+/// Whether `frame` is a MAVLink 2 SETUP_SIGNING frame (magic 0xFD, 24-bit id in bytes 7..10).
+fn carries_signing_key(frame: &[u8]) -> bool {
+    match (frame.first(), frame.get(7..10)) {
+        (Some(0xFD), Some(&[a, b, c])) => u32::from_le_bytes([a, b, c, 0]) == SETUP_SIGNING_ID,
+        _ => false,
+    }
+}
+
 struct State {
     bytes: u64,
     part: u32,
@@ -78,8 +89,13 @@ impl Tlog {
         self.frame_at(us, frame);
     }
 
-    /// Log one raw MAVLink frame with timestamp `unix_us` (µs since the Unix epoch).
+    /// Log one raw MAVLink frame with timestamp `unix_us` (µs since the Unix epoch). A
+    /// SETUP_SIGNING frame is never logged: it carries the secret key, and the data directory
+    /// (tlogs included) is readable over MAVLink FTP (`docs/logging.md`).
     pub fn frame_at(&self, unix_us: u64, frame: &[u8]) {
+        if carries_signing_key(frame) {
+            return;
+        }
         let mut rec = Vec::with_capacity(8 + frame.len());
         rec.extend_from_slice(&unix_us.to_be_bytes());
         rec.extend_from_slice(frame);
@@ -109,6 +125,19 @@ impl Tlog {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn setup_signing_frames_are_never_logged() {
+        let mut setup = vec![0xFD, 42, 0, 0, 0, 255, 190, 0x00, 0x01, 0x00];
+        setup.extend_from_slice(&[7u8; 42 + 2]);
+        assert!(carries_signing_key(&setup));
+        let mut heartbeat = setup.clone();
+        heartbeat[7] = 0;
+        heartbeat[8] = 0;
+        assert!(!carries_signing_key(&heartbeat));
+        assert!(!carries_signing_key(&[0xFD, 1, 2]));
+        assert!(!carries_signing_key(&[0xFE, 9, 0, 0, 0, 0, 0, 0, 1, 0]));
+    }
 
     #[test]
     fn records_are_timestamp_then_frame() {
