@@ -22,6 +22,7 @@ fn tick_finiteness_matches_its_row() {
         att_err: Vec3::zeros(),
         rate_err_frd_rad_s: Vec3::zeros(),
         estimate: Some(WrenchEstimate::default()),
+        attitude_desired: None,
     };
     let omega = [500.0; MAX_ROTORS];
     let env = EnvSample {
