@@ -227,6 +227,12 @@ impl Commander {
                 }
                 self.landing_track(&lim, dt, ctx)
             }
+            FlightMode::Orbit => {
+                if landed {
+                    return Guidance::SpoolIdle;
+                }
+                self.orbit_guidance(now_s, &lim, dt, ctx)
+            }
         }
     }
 

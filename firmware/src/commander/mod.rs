@@ -89,6 +89,7 @@ mod guidance;
 mod inputs;
 mod land_detector;
 mod modes;
+mod orbit;
 mod requests;
 mod shaper;
 
@@ -101,6 +102,10 @@ pub use inputs::{
 };
 pub use land_detector::{LandDetector, LandDetectorInput};
 pub use modes::{FlightMode, LandedState, RtlPhase, SystemStatus};
+pub use orbit::{
+    OrbitRequest, OrbitStatus, OrbitYaw, ORBIT_ACC_MAX_M_S2, ORBIT_RADIUS_MAX_M,
+    ORBIT_RADIUS_MIN_M, ORBIT_SPEED_MAX_M_S,
+};
 pub use requests::{Refusal, Request};
 pub use shaper::{LEASH_XY_M, LEASH_Z_M};
 
@@ -165,6 +170,8 @@ pub struct Commander {
     events: EventQueue,
     /// Flight termination latched (until a new commander, i.e. a reboot).
     terminated: bool,
+    /// The orbit of Orbit mode (meaningful only in that mode).
+    orbit: OrbitStatus,
 }
 
 impl Default for Commander {
@@ -208,6 +215,15 @@ impl Commander {
             shaper: None,
             events: EventQueue::new(),
             terminated: false,
+            orbit: OrbitStatus {
+                center_ned_m: Vec2::zeros(),
+                z_ned_m: 0.0,
+                radius_m: orbit::ORBIT_DEFAULT_RADIUS_M,
+                speed_m_s: orbit::ORBIT_DEFAULT_SPEED_M_S,
+                yaw: OrbitYaw::FrontToCenter,
+                initial_yaw_rad: 0.0,
+                approaching: true,
+            },
         }
     }
 

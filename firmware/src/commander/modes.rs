@@ -36,6 +36,8 @@ pub enum FlightMode {
     Land,
     /// OFFBOARD: follow setpoints from a companion computer or GCS.
     Offboard,
+    /// ORBIT: circle a centre (MAV_CMD_DO_ORBIT, PX4's FlightTaskOrbit; `orbit.rs`).
+    Orbit,
 }
 
 macro_rules! per_mode {
@@ -51,6 +53,7 @@ macro_rules! per_mode {
             FlightMode::Rtl => concat!($pre, "Return", $post),
             FlightMode::Land => concat!($pre, "Land", $post),
             FlightMode::Offboard => concat!($pre, "Offboard", $post),
+            FlightMode::Orbit => concat!($pre, "Orbit", $post),
         }
     };
 }
@@ -58,7 +61,7 @@ pub(super) use per_mode;
 
 impl FlightMode {
     /// Every mode.
-    pub const ALL: [FlightMode; 10] = [
+    pub const ALL: [FlightMode; 11] = [
         FlightMode::Manual,
         FlightMode::AltCtl,
         FlightMode::PosCtl,
@@ -69,6 +72,7 @@ impl FlightMode {
         FlightMode::Rtl,
         FlightMode::Land,
         FlightMode::Offboard,
+        FlightMode::Orbit,
     ];
 
     /// Name as QGroundControl shows it ("Position", "Hold", "Return", ...).
@@ -89,6 +93,7 @@ impl FlightMode {
             FlightMode::Rtl => "AUTO.RTL",
             FlightMode::Land => "AUTO.LAND",
             FlightMode::Offboard => "OFFBOARD",
+            FlightMode::Orbit => "ORBIT",
         }
     }
 
@@ -146,6 +151,7 @@ impl FlightMode {
                 | FlightMode::Hold
                 | FlightMode::Mission
                 | FlightMode::Rtl
+                | FlightMode::Orbit
         )
     }
 
@@ -291,7 +297,7 @@ impl Commander {
             FlightMode::Offboard => {
                 self.offboard_yaw = wrap_yaw_or_zero(so3::yaw_of(&ctx.state.rot_frd_to_ned))
             }
-            FlightMode::PosCtl | FlightMode::AltCtl => {}
+            FlightMode::PosCtl | FlightMode::AltCtl | FlightMode::Orbit => {}
         }
     }
 

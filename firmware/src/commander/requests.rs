@@ -4,6 +4,7 @@
 use super::events::{DisarmReason, Event};
 use super::inputs::{opt_ok, vec_finite, Context};
 use super::modes::{per_mode, FlightMode};
+use super::orbit::OrbitRequest;
 use super::shaper::wrap_yaw_or_zero;
 use super::{AutoGoal, Commander, ARM_MAX_TILT_RAD};
 use crate::{Real, Vec3};
@@ -52,6 +53,10 @@ pub enum Request {
     /// until `Vehicle::reboot` (arming refused meanwhile). Refused while disarmed
     /// ([`Refusal::TerminationNotArmed`], PX4 answers DENIED).
     FlightTermination,
+    /// Orbit (MAV_CMD_DO_ORBIT): enter Orbit mode or change the running orbit (`orbit.rs`).
+    /// Needs armed and flying ([`Refusal::OrbitNotFlying`]); out-of-range values are
+    /// [`Refusal::InvalidParameter`].
+    Orbit(OrbitRequest),
 }
 
 /// Why a request was refused; a refused request changed nothing.
@@ -105,6 +110,8 @@ pub enum Refusal {
     TerminationNotArmed,
     /// Arming (forced or not) after a flight termination, before a reboot.
     Terminated,
+    /// Orbit while disarmed or landed.
+    OrbitNotFlying,
 }
 
 impl Refusal {
@@ -137,6 +144,7 @@ impl Refusal {
             Refusal::InvalidSetpoint => "Setpoint ignored: invalid value",
             Refusal::TerminationNotArmed => "Termination denied: not armed",
             Refusal::Terminated => "Arming denied: flight terminated, reboot",
+            Refusal::OrbitNotFlying => "Orbit command rejected: not flying",
         }
     }
 
@@ -240,6 +248,7 @@ impl Commander {
                 self.events.push(Event::HomeSet);
                 Ok(())
             }
+            Request::Orbit(o) => self.request_orbit(now_s, o, ctx),
             Request::FlightTermination => {
                 if !self.armed {
                     return Err(Refusal::TerminationNotArmed);

@@ -27,6 +27,9 @@ pub mod main_mode {
     pub const STABILIZED: u8 = 7;
 }
 
+/// PX4 POSCTL sub mode of Orbit (`PX4_CUSTOM_SUB_MODE_POSCTL_ORBIT`).
+pub const POSCTL_SUB_MODE_ORBIT: u8 = 1;
+
 /// PX4 AUTO sub modes (`PX4_CUSTOM_SUB_MODE_AUTO_*`).
 pub mod auto_sub_mode {
     /// AUTO.TAKEOFF.
@@ -41,7 +44,7 @@ pub mod auto_sub_mode {
     pub const LAND: u8 = 6;
 }
 
-/// PX4 (main mode, sub mode) of `mode`; the sub mode is 0 outside AUTO.
+/// PX4 (main mode, sub mode) of `mode`; the sub mode is 0 outside AUTO and Orbit.
 pub fn main_sub(mode: FlightMode) -> (u8, u8) {
     use auto_sub_mode as s;
     use main_mode as m;
@@ -56,6 +59,7 @@ pub fn main_sub(mode: FlightMode) -> (u8, u8) {
         FlightMode::Land => (m::AUTO, s::LAND),
         FlightMode::Offboard => (m::OFFBOARD, 0),
         FlightMode::Stabilized => (m::STABILIZED, 0),
+        FlightMode::Orbit => (m::POSCTL, POSCTL_SUB_MODE_ORBIT),
     }
 }
 

@@ -23,7 +23,7 @@ use num_traits::FromPrimitive;
 pub const FLIGHT_SW_VERSION: u32 = (1 << 24) | (15 << 16) | (255);
 
 /// Messages streamed by default and their intervals, s (PX4 SITL's defaults on the onboard link).
-pub const DEFAULT_STREAMS: [(u32, f64); 14] = [
+pub const DEFAULT_STREAMS: [(u32, f64); 15] = [
     (HEARTBEAT_DATA::ID, 1.0),
     (SYS_STATUS_DATA::ID, 0.2),
     (GPS_RAW_INT_DATA::ID, 0.2),
@@ -40,6 +40,8 @@ pub const DEFAULT_STREAMS: [(u32, f64); 14] = [
     (BATTERY_STATUS_DATA::ID, 1.0),
     (HOME_POSITION_DATA::ID, 2.0),
     (EXTENDED_SYS_STATE_DATA::ID, 0.2),
+    // Only in Orbit mode (telemetry/orbit.rs); PX4's onboard rate, 5 Hz.
+    (ORBIT_EXECUTION_STATUS_DATA::ID, 0.2),
 ];
 
 /// Whether `id` is one of the streamed messages ([`DEFAULT_STREAMS`]).
@@ -93,7 +95,8 @@ pub fn base_mode(mode: FlightMode, armed: bool) -> u8 {
         | FlightMode::Hold
         | FlightMode::Mission
         | FlightMode::Rtl
-        | FlightMode::Land => 4 | 8 | 16,
+        | FlightMode::Land
+        | FlightMode::Orbit => 4 | 8 | 16,
     };
     b
 }
@@ -143,6 +146,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
     let rpy = euler_zyx(&st.rot_frd_to_ned);
     let w = st.rate_frd_rad_s;
     Some(match id {
+        ORBIT_EXECUTION_STATUS_DATA::ID => return orbit::orbit_execution_status(s),
         HEARTBEAT_DATA::ID => MavMessage::HEARTBEAT(HEARTBEAT_DATA {
             custom_mode: px4::custom_mode(c.mode()),
             mavtype: MavType::from_u8(s.mav_type).unwrap_or(MavType::MAV_TYPE_QUADROTOR),
@@ -431,5 +435,6 @@ impl Scheduler {
     }
 }
 
+mod orbit;
 #[cfg(test)]
 mod tests;

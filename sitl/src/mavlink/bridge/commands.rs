@@ -264,6 +264,7 @@ impl Bridge {
                     DENIED
                 };
             }
+            MavCmd::MAV_CMD_DO_ORBIT => return self.orbit(inb, c, ctx),
             MavCmd::MAV_CMD_MISSION_START | MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => {
                 let (r, refusal) = self.mission.command(c.command, p, ctx);
                 if let Some(x) = refusal {

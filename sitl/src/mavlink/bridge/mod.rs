@@ -23,6 +23,7 @@
 #![allow(deprecated)]
 
 pub mod commands;
+pub mod orbit;
 pub mod params;
 pub mod setpoints;
 
@@ -100,6 +101,8 @@ pub struct Bridge {
     pub param_streams: params::ParamStreams,
     /// Messages to send.
     pub out: Vec<Outbound>,
+    /// DO_ORBIT answered IN_PROGRESS, waiting for its final ACK ([`orbit`]).
+    orbit_ack: Option<orbit::PendingAck>,
 }
 
 impl Bridge {
@@ -121,6 +124,7 @@ impl Bridge {
             mission: MissionLink::new(),
             param_streams: params::ParamStreams::default(),
             out: Vec::new(),
+            orbit_ack: None,
         }
     }
 
@@ -229,6 +233,7 @@ impl Bridge {
     /// parameter-list values due.
     pub fn telemetry(&mut self, snap: &Snapshot) {
         self.param_stream_tick(snap.vehicle.params(), snap.now_s);
+        self.orbit_tick(snap);
         let mut due = Vec::new();
         for link in 0..self.schedulers.len() {
             due.clear();
