@@ -5,8 +5,8 @@
 //! Parameters (MAVLink spec, PX4 `FlightTaskOrbit::applyCommandParameters`): p1 radius m (sign:
 //! + clockwise), p2 tangential speed m/s, p3 ORBIT_YAW_BEHAVIOUR 0..4 (5 = unchanged), p4 orbits
 //! (ignored, as PX4: unlimited), centre p5/p6 (COMMAND_LONG: lat/lon deg; COMMAND_INT: x/y 1e-7
-//! deg, INT32_MAX = unset), p7 altitude (AMSL; COMMAND_INT with a RELATIVE_ALT frame: above
-//! home). NaN (COMMAND_LONG) / INT32_MAX (COMMAND_INT x, y) mean "unset"; anything else that is
+//! deg, INT32_MAX = unset), p7 altitude AMSL m (whatever the frame, as PX4; COMMAND_INT needs a
+//! global frame). NaN (COMMAND_LONG) / INT32_MAX (COMMAND_INT x, y) mean "unset"; anything else that is
 //! not finite, out of range, or an impossible latitude/longitude is DENIED with no state change.
 //! Decisions: `docs/orbit-follow-calibration.md`. May use the bridge, commands, px4 and firmware.
 
@@ -32,7 +32,7 @@ pub struct PendingAck {
 impl Bridge {
     /// DO_ORBIT: parse, request, and answer IN_PROGRESS (final ACK from [`Bridge::orbit_tick`]).
     pub(super) fn orbit(&mut self, inb: &Inbound, c: &Command, ctx: &mut LinkCtx) -> MavResult {
-        let Some(req) = self.orbit_request(c, ctx) else {
+        let Some(req) = self.orbit_request(c) else {
             return MavResult::MAV_RESULT_DENIED;
         };
         match ctx.vehicle.request(ctx.now_s, Request::Orbit(req), ctx.state, ctx.sensors) {
@@ -54,7 +54,7 @@ impl Bridge {
     }
 
     /// The firmware request of `c`; `None` (DENIED) for a value that is neither valid nor unset.
-    fn orbit_request(&self, c: &Command, ctx: &LinkCtx) -> Option<OrbitRequest> {
+    fn orbit_request(&self, c: &Command) -> Option<OrbitRequest> {
         let p = &c.params;
         let opt = |v: f32| -> Option<Option<f64>> {
             if v.is_nan() {
@@ -75,30 +75,28 @@ impl Bridge {
             }
             Some(_) => return None,
         };
-        let (lat_lon, relative_alt) = match c.int {
+        let lat_lon = match c.int {
             Some((frame, x, y)) => {
-                let rel = matches!(
+                let global = matches!(
                     frame,
-                    MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
+                    MavFrame::MAV_FRAME_GLOBAL
+                        | MavFrame::MAV_FRAME_GLOBAL_INT
+                        | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
                         | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+                        | MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT
+                        | MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT_INT
                 );
-                let ok_frame = rel
-                    || matches!(
-                        frame,
-                        MavFrame::MAV_FRAME_GLOBAL | MavFrame::MAV_FRAME_GLOBAL_INT
-                    );
-                if !ok_frame {
+                if !global {
                     return None;
                 }
-                let ll = match (x, y) {
+                match (x, y) {
                     (i32::MAX, _) | (_, i32::MAX) => None,
                     _ => Some((f64::from(x) * 1e-7, f64::from(y) * 1e-7)),
-                };
-                (ll, rel)
+                }
             }
             None => match (opt(p[4])?, opt(p[5])?) {
-                (Some(lat), Some(lon)) => (Some((lat, lon)), false),
-                (None, None) => (None, false),
+                (Some(lat), Some(lon)) => Some((lat, lon)),
+                (None, None) => None,
                 // One of the two set: an incomplete centre.
                 _ => return None,
             },
@@ -113,11 +111,8 @@ impl Bridge {
                 Some(Vector2::new(n, e))
             }
         };
-        let z_ned_m = match opt(p[6])? {
-            None => None,
-            Some(alt) if relative_alt => Some(ctx.home_z_m() - alt),
-            Some(alt) => Some(self.origin.alt_amsl_m - alt),
-        };
+        // AMSL whatever the frame, as PX4 (FlightTaskOrbit: `_global_local_alt0 - param7`).
+        let z_ned_m = opt(p[6])?.map(|alt| self.origin.alt_amsl_m - alt);
         Some(OrbitRequest {
             radius_m,
             speed_m_s,
