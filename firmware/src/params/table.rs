@@ -173,6 +173,36 @@ param_table! {
         "Motor failure: measured speed below (1 - this) times the command, or frozen while the command moves this much.";
     CaFailureMode = "CA_FAILURE_MODE", I32, "", [0.0, 2.0], 1.0,
         "On a detected motor failure: 0 keep allocating to it (PX4 default), 1 remove it when the other rotors keep thrust, roll, pitch and yaw (hexa, octo), 2 remove it always (a quad gives up yaw).";
+    // --- Sensor calibration (written by PREFLIGHT_CALIBRATION, docs/orbit-follow-calibration.md) ---
+    CalGyro0Id = "CAL_GYRO0_ID", I32, "", [0.0, 2147483647.0], 0.0,
+        "Device id of the calibrated gyro 0; 0 = not calibrated.";
+    CalGyro0Xoff = "CAL_GYRO0_XOFF", F32, "rad/s", [-10.0, 10.0], 0.0,
+        "Gyro 0 bias, body x (FRD), from the gyro calibration.";
+    CalGyro0Yoff = "CAL_GYRO0_YOFF", F32, "rad/s", [-10.0, 10.0], 0.0,
+        "Gyro 0 bias, body y (FRD), from the gyro calibration.";
+    CalGyro0Zoff = "CAL_GYRO0_ZOFF", F32, "rad/s", [-10.0, 10.0], 0.0,
+        "Gyro 0 bias, body z (FRD), from the gyro calibration.";
+    CalAcc0Id = "CAL_ACC0_ID", I32, "", [0.0, 2147483647.0], 0.0,
+        "Device id of the calibrated accelerometer 0; 0 = not calibrated.";
+    CalMag0Id = "CAL_MAG0_ID", I32, "", [0.0, 2147483647.0], 0.0,
+        "Device id of the calibrated magnetometer 0; 0 = not calibrated.";
+    SensBoardXOff = "SENS_BOARD_X_OFF", F32, "deg", [-90.0, 90.0], 0.0,
+        "Board roll offset, from the level-horizon calibration.";
+    SensBoardYOff = "SENS_BOARD_Y_OFF", F32, "deg", [-90.0, 90.0], 0.0,
+        "Board pitch offset, from the level-horizon calibration.";
+    // --- Follow Me (AUTO.FOLLOW_TARGET, PX4 FlightTaskAutoFollowTarget; MAVSDK FollowMe.set_config) -
+    FlwTgtHt = "FLW_TGT_HT", F32, "m", [1.0, 100.0], 8.0,
+        "Follow Me: height above home (FLW_TGT_ALT_M 0) or above the target (2).";
+    FlwTgtDst = "FLW_TGT_DST", F32, "m", [1.0, 100.0], 8.0,
+        "Follow Me: horizontal distance to the target.";
+    FlwTgtFa = "FLW_TGT_FA", F32, "deg", [-180.0, 180.0], 180.0,
+        "Follow Me: angle about the target, from its heading (180 = behind, 90 = right).";
+    FlwTgtRs = "FLW_TGT_RS", F32, "norm", [0.0, 1.0], 0.1,
+        "Follow Me: responsiveness to the target's motion (0 fast, 1 smooth; low-pass of the target estimate).";
+    FlwTgtAltM = "FLW_TGT_ALT_M", I32, "", [0.0, 2.0], 0.0,
+        "Follow Me altitude mode: 0 fixed height above home, 1 terrain (as 0 here: flat world), 2 target altitude + FLW_TGT_HT.";
+    FlwTgtMaxVel = "FLW_TGT_MAX_VEL", F32, "m/s", [0.0, 20.0], 5.0,
+        "Follow Me: largest speed of the vehicle about the target.";
     // --- Simulation (SITL only) --------------------------------------------------------------------
     SimBatDrain = "SIM_BAT_DRAIN", F32, "s", [0.0, 86400.0], 0.0,
         "SITL battery: a hovering vehicle empties a full pack in this time (current still follows thrust); 0 = the physical 5000 mAh pack.";

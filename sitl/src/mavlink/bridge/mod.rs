@@ -25,6 +25,7 @@
 // MAVProxy still send them.
 #![allow(deprecated)]
 
+pub mod calibration;
 pub mod commands;
 pub mod failure;
 pub mod orbit;
@@ -112,6 +113,8 @@ pub struct Bridge {
     pub out: Vec<Outbound>,
     /// DO_ORBIT answered IN_PROGRESS, waiting for its final ACK ([`orbit`]).
     orbit_ack: Option<orbit::PendingAck>,
+    /// PREFLIGHT_CALIBRATION in progress ([`calibration`]).
+    calibration: Option<calibration::CalRun>,
 }
 
 impl Bridge {
@@ -136,6 +139,7 @@ impl Bridge {
             failures: failure::InjectedFailures::default(),
             out: Vec::new(),
             orbit_ack: None,
+            calibration: None,
         }
     }
 
@@ -269,6 +273,7 @@ impl Bridge {
     /// once per tick after the vehicle stepped, at `now_s` (s since boot).
     pub fn mission_tick(&mut self, now_s: f64, v: &mut firmware::vehicle::Vehicle) {
         self.mission.tick(now_s, v, &mut self.out);
+        self.calibration_tick(now_s, v);
     }
 
     /// Queue a STATUSTEXT for a commander event.
