@@ -8,7 +8,9 @@
 //!
 //! Selection as PX4's Commander: p1 = 1 gyro, p2 = 1 mag, p5 = 1 accel, p5 = 2 level horizon;
 //! p3 (baro), p4 (RC), p6 (airspeed), p7 (ESC) = 1 are UNSUPPORTED (no such sensors in the sim);
-//! all zero cancels a running calibration. Refused TEMPORARILY_REJECTED while armed or while
+//! all zero cancels a running calibration (ACCEPTED; the calibration's own final ACK is
+//! CANCELLED). NaN counts as 0 (MAVSDK sends NaN for the unused
+//! parameters), infinity is DENIED. Refused TEMPORARILY_REJECTED while armed or while
 //! another calibration runs (PX4); NaN or a value that selects nothing is DENIED. Arming during a
 //! calibration fails it. Done writes the CAL_* / SENS_BOARD_* parameters (ideal sensors: device
 //! ids of PX4 SITL's simulated sensors, zero offsets) and sends their PARAM_VALUE.
@@ -78,6 +80,8 @@ pub struct CalRun {
     dest: Dest,
     target_system: u8,
     target_component: u8,
+    /// Cancelled by an all-zero PREFLIGHT_CALIBRATION.
+    cancelled: bool,
 }
 
 /// The `[cal]` script of `kind`: (time after the start, s; text), in order.
@@ -161,10 +165,16 @@ enum Selection {
 }
 
 fn select(p: &[f32; 7]) -> Selection {
-    if p.iter().any(|x| !x.is_finite()) {
+    // NaN = not selected (MAVSDK sends NaN for the unused parameters; PX4 compares with 1).
+    if p.iter().any(|x| x.is_infinite()) {
         return Selection::Invalid;
     }
-    let on: Vec<(usize, f32)> = p.iter().copied().enumerate().filter(|(_, x)| *x != 0.0).collect();
+    let on: Vec<(usize, f32)> = p
+        .iter()
+        .copied()
+        .enumerate()
+        .filter(|(_, x)| !x.is_nan() && *x != 0.0)
+        .collect();
     match on.as_slice() {
         [] => Selection::Cancel,
         [(0, v)] if *v == 1.0 => Selection::Start(CalKind::Gyro),
@@ -187,13 +197,13 @@ impl Bridge {
         match select(p) {
             Selection::Invalid => MavResult::MAV_RESULT_DENIED,
             Selection::Unsupported => MavResult::MAV_RESULT_UNSUPPORTED,
-            Selection::Cancel => match self.calibration.take() {
-                Some(run) => {
-                    self.info("[cal] calibration cancelled");
-                    self.calibration_ack(&run, MavResult::MAV_RESULT_FAILED, 0);
+            Selection::Cancel => match self.calibration.as_mut() {
+                // Ended at the next tick, after this command's ACK.
+                Some(run) if !run.cancelled => {
+                    run.cancelled = true;
                     MavResult::MAV_RESULT_ACCEPTED
                 }
-                None => MavResult::MAV_RESULT_DENIED,
+                _ => MavResult::MAV_RESULT_DENIED,
             },
             Selection::Start(_) if ctx.vehicle.commander().armed() => {
                 self.warn("Calibration denied: vehicle armed");
@@ -212,6 +222,7 @@ impl Bridge {
                     dest: inb.reply_dest(),
                     target_system: inb.sender_system(),
                     target_component: inb.header.component_id,
+                    cancelled: false,
                 });
                 MavResult::MAV_RESULT_IN_PROGRESS
             }
@@ -244,6 +255,11 @@ impl Bridge {
         let Some(mut run) = self.calibration.take() else {
             return;
         };
+        if run.cancelled {
+            self.info("[cal] calibration cancelled");
+            self.calibration_ack(&run, MavResult::MAV_RESULT_CANCELLED, 0);
+            return;
+        }
         if v.commander().armed() {
             self.out.push(wire::statustext(
                 MavSeverity::MAV_SEVERITY_CRITICAL,
