@@ -233,6 +233,12 @@ impl Commander {
                 }
                 self.orbit_guidance(now_s, &lim, dt, ctx)
             }
+            FlightMode::FollowTarget => {
+                if landed {
+                    return Guidance::SpoolIdle;
+                }
+                self.follow_guidance(now_s, &lim, dt, ctx)
+            }
         }
     }
 

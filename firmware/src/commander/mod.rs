@@ -84,6 +84,7 @@ use nalgebra::Vector2;
 
 mod events;
 mod failsafe;
+mod follow;
 pub mod failure_detector;
 mod guidance;
 mod inputs;
@@ -102,6 +103,7 @@ pub use inputs::{
 };
 pub use land_detector::{LandDetector, LandDetectorInput};
 pub use modes::{FlightMode, LandedState, RtlPhase, SystemStatus};
+pub use follow::{FollowTarget, FOLLOW_TARGET_TIMEOUT_S};
 pub use orbit::{
     OrbitRequest, OrbitStatus, OrbitYaw, ORBIT_ACC_MAX_M_S2, ORBIT_RADIUS_MAX_M,
     ORBIT_RADIUS_MIN_M, ORBIT_SPEED_MAX_M_S,
@@ -172,6 +174,8 @@ pub struct Commander {
     terminated: bool,
     /// The orbit of Orbit mode (meaningful only in that mode).
     orbit: OrbitStatus,
+    /// Follow Me target and filter.
+    follow: follow::FollowState,
 }
 
 impl Default for Commander {
@@ -224,6 +228,7 @@ impl Commander {
                 initial_yaw_rad: 0.0,
                 approaching: true,
             },
+            follow: follow::FollowState::default(),
         }
     }
 

@@ -38,6 +38,8 @@ pub enum FlightMode {
     Offboard,
     /// ORBIT: circle a centre (MAV_CMD_DO_ORBIT, PX4's FlightTaskOrbit; `orbit.rs`).
     Orbit,
+    /// AUTO.FOLLOW_TARGET ("Follow Me"): follow FOLLOW_TARGET reports (`follow.rs`).
+    FollowTarget,
 }
 
 macro_rules! per_mode {
@@ -54,6 +56,7 @@ macro_rules! per_mode {
             FlightMode::Land => concat!($pre, "Land", $post),
             FlightMode::Offboard => concat!($pre, "Offboard", $post),
             FlightMode::Orbit => concat!($pre, "Orbit", $post),
+            FlightMode::FollowTarget => concat!($pre, "Follow Me", $post),
         }
     };
 }
@@ -61,7 +64,7 @@ pub(super) use per_mode;
 
 impl FlightMode {
     /// Every mode.
-    pub const ALL: [FlightMode; 11] = [
+    pub const ALL: [FlightMode; 12] = [
         FlightMode::Manual,
         FlightMode::AltCtl,
         FlightMode::PosCtl,
@@ -73,6 +76,7 @@ impl FlightMode {
         FlightMode::Land,
         FlightMode::Offboard,
         FlightMode::Orbit,
+        FlightMode::FollowTarget,
     ];
 
     /// Name as QGroundControl shows it ("Position", "Hold", "Return", ...).
@@ -94,6 +98,7 @@ impl FlightMode {
             FlightMode::Land => "AUTO.LAND",
             FlightMode::Offboard => "OFFBOARD",
             FlightMode::Orbit => "ORBIT",
+            FlightMode::FollowTarget => "AUTO.FOLLOW_TARGET",
         }
     }
 
@@ -122,7 +127,7 @@ impl FlightMode {
             })
     }
 
-    /// AUTO modes (Takeoff, Hold, Mission, Return, Land).
+    /// AUTO modes (Takeoff, Hold, Mission, Return, Land, Follow Me).
     pub fn is_auto(self) -> bool {
         matches!(
             self,
@@ -131,6 +136,7 @@ impl FlightMode {
                 | FlightMode::Mission
                 | FlightMode::Rtl
                 | FlightMode::Land
+                | FlightMode::FollowTarget
         )
     }
 
@@ -152,6 +158,7 @@ impl FlightMode {
                 | FlightMode::Mission
                 | FlightMode::Rtl
                 | FlightMode::Orbit
+                | FlightMode::FollowTarget
         )
     }
 
@@ -297,6 +304,7 @@ impl Commander {
             FlightMode::Offboard => {
                 self.offboard_yaw = wrap_yaw_or_zero(so3::yaw_of(&ctx.state.rot_frd_to_ned))
             }
+            FlightMode::FollowTarget => self.follow_enter(),
             FlightMode::PosCtl | FlightMode::AltCtl | FlightMode::Orbit => {}
         }
     }

@@ -37,6 +37,7 @@ use core::fmt;
 
 mod access;
 mod def;
+mod follow;
 mod table;
 
 pub use def::{ParamDef, ParamError, ParamType};

@@ -266,6 +266,15 @@ impl Vehicle {
         self.commander.set_offboard_setpoint(now_s, sp)
     }
 
+    /// A Follow Me target report (FOLLOW_TARGET), see [`Commander::set_follow_target`].
+    pub fn set_follow_target(
+        &mut self,
+        now_s: Real,
+        t: crate::commander::FollowTarget,
+    ) -> Result<(), Refusal> {
+        self.commander.set_follow_target(now_s, t)
+    }
+
     /// Manual sticks (POSCTL, ALTCTL, STABILIZED).
     pub fn set_manual_input(&mut self, now_s: Real, input: ManualInput) -> Result<(), Refusal> {
         self.commander.set_manual_input(now_s, input)

@@ -43,6 +43,8 @@ pub mod auto_sub_mode {
     pub const RTL: u8 = 5;
     /// AUTO.LAND.
     pub const LAND: u8 = 6;
+    /// AUTO.FOLLOW_TARGET (Follow Me).
+    pub const FOLLOW_TARGET: u8 = 8;
 }
 
 /// MAV_CMD_INJECT_FAILURE p1: failure units (MAVLink `FAILURE_UNIT`, PX4's
@@ -101,6 +103,7 @@ pub fn main_sub(mode: FlightMode) -> (u8, u8) {
         FlightMode::Offboard => (m::OFFBOARD, 0),
         FlightMode::Stabilized => (m::STABILIZED, 0),
         FlightMode::Orbit => (m::POSCTL, POSCTL_SUB_MODE_ORBIT),
+        FlightMode::FollowTarget => (m::AUTO, s::FOLLOW_TARGET),
     }
 }
 
@@ -127,6 +130,7 @@ pub fn mode_from_main_sub(main: u8, sub: u8) -> Option<FlightMode> {
             s::LOITER => Some(FlightMode::Hold),
             s::RTL => Some(FlightMode::Rtl),
             s::LAND => Some(FlightMode::Land),
+            s::FOLLOW_TARGET => Some(FlightMode::FollowTarget),
             _ => None,
         },
         m::OFFBOARD => Some(FlightMode::Offboard),

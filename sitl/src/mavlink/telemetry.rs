@@ -107,7 +107,8 @@ pub fn base_mode(mode: FlightMode, armed: bool) -> u8 {
         | FlightMode::Mission
         | FlightMode::Rtl
         | FlightMode::Land
-        | FlightMode::Orbit => 4 | 8 | 16,
+        | FlightMode::Orbit
+        | FlightMode::FollowTarget => 4 | 8 | 16,
     };
     b
 }

@@ -27,6 +27,7 @@
 
 pub mod calibration;
 pub mod commands;
+pub mod follow;
 pub mod failure;
 pub mod orbit;
 pub mod params;
@@ -194,6 +195,7 @@ impl Bridge {
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s) => self.position_target_global(s, ctx),
             MavMessage::SET_ATTITUDE_TARGET(s) => self.attitude_target(s, ctx),
             MavMessage::MANUAL_CONTROL(m) => self.manual_control(m, ctx),
+            MavMessage::FOLLOW_TARGET(f) => self.follow_target(f, ctx),
             MavMessage::PARAM_REQUEST_LIST(_) => self.param_request_list(inb, ctx),
             MavMessage::PARAM_REQUEST_READ(r) => self.param_request_read(inb, r, ctx),
             MavMessage::PARAM_SET(p) => self.param_set(inb, p, ctx),
