@@ -47,6 +47,8 @@ pub(super) struct FollowState {
     filtered: Option<Vec3>,
     /// Target heading, rad.
     heading: Real,
+    /// Target velocity estimated from successive reports (when they carry none), NED, m/s.
+    vel_est: Vec3,
 }
 
 impl Commander {
@@ -56,6 +58,15 @@ impl Commander {
         if !now_s.is_finite() || !vec_finite(&t.pos_ned_m) || !t.vel_ned_m_s.is_none_or(|v| vec_finite(&v))
         {
             return Err(Refusal::InvalidSetpoint);
+        }
+        if let Some((t0, prev)) = self.follow.last {
+            let dt = now_s - t0;
+            if dt > FOLLOW_TARGET_TIMEOUT_S {
+                self.follow.vel_est = Vec3::zeros();
+            } else if dt > 0.05 {
+                let raw = (t.pos_ned_m - prev.pos_ned_m) / dt;
+                self.follow.vel_est += (raw - self.follow.vel_est) * 0.5;
+            }
         }
         self.follow.last = Some((now_s, t));
         Ok(())
@@ -85,9 +96,8 @@ impl Commander {
         let fresh = self
             .follow
             .last
-            .filter(|(t, _)| now_s - *t <= FOLLOW_TARGET_TIMEOUT_S)
-            .map(|(_, x)| x);
-        let Some(target) = fresh else {
+            .filter(|(t, _)| now_s - *t <= FOLLOW_TARGET_TIMEOUT_S);
+        let Some((t_report, target)) = fresh else {
             self.follow.filtered = None;
             return self.track(
                 XyCmd::Velocity(Vec2::zeros()),
@@ -98,14 +108,16 @@ impl Commander {
                 ctx,
             );
         };
+        let v_t = target.vel_ned_m_s.unwrap_or(self.follow.vel_est);
+        // Where the target is now: its last report moved on at its velocity.
+        let now_pos = target.pos_ned_m + v_t * (now_s - t_report).max(0.0);
         let tau = p.flw_tgt_rs().clamp(0.0, 1.0) * FOLLOW_FILTER_TAU_MAX_S;
         let alpha = if tau > 0.0 { dt / (tau + dt) } else { 1.0 };
         let filt = match self.follow.filtered {
-            Some(f) => f + (target.pos_ned_m - f) * alpha,
-            None => target.pos_ned_m,
+            Some(f) => f + (now_pos - f) * alpha,
+            None => now_pos,
         };
         self.follow.filtered = Some(filt);
-        let v_t = target.vel_ned_m_s.unwrap_or_else(Vec3::zeros);
         let v_xy = xy(&v_t);
         if v_xy.norm() > FOLLOW_HEADING_MIN_SPEED_M_S {
             self.follow.heading = RealField::atan2(v_xy.y, v_xy.x);

@@ -9,7 +9,7 @@ impl Params {
     fn flw(&self, id: ParamId) -> Real {
         self.values[id as usize] as Real
     }
-    /// FLW_TGT_HT, m, >= 1: height above home (altitude mode 0) or above the target (2).
+    /// FLW_TGT_HT, m, >= 8 (PX4 and MAVSDK minimum): height above home (altitude mode 0) or above the target (2).
     pub fn flw_tgt_ht_m(&self) -> Real {
         self.flw(ParamId::FlwTgtHt)
     }

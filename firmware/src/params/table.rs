@@ -191,7 +191,7 @@ param_table! {
     SensBoardYOff = "SENS_BOARD_Y_OFF", F32, "deg", [-90.0, 90.0], 0.0,
         "Board pitch offset, from the level-horizon calibration.";
     // --- Follow Me (AUTO.FOLLOW_TARGET, PX4 FlightTaskAutoFollowTarget; MAVSDK FollowMe.set_config) -
-    FlwTgtHt = "FLW_TGT_HT", F32, "m", [1.0, 100.0], 8.0,
+    FlwTgtHt = "FLW_TGT_HT", F32, "m", [8.0, 100.0], 8.0,
         "Follow Me: height above home (FLW_TGT_ALT_M 0) or above the target (2).";
     FlwTgtDst = "FLW_TGT_DST", F32, "m", [1.0, 100.0], 8.0,
         "Follow Me: horizontal distance to the target.";
