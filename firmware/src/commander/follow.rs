@@ -7,7 +7,9 @@
 //! [`FOLLOW_FILTER_TAU_MAX_S`] (PX4: responsiveness, 0 = raw). The horizontal command is the
 //! target's velocity plus a proportional correction toward the follow point,
 //! `v = v_target + K (p_follow - p)` with K = [`FOLLOW_POS_GAIN_1_S`] (the velocity feed-forward
-//! and position feedback of FlightTaskAutoFollowTarget, without its orbit-angle rate limit). A
+//! and position feedback of FlightTaskAutoFollowTarget, without its orbit-angle rate limit).
+//! Without a reported velocity the target's velocity is estimated from successive reports, and
+//! the last report is extrapolated to the present at that velocity (PX4's TargetEstimator). A
 //! target older than [`FOLLOW_TARGET_TIMEOUT_S`] is lost: the vehicle holds where it is.
 //!
 //! NED world, m, m/s; headings rad. No heap. Decisions: `docs/orbit-follow-calibration.md`.
@@ -55,7 +57,9 @@ impl Commander {
     /// Store a FOLLOW_TARGET report received at `now_s`. Non-finite values are refused
     /// ([`Refusal::InvalidSetpoint`]) and change nothing.
     pub fn set_follow_target(&mut self, now_s: Real, t: FollowTarget) -> Result<(), Refusal> {
-        if !now_s.is_finite() || !vec_finite(&t.pos_ned_m) || !t.vel_ned_m_s.is_none_or(|v| vec_finite(&v))
+        if !now_s.is_finite()
+            || !vec_finite(&t.pos_ned_m)
+            || !t.vel_ned_m_s.is_none_or(|v| vec_finite(&v))
         {
             return Err(Refusal::InvalidSetpoint);
         }

@@ -84,8 +84,8 @@ use nalgebra::Vector2;
 
 mod events;
 mod failsafe;
-mod follow;
 pub mod failure_detector;
+mod follow;
 mod guidance;
 mod inputs;
 mod land_detector;
@@ -96,6 +96,7 @@ mod shaper;
 
 pub use events::{DisarmReason, Event, Severity};
 pub use failure_detector::{FailureDetector, FailureDetectorInput, FailureReport};
+pub use follow::{FollowTarget, FOLLOW_TARGET_TIMEOUT_S};
 pub use guidance::Guidance;
 pub use inputs::{
     AttitudeSetpoint, Context, LocalSetpoint, ManualInput, NavTarget, OffboardSetpoint,
@@ -103,7 +104,6 @@ pub use inputs::{
 };
 pub use land_detector::{LandDetector, LandDetectorInput};
 pub use modes::{FlightMode, LandedState, RtlPhase, SystemStatus};
-pub use follow::{FollowTarget, FOLLOW_TARGET_TIMEOUT_S};
 pub use orbit::{
     OrbitRequest, OrbitStatus, OrbitYaw, ORBIT_ACC_MAX_M_S2, ORBIT_RADIUS_MAX_M,
     ORBIT_RADIUS_MIN_M, ORBIT_SPEED_MAX_M_S,

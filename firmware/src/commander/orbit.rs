@@ -117,10 +117,13 @@ impl Commander {
         ctx: &Context,
     ) -> Result<(), Refusal> {
         let fin = |v: Option<Real>| v.is_none_or(|x| x.is_finite());
-        let ok_radius =
-            r.radius_m.is_none_or(|x| (ORBIT_RADIUS_MIN_M..=ORBIT_RADIUS_MAX_M).contains(&x.abs()));
+        let ok_radius = r
+            .radius_m
+            .is_none_or(|x| (ORBIT_RADIUS_MIN_M..=ORBIT_RADIUS_MAX_M).contains(&x.abs()));
         let ok_speed = r.speed_m_s.is_none_or(|x| x.abs() <= ORBIT_SPEED_MAX_M_S);
-        let ok_centre = r.center_ned_m.is_none_or(|c| c.iter().all(|x| x.is_finite()));
+        let ok_centre = r
+            .center_ned_m
+            .is_none_or(|c| c.iter().all(|x| x.is_finite()));
         if !fin(r.radius_m) || !fin(r.speed_m_s) || !fin(r.z_ned_m) || !ok_centre {
             return Err(Refusal::InvalidParameter);
         }
@@ -152,7 +155,9 @@ impl Commander {
         };
         let clockwise = r.radius_m.map_or(prev.speed_m_s >= 0.0, |x| x > 0.0);
         let radius = r.radius_m.map_or(prev.radius_m, ComplexField::abs);
-        let speed_abs = r.speed_m_s.map_or(ComplexField::abs(prev.speed_m_s), |v| v.abs());
+        let speed_abs = r
+            .speed_m_s
+            .map_or(ComplexField::abs(prev.speed_m_s), |v| v.abs());
         let flip = r.speed_m_s.is_some_and(|v| v < 0.0);
         let dir: Real = if clockwise != flip { 1.0 } else { -1.0 };
         // Centripetal limit: slow down rather than refuse (FlightTaskOrbit::setRadius).
@@ -186,7 +191,11 @@ impl Commander {
         let o = self.orbit;
         let c2p = xy(&ctx.state.pos_ned_m) - o.center_ned_m;
         let dist = c2p.norm();
-        let radial = if dist > 1e-6 { c2p / dist } else { Vec2::new(1.0, 0.0) };
+        let radial = if dist > 1e-6 {
+            c2p / dist
+        } else {
+            Vec2::new(1.0, 0.0)
+        };
         let z_cmd = ZCmd::Goal {
             z: o.z_ned_m,
             up: p.mpc_z_vel_max_up_m_s(),

@@ -116,7 +116,7 @@ pub fn custom_mode(mode: FlightMode) -> u32 {
 
 /// Mode from PX4 (main, sub), as in DO_SET_MODE (p2, p3). The sub mode is ignored outside AUTO (as
 /// PX4 does); AUTO with sub 0 is Mission (as PX4 does). Modes Octolink does not have (ACRO 5,
-/// AUTO.READY, FOLLOW_TARGET, PRECLAND, ...) give `None`.
+/// AUTO.READY, PRECLAND, ...) give `None`; Orbit is entered with DO_ORBIT only.
 pub fn mode_from_main_sub(main: u8, sub: u8) -> Option<FlightMode> {
     use auto_sub_mode as s;
     use main_mode as m;

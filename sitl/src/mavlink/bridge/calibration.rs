@@ -20,9 +20,7 @@ use super::params::param_value;
 use super::Bridge;
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::wire::{self, Dest, Inbound, Outbound, AUTOPILOT_COMPONENT_ID};
-use ::mavlink::dialects::common::{
-    MavCmd, MavMessage, MavResult, MavSeverity, COMMAND_ACK_DATA,
-};
+use ::mavlink::dialects::common::{MavCmd, MavMessage, MavResult, MavSeverity, COMMAND_ACK_DATA};
 use firmware::params::{ParamType, Params};
 use firmware::vehicle::Vehicle;
 
@@ -104,7 +102,10 @@ fn script(kind: CalKind) -> Vec<(f64, String)> {
                 s.push((t0 + 0.05, format!("[cal] {side} orientation detected")));
                 let pct = |f: f64| (((k as f64 + f) / SIDES.len() as f64) * 100.0).round() as u32;
                 if kind == CalKind::Accel {
-                    s.push((t0 + 0.05, format!("[cal] Hold still, measuring {side} side")));
+                    s.push((
+                        t0 + 0.05,
+                        format!("[cal] Hold still, measuring {side} side"),
+                    ));
                     s.push((t0 + 0.3, format!("[cal] progress <{}>", pct(0.6))));
                     // Gravity as the still accelerometer measures it on that side (FRD).
                     let r = match *side {
@@ -117,7 +118,10 @@ fn script(kind: CalKind) -> Vec<(f64, String)> {
                     };
                     s.push((
                         t0 + 0.45,
-                        format!("[cal] {side} side result: [{:8.4} {:8.4} {:8.4} ]", r[0], r[1], r[2]),
+                        format!(
+                            "[cal] {side} side result: [{:8.4} {:8.4} {:8.4} ]",
+                            r[0], r[1], r[2]
+                        ),
                     ));
                 } else {
                     s.push((t0 + 0.05, "[cal] Rotate vehicle".to_string()));
@@ -136,7 +140,10 @@ fn script(kind: CalKind) -> Vec<(f64, String)> {
             s.push((kind.duration_s(), "[cal] progress <100>".to_string()));
         }
     }
-    s.push((kind.duration_s(), format!("[cal] calibration done: {}", kind.name())));
+    s.push((
+        kind.duration_s(),
+        format!("[cal] calibration done: {}", kind.name()),
+    ));
     s
 }
 
@@ -151,7 +158,10 @@ fn results(kind: CalKind) -> &'static [(&'static str, f64, ParamType)] {
             ("CAL_GYRO0_ZOFF", 0.0, F32),
         ],
         CalKind::Accel => &[("CAL_ACC0_ID", SIM_IMU_DEVICE_ID, I32)],
-        CalKind::Level => &[("SENS_BOARD_X_OFF", 0.0, F32), ("SENS_BOARD_Y_OFF", 0.0, F32)],
+        CalKind::Level => &[
+            ("SENS_BOARD_X_OFF", 0.0, F32),
+            ("SENS_BOARD_Y_OFF", 0.0, F32),
+        ],
         CalKind::Mag => &[("CAL_MAG0_ID", SIM_MAG_DEVICE_ID, I32)],
     }
 }
@@ -230,7 +240,8 @@ impl Bridge {
     }
 
     fn info(&mut self, text: &str) {
-        self.out.push(wire::statustext(MavSeverity::MAV_SEVERITY_INFO, text));
+        self.out
+            .push(wire::statustext(MavSeverity::MAV_SEVERITY_INFO, text));
     }
 
     fn calibration_ack(&mut self, run: &CalRun, result: MavResult, progress: u8) {

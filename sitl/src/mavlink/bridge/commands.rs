@@ -265,7 +265,9 @@ impl Bridge {
                 };
             }
             MavCmd::MAV_CMD_DO_ORBIT => return self.orbit(inb, c, ctx),
-            MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION => return self.preflight_calibration(inb, p, ctx),
+            MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION => {
+                return self.preflight_calibration(inb, p, ctx)
+            }
             MavCmd::MAV_CMD_INJECT_FAILURE => return self.inject_failure(c, ctx),
             MavCmd::MAV_CMD_DO_FLIGHTTERMINATION => return self.flight_termination(c, ctx),
             MavCmd::MAV_CMD_MISSION_START | MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => {

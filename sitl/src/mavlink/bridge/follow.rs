@@ -31,8 +31,14 @@ impl Bridge {
             return;
         }
         let (n, e, d) = self.origin.to_local(lat, lon, f64::from(f.alt));
-        let vel = (f.est_capabilities & EST_VEL != 0 && f.vel.iter().all(|v| v.is_finite()))
-            .then(|| Vec3::new(f64::from(f.vel[0]), f64::from(f.vel[1]), f64::from(f.vel[2])));
+        let vel =
+            (f.est_capabilities & EST_VEL != 0 && f.vel.iter().all(|v| v.is_finite())).then(|| {
+                Vec3::new(
+                    f64::from(f.vel[0]),
+                    f64::from(f.vel[1]),
+                    f64::from(f.vel[2]),
+                )
+            });
         let t = FollowTarget {
             pos_ned_m: Vec3::new(n, e, d),
             vel_ned_m_s: vel,

@@ -27,8 +27,8 @@
 
 pub mod calibration;
 pub mod commands;
-pub mod follow;
 pub mod failure;
+pub mod follow;
 pub mod orbit;
 pub mod params;
 pub mod setpoints;

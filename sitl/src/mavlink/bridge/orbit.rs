@@ -35,7 +35,10 @@ impl Bridge {
         let Some(req) = self.orbit_request(c) else {
             return MavResult::MAV_RESULT_DENIED;
         };
-        match ctx.vehicle.request(ctx.now_s, Request::Orbit(req), ctx.state, ctx.sensors) {
+        match ctx
+            .vehicle
+            .request(ctx.now_s, Request::Orbit(req), ctx.state, ctx.sensors)
+        {
             Ok(()) => {
                 self.orbit_ack = Some(PendingAck {
                     dest: inb.reply_dest(),
