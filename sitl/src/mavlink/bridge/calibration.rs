@@ -96,7 +96,7 @@ fn script(kind: CalKind) -> Vec<(f64, String)> {
             let g = firmware::GRAVITY_M_S2;
             for (k, side) in SIDES.iter().enumerate() {
                 let t0 = SIDE_DURATION_S * k as f64;
-                let pending = SIDES[k..].join(" ");
+                let pending = SIDES.iter().skip(k).copied().collect::<Vec<_>>().join(" ");
                 s.push((t0, format!("[cal] pending: {pending}")));
                 s.push((t0, "[cal] hold vehicle still on a pending side".to_string()));
                 s.push((t0 + 0.05, format!("[cal] {side} orientation detected")));
@@ -281,9 +281,11 @@ impl Bridge {
         }
         let elapsed = now_s - run.started_s;
         let steps = script(run.kind);
-        while run.sent < steps.len() && steps[run.sent].0 <= elapsed {
-            let text = steps[run.sent].1.clone();
-            self.info(&text);
+        while let Some((t, text)) = steps.get(run.sent) {
+            if *t > elapsed {
+                break;
+            }
+            self.info(text);
             run.sent += 1;
         }
         if run.sent >= steps.len() {

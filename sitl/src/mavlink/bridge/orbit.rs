@@ -2,8 +2,8 @@
 //! two-step answer: IN_PROGRESS (progress 0) at once, ACCEPTED at the first tick the vehicle flies
 //! the orbit (FAILED if it left Orbit mode before).
 //!
-//! Parameters (MAVLink spec, PX4 `FlightTaskOrbit::applyCommandParameters`): p1 radius m (sign:
-//! + clockwise), p2 tangential speed m/s, p3 ORBIT_YAW_BEHAVIOUR 0..4 (5 = unchanged), p4 orbits
+//! Parameters (MAVLink spec, PX4 `FlightTaskOrbit::applyCommandParameters`): p1 radius m
+//! (positive: clockwise), p2 tangential speed m/s, p3 ORBIT_YAW_BEHAVIOUR 0..4 (5 = unchanged), p4 orbits
 //! (ignored, as PX4: unlimited), centre p5/p6 (COMMAND_LONG: lat/lon deg; COMMAND_INT: x/y 1e-7
 //! deg, INT32_MAX = unset), p7 altitude AMSL m (whatever the frame, as PX4; COMMAND_INT needs a
 //! global frame). NaN (COMMAND_LONG) / INT32_MAX (COMMAND_INT x, y) mean "unset"; anything else that is
