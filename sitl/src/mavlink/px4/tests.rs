@@ -30,16 +30,22 @@ fn main_sub_decoding_follows_px4() {
     // AUTO with sub 0 is Mission; sub modes are ignored outside AUTO.
     assert_eq!(mode_from_main_sub(4, 0), Some(FlightMode::Mission));
     assert_eq!(mode_from_main_sub(3, 9), Some(FlightMode::PosCtl));
-    // ACRO (5), AUTO.READY (4/1), AUTO.FOLLOW_TARGET (4/8), AUTO.PRECLAND (4/9): not Octolink's.
+    // ACRO (5), AUTO.READY (4/1), AUTO.PRECLAND (4/9): not Octolink's. AUTO.FOLLOW_TARGET (4/8)
+    // is Follow Me; POSCTL/ORBIT (3/1) decodes as Position (Orbit is entered with DO_ORBIT only).
     assert_eq!(mode_from_main_sub(5, 0), None);
     assert_eq!(mode_from_main_sub(4, 1), None);
-    assert_eq!(mode_from_main_sub(4, 8), None);
+    assert_eq!(mode_from_main_sub(4, 8), Some(FlightMode::FollowTarget));
+    assert_eq!(mode_from_main_sub(3, 1), Some(FlightMode::PosCtl));
     assert_eq!(mode_from_main_sub(4, 9), None);
     assert_eq!(mode_from_main_sub(0, 0), None);
-    for m in FlightMode::ALL {
+    for m in FlightMode::ALL
+        .into_iter()
+        .filter(|m| *m != FlightMode::Orbit)
+    {
         let (main, sub) = main_sub(m);
         assert_eq!(mode_from_main_sub(main, sub), Some(m));
     }
+    assert_eq!(main_sub(FlightMode::Orbit), (3, 1));
 }
 
 #[test]

@@ -60,9 +60,9 @@ fn telemetry_follows_the_default_rates() {
     assert_eq!(c.get(&0), Some(&10));
     assert_eq!(c.get(&30), Some(&500));
     // Only the default streams; the estimate (DEBUG_VECT 250, NAMED_VALUE_FLOAT 251) only while
-    // the estimator runs (OCT_EST_EN 0 here).
-    assert_eq!(c.len(), telemetry::DEFAULT_STREAMS.len() - 2);
-    assert!(!c.contains_key(&250) && !c.contains_key(&251));
+    // the estimator runs (OCT_EST_EN 0 here), ORBIT_EXECUTION_STATUS (360) only in Orbit.
+    assert_eq!(c.len(), telemetry::DEFAULT_STREAMS.len() - 3);
+    assert!(!c.contains_key(&250) && !c.contains_key(&251) && !c.contains_key(&360));
 }
 
 #[test]
