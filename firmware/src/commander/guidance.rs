@@ -227,6 +227,18 @@ impl Commander {
                 }
                 self.landing_track(&lim, dt, ctx)
             }
+            FlightMode::Orbit => {
+                if landed {
+                    return Guidance::SpoolIdle;
+                }
+                self.orbit_guidance(now_s, &lim, dt, ctx)
+            }
+            FlightMode::FollowTarget => {
+                if landed {
+                    return Guidance::SpoolIdle;
+                }
+                self.follow_guidance(now_s, &lim, dt, ctx)
+            }
         }
     }
 

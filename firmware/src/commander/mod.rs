@@ -85,15 +85,18 @@ use nalgebra::Vector2;
 mod events;
 mod failsafe;
 pub mod failure_detector;
+mod follow;
 mod guidance;
 mod inputs;
 mod land_detector;
 mod modes;
+mod orbit;
 mod requests;
 mod shaper;
 
 pub use events::{DisarmReason, Event, Severity};
 pub use failure_detector::{FailureDetector, FailureDetectorInput, FailureReport};
+pub use follow::{FollowTarget, FOLLOW_TARGET_TIMEOUT_S};
 pub use guidance::Guidance;
 pub use inputs::{
     AttitudeSetpoint, Context, LocalSetpoint, ManualInput, NavTarget, OffboardSetpoint,
@@ -101,6 +104,10 @@ pub use inputs::{
 };
 pub use land_detector::{LandDetector, LandDetectorInput};
 pub use modes::{FlightMode, LandedState, RtlPhase, SystemStatus};
+pub use orbit::{
+    OrbitRequest, OrbitStatus, OrbitYaw, ORBIT_ACC_MAX_M_S2, ORBIT_RADIUS_MAX_M,
+    ORBIT_RADIUS_MIN_M, ORBIT_SPEED_MAX_M_S,
+};
 pub use requests::{Refusal, Request};
 pub use shaper::{LEASH_XY_M, LEASH_Z_M};
 
@@ -165,6 +172,10 @@ pub struct Commander {
     events: EventQueue,
     /// Flight termination latched (until a new commander, i.e. a reboot).
     terminated: bool,
+    /// The orbit of Orbit mode (meaningful only in that mode).
+    orbit: OrbitStatus,
+    /// Follow Me target and filter.
+    follow: follow::FollowState,
 }
 
 impl Default for Commander {
@@ -208,6 +219,16 @@ impl Commander {
             shaper: None,
             events: EventQueue::new(),
             terminated: false,
+            orbit: OrbitStatus {
+                center_ned_m: Vec2::zeros(),
+                z_ned_m: 0.0,
+                radius_m: orbit::ORBIT_DEFAULT_RADIUS_M,
+                speed_m_s: orbit::ORBIT_DEFAULT_SPEED_M_S,
+                yaw: OrbitYaw::FrontToCenter,
+                initial_yaw_rad: 0.0,
+                approaching: true,
+            },
+            follow: follow::FollowState::default(),
         }
     }
 

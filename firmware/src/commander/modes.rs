@@ -36,6 +36,10 @@ pub enum FlightMode {
     Land,
     /// OFFBOARD: follow setpoints from a companion computer or GCS.
     Offboard,
+    /// ORBIT: circle a centre (MAV_CMD_DO_ORBIT, PX4's FlightTaskOrbit; `orbit.rs`).
+    Orbit,
+    /// AUTO.FOLLOW_TARGET ("Follow Me"): follow FOLLOW_TARGET reports (`follow.rs`).
+    FollowTarget,
 }
 
 macro_rules! per_mode {
@@ -51,6 +55,8 @@ macro_rules! per_mode {
             FlightMode::Rtl => concat!($pre, "Return", $post),
             FlightMode::Land => concat!($pre, "Land", $post),
             FlightMode::Offboard => concat!($pre, "Offboard", $post),
+            FlightMode::Orbit => concat!($pre, "Orbit", $post),
+            FlightMode::FollowTarget => concat!($pre, "Follow Me", $post),
         }
     };
 }
@@ -58,7 +64,7 @@ pub(super) use per_mode;
 
 impl FlightMode {
     /// Every mode.
-    pub const ALL: [FlightMode; 10] = [
+    pub const ALL: [FlightMode; 12] = [
         FlightMode::Manual,
         FlightMode::AltCtl,
         FlightMode::PosCtl,
@@ -69,6 +75,8 @@ impl FlightMode {
         FlightMode::Rtl,
         FlightMode::Land,
         FlightMode::Offboard,
+        FlightMode::Orbit,
+        FlightMode::FollowTarget,
     ];
 
     /// Name as QGroundControl shows it ("Position", "Hold", "Return", ...).
@@ -89,6 +97,8 @@ impl FlightMode {
             FlightMode::Rtl => "AUTO.RTL",
             FlightMode::Land => "AUTO.LAND",
             FlightMode::Offboard => "OFFBOARD",
+            FlightMode::Orbit => "ORBIT",
+            FlightMode::FollowTarget => "AUTO.FOLLOW_TARGET",
         }
     }
 
@@ -117,7 +127,7 @@ impl FlightMode {
             })
     }
 
-    /// AUTO modes (Takeoff, Hold, Mission, Return, Land).
+    /// AUTO modes (Takeoff, Hold, Mission, Return, Land, Follow Me).
     pub fn is_auto(self) -> bool {
         matches!(
             self,
@@ -126,6 +136,7 @@ impl FlightMode {
                 | FlightMode::Mission
                 | FlightMode::Rtl
                 | FlightMode::Land
+                | FlightMode::FollowTarget
         )
     }
 
@@ -146,6 +157,8 @@ impl FlightMode {
                 | FlightMode::Hold
                 | FlightMode::Mission
                 | FlightMode::Rtl
+                | FlightMode::Orbit
+                | FlightMode::FollowTarget
         )
     }
 
@@ -291,7 +304,8 @@ impl Commander {
             FlightMode::Offboard => {
                 self.offboard_yaw = wrap_yaw_or_zero(so3::yaw_of(&ctx.state.rot_frd_to_ned))
             }
-            FlightMode::PosCtl | FlightMode::AltCtl => {}
+            FlightMode::FollowTarget => self.follow_enter(),
+            FlightMode::PosCtl | FlightMode::AltCtl | FlightMode::Orbit => {}
         }
     }
 

@@ -28,6 +28,9 @@ pub mod main_mode {
     pub const STABILIZED: u8 = 7;
 }
 
+/// PX4 POSCTL sub mode of Orbit (`PX4_CUSTOM_SUB_MODE_POSCTL_ORBIT`).
+pub const POSCTL_SUB_MODE_ORBIT: u8 = 1;
+
 /// PX4 AUTO sub modes (`PX4_CUSTOM_SUB_MODE_AUTO_*`).
 pub mod auto_sub_mode {
     /// AUTO.TAKEOFF.
@@ -40,6 +43,8 @@ pub mod auto_sub_mode {
     pub const RTL: u8 = 5;
     /// AUTO.LAND.
     pub const LAND: u8 = 6;
+    /// AUTO.FOLLOW_TARGET (Follow Me).
+    pub const FOLLOW_TARGET: u8 = 8;
 }
 
 /// MAV_CMD_INJECT_FAILURE p1: failure units (MAVLink `FAILURE_UNIT`, PX4's
@@ -98,7 +103,7 @@ pub fn capabilities(ftp: bool) -> u64 {
 /// MAV_PROTOCOL_CAPABILITY_FTP.
 pub const CAPABILITY_FTP: u64 = 32;
 
-/// PX4 (main mode, sub mode) of `mode`; the sub mode is 0 outside AUTO.
+/// PX4 (main mode, sub mode) of `mode`; the sub mode is 0 outside AUTO and Orbit.
 pub fn main_sub(mode: FlightMode) -> (u8, u8) {
     use auto_sub_mode as s;
     use main_mode as m;
@@ -113,6 +118,8 @@ pub fn main_sub(mode: FlightMode) -> (u8, u8) {
         FlightMode::Land => (m::AUTO, s::LAND),
         FlightMode::Offboard => (m::OFFBOARD, 0),
         FlightMode::Stabilized => (m::STABILIZED, 0),
+        FlightMode::Orbit => (m::POSCTL, POSCTL_SUB_MODE_ORBIT),
+        FlightMode::FollowTarget => (m::AUTO, s::FOLLOW_TARGET),
     }
 }
 
@@ -125,7 +132,7 @@ pub fn custom_mode(mode: FlightMode) -> u32 {
 
 /// Mode from PX4 (main, sub), as in DO_SET_MODE (p2, p3). The sub mode is ignored outside AUTO (as
 /// PX4 does); AUTO with sub 0 is Mission (as PX4 does). Modes Octolink does not have (ACRO 5,
-/// AUTO.READY, FOLLOW_TARGET, PRECLAND, ...) give `None`.
+/// AUTO.READY, PRECLAND, ...) give `None`; Orbit is entered with DO_ORBIT only.
 pub fn mode_from_main_sub(main: u8, sub: u8) -> Option<FlightMode> {
     use auto_sub_mode as s;
     use main_mode as m;
@@ -139,6 +146,7 @@ pub fn mode_from_main_sub(main: u8, sub: u8) -> Option<FlightMode> {
             s::LOITER => Some(FlightMode::Hold),
             s::RTL => Some(FlightMode::Rtl),
             s::LAND => Some(FlightMode::Land),
+            s::FOLLOW_TARGET => Some(FlightMode::FollowTarget),
             _ => None,
         },
         m::OFFBOARD => Some(FlightMode::Offboard),

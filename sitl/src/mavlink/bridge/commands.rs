@@ -264,6 +264,10 @@ impl Bridge {
                     DENIED
                 };
             }
+            MavCmd::MAV_CMD_DO_ORBIT => return self.orbit(inb, c, ctx),
+            MavCmd::MAV_CMD_PREFLIGHT_CALIBRATION => {
+                return self.preflight_calibration(inb, p, ctx)
+            }
             MavCmd::MAV_CMD_INJECT_FAILURE => return self.inject_failure(c, ctx),
             MavCmd::MAV_CMD_DO_FLIGHTTERMINATION => return self.flight_termination(c, ctx),
             MavCmd::MAV_CMD_PREFLIGHT_STORAGE => return self.preflight_storage(p, ctx),

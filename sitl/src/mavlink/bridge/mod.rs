@@ -29,8 +29,11 @@
 // MAVProxy still send them.
 #![allow(deprecated)]
 
+pub mod calibration;
 pub mod commands;
 pub mod failure;
+pub mod follow;
+pub mod orbit;
 pub mod params;
 pub mod setpoints;
 pub mod sim_params;
@@ -130,6 +133,10 @@ pub struct Bridge {
     pub save_requested: bool,
     /// Messages to send.
     pub out: Vec<Outbound>,
+    /// DO_ORBIT answered IN_PROGRESS, waiting for its final ACK ([`orbit`]).
+    orbit_ack: Option<orbit::PendingAck>,
+    /// PREFLIGHT_CALIBRATION in progress ([`calibration`]).
+    calibration: Option<calibration::CalRun>,
 }
 
 impl Bridge {
@@ -158,6 +165,8 @@ impl Bridge {
             data_dir: None,
             save_requested: false,
             out: Vec::new(),
+            orbit_ack: None,
+            calibration: None,
         }
     }
 
@@ -220,6 +229,7 @@ impl Bridge {
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s) => self.position_target_global(s, ctx),
             MavMessage::SET_ATTITUDE_TARGET(s) => self.attitude_target(s, ctx),
             MavMessage::MANUAL_CONTROL(m) => self.manual_control(m, ctx),
+            MavMessage::FOLLOW_TARGET(f) => self.follow_target(f, ctx),
             MavMessage::PARAM_REQUEST_LIST(_) => self.param_request_list(inb, ctx),
             MavMessage::PARAM_REQUEST_READ(r) => self.param_request_read(inb, r, ctx),
             MavMessage::PARAM_SET(p) => self.param_set(inb, p, ctx),
@@ -289,6 +299,7 @@ impl Bridge {
         let mut room = self.param_streams.room.saturating_sub(used);
         self.ftp.tick(&mut room, &mut self.out);
         self.logs.tick(&mut room, &mut self.out);
+        self.orbit_tick(snap);
         let mut due = Vec::new();
         let mut msgs = Vec::new();
         for link in 0..self.schedulers.len() {
@@ -309,6 +320,7 @@ impl Bridge {
     /// once per tick after the vehicle stepped, at `now_s` (s since boot).
     pub fn mission_tick(&mut self, now_s: f64, v: &mut firmware::vehicle::Vehicle) {
         self.mission.tick(now_s, v, &mut self.out);
+        self.calibration_tick(now_s, v);
     }
 
     /// Queue a STATUSTEXT for a commander event.

@@ -383,6 +383,10 @@ pub mod nav_state {
     pub const AUTO_TAKEOFF: u8 = 17;
     /// AUTO_LAND.
     pub const AUTO_LAND: u8 = 18;
+    /// AUTO_FOLLOW_TARGET.
+    pub const AUTO_FOLLOW_TARGET: u8 = 19;
+    /// ORBIT.
+    pub const ORBIT: u8 = 21;
 }
 
 /// PX4 `nav_state` of a flight mode.
@@ -399,5 +403,7 @@ pub fn nav_state_of(mode: firmware::commander::FlightMode) -> u8 {
         M::Rtl => nav_state::AUTO_RTL,
         M::Land => nav_state::AUTO_LAND,
         M::Offboard => nav_state::OFFBOARD,
+        M::Orbit => nav_state::ORBIT,
+        M::FollowTarget => nav_state::AUTO_FOLLOW_TARGET,
     }
 }
