@@ -79,7 +79,7 @@ fn tick_finiteness_matches_its_row() {
 #[test]
 fn recording_off_records_nothing() {
     let text = include_str!("../../../../scenarios/seed/ex5-geometric.toml")
-        .replace("duration_s = 20.0", "duration_s = 1.0");
+        .replacen("duration_s = 20.0", "duration_s = 1.0", 1);
     let sc = Scenario::from_toml_str(&text).expect("scenario");
     let off =
         run_scenario_recording(&sc, Reference::from_scenario(&sc), Recording::Off).expect("runs");
@@ -87,6 +87,7 @@ fn recording_off_records_nothing() {
     assert_eq!(off.recorder.rows().len(), 0);
     assert!(off.summary.wall_time_s > 0.0);
     let on = run_scenario(&sc).expect("runs");
+    assert!(on.summary.stable, "{:?}", on.failure);
     assert_eq!(on.summary.samples, 1001);
     assert_eq!(on.recorder.rows().len(), 101);
 }
