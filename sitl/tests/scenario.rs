@@ -234,7 +234,10 @@ fn shipped_scenarios_load() {
         for e in entries.flatten() {
             let p = e.path();
             if p.is_dir() {
-                stack.push(p);
+                // scenarios/batch holds campaign specs (docs/batch.md), checked by the batch tests.
+                if !p.ends_with("batch") {
+                    stack.push(p);
+                }
             } else if p.extension().is_some_and(|x| x == "toml") {
                 let s = Scenario::from_file(&p).unwrap_or_else(|e| panic!("{e}"));
                 assert_eq!(
@@ -384,4 +387,21 @@ fn bad_airframe_files_name_the_key() {
         msg.contains("vehicle.airframe") && msg.contains("neither a preset"),
         "{msg}"
     );
+}
+
+/// Every shipped campaign spec (`scenarios/batch`, docs/batch.md) loads: its base scenario and
+/// every key it sets, disperses or grids pass the scenario schema.
+#[test]
+fn shipped_campaigns_load() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios/batch");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).expect("scenarios/batch").flatten() {
+        let p = e.path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            sitl::headless::batch::sample::Campaign::load(&p)
+                .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            n += 1;
+        }
+    }
+    assert!(n >= 1, "no campaign spec in {}", dir.display());
 }

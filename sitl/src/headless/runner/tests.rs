@@ -78,8 +78,11 @@ fn tick_finiteness_matches_its_row() {
 /// With recording off the loop runs the same flight and records nothing.
 #[test]
 fn recording_off_records_nothing() {
-    let text = include_str!("../../../../scenarios/seed/ex5-geometric.toml")
-        .replacen("duration_s = 20.0", "duration_s = 1.0", 1);
+    let text = include_str!("../../../../scenarios/seed/ex5-geometric.toml").replacen(
+        "duration_s = 20.0",
+        "duration_s = 1.0",
+        1,
+    );
     let sc = Scenario::from_toml_str(&text).expect("scenario");
     let off =
         run_scenario_recording(&sc, Reference::from_scenario(&sc), Recording::Off).expect("runs");
