@@ -3,6 +3,7 @@
 //! [`mission`], telemetry through the bridge in [`telemetry`], hostile input off the wire in
 //! [`hostile`].
 
+mod files;
 mod hostile;
 mod mission;
 mod params;
@@ -78,6 +79,7 @@ impl Rig {
                 mav_type: 2,
                 system_id: 1,
                 accel_ned_m_s2: [0.0; 3],
+                ftp: false,
             },
             now_s: 1.0,
             link_is_signed: false,
