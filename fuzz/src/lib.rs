@@ -92,6 +92,7 @@ impl Rig {
                 system_id: 1,
                 accel_ned_m_s2: [0.0; 3],
                 ftp: false,
+                omega_cmd_rad_s: [0.0; firmware::airframe::MAX_ROTORS],
             },
             now_s: 1.0,
             seq: 0,

@@ -270,4 +270,8 @@ impl Params {
     pub fn oct_log_rate_hz(&self) -> Real {
         self.real(ParamId::OctLogRate)
     }
+    /// COM_RC_IN_MODE: 0 RC only, 1 MAVLink joystick only, 2 and 3 both, 4 none.
+    pub fn com_rc_in_mode(&self) -> i32 {
+        self.int(ParamId::ComRcInMode)
+    }
 }

@@ -122,6 +122,15 @@ param_table! {
         "MAVLink system id (the SITL sets 1 + instance).";
     MavType = "MAV_TYPE", I32, "", [0.0, 255.0], 2.0,
         "MAVLink vehicle type: 2 quadrotor, 13 hexarotor, 14 octorotor.";
+    // --- PX4 parameters ground stations read or write (docs/streams.md) ------------------------
+    SysAutostart = "SYS_AUTOSTART", I32, "", [0.0, 9999999.0], 10016.0,
+        "Airframe id ground stations read to pick the vehicle setup (10016: PX4 SITL quadrotor); informational, it changes nothing in Octolink.";
+    ComRcInMode = "COM_RC_IN_MODE", I32, "", [0.0, 4.0], 3.0,
+        "Manual input source: 0 RC (RC_CHANNELS_OVERRIDE) only, 1 MAVLink joystick (MANUAL_CONTROL) only, 2 and 3 both (the latest sample wins), 4 none.";
+    MpcThrHover = "MPC_THR_HOVER", F32, "norm", [0.1, 0.8], 0.5,
+        "Hover thrust initial guess; as PX4 with its hover-thrust estimator on, the flight stack uses the hover thrust it knows (the model's), so this is informational.";
+    RtlType = "RTL_TYPE", I32, "", [0.0, 0.0], 0.0,
+        "Return type: 0 straight to home then land (the only one Octolink flies; other values are refused).";
     // --- Octolink controller gains (geometric controller, see module docs) ---------------------
     OctKpXy = "OCT_KP_XY", F32, "N/m", [0.01, 1000.0], 6.0,
         "Position gain k_x, north and east.";

@@ -65,6 +65,8 @@ pub struct Snapshot<'a> {
     pub system_id: u8,
     /// MAVLink FTP is served (a data directory is the root): AUTOPILOT_VERSION says so.
     pub ftp: bool,
+    /// Last rotor speed commands, rad/s, motor order (0 when disarmed), for SERVO_OUTPUT_RAW.
+    pub omega_cmd_rad_s: [f64; firmware::airframe::MAX_ROTORS],
 }
 
 /// What the bridge needs to build replies outside the vehicle: battery, origin, type, acceleration.
@@ -82,6 +84,8 @@ pub struct SnapExtra {
     pub accel_ned_m_s2: [f64; 3],
     /// MAVLink FTP is served (see [`Snapshot::ftp`]).
     pub ftp: bool,
+    /// Last rotor speed commands, rad/s (see [`Snapshot::omega_cmd_rad_s`]).
+    pub omega_cmd_rad_s: [f64; firmware::airframe::MAX_ROTORS],
 }
 
 impl SnapExtra {
@@ -102,6 +106,7 @@ impl SnapExtra {
             mav_type: self.mav_type,
             system_id: self.system_id,
             ftp: self.ftp,
+            omega_cmd_rad_s: self.omega_cmd_rad_s,
         }
     }
 }

@@ -1,5 +1,6 @@
 //! Telemetry: builds the MAVLink messages a PX4 autopilot streams, from the simulated vehicle, and
-//! schedules them at PX4-like default rates (changeable with SET_MESSAGE_INTERVAL).
+//! schedules them at PX4's per-link default rates ([`sets`]; changeable with SET_MESSAGE_INTERVAL).
+//! The IMU, odometry, outputs, time and estimator messages are built in [`extra`].
 //! One [`Scheduler`] serves one link (PX4 runs one `Mavlink` instance, with its own streams, per
 //! link): the bridge keeps one per endpoint. HEARTBEAT's interval cannot be changed (PX4's
 //! `MavlinkReceiver::set_message_interval` refuses it), so no peer can make the vehicle go silent.
@@ -17,78 +18,42 @@ use firmware::so3::euler_zyx;
 use firmware::state::VehicleState;
 use nalgebra::{Rotation3, UnitQuaternion};
 use num_traits::FromPrimitive;
+pub use sets::LinkMode;
+
+pub mod extra;
+pub mod sets;
 
 /// Octolink's version in AUTOPILOT_VERSION (major.minor.patch, reported as PX4-style 1.15.0 so that
 /// ground stations' version gates pass).
 pub const FLIGHT_SW_VERSION: u32 = (1 << 24) | (15 << 16) | (255);
 
-/// Messages streamed by default and their intervals, s (PX4 SITL's defaults on the onboard link).
-pub const DEFAULT_STREAMS: [(u32, f64); 14] = [
-    (HEARTBEAT_DATA::ID, 1.0),
-    (SYS_STATUS_DATA::ID, 0.2),
-    (GPS_RAW_INT_DATA::ID, 0.2),
-    (ATTITUDE_DATA::ID, 0.02),
-    (ATTITUDE_QUATERNION_DATA::ID, 0.02),
-    (LOCAL_POSITION_NED_DATA::ID, 0.033),
-    (GLOBAL_POSITION_INT_DATA::ID, 0.02),
-    // Also sent at once when the current item changes.
-    (MISSION_CURRENT_DATA::ID, 1.0),
-    (VFR_HUD_DATA::ID, 0.25),
-    // Ground truth.
-    (HIL_STATE_QUATERNION_DATA::ID, 0.1),
-    (ALTITUDE_DATA::ID, 0.1),
-    (BATTERY_STATUS_DATA::ID, 1.0),
-    (HOME_POSITION_DATA::ID, 2.0),
-    (EXTENDED_SYS_STATE_DATA::ID, 0.2),
+/// Whether `id` can be streamed on a link ([`sets::STREAMABLE`]).
+pub fn streamable(id: u32) -> bool {
+    sets::STREAMABLE.contains(&id)
+}
+
+/// Message ids that can be requested once with REQUEST_MESSAGE besides the streamable ones.
+#[allow(deprecated)] // PROTOCOL_VERSION: QGroundControl still asks for it.
+pub const ON_REQUEST: [u32; 3] = [
+    AUTOPILOT_VERSION_DATA::ID,
+    PROTOCOL_VERSION_DATA::ID,
+    FLIGHT_INFORMATION_DATA::ID,
 ];
 
-/// Whether `id` is one of the streamed messages ([`DEFAULT_STREAMS`]).
-pub fn streamable(id: u32) -> bool {
-    DEFAULT_STREAMS.iter().any(|d| d.0 == id)
-}
-
-/// Message ids that can be requested once with REQUEST_MESSAGE (streamed ones plus these).
-pub const ON_REQUEST: [u32; 1] = [AUTOPILOT_VERSION_DATA::ID];
-
-/// Message ids of a REQUEST_DATA_STREAM stream id (MAV_DATA_STREAM: 0 all, 2 extended status,
-/// 6 position, 10 extra1, 11 extra2, 12 extra3); empty for others.
-pub fn data_stream_ids(stream_id: u8) -> &'static [u32] {
-    match stream_id {
-        0 => &[
-            SYS_STATUS_DATA::ID,
-            GPS_RAW_INT_DATA::ID,
-            ATTITUDE_DATA::ID,
-            ATTITUDE_QUATERNION_DATA::ID,
-            LOCAL_POSITION_NED_DATA::ID,
-            GLOBAL_POSITION_INT_DATA::ID,
-            VFR_HUD_DATA::ID,
-            ALTITUDE_DATA::ID,
-            BATTERY_STATUS_DATA::ID,
-            EXTENDED_SYS_STATE_DATA::ID,
-        ],
-        2 => &[
-            SYS_STATUS_DATA::ID,
-            GPS_RAW_INT_DATA::ID,
-            EXTENDED_SYS_STATE_DATA::ID,
-        ],
-        6 => &[LOCAL_POSITION_NED_DATA::ID, GLOBAL_POSITION_INT_DATA::ID],
-        10 => &[ATTITUDE_DATA::ID, ATTITUDE_QUATERNION_DATA::ID],
-        11 => &[VFR_HUD_DATA::ID],
-        12 => &[BATTERY_STATUS_DATA::ID, ALTITUDE_DATA::ID],
-        _ => &[],
-    }
-}
-
-/// HEARTBEAT base_mode for a mode and armed state (PX4's mapping).
+/// HEARTBEAT base_mode for a mode and armed state, as PX4's HEARTBEAT stream derives it from the
+/// control mode: CUSTOM_MODE_ENABLED 1, SAFETY_ARMED 128, MANUAL_INPUT 64 for the pilot modes,
+/// STABILIZE 16 wherever attitude is controlled, AUTO 4 | GUIDED 8 for the navigator's modes;
+/// Offboard is 1 | 16 = 17, Manual (multicopter: attitude stabilised) 81, Position 81, Hold 29.
 pub fn base_mode(mode: FlightMode, armed: bool) -> u8 {
     let mut b = 1u8; // custom mode enabled
     if armed {
         b |= 128;
     }
     b |= match mode {
-        FlightMode::Manual => 64,
-        FlightMode::Stabilized | FlightMode::AltCtl | FlightMode::PosCtl => 64 | 16,
-        FlightMode::Offboard => 8 | 16,
+        FlightMode::Manual | FlightMode::Stabilized | FlightMode::AltCtl | FlightMode::PosCtl => {
+            64 | 16
+        }
+        FlightMode::Offboard => 16,
         FlightMode::Takeoff
         | FlightMode::Hold
         | FlightMode::Mission
@@ -356,28 +321,52 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
             vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
             landed_state: px4::mav_landed_state(c.landed_state()),
         }),
-        _ => return None,
+        _ => return extra::build(id, s),
     })
 }
 
-/// Per-message intervals and due times.
+/// One link's streams: per message its interval (s; `None` = off) and next due time (s).
 #[derive(Clone, Debug)]
 pub struct Scheduler {
+    mode: LinkMode,
     streams: Vec<(u32, Option<f64>, f64)>,
 }
 
 impl Default for Scheduler {
+    /// An Onboard link.
     fn default() -> Self {
-        Self {
-            streams: DEFAULT_STREAMS
-                .iter()
-                .map(|(id, i)| (*id, Some(*i), 0.0))
-                .collect(),
-        }
+        Self::new(LinkMode::Onboard)
     }
 }
 
 impl Scheduler {
+    /// A link in `mode`, every message at its default ([`LinkMode::defaults`]; others off).
+    pub fn new(mode: LinkMode) -> Self {
+        let mut s = Self {
+            mode,
+            streams: Vec::with_capacity(sets::STREAMABLE.len()),
+        };
+        for id in sets::STREAMABLE {
+            let iv = s.default_interval_s(id);
+            s.streams.push((id, iv, 0.0));
+        }
+        s
+    }
+
+    /// The link's mode.
+    pub fn mode(&self) -> LinkMode {
+        self.mode
+    }
+
+    /// Default interval of `id` on this link, s (`None`: off by default).
+    pub fn default_interval_s(&self, id: u32) -> Option<f64> {
+        self.mode
+            .defaults()
+            .iter()
+            .find(|d| d.0 == id)
+            .map(|d| 1.0 / d.1)
+    }
+
     /// Whether `id` can be streamed.
     pub fn knows(&self, id: u32) -> bool {
         self.streams.iter().any(|s| s.0 == id)
@@ -390,7 +379,7 @@ impl Scheduler {
         if id == HEARTBEAT_DATA::ID || interval_us.is_nan() {
             return false;
         }
-        let default = DEFAULT_STREAMS.iter().find(|d| d.0 == id).map(|d| d.1);
+        let default = self.default_interval_s(id);
         let Some(s) = self.streams.iter_mut().find(|s| s.0 == id) else {
             return false;
         };

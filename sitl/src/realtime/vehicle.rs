@@ -173,6 +173,10 @@ impl SimVehicle {
             system_id: self.bridge.system_id,
             accel_ned_m_s2: [a.x, a.y, a.z],
             ftp: self.bridge.ftp.available(),
+            omega_cmd_rad_s: self
+                .last_output
+                .as_ref()
+                .map_or([0.0; firmware::airframe::MAX_ROTORS], |o| o.omega_cmd_rad_s),
         }
     }
 

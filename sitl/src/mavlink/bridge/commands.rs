@@ -27,7 +27,8 @@ use crate::mavlink::telemetry;
 use crate::mavlink::wire::{Inbound, OutMsg, Outbound};
 use ::mavlink::dialects::common::{
     MavCmd, MavFrame, MavModeFlag, MavResult, AUTOPILOT_VERSION_DATA, COMMAND_INT_DATA,
-    COMMAND_LONG_DATA, HEARTBEAT_DATA, HOME_POSITION_DATA, SET_MODE_DATA,
+    COMMAND_LONG_DATA, FLIGHT_INFORMATION_DATA, HEARTBEAT_DATA, HOME_POSITION_DATA,
+    PROTOCOL_VERSION_DATA, SET_MODE_DATA,
 };
 use ::mavlink::MessageData;
 use firmware::commander::{Refusal, Request};
@@ -156,10 +157,12 @@ impl Bridge {
                 MavCmd::MAV_CMD_REQUEST_MESSAGE => Some(c.params[0] as u32),
                 MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => Some(AUTOPILOT_VERSION_DATA::ID),
                 MavCmd::MAV_CMD_GET_HOME_POSITION => Some(HOME_POSITION_DATA::ID),
+                MavCmd::MAV_CMD_REQUEST_PROTOCOL_VERSION => Some(PROTOCOL_VERSION_DATA::ID),
+                MavCmd::MAV_CMD_REQUEST_FLIGHT_INFORMATION => Some(FLIGHT_INFORMATION_DATA::ID),
                 _ => None,
             };
             if let Some(id) = requested {
-                if let Some(m) = telemetry::build(id, &ctx.snapshot()) {
+                if let Some(m) = self.link_message(id, &ctx.snapshot()) {
                     self.send(inb.reply_dest(), m);
                 }
             }
@@ -239,6 +242,9 @@ impl Bridge {
             MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
                 return if p[0] == 1.0 { ACCEPTED } else { DENIED };
             }
+            // QGroundControl asks at connect; PX4 answers PROTOCOL_VERSION (MAVLink 2).
+            MavCmd::MAV_CMD_REQUEST_PROTOCOL_VERSION => return ACCEPTED,
+            MavCmd::MAV_CMD_REQUEST_FLIGHT_INFORMATION => return ACCEPTED,
             MavCmd::MAV_CMD_GET_HOME_POSITION => {
                 return if ctx.vehicle.commander().home_ned_m().is_some() {
                     ACCEPTED

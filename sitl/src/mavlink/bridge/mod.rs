@@ -5,14 +5,16 @@
 //! [`Outbound`]s in [`Bridge::out`]; the real-time loop moves them to the transport.
 //!
 //! - dispatch (this module): which message goes where; HEARTBEAT, TIMESYNC, PING,
-//!   REQUEST_DATA_STREAM; telemetry and STATUSTEXT queuing;
+//!   REQUEST_DATA_STREAM (ignored, as PX4: rates change only with SET_MESSAGE_INTERVAL; SERIAL_CONTROL
+//!   gets no answer, as PX4 without a shell); telemetry and STATUSTEXT queuing;
 //! - per-link, per-peer state: one telemetry [`Scheduler`] per link (endpoint), changed only by
 //!   that link's peers and sent only to that link's peers; commands remembered per peer
 //!   ([`PeerId`]: endpoint, UDP address, sysid, compid), and who armed the vehicle (the only
 //!   peer besides a signed link that may force-disarm in flight, see [`commands`]);
 //! - [`commands`]: COMMAND_LONG / COMMAND_INT and SET_MODE, their COMMAND_ACK;
 //! - [`setpoints`]: SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL;
-//! - [`params`]: the parameter protocol;
+//! - [`params`]: the parameter protocol (the list starts with `_HASH_CHECK`);
+//! - [`link`]: RC_CHANNELS_OVERRIDE as RC input, RC_CHANNELS, FLIGHT_INFORMATION;
 //! - [`storage`]: MAV_CMD_PREFLIGHT_STORAGE (load, save, reset the stored parameters);
 //! - FILE_TRANSFER_PROTOCOL -> the FTP server ([`crate::mavlink::ftp`]), LOG_* -> the log
 //!   handler ([`crate::mavlink::logs`]), both rooted at the data dir ([`Bridge::set_data_dir`]).
@@ -26,6 +28,7 @@
 #![allow(deprecated)]
 
 pub mod commands;
+pub mod link;
 pub mod params;
 pub mod setpoints;
 pub mod storage;
@@ -109,6 +112,10 @@ pub struct Bridge {
     pub ftp: FtpServer,
     /// Log download (no logs until [`Bridge::set_data_dir`]).
     pub logs: LogHandler,
+    /// Last RC input (RC_CHANNELS_OVERRIDE), see [`link`].
+    pub rc: link::RcInput,
+    /// Arming and takeoff times (FLIGHT_INFORMATION), see [`link`].
+    pub flight: link::FlightClock,
     /// The data directory's parameter file, for MAV_CMD_PREFLIGHT_STORAGE (`None`: no storage,
     /// the command is refused), see [`storage`].
     pub param_store: Option<crate::storage::params::ParamStore>,
@@ -122,12 +129,15 @@ impl Bridge {
         Self::with_links(system_id, origin, DEFAULT_LINKS)
     }
 
-    /// A bridge that schedules telemetry for `links` endpoints (0..links), each at PX4's defaults.
+    /// A bridge that schedules telemetry for `links` endpoints (0..links): link 0 (GCS) with PX4's
+    /// "Normal" stream set, the others "Onboard" ([`telemetry::sets`]).
     pub fn with_links(system_id: u8, origin: GeoOrigin, links: usize) -> Self {
         Self {
             system_id,
             origin,
-            schedulers: vec![Scheduler::default(); links],
+            schedulers: (0..links)
+                .map(|l| Scheduler::new(telemetry::LinkMode::of_endpoint(l)))
+                .collect(),
             armed_by: None,
             gcs_heartbeat_s: None,
             setpoints_ignored: 0,
@@ -137,6 +147,8 @@ impl Bridge {
             ftp: FtpServer::disabled(),
             logs: LogHandler::default(),
             param_store: None,
+            rc: link::RcInput::default(),
+            flight: link::FlightClock::default(),
             out: Vec::new(),
         }
     }
@@ -195,7 +207,9 @@ impl Bridge {
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => self.position_target_local(s, ctx),
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s) => self.position_target_global(s, ctx),
             MavMessage::SET_ATTITUDE_TARGET(s) => self.attitude_target(s, ctx),
-            MavMessage::MANUAL_CONTROL(m) => self.manual_control(m, ctx),
+            MavMessage::MANUAL_CONTROL(m) if Self::joystick_allowed(ctx) => {
+                self.manual_control(m, ctx)
+            }
             MavMessage::PARAM_REQUEST_LIST(_) => self.param_request_list(inb, ctx),
             MavMessage::PARAM_REQUEST_READ(r) => self.param_request_read(inb, r, ctx),
             MavMessage::PARAM_SET(p) => self.param_set(inb, p, ctx),
@@ -222,19 +236,10 @@ impl Bridge {
                 };
                 self.send(inb.reply_dest(), MavMessage::PING(reply));
             }
-            MavMessage::REQUEST_DATA_STREAM(r) => {
-                let interval_us = if r.start_stop == 0 || r.req_message_rate == 0 {
-                    -1.0
-                } else {
-                    1e6 / f64::from(r.req_message_rate)
-                };
-                // Only the sender's link changes (an unknown endpoint: nothing).
-                if let Some(s) = self.schedulers.get_mut(inb.endpoint) {
-                    for id in telemetry::data_stream_ids(r.req_stream_id as u8) {
-                        s.set_interval(*id, interval_us, now_s);
-                    }
-                }
-            }
+            // PX4 ignores REQUEST_DATA_STREAM: one client's request must not change the rates
+            // another client chose (MAVProxy sends it at connect).
+            MavMessage::REQUEST_DATA_STREAM(_) => {}
+            MavMessage::RC_CHANNELS_OVERRIDE(m) => self.rc_override(m, ctx),
             MavMessage::MISSION_REQUEST_LIST(_)
             | MavMessage::MISSION_COUNT(_)
             | MavMessage::MISSION_ITEM(_)
@@ -259,6 +264,8 @@ impl Bridge {
     /// parameter-list values due, and the FTP and log-download packets due (in the room the
     /// parameter streams left).
     pub fn telemetry(&mut self, snap: &Snapshot) {
+        let c = snap.vehicle.commander();
+        self.flight.update(c.armed(), c.landed());
         let queued = self.out.len();
         self.param_stream_tick(snap.vehicle.params(), snap.now_s);
         let used = self.out.len().saturating_sub(queued);
@@ -272,7 +279,7 @@ impl Bridge {
                 schedule.due(snap.now_s, &mut due);
             }
             for id in &due {
-                if let Some(m) = telemetry::build(*id, snap) {
+                if let Some(m) = self.link_message(*id, snap) {
                     self.send(Dest::Endpoint(link), m);
                 }
             }

@@ -10,13 +10,22 @@
 //! at most [`PARAM_STREAM_RATE_HZ`] per second and [`PARAM_STREAM_MAX_PER_TICK`] per tick, one
 //! stream per requester; a repeated request restarts that requester's list from index 0 (PX4
 //! resets its send index), and requesters beyond [`MAX_PARAM_STREAMS`] are ignored and counted.
+//!
+//! `_HASH_CHECK` (as PX4's `MavlinkParametersManager`): every list stream starts with a PARAM_VALUE
+//! `_HASH_CHECK` (param_index -1 = 65535 on the wire, type UINT32, value the bytes of
+//! [`param_hash`]), and PARAM_REQUEST_READ of `_HASH_CHECK` answers it. QGroundControl compares it
+//! with the hash of its cached copy and, when equal, sends PARAM_SET `_HASH_CHECK`, which stops the
+//! sender's list stream (no parameter changes). Unknown parameters, as PX4: PARAM_REQUEST_READ of an
+//! unknown name gets no answer; of an index out of range, an INFO STATUSTEXT
+//! `[pm] unknown param ID: <index>`; PARAM_SET of an unknown name, `[pm] unknown param: <name>`.
 //! May use the bridge, the context and `firmware::params`.
 
 use super::Bridge;
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::wire::{Dest, Inbound};
 use ::mavlink::dialects::common::{
-    MavMessage, MavParamType, PARAM_REQUEST_READ_DATA, PARAM_SET_DATA, PARAM_VALUE_DATA,
+    MavMessage, MavParamType, MavSeverity, PARAM_REQUEST_READ_DATA, PARAM_SET_DATA,
+    PARAM_VALUE_DATA,
 };
 use ::mavlink::types::CharArray;
 use firmware::params::{ParamType, Params};
@@ -31,7 +40,12 @@ impl Bridge {
         let mut due = Vec::new();
         self.param_streams.due(now_s, &mut due);
         for (dest, i) in due {
-            if let Some(m) = param_value(params, i) {
+            let m = if i == HASH_SLOT {
+                Some(hash_value(params))
+            } else {
+                param_value(params, i)
+            };
+            if let Some(m) = m {
                 self.send(dest, m);
             }
         }
@@ -43,20 +57,41 @@ impl Bridge {
         r: &PARAM_REQUEST_READ_DATA,
         ctx: &LinkCtx,
     ) {
-        let idx = if r.param_index >= 0 {
-            Some(r.param_index as usize)
+        let params = ctx.vehicle.params();
+        if r.param_index >= 0 {
+            match param_value(params, r.param_index as usize) {
+                Some(m) => self.send(inb.reply_dest(), m),
+                None => self.statustext(
+                    MavSeverity::MAV_SEVERITY_INFO,
+                    &format!("[pm] unknown param ID: {}", r.param_index),
+                ),
+            }
+            return;
+        }
+        let name = char16(&r.param_id);
+        let m = if name == HASH_CHECK {
+            Some(hash_value(params))
         } else {
-            Params::index_of(&char16(&r.param_id))
+            Params::index_of(&name).and_then(|i| param_value(params, i))
         };
-        if let Some(m) = idx.and_then(|i| param_value(ctx.vehicle.params(), i)) {
+        // An unknown name: no answer, as PX4.
+        if let Some(m) = m {
             self.send(inb.reply_dest(), m);
         }
     }
 
     pub(super) fn param_set(&mut self, inb: &Inbound, p: &PARAM_SET_DATA, ctx: &mut LinkCtx) {
         let name = char16(&p.param_id);
+        if name == HASH_CHECK {
+            // The client's cache is current: stop its list stream.
+            self.param_streams.stop(inb.reply_dest());
+            return;
+        }
         let Some(index) = Params::index_of(&name) else {
-            self.warn(&format!("unknown parameter {name}"));
+            self.statustext(
+                MavSeverity::MAV_SEVERITY_INFO,
+                &format!("[pm] unknown param: {name}"),
+            );
             return;
         };
         let (value, ty) = match p.param_type {
@@ -82,6 +117,51 @@ impl Bridge {
     }
 }
 
+/// Name of the hash PARAM_VALUE that starts a list.
+pub const HASH_CHECK: &str = "_HASH_CHECK";
+/// The slot [`ParamStreams::due`] yields for the `_HASH_CHECK` value (before index 0).
+pub const HASH_SLOT: usize = usize::MAX;
+
+/// CRC-32 (reflected 0xEDB88320 table) continued from `crc` without the initial and final
+/// inversion, as PX4's `crc32part` and QGroundControl's `QGC::crc32`.
+fn crc32_part(crc: u32, data: &[u8]) -> u32 {
+    let mut h = crc32fast::Hasher::new_with_initial(!crc);
+    h.update(data);
+    !h.finalize()
+}
+
+/// PX4's `param_hash_check`: CRC-32 over each parameter's name and its 4 value bytes (INT32 or
+/// REAL32 little-endian, as PARAM_VALUE carries them), in name order (PX4's table is sorted by
+/// name; QGroundControl hashes its cache in its QMap's name order), starting from 0.
+pub fn param_hash(params: &Params) -> u32 {
+    let mut order: Vec<usize> = (0..Params::count()).collect();
+    order.sort_by_key(|i| Params::def(*i).map_or("", |d| d.name));
+    let mut crc = 0u32;
+    for i in order {
+        let (Some(def), Some(v)) = (Params::def(i), params.get(i)) else {
+            continue;
+        };
+        let bytes = match def.ty {
+            ParamType::F32 => (v as f32).to_le_bytes(),
+            ParamType::I32 => (v as i32).to_le_bytes(),
+        };
+        crc = crc32_part(crc, def.name.as_bytes());
+        crc = crc32_part(crc, &bytes);
+    }
+    crc
+}
+
+/// The `_HASH_CHECK` PARAM_VALUE (index -1, UINT32, the hash's bytes in the float).
+pub fn hash_value(params: &Params) -> MavMessage {
+    MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+        param_value: f32::from_bits(param_hash(params)),
+        param_count: Params::count() as u16,
+        param_index: u16::MAX,
+        param_id: HASH_CHECK.into(),
+        param_type: MavParamType::MAV_PARAM_TYPE_UINT32,
+    })
+}
+
 /// PARAM_VALUEs per second one list stream sends at most (PX4 over UDP: 20 per iteration of its
 /// MAVLink loop).
 pub const PARAM_STREAM_RATE_HZ: f64 = 2000.0;
@@ -94,6 +174,8 @@ pub const MAX_PARAM_STREAMS: usize = 32;
 #[derive(Clone, Copy, Debug)]
 struct ParamStream {
     dest: Dest,
+    /// Whether `_HASH_CHECK` went out (it comes before index 0).
+    hash_sent: bool,
     next: usize,
     credit: f64,
     last_s: f64,
@@ -129,6 +211,7 @@ impl ParamStreams {
     pub fn request(&mut self, dest: Dest, now_s: f64) {
         let fresh = ParamStream {
             dest,
+            hash_sent: false,
             next: 0,
             credit: 1.0,
             last_s: now_s,
@@ -143,13 +226,19 @@ impl ParamStreams {
         }
     }
 
+    /// Stop `dest`'s stream (PARAM_SET `_HASH_CHECK`: its cache is current).
+    pub fn stop(&mut self, dest: Dest) {
+        self.streams.retain(|s| s.dest != dest);
+    }
+
     /// Streams in progress.
     pub fn active(&self) -> usize {
         self.streams.len()
     }
 
     /// Append the (destination, parameter index) pairs due at `now_s` (s) to `out`, at most
-    /// [`ParamStreams::room`] in all; finished streams end.
+    /// [`ParamStreams::room`] in all; each stream starts with [`HASH_SLOT`] (`_HASH_CHECK`);
+    /// finished streams end.
     pub fn due(&mut self, now_s: f64, out: &mut Vec<(Dest, usize)>) {
         let count = Params::count();
         let cap = PARAM_STREAM_MAX_PER_TICK as f64;
@@ -158,6 +247,12 @@ impl ParamStreams {
             let dt = (now_s - s.last_s).max(0.0);
             s.last_s = s.last_s.max(now_s);
             s.credit = (s.credit + dt * PARAM_STREAM_RATE_HZ).min(cap);
+            if !s.hash_sent && s.credit >= 1.0 && room > 0 {
+                room -= 1;
+                out.push((s.dest, HASH_SLOT));
+                s.hash_sent = true;
+                s.credit -= 1.0;
+            }
             while s.credit >= 1.0 && s.next < count && room > 0 {
                 room -= 1;
                 out.push((s.dest, s.next));

@@ -27,6 +27,7 @@ fn extra() -> SnapExtra {
         system_id: 3,
         accel_ned_m_s2: [0.0; 3],
         ftp: false,
+        omega_cmd_rad_s: [0.0; firmware::airframe::MAX_ROTORS],
     }
 }
 
