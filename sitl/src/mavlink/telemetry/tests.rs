@@ -78,11 +78,12 @@ fn heartbeat_and_extended_sys_state_encode_the_commander() {
 
 #[test]
 fn base_mode_follows_px4() {
-    // Armed | custom | stabilize | guided | auto for the AUTO modes.
+    // Armed | custom | stabilize | guided | auto for the AUTO modes; Manual 81, Offboard 17.
     assert_eq!(base_mode(FlightMode::Hold, true), 128 | 1 | 4 | 8 | 16);
-    assert_eq!(base_mode(FlightMode::Manual, false), 1 | 64);
-    assert_eq!(base_mode(FlightMode::PosCtl, false), 1 | 64 | 16);
-    assert_eq!(base_mode(FlightMode::Offboard, true), 128 | 1 | 8 | 16);
+    assert_eq!(base_mode(FlightMode::Manual, false), 81);
+    assert_eq!(base_mode(FlightMode::PosCtl, false), 81);
+    assert_eq!(base_mode(FlightMode::Offboard, false), 17);
+    assert_eq!(base_mode(FlightMode::Offboard, true), 128 | 17);
 }
 
 #[test]
@@ -98,17 +99,24 @@ fn scheduler_counts_match_the_intervals() {
             *counts.entry(*id).or_insert(0u32) += 1;
         }
     }
+    // Onboard: HEARTBEAT 1 Hz, SYS_STATUS 5 Hz, ATTITUDE 100 Hz, HOME_POSITION 0.5 Hz.
     assert_eq!(counts[&0], 5);
     assert_eq!(counts[&1], 25);
-    assert_eq!(counts[&30], 250);
+    assert_eq!(counts[&30], 500);
     assert_eq!(counts[&242], 3); // 2 s: at 0, 2, 4
-    assert!(s.knows(30) && !s.knows(148));
+    assert!(!counts.contains_key(&26), "SCALED_IMU is off by default");
+    assert!(s.knows(30) && s.knows(26) && !s.knows(148));
     // Unknown ids cannot be scheduled; 0 restores the default; -1 stops.
     assert!(!s.set_interval(148, 1e6, 5.0));
     assert!(s.set_interval(30, 500_000.0, 5.0));
     assert_eq!(s.interval_s(30), Some(0.5));
     assert!(s.set_interval(30, 0.0, 5.0));
-    assert_eq!(s.interval_s(30), Some(0.02));
+    assert_eq!(s.interval_s(30), Some(0.01));
+    // A message off by default: on with an interval, off again with 0 (its default).
+    assert!(s.set_interval(26, 20_000.0, 5.0));
+    assert_eq!(s.interval_s(26), Some(0.02));
+    assert!(s.set_interval(26, 0.0, 5.0));
+    assert_eq!(s.interval_s(26), None);
     assert!(s.set_interval(30, -1.0, 5.0));
     assert_eq!(s.interval_s(30), None);
     // Intervals below 1 ms are clamped to 1 ms.
@@ -117,10 +125,16 @@ fn scheduler_counts_match_the_intervals() {
 }
 
 #[test]
-fn data_streams_map_to_message_ids() {
-    assert_eq!(data_stream_ids(2), &[1, 24, 245]);
-    assert_eq!(data_stream_ids(10), &[30, 31]);
-    assert!(data_stream_ids(0).len() == 10 && data_stream_ids(99).is_empty());
+fn the_gcs_link_is_normal_and_the_api_link_onboard() {
+    let gcs = Scheduler::new(LinkMode::of_endpoint(0));
+    let api = Scheduler::new(LinkMode::of_endpoint(1));
+    assert_eq!(gcs.mode(), LinkMode::Normal);
+    assert_eq!(api.mode(), LinkMode::Onboard);
+    assert_eq!(gcs.interval_s(ATTITUDE_DATA::ID), Some(1.0 / 15.0));
+    assert_eq!(api.interval_s(ATTITUDE_DATA::ID), Some(0.01));
+    assert_eq!(gcs.interval_s(HIGHRES_IMU_DATA::ID), None);
+    assert_eq!(api.interval_s(HIGHRES_IMU_DATA::ID), Some(0.02));
+    assert_eq!(api.interval_s(ODOMETRY_DATA::ID), Some(1.0 / 30.0));
 }
 
 #[test]
@@ -132,7 +146,7 @@ fn heartbeat_interval_cannot_be_changed_or_stopped() {
     }
     // Other streams still obey; NaN changes nothing.
     assert!(!s.set_interval(ATTITUDE_DATA::ID, f64::NAN, 0.0));
-    assert_eq!(s.interval_s(ATTITUDE_DATA::ID), Some(0.02));
+    assert_eq!(s.interval_s(ATTITUDE_DATA::ID), Some(0.01));
     assert!(s.set_interval(ATTITUDE_DATA::ID, -1.0, 0.0));
     assert_eq!(s.interval_s(ATTITUDE_DATA::ID), None);
     let mut due = Vec::new();
@@ -145,4 +159,62 @@ fn heartbeat_interval_cannot_be_changed_or_stopped() {
     );
     assert!(!due.contains(&ATTITUDE_DATA::ID));
     assert!(streamable(ATTITUDE_DATA::ID) && !streamable(AUTOPILOT_VERSION_DATA::ID));
+}
+
+#[test]
+fn ideal_imu_odometry_and_outputs_at_rest() {
+    let v = vehicle();
+    let st = VehicleState::at_rest(Vec3::zeros());
+    let e = extra();
+    let snap = e.snapshot(2.0, &st, &v);
+    match build(HIGHRES_IMU_DATA::ID, &snap) {
+        Some(MavMessage::HIGHRES_IMU(m)) => {
+            // Specific force at rest: -g on body z (FRD), no rotation.
+            assert!((m.zacc + 9.81).abs() < 1e-4 && m.xacc.abs() < 1e-6, "{m:?}");
+            assert_eq!((m.xgyro, m.ygyro, m.zgyro), (0.0, 0.0, 0.0));
+            // ISA at 488 m AMSL: about 955 hPa.
+            assert!((m.abs_pressure - 955.4).abs() < 1.0, "{}", m.abs_pressure);
+        }
+        other => panic!("{other:?}"),
+    }
+    match build(SCALED_IMU_DATA::ID, &snap) {
+        Some(MavMessage::SCALED_IMU(m)) => assert_eq!(m.zacc, -1000),
+        other => panic!("{other:?}"),
+    }
+    match build(ODOMETRY_DATA::ID, &snap) {
+        Some(MavMessage::ODOMETRY(m)) => {
+            assert_eq!(m.frame_id, MavFrame::MAV_FRAME_LOCAL_NED);
+            assert_eq!(m.child_frame_id, MavFrame::MAV_FRAME_BODY_FRD);
+            assert_eq!(m.q, [1.0, 0.0, 0.0, 0.0]);
+        }
+        other => panic!("{other:?}"),
+    }
+    // Disarmed: every motor at PWM_DISARMED, the rest 0; four active outputs.
+    match build(SERVO_OUTPUT_RAW_DATA::ID, &snap) {
+        Some(MavMessage::SERVO_OUTPUT_RAW(m)) => {
+            assert_eq!([m.servo1_raw, m.servo4_raw, m.servo5_raw], [900, 900, 0]);
+        }
+        other => panic!("{other:?}"),
+    }
+    match build(ACTUATOR_OUTPUT_STATUS_DATA::ID, &snap) {
+        Some(MavMessage::ACTUATOR_OUTPUT_STATUS(m)) => {
+            assert_eq!(m.active, 4);
+            assert_eq!(m.actuator[3], 900.0);
+        }
+        other => panic!("{other:?}"),
+    }
+    match build(GPS_GLOBAL_ORIGIN_DATA::ID, &snap) {
+        Some(MavMessage::GPS_GLOBAL_ORIGIN(m)) => {
+            assert_eq!((m.latitude, m.altitude), (473_977_420, 488_000));
+        }
+        other => panic!("{other:?}"),
+    }
+    match build(SYSTEM_TIME_DATA::ID, &snap) {
+        // After 2025-01-01 and at 2 s since boot.
+        Some(MavMessage::SYSTEM_TIME(m)) => {
+            assert!(m.time_unix_usec > 1_735_689_600_000_000);
+            assert_eq!(m.time_boot_ms, 2000);
+        }
+        other => panic!("{other:?}"),
+    }
 }

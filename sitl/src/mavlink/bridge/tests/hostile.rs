@@ -68,11 +68,11 @@ fn param_set_with_an_invalid_utf8_id_is_refused_without_a_panic_in_v1_and_v2() {
                 // cut on a character boundary (whole U+FFFD only).
                 let t = texts(&out);
                 assert_eq!(t.len(), 1, "{version} {bad_bytes}: {t:?}");
-                assert_eq!(t[0].0, MavSeverity::MAV_SEVERITY_WARNING);
-                assert!(t[0].1.starts_with("unknown parameter "), "{t:?}");
+                assert_eq!(t[0].0, MavSeverity::MAV_SEVERITY_INFO);
+                assert!(t[0].1.starts_with("[pm] unknown param: "), "{t:?}");
                 assert!(t[0].1.contains('\u{fffd}'), "{t:?}");
                 assert!(t[0].1.len() <= 50);
-                assert!(t[0].1["unknown parameter ".len()..]
+                assert!(t[0].1["[pm] unknown param: ".len()..]
                     .chars()
                     .all(|c| c == '\u{fffd}' || c == 'A'));
                 assert_eq!(out.len(), 1, "{version}: only the STATUSTEXT");

@@ -44,7 +44,16 @@ fn param_request_list_streams_every_parameter_with_consecutive_indices() {
             break;
         }
     }
-    assert_eq!(values.len(), n);
+    // `_HASH_CHECK` first (index -1 = 65535), then every parameter.
+    if values.len() < n + 1 {
+        values.extend(tick(&mut r, 0.001));
+    }
+    assert_eq!(values.len(), n + 1);
+    let (_, hash) = values.remove(0);
+    assert_eq!(params::char16(&hash.param_id), params::HASH_CHECK);
+    assert_eq!(hash.param_index, u16::MAX);
+    assert_eq!(hash.param_type, MavParamType::MAV_PARAM_TYPE_UINT32);
+    assert_eq!(hash.param_value.to_bits(), params::param_hash(r.vehicle.params()));
     for (i, (dest, p)) in values.iter().enumerate() {
         assert_eq!(usize::from(p.param_index), i);
         assert_eq!(usize::from(p.param_count), n);
@@ -81,13 +90,14 @@ fn a_repeated_request_restarts_the_list_and_never_runs_two() {
     assert_eq!(r.bridge.param_streams.active(), 1);
     assert_eq!(r.bridge.param_streams.restarted, 4000);
     let mut values = Vec::new();
-    while values.len() < Params::count() {
+    while values.len() < Params::count() + 1 {
         let v = tick(&mut r, 0.001);
-        assert!(!v.is_empty() || values.len() == Params::count());
+        assert!(!v.is_empty());
         values.extend(v);
     }
-    assert_eq!(values[0].1.param_index, 0);
-    assert_eq!(values.len(), Params::count());
+    assert_eq!(values[0].1.param_index, u16::MAX, "_HASH_CHECK first");
+    assert_eq!(values[1].1.param_index, 0);
+    assert_eq!(values.len(), Params::count() + 1);
     assert!(tick(&mut r, 1.0).is_empty());
 }
 
@@ -101,12 +111,15 @@ fn the_stream_waits_while_the_transport_has_no_room() {
     assert!(due.is_empty());
     s.room = 3;
     s.due(2.0, &mut due);
-    assert_eq!(due.iter().map(|d| d.1).collect::<Vec<_>>(), vec![0, 1, 2]);
+    assert_eq!(
+        due.iter().map(|d| d.1).collect::<Vec<_>>(),
+        vec![params::HASH_SLOT, 0, 1]
+    );
     s.room = usize::MAX;
     while s.active() > 0 {
         s.due(3.0 + due.len() as f64, &mut due);
     }
-    assert_eq!(due.len(), Params::count());
+    assert_eq!(due.len(), Params::count() + 1);
 }
 
 #[test]
@@ -195,8 +208,8 @@ fn param_set_refusals_leave_the_value_unchanged() {
     assert_eq!(
         texts(&out),
         vec![(
-            MavSeverity::MAV_SEVERITY_WARNING,
-            "unknown parameter NO_SUCH_PARAM".to_string()
+            MavSeverity::MAV_SEVERITY_INFO,
+            "[pm] unknown param: NO_SUCH_PARAM".to_string()
         )]
     );
     // NaN, and out of range: STATUSTEXT + the unchanged value to the sender only.
@@ -215,4 +228,86 @@ fn param_set_refusals_leave_the_value_unchanged() {
         assert!(texts(&out)[0].1.starts_with("MIS_TAKEOFF_ALT: "));
         assert_eq!(r.vehicle.params().mis_takeoff_alt_m(), before);
     }
+}
+
+#[test]
+fn param_hash_is_px4s_crc_over_sorted_names_and_values() {
+    let mut r = Rig::new();
+    let h0 = params::param_hash(r.vehicle.params());
+    // Independent reference: bitwise CRC-32 (reflected 0xEDB88320, no pre/post inversion) over
+    // name bytes + 4 value bytes, names in byte order.
+    let mut idx: Vec<usize> = (0..Params::count()).collect();
+    idx.sort_by_key(|i| Params::def(*i).unwrap().name);
+    let mut crc = 0u32;
+    let feed = |crc: &mut u32, bytes: &[u8]| {
+        for b in bytes {
+            *crc ^= u32::from(*b);
+            for _ in 0..8 {
+                *crc = if *crc & 1 != 0 { (*crc >> 1) ^ 0xEDB8_8320 } else { *crc >> 1 };
+            }
+        }
+    };
+    for i in idx {
+        let d = Params::def(i).unwrap();
+        let v = r.vehicle.params().get(i).unwrap();
+        feed(&mut crc, d.name.as_bytes());
+        match d.ty {
+            firmware::params::ParamType::F32 => feed(&mut crc, &(v as f32).to_le_bytes()),
+            firmware::params::ParamType::I32 => feed(&mut crc, &(v as i32).to_le_bytes()),
+        }
+    }
+    assert_eq!(h0, crc);
+    // A changed value changes the hash.
+    param_set(&mut r, "MIS_TAKEOFF_ALT", 7.0, MavParamType::MAV_PARAM_TYPE_REAL32);
+    assert_ne!(params::param_hash(r.vehicle.params()), h0);
+}
+
+#[test]
+fn hash_check_read_answers_and_hash_check_set_stops_the_list() {
+    let mut r = Rig::new();
+    let out = r.send(InMsg::Msg(MavMessage::PARAM_REQUEST_READ(
+        PARAM_REQUEST_READ_DATA {
+            param_index: -1,
+            target_system: 1,
+            target_component: 1,
+            param_id: params::HASH_CHECK.into(),
+        },
+    )));
+    let v = param_values(&out);
+    assert_eq!(v.len(), 1);
+    assert_eq!(v[0].1.param_index, u16::MAX);
+    // A list, then PARAM_SET _HASH_CHECK (QGC's cache matched): the stream stops.
+    request_list(&mut r);
+    assert!(!tick(&mut r, 0.002).is_empty());
+    let out = param_set(&mut r, params::HASH_CHECK, 0.0, MavParamType::MAV_PARAM_TYPE_UINT32);
+    assert!(param_values(&out).is_empty() && texts(&out).is_empty());
+    assert_eq!(r.bridge.param_streams.active(), 0);
+    assert!(tick(&mut r, 0.01).is_empty());
+}
+
+#[test]
+fn unknown_reads_get_what_px4_sends() {
+    let mut r = Rig::new();
+    let read = |r: &mut Rig, index: i16, name: &str| {
+        r.send(InMsg::Msg(MavMessage::PARAM_REQUEST_READ(
+            PARAM_REQUEST_READ_DATA {
+                param_index: index,
+                target_system: 1,
+                target_component: 1,
+                param_id: name.into(),
+            },
+        )))
+    };
+    // By name: nothing at all.
+    assert!(read(&mut r, -1, "NO_SUCH_PARAM").is_empty());
+    // By index out of range: an INFO STATUSTEXT.
+    let out = read(&mut r, 30000, "");
+    assert!(param_values(&out).is_empty());
+    assert_eq!(
+        texts(&out),
+        vec![(
+            MavSeverity::MAV_SEVERITY_INFO,
+            "[pm] unknown param ID: 30000".to_string()
+        )]
+    );
 }

@@ -1,4 +1,4 @@
-//! Per-link telemetry and per-peer commands: a peer's SET_MESSAGE_INTERVAL / REQUEST_DATA_STREAM
+//! Per-link telemetry and per-peer commands: a peer's SET_MESSAGE_INTERVAL (REQUEST_DATA_STREAM is ignored)
 //! changes only its own link, HEARTBEAT cannot be stopped, and only the arming peer may
 //! force-disarm in flight.
 
@@ -85,17 +85,13 @@ fn an_interval_change_on_one_link_leaves_the_other_link_alone() {
     let out = command_as(&mut r, &API, INTERVAL, [32.0, 5e5, 0.0, 0.0, 0.0, 0.0, 0.0]);
     assert_eq!(acks_to(&out, &API), vec![(511, ACCEPTED)]);
     let [gcs, api] = streams(&mut r, 4.0);
-    assert_eq!(gcs.get(&30), Some(&200), "GCS keeps ATTITUDE at 50 Hz");
+    assert_eq!(gcs.get(&30), Some(&60), "GCS keeps ATTITUDE at 15 Hz (PX4 Normal)");
     assert_eq!(api.get(&30), None, "API has no ATTITUDE");
-    assert!(
-        (i64::try_from(gcs[&32]).unwrap() - 121).abs() <= 1,
-        "{}",
-        gcs[&32]
-    );
+    assert_eq!(gcs.get(&32), Some(&4), "GCS keeps LOCAL_POSITION_NED at 1 Hz");
     // Due at t0 + 0.5 k s, k = 0..=8 (t0 = the request's time, the window ends at t0 + 4 s).
     assert_eq!(api.get(&32), Some(&9));
     assert_eq!((gcs.get(&0), api.get(&0)), (Some(&4), Some(&4)));
-    // REQUEST_DATA_STREAM "all, stop" from the GCS link stops its streams, not the API's.
+    // REQUEST_DATA_STREAM "all, stop" changes nothing on either link (PX4 ignores it).
     r.send(InMsg::Msg(MavMessage::REQUEST_DATA_STREAM(
         REQUEST_DATA_STREAM_DATA {
             req_message_rate: 0,
@@ -106,10 +102,10 @@ fn an_interval_change_on_one_link_leaves_the_other_link_alone() {
         },
     )));
     let [gcs, api] = streams(&mut r, 2.0);
-    assert_eq!(gcs.get(&33), None);
+    assert_eq!(gcs.get(&33), Some(&10));
     assert_eq!(api.get(&33), Some(&100));
     assert_eq!((gcs.get(&0), api.get(&0)), (Some(&2), Some(&2)));
-    assert_eq!(r.bridge.scheduler(0).unwrap().interval_s(30), None);
+    assert_eq!(r.bridge.scheduler(0).unwrap().interval_s(30), Some(1.0 / 15.0));
     assert_eq!(r.bridge.scheduler(1).unwrap().interval_s(33), Some(0.02));
 }
 

@@ -47,20 +47,17 @@ fn telemetry_follows_the_default_rates() {
             "id {id}: {n} messages, want {want}"
         );
     };
-    expect(0, 1.0); // HEARTBEAT
-    expect(1, 0.2); // SYS_STATUS
-    expect(30, 0.02); // ATTITUDE
-    expect(31, 0.02); // ATTITUDE_QUATERNION
-    expect(32, 0.033); // LOCAL_POSITION_NED
-    expect(33, 0.02); // GLOBAL_POSITION_INT
-    expect(74, 0.25); // VFR_HUD
-    expect(147, 1.0); // BATTERY_STATUS
-    expect(242, 2.0); // HOME_POSITION
-    expect(245, 0.2); // EXTENDED_SYS_STATE
+    // PX4's "Normal" set on the GCS link (telemetry::sets::NORMAL).
+    for (id, hz) in telemetry::sets::NORMAL {
+        if id == 65 {
+            continue; // RC_CHANNELS: only while RC input is fresh
+        }
+        expect(id, 1.0 / hz);
+    }
     assert_eq!(c.get(&0), Some(&10));
-    assert_eq!(c.get(&30), Some(&500));
-    // Only the default streams.
-    assert_eq!(c.len(), telemetry::DEFAULT_STREAMS.len());
+    assert_eq!(c.get(&30), Some(&150));
+    // Only the default streams (RC_CHANNELS needs RC input).
+    assert_eq!(c.len(), telemetry::sets::NORMAL.len() - 1);
 }
 
 #[test]
@@ -75,10 +72,10 @@ fn set_message_interval_changes_the_rate() {
     // -1 stops it.
     r.command(interval, [30.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
     assert_eq!(stream(&mut r, 2.0).get(&30), None);
-    // 0 restores the default (50 Hz).
+    // 0 restores the default (15 Hz, PX4 Normal).
     r.command(interval, [30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
     let c = stream(&mut r, 2.0);
-    assert!((c[&30] as i64 - 100).abs() <= 1, "{}", c[&30]);
+    assert!((c[&30] as i64 - 30).abs() <= 1, "{}", c[&30]);
     // HEARTBEAT's interval is refused (FAILED, as PX4), whatever the value.
     for iv in [-1.0, 0.0, 2e6] {
         let out = r.command(interval, [0.0, iv, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
