@@ -41,11 +41,12 @@ def fetch_all(api, timeout=15.0):
     api.mav.param_request_list_send(api.target_system, api.target_component)
     first = api.recv("PARAM_VALUE", 5.0, what="first PARAM_VALUE after PARAM_REQUEST_LIST")
     count = first.param_count
-    got[first.param_index] = first.param_id
+    if first.param_id != "_HASH_CHECK":  # PX4's list starts with the hash (index -1)
+        got[first.param_index] = first.param_id
     deadline = time.monotonic() + timeout
     while len(got) < count and time.monotonic() < deadline:
         m = api.recv("PARAM_VALUE", max(0.05, deadline - time.monotonic()))
-        if m.param_count == count:
+        if m.param_count == count and m.param_id != "_HASH_CHECK":
             got[m.param_index] = m.param_id
     return got, count
 

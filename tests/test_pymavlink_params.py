@@ -34,7 +34,7 @@ def fetch_all(api, timeout=15.0):
     counts = set()
 
     def on_msg(m):
-        if m.get_type() == "PARAM_VALUE":
+        if m.get_type() == "PARAM_VALUE" and m.param_id != "_HASH_CHECK":  # the list's hash, index -1
             counts.add(m.param_count)
             if m.param_index in by_index:
                 prev = by_index[m.param_index]
