@@ -26,6 +26,8 @@ use sitl::headless::output::OutputError;
 use sitl::headless::scenario::{load_airframe, Scenario};
 use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::signing::store::load_key_file;
+use sitl::realtime::cli::{parse_home, parse_speed_factor};
+use sitl::realtime::spec::VehicleDescription;
 
 /// Octolink: a MAVLink-compatible multirotor flight-controller emulator.
 #[derive(Debug, Parser)]
@@ -88,48 +90,16 @@ enum Command {
     },
 }
 
-/// `--home LAT,LON,ALT` (deg, deg, m AMSL). Errors are strings because clap's value parser
-/// prints them.
-fn parse_home(s: &str) -> Result<GeoOrigin, String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(format!(
-            "expected LAT,LON,ALT (deg, deg, m AMSL), got {s:?}"
-        ));
-    }
-    let num = |name: &str, v: &str| -> Result<f64, String> {
-        v.parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("{name} must be a finite number, got {v:?}"))
-    };
-    let home = GeoOrigin {
-        lat_deg: num("LAT", parts[0])?,
-        lon_deg: num("LON", parts[1])?,
-        alt_amsl_m: num("ALT", parts[2])?,
-    };
-    if !(-90.0..=90.0).contains(&home.lat_deg) {
-        return Err(format!("LAT must be in [-90, 90], got {}", home.lat_deg));
-    }
-    if !(-180.0..=180.0).contains(&home.lon_deg) {
-        return Err(format!("LON must be in [-180, 180], got {}", home.lon_deg));
-    }
-    Ok(home)
-}
-
-fn parse_speed_factor(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(f) if f.is_finite() && f > 0.0 => Ok(f),
-        _ => Err(format!("must be a number > 0 (1.0 = real time), got {s:?}")),
-    }
-}
-
 /// Options of `octolink sitl` (mapped onto `sitl::realtime::SitlOptions`).
 #[derive(Clone, Debug, Args)]
 struct SitlArgs {
-    /// Airframe preset name or airframe TOML file.
+    /// Airframe preset name or airframe TOML file (flown with the preset's mass and inertia).
     #[arg(long, default_value = "quad-x")]
     airframe: String,
+    /// Vehicle file: the [vehicle], [plant] and [environment] tables of a scenario file (nominal
+    /// model, true model and its errors, motor lag, ground/ceiling/boxes). Wins over --airframe.
+    #[arg(long, value_name = "FILE.toml")]
+    vehicle: Option<PathBuf>,
     /// Instance i: ports 18570+i / 14580+i, MAVLink system id 1+i.
     #[arg(long, default_value_t = 0)]
     instance: u16,
@@ -179,6 +149,7 @@ impl Default for SitlArgs {
     fn default() -> Self {
         Self {
             airframe: "quad-x".to_string(),
+            vehicle: None,
             instance: 0,
             speed_factor: 1.0,
             home: None,
@@ -227,13 +198,16 @@ fn main() -> ExitCode {
 
 fn cmd_sitl(args: &SitlArgs) -> ExitCode {
     let home = args.home.unwrap_or(GeoOrigin::PX4_DEFAULT);
-    let airframe = match load_airframe(&args.airframe, None) {
-        Ok((_, a)) => a,
+    let vehicle = match VehicleDescription::load(args.vehicle.as_deref(), &args.airframe) {
+        Ok(v) => v,
         Err(e) => {
             eprintln!("octolink: error: {e}");
             return ExitCode::from(2);
         }
     };
+    vehicle
+        .warnings()
+        .for_each(|w| eprintln!("octolink: warning: {w}"));
     if !(args.rate_hz.is_finite() && (50.0..=10_000.0).contains(&args.rate_hz)) {
         eprintln!(
             "octolink: error: --rate-hz must be in [50, 10000], got {}",
@@ -248,14 +222,8 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let mav_type = match airframe.rotor_count() {
-        6 => 13,
-        8 => 14,
-        _ => 2,
-    };
     let opts = sitl::realtime::SitlOptions {
-        airframe,
-        mav_type,
+        vehicle,
         instance: args.instance,
         vehicles: args.vehicles,
         speed_factor: args.speed_factor,
@@ -401,6 +369,9 @@ fn cmd_run(path: &Path, out: Option<&Path>) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if let Some(w) = sitl::headless::stability::torque_warning(&scenario) {
+        eprintln!("octolink: warning: {w}");
+    }
     let out_dir = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| default_out_dir(path));

@@ -9,6 +9,7 @@
 
 use super::error::SitlError;
 use super::pacing::Pacer;
+use super::spec::VehicleDescription;
 use super::stats::{report, report_signing, LoopStats};
 use super::storage::{load_params, VehicleStorage};
 use super::vehicle::{SimVehicle, VehicleSpec};
@@ -18,7 +19,6 @@ use crate::mavlink::transport::{self as link, EndpointConfig, LinkHandle};
 use crate::storage::params::ParamStore;
 use crate::storage::tlog::Tlog;
 use crate::storage::DataDir;
-use firmware::airframe::Airframe;
 use firmware::params::Params;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -39,10 +39,8 @@ const REPORT_EVERY_S: f64 = 10.0;
 /// Options of `octolink sitl`.
 #[derive(Clone, Debug)]
 pub struct SitlOptions {
-    /// Airframe of every vehicle.
-    pub airframe: Airframe,
-    /// MAV_TYPE reported (2 quad, 13 hexa, 14 octo).
-    pub mav_type: u8,
+    /// Every vehicle's nominal model and true plant (`--airframe` preset or `--vehicle` file).
+    pub vehicle: VehicleDescription,
     /// First instance number i (ports 18570+i, 14580+i; sysid 1+i).
     pub instance: u16,
     /// Number of vehicles (instances i..i+n-1); instance j spawns 2 j m east of `home`.
@@ -94,8 +92,7 @@ impl LinkedVehicle {
         let system_id = u8::try_from(1 + u32::from(i)).map_err(|_| SitlError::Instance(i))?;
         let data = DataDir::for_instance(&opts.data_dir, i);
         let spec = VehicleSpec {
-            airframe: opts.airframe,
-            mav_type: opts.mav_type,
+            vehicle: opts.vehicle.clone(),
             system_id,
             params: load_params(&data, &opts.params),
         };

@@ -135,6 +135,17 @@ impl Bridge {
         !matches!(ctx.vehicle.params().com_rc_in_mode(), 0 | 4)
     }
 
+    /// Every message `id` stands for on a link, appended to `out`: the bridge-state ones (see
+    /// [`Bridge::link_message`]), else [`telemetry::build_all`].
+    pub fn link_messages(&self, id: u32, s: &Snapshot, out: &mut Vec<MavMessage>) {
+        match id {
+            RC_CHANNELS_DATA::ID | FLIGHT_INFORMATION_DATA::ID => {
+                out.extend(self.link_message(id, s));
+            }
+            _ => telemetry::build_all(id, s, out),
+        }
+    }
+
     /// Message `id` for a link: the bridge-state ones (RC_CHANNELS, FLIGHT_INFORMATION), else
     /// [`telemetry::build`].
     pub fn link_message(&self, id: u32, s: &Snapshot) -> Option<MavMessage> {

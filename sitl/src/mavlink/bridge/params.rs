@@ -10,7 +10,6 @@
 //! at most [`PARAM_STREAM_RATE_HZ`] per second and [`PARAM_STREAM_MAX_PER_TICK`] per tick, one
 //! stream per requester; a repeated request restarts that requester's list from index 0 (PX4
 //! resets its send index), and requesters beyond [`MAX_PARAM_STREAMS`] are ignored and counted.
-//!
 //! `_HASH_CHECK` (as PX4's `MavlinkParametersManager`): every list stream starts with a PARAM_VALUE
 //! `_HASH_CHECK` (param_index -1 = 65535 on the wire, type UINT32, value the bytes of
 //! [`param_hash`]), and PARAM_REQUEST_READ of `_HASH_CHECK` answers it. QGroundControl compares it
@@ -18,8 +17,13 @@
 //! sender's list stream (no parameter changes). Unknown parameters, as PX4: PARAM_REQUEST_READ of an
 //! unknown name gets no answer; of an index out of range, an INFO STATUSTEXT
 //! `[pm] unknown param ID: <index>`; PARAM_SET of an unknown name, `[pm] unknown param: <name>`.
-//! May use the bridge, the context and `firmware::params`.
+//!
+//! The list is the firmware's table then the SITL's ([`super::sim_params`]: SIM_*,
+//! SYS_FAILURE_EN), one index space of [`TOTAL_PARAM_COUNT`] entries.
+//!
+//! May use the bridge, the context, [`super::sim_params`] and `firmware::params`.
 
+use super::sim_params::{SimParams, SIM_PARAM_DEFS, TOTAL_PARAM_COUNT};
 use super::Bridge;
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::wire::{Dest, Inbound};
@@ -28,7 +32,11 @@ use ::mavlink::dialects::common::{
     PARAM_VALUE_DATA,
 };
 use ::mavlink::types::CharArray;
-use firmware::params::{ParamType, Params};
+use firmware::params::{ParamError, ParamType, Params, PARAM_COUNT};
+
+/// STATUSTEXT (after "NAME: ") of a parameter that may change only on the ground (OCT_CTRL) set
+/// in the air.
+pub const REFUSED_IN_FLIGHT_TEXT: &str = "refused in flight, land or disarm first";
 
 impl Bridge {
     pub(super) fn param_request_list(&mut self, inb: &Inbound, ctx: &LinkCtx) {
@@ -41,9 +49,9 @@ impl Bridge {
         self.param_streams.due(now_s, &mut due);
         for (dest, i) in due {
             let m = if i == HASH_SLOT {
-                Some(hash_value(params))
+                Some(hash_value(params, &self.sim_params))
             } else {
-                param_value(params, i)
+                param_value(params, &self.sim_params, i)
             };
             if let Some(m) = m {
                 self.send(dest, m);
@@ -59,7 +67,7 @@ impl Bridge {
     ) {
         let params = ctx.vehicle.params();
         if r.param_index >= 0 {
-            match param_value(params, r.param_index as usize) {
+            match param_value(params, &self.sim_params, r.param_index as usize) {
                 Some(m) => self.send(inb.reply_dest(), m),
                 None => self.statustext(
                     MavSeverity::MAV_SEVERITY_INFO,
@@ -70,9 +78,9 @@ impl Bridge {
         }
         let name = char16(&r.param_id);
         let m = if name == HASH_CHECK {
-            Some(hash_value(params))
+            Some(hash_value(params, &self.sim_params))
         } else {
-            Params::index_of(&name).and_then(|i| param_value(params, i))
+            index_of(&name).and_then(|i| param_value(params, &self.sim_params, i))
         };
         // An unknown name: no answer, as PX4.
         if let Some(m) = m {
@@ -87,7 +95,7 @@ impl Bridge {
             self.param_streams.stop(inb.reply_dest());
             return;
         }
-        let Some(index) = Params::index_of(&name) else {
+        let Some(index) = index_of(&name) else {
             self.statustext(
                 MavSeverity::MAV_SEVERITY_INFO,
                 &format!("[pm] unknown param: {name}"),
@@ -101,15 +109,27 @@ impl Bridge {
             }
             _ => (f64::NAN, ParamType::F32),
         };
-        match ctx.vehicle.set_param(&name, value, ty) {
-            Ok(_) => {
-                if let Some(m) = param_value(ctx.vehicle.params(), index) {
+        let result = if index < PARAM_COUNT {
+            ctx.vehicle.set_param(&name, value, ty).map(|_| ())
+        } else {
+            self.sim_params.set(&name, value, ty).map(|_| ())
+        };
+        let reply = param_value(ctx.vehicle.params(), &self.sim_params, index);
+        match result {
+            Ok(()) => {
+                if let Some(m) = reply {
                     self.send(Dest::All, m);
                 }
             }
             Err(e) => {
-                self.warn(&format!("{name}: {e}"));
-                if let Some(m) = param_value(ctx.vehicle.params(), index) {
+                // STATUSTEXT holds 50 characters: the in-flight refusal says it in fewer.
+                match e {
+                    ParamError::RefusedInFlight => {
+                        self.warn(&format!("{name}: {REFUSED_IN_FLIGHT_TEXT}"))
+                    }
+                    _ => self.warn(&format!("{name}: {e}")),
+                }
+                if let Some(m) = reply {
                     self.send(inb.reply_dest(), m);
                 }
             }
@@ -132,30 +152,33 @@ fn crc32_part(crc: u32, data: &[u8]) -> u32 {
 
 /// PX4's `param_hash_check`: CRC-32 over each parameter's name and its 4 value bytes (INT32 or
 /// REAL32 little-endian, as PARAM_VALUE carries them), in name order (PX4's table is sorted by
-/// name; QGroundControl hashes its cache in its QMap's name order), starting from 0.
-pub fn param_hash(params: &Params) -> u32 {
-    let mut order: Vec<usize> = (0..Params::count()).collect();
-    order.sort_by_key(|i| Params::def(*i).map_or("", |d| d.name));
-    let mut crc = 0u32;
-    for i in order {
-        let (Some(def), Some(v)) = (Params::def(i), params.get(i)) else {
-            continue;
-        };
-        let bytes = match def.ty {
-            ParamType::F32 => (v as f32).to_le_bytes(),
-            ParamType::I32 => (v as i32).to_le_bytes(),
-        };
-        crc = crc32_part(crc, def.name.as_bytes());
-        crc = crc32_part(crc, &bytes);
-    }
-    crc
+/// name; QGroundControl hashes its cache in its QMap's name order), starting from 0. Covers the
+/// whole list (firmware and SITL parameters).
+pub fn param_hash(params: &Params, sim: &SimParams) -> u32 {
+    let mut entries: Vec<(&'static str, [u8; 4])> = (0..TOTAL_PARAM_COUNT)
+        .filter_map(|i| {
+            let (def, v) = match i.checked_sub(PARAM_COUNT) {
+                None => (Params::def(i)?, params.get(i)?),
+                Some(k) => (SIM_PARAM_DEFS.get(k)?, sim.get(k)?),
+            };
+            let bytes = match def.ty {
+                ParamType::F32 => (v as f32).to_le_bytes(),
+                ParamType::I32 => (v as i32).to_le_bytes(),
+            };
+            Some((def.name, bytes))
+        })
+        .collect();
+    entries.sort_by_key(|e| e.0);
+    entries.iter().fold(0u32, |crc, (name, bytes)| {
+        crc32_part(crc32_part(crc, name.as_bytes()), bytes)
+    })
 }
 
 /// The `_HASH_CHECK` PARAM_VALUE (index -1, UINT32, the hash's bytes in the float).
-pub fn hash_value(params: &Params) -> MavMessage {
+pub fn hash_value(params: &Params, sim: &SimParams) -> MavMessage {
     MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
-        param_value: f32::from_bits(param_hash(params)),
-        param_count: Params::count() as u16,
+        param_value: f32::from_bits(param_hash(params, sim)),
+        param_count: TOTAL_PARAM_COUNT as u16,
         param_index: u16::MAX,
         param_id: HASH_CHECK.into(),
         param_type: MavParamType::MAV_PARAM_TYPE_UINT32,
@@ -240,7 +263,7 @@ impl ParamStreams {
     /// [`ParamStreams::room`] in all; each stream starts with [`HASH_SLOT`] (`_HASH_CHECK`);
     /// finished streams end.
     pub fn due(&mut self, now_s: f64, out: &mut Vec<(Dest, usize)>) {
-        let count = Params::count();
+        let count = TOTAL_PARAM_COUNT;
         let cap = PARAM_STREAM_MAX_PER_TICK as f64;
         let mut room = self.room;
         for s in self.streams.iter_mut() {
@@ -271,10 +294,18 @@ pub fn char16(c: &CharArray<16>) -> String {
     String::from_utf8_lossy(name).into_owned()
 }
 
-/// PARAM_VALUE for parameter `index` (INT32 values bytewise in the float, PX4 style).
-pub fn param_value(params: &Params, index: usize) -> Option<MavMessage> {
-    let def = Params::def(index)?;
-    let value = params.get(index)?;
+/// Index in the whole list (firmware, then SITL) of the parameter called `name`.
+pub fn index_of(name: &str) -> Option<usize> {
+    Params::index_of(name).or_else(|| SimParams::index_of(name).map(|i| PARAM_COUNT + i))
+}
+
+/// PARAM_VALUE for parameter `index` of the whole list (firmware `params`, then SITL `sim`;
+/// INT32 values bytewise in the float, PX4 style).
+pub fn param_value(params: &Params, sim: &SimParams, index: usize) -> Option<MavMessage> {
+    let (def, value) = match index.checked_sub(PARAM_COUNT) {
+        None => (Params::def(index)?, params.get(index)?),
+        Some(k) => (SIM_PARAM_DEFS.get(k)?, sim.get(k)?),
+    };
     let (param_value, param_type) = match def.ty {
         ParamType::F32 => (value as f32, MavParamType::MAV_PARAM_TYPE_REAL32),
         ParamType::I32 => (
@@ -284,7 +315,7 @@ pub fn param_value(params: &Params, index: usize) -> Option<MavMessage> {
     };
     Some(MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
         param_value,
-        param_count: Params::count() as u16,
+        param_count: TOTAL_PARAM_COUNT as u16,
         param_index: index as u16,
         param_id: def.name.into(),
         param_type,

@@ -40,7 +40,7 @@ impl LinkMode {
 }
 
 /// PX4 "Normal" mode defaults (message id, Hz), for the messages Octolink produces.
-pub const NORMAL: [(u32, f64); 16] = [
+pub const NORMAL: [(u32, f64); 18] = [
     (HEARTBEAT_DATA::ID, 1.0),
     (ALTITUDE_DATA::ID, 1.0),
     (ATTITUDE_DATA::ID, 15.0),
@@ -57,10 +57,13 @@ pub const NORMAL: [(u32, f64); 16] = [
     (VFR_HUD_DATA::ID, 4.0),
     (MISSION_CURRENT_DATA::ID, 1.0),
     (HIL_STATE_QUATERNION_DATA::ID, 10.0),
+    // The wrench estimate while the estimator runs (OCT_EST_EN; telemetry::build_all).
+    (DEBUG_VECT_DATA::ID, 1.0),
+    (NAMED_VALUE_FLOAT_DATA::ID, 1.0),
 ];
 
 /// PX4 "Onboard" mode defaults (message id, Hz), for the messages Octolink produces.
-pub const ONBOARD: [(u32, f64); 21] = [
+pub const ONBOARD: [(u32, f64); 23] = [
     (HEARTBEAT_DATA::ID, 1.0),
     (HIGHRES_IMU_DATA::ID, 50.0),
     (LOCAL_POSITION_NED_DATA::ID, 30.0),
@@ -82,11 +85,13 @@ pub const ONBOARD: [(u32, f64); 21] = [
     (MISSION_CURRENT_DATA::ID, 1.0),
     (HIL_STATE_QUATERNION_DATA::ID, 10.0),
     (GPS_GLOBAL_ORIGIN_DATA::ID, 1.0),
+    (DEBUG_VECT_DATA::ID, 10.0),
+    (NAMED_VALUE_FLOAT_DATA::ID, 10.0),
 ];
 
 /// Every message a link can stream (SET_MESSAGE_INTERVAL accepts these): both default sets plus
 /// the ones off by default (SCALED_IMU, RAW_IMU, ACTUATOR_OUTPUT_STATUS, FLIGHT_INFORMATION).
-pub const STREAMABLE: [u32; 25] = [
+pub const STREAMABLE: [u32; 27] = [
     HEARTBEAT_DATA::ID,
     SYS_STATUS_DATA::ID,
     GPS_RAW_INT_DATA::ID,
@@ -112,4 +117,6 @@ pub const STREAMABLE: [u32; 25] = [
     ESTIMATOR_STATUS_DATA::ID,
     GPS_GLOBAL_ORIGIN_DATA::ID,
     FLIGHT_INFORMATION_DATA::ID,
+    DEBUG_VECT_DATA::ID,
+    NAMED_VALUE_FLOAT_DATA::ID,
 ];

@@ -2,6 +2,7 @@
 
 use super::{param_values, texts, Rig};
 use crate::mavlink::bridge::params;
+use crate::mavlink::bridge::sim_params::TOTAL_PARAM_COUNT;
 use crate::mavlink::wire::{Dest, InMsg, Outbound};
 use ::mavlink::dialects::common::{
     MavMessage, MavParamType, MavSeverity, PARAM_REQUEST_LIST_DATA, PARAM_REQUEST_READ_DATA,
@@ -32,7 +33,7 @@ fn param_request_list_streams_every_parameter_with_consecutive_indices() {
     let mut r = Rig::new();
     // Nothing at once: the list is streamed by the per-tick pass.
     assert!(param_values(&request_list(&mut r)).is_empty());
-    let n = Params::count();
+    let n = TOTAL_PARAM_COUNT;
     assert!(n > 10);
     let mut values = Vec::new();
     for _ in 0..1000 {
@@ -53,7 +54,10 @@ fn param_request_list_streams_every_parameter_with_consecutive_indices() {
     assert_eq!(params::char16(&hash.param_id), params::HASH_CHECK);
     assert_eq!(hash.param_index, u16::MAX);
     assert_eq!(hash.param_type, MavParamType::MAV_PARAM_TYPE_UINT32);
-    assert_eq!(hash.param_value.to_bits(), params::param_hash(r.vehicle.params()));
+    assert_eq!(
+        hash.param_value.to_bits(),
+        params::param_hash(r.vehicle.params(), &r.bridge.sim_params)
+    );
     for (i, (dest, p)) in values.iter().enumerate() {
         assert_eq!(usize::from(p.param_index), i);
         assert_eq!(usize::from(p.param_count), n);
@@ -90,14 +94,14 @@ fn a_repeated_request_restarts_the_list_and_never_runs_two() {
     assert_eq!(r.bridge.param_streams.active(), 1);
     assert_eq!(r.bridge.param_streams.restarted, 4000);
     let mut values = Vec::new();
-    while values.len() < Params::count() + 1 {
+    while values.len() < TOTAL_PARAM_COUNT + 1 {
         let v = tick(&mut r, 0.001);
         assert!(!v.is_empty());
         values.extend(v);
     }
     assert_eq!(values[0].1.param_index, u16::MAX, "_HASH_CHECK first");
     assert_eq!(values[1].1.param_index, 0);
-    assert_eq!(values.len(), Params::count() + 1);
+    assert_eq!(values.len(), TOTAL_PARAM_COUNT + 1);
     assert!(tick(&mut r, 1.0).is_empty());
 }
 
@@ -119,7 +123,7 @@ fn the_stream_waits_while_the_transport_has_no_room() {
     while s.active() > 0 {
         s.due(3.0 + due.len() as f64, &mut due);
     }
-    assert_eq!(due.len(), Params::count() + 1);
+    assert_eq!(due.len(), TOTAL_PARAM_COUNT + 1);
 }
 
 #[test]
@@ -233,33 +237,43 @@ fn param_set_refusals_leave_the_value_unchanged() {
 #[test]
 fn param_hash_is_px4s_crc_over_sorted_names_and_values() {
     let mut r = Rig::new();
-    let h0 = params::param_hash(r.vehicle.params());
-    // Independent reference: bitwise CRC-32 (reflected 0xEDB88320, no pre/post inversion) over
-    // name bytes + 4 value bytes, names in byte order.
-    let mut idx: Vec<usize> = (0..Params::count()).collect();
-    idx.sort_by_key(|i| Params::def(*i).unwrap().name);
-    let mut crc = 0u32;
+    let hash = |r: &Rig| params::param_hash(r.vehicle.params(), &r.bridge.sim_params);
+    let h0 = hash(&r);
+    // Independent reference over the PARAM_VALUEs a client receives (QGC's cache): bitwise CRC-32
+    // (reflected 0xEDB88320, no pre/post inversion) over name bytes + the 4 value bytes, in
+    // byte order of the names.
+    let mut entries: Vec<(String, [u8; 4])> = (0..TOTAL_PARAM_COUNT)
+        .map(|i| {
+            match params::param_value(r.vehicle.params(), &r.bridge.sim_params, i) {
+                Some(MavMessage::PARAM_VALUE(p)) => {
+                    (params::char16(&p.param_id), p.param_value.to_le_bytes())
+                }
+                other => panic!("{i}: {other:?}"),
+            }
+        })
+        .collect();
+    entries.sort();
     let feed = |crc: &mut u32, bytes: &[u8]| {
         for b in bytes {
             *crc ^= u32::from(*b);
             for _ in 0..8 {
-                *crc = if *crc & 1 != 0 { (*crc >> 1) ^ 0xEDB8_8320 } else { *crc >> 1 };
+                *crc = if *crc & 1 != 0 {
+                    (*crc >> 1) ^ 0xEDB8_8320
+                } else {
+                    *crc >> 1
+                };
             }
         }
     };
-    for i in idx {
-        let d = Params::def(i).unwrap();
-        let v = r.vehicle.params().get(i).unwrap();
-        feed(&mut crc, d.name.as_bytes());
-        match d.ty {
-            firmware::params::ParamType::F32 => feed(&mut crc, &(v as f32).to_le_bytes()),
-            firmware::params::ParamType::I32 => feed(&mut crc, &(v as i32).to_le_bytes()),
-        }
+    let mut crc = 0u32;
+    for (name, bytes) in &entries {
+        feed(&mut crc, name.as_bytes());
+        feed(&mut crc, bytes);
     }
     assert_eq!(h0, crc);
     // A changed value changes the hash.
     param_set(&mut r, "MIS_TAKEOFF_ALT", 7.0, MavParamType::MAV_PARAM_TYPE_REAL32);
-    assert_ne!(params::param_hash(r.vehicle.params()), h0);
+    assert_ne!(hash(&r), h0);
 }
 
 #[test]
