@@ -61,10 +61,11 @@ def test_one_clients_intervals_do_not_stop_the_other_links_telemetry(sitl, clien
     assert ack.result == ACCEPTED, f"ATTITUDE interval: result {ack.result}"
     pump_both(a, b, 0.3)  # what was in flight before the change
     da, db = counts_over(a, b, 4.0)
-    # A (GCS link): untouched, 1 Hz HEARTBEAT and 50 Hz ATTITUDE (scheduled on simulated time at
-    # speed factor 1; the bounds leave room for a loaded machine, not for a stopped stream).
+    # A (GCS link): untouched, 1 Hz HEARTBEAT and 15 Hz ATTITUDE (PX4 "Normal"; scheduled on
+    # simulated time at speed factor 1; the bounds leave room for a loaded machine, not for a
+    # stopped stream).
     assert da.get("HEARTBEAT", 0) >= 3, f"A's HEARTBEATs in 4 s: {da.get('HEARTBEAT')}"
-    assert da.get("ATTITUDE", 0) >= 150, f"A's ATTITUDEs in 4 s: {da.get('ATTITUDE')}"
+    assert da.get("ATTITUDE", 0) >= 45, f"A's ATTITUDEs in 4 s: {da.get('ATTITUDE')}"
     # B (API link): its own request took effect there, and its HEARTBEAT goes on.
     assert db.get("ATTITUDE", 0) == 0, f"B still gets ATTITUDE: {db.get('ATTITUDE')}"
     assert db.get("HEARTBEAT", 0) >= 3, f"B's HEARTBEATs in 4 s: {db.get('HEARTBEAT')}"

@@ -194,7 +194,8 @@ def test_telemetry_contents_and_rates(sitl, api):
     want = {  # minimum rates, Hz (PX4 SITL: ATTITUDE 50-100, LOCAL 30-50, GLOBAL 50, SYS_STATUS 5, ...)
         "HEARTBEAT": 0.7, "SYS_STATUS": 3, "EXTENDED_SYS_STATE": 3, "ATTITUDE": 40, "ATTITUDE_QUATERNION": 25,
         "LOCAL_POSITION_NED": 25, "GLOBAL_POSITION_INT": 25, "GPS_RAW_INT": 3, "ALTITUDE": 3,
-        "BATTERY_STATUS": 0.5, "HIL_STATE_QUATERNION": 3, "HOME_POSITION": 0.2,
+        # BATTERY_STATUS: PX4 Onboard 0.5 Hz, i.e. 2 in the 4 s window (a little over 4 s measured).
+        "BATTERY_STATUS": 0.4, "HIL_STATE_QUATERNION": 3, "HOME_POSITION": 0.2,
     }
     slow = {t: round(rate.get(t, 0.0), 1) for t, r in want.items() if rate.get(t, 0.0) < r}
     assert not slow, f"telemetry below PX4-like rates (Hz): {slow}; all: { {k: round(v, 1) for k, v in rate.items()} }"

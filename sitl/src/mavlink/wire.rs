@@ -163,9 +163,69 @@ pub fn statustext(severity: MavSeverity, text: &str) -> Outbound {
     )
 }
 
+/// Chunks a long STATUSTEXT is cut into at most (PX4's log buffer holds 127 characters: 3 chunks).
+pub const STATUSTEXT_MAX_CHUNKS: usize = 3;
+
+/// STATUSTEXT as PX4 sends a long text: one message (id 0) if it fits in
+/// [`STATUSTEXT_MAX_LEN`] bytes, else up to [`STATUSTEXT_MAX_CHUNKS`] chunks of at most 50 bytes (cut
+/// on character boundaries) sharing `id` (non-zero) with `chunk_seq` 0, 1, ...; the rest is
+/// dropped. A chunk shorter than 50 bytes ends the text (its NUL), as receivers reassemble it.
+pub fn statustext_chunks(severity: MavSeverity, text: &str, id: u16) -> Vec<Outbound> {
+    if text.len() <= STATUSTEXT_MAX_LEN || id == 0 {
+        return vec![statustext(severity, text)];
+    }
+    let mut out = Vec::new();
+    let mut rest = text;
+    while !rest.is_empty() && out.len() < STATUSTEXT_MAX_CHUNKS {
+        let mut end = rest.len().min(STATUSTEXT_MAX_LEN);
+        while !rest.is_char_boundary(end) {
+            end -= 1;
+        }
+        let (chunk, tail) = rest.split_at(end);
+        out.push(Outbound::msg(
+            Dest::All,
+            MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+                severity,
+                text: chunk.into(),
+                id,
+                chunk_seq: out.len() as u8,
+            }),
+        ));
+        rest = tail;
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_statustext_is_chunked_with_one_id() {
+        let text = format!("{}{}", "a".repeat(50), "bc");
+        let o = statustext_chunks(MavSeverity::MAV_SEVERITY_INFO, &text, 7);
+        let parts: Vec<(String, u16, u8)> = o
+            .iter()
+            .map(|o| match &o.msg {
+                OutMsg::Msg(MavMessage::STATUSTEXT(t)) => {
+                    let b: [u8; 50] = t.text.into();
+                    let end = b.iter().position(|c| *c == 0).unwrap_or(50);
+                    (String::from_utf8_lossy(&b[..end]).into_owned(), t.id, t.chunk_seq)
+                }
+                other => panic!("{other:?}"),
+            })
+            .collect();
+        assert_eq!(
+            parts,
+            vec![("a".repeat(50), 7, 0), ("bc".to_string(), 7, 1)]
+        );
+        // Short: one message, id 0; very long: at most 3 chunks.
+        assert_eq!(statustext_chunks(MavSeverity::MAV_SEVERITY_INFO, "hi", 7).len(), 1);
+        assert_eq!(
+            statustext_chunks(MavSeverity::MAV_SEVERITY_INFO, &"é".repeat(200), 7).len(),
+            STATUSTEXT_MAX_CHUNKS
+        );
+    }
 
     #[test]
     fn statustext_is_broadcast_and_truncated_to_50_bytes() {

@@ -121,6 +121,8 @@ pub struct Bridge {
     pub ftp: FtpServer,
     /// Log download (no logs until [`Bridge::set_data_dir`]).
     pub logs: LogHandler,
+    /// Id of the last chunked STATUSTEXT (1..=65535, see [`Bridge::event`]).
+    pub statustext_id: u16,
     /// Last RC input (RC_CHANNELS_OVERRIDE), see [`link`].
     pub rc: link::RcInput,
     /// Arming and takeoff times (FLIGHT_INFORMATION), see [`link`].
@@ -158,6 +160,7 @@ impl Bridge {
             ftp: FtpServer::disabled(),
             logs: LogHandler::default(),
             param_store: None,
+            statustext_id: 0,
             rc: link::RcInput::default(),
             flight: link::FlightClock::default(),
             out: Vec::new(),
@@ -309,9 +312,12 @@ impl Bridge {
         self.mission.tick(now_s, v, &mut self.out);
     }
 
-    /// Queue a STATUSTEXT for a commander event.
+    /// Queue a STATUSTEXT for a commander event, at PX4's severity; a text longer than 50 bytes
+    /// goes out in chunks sharing a non-zero id ([`wire::statustext_chunks`]).
     pub fn event(&mut self, severity: Severity, text: &str) {
-        self.statustext(px4::mav_severity(severity), text);
+        self.statustext_id = self.statustext_id.wrapping_add(1).max(1);
+        let chunks = wire::statustext_chunks(px4::mav_severity(severity), text, self.statustext_id);
+        self.out.extend(chunks);
     }
 }
 
