@@ -210,7 +210,11 @@ mod tests {
                 OutMsg::Msg(MavMessage::STATUSTEXT(t)) => {
                     let b: [u8; 50] = t.text.into();
                     let end = b.iter().position(|c| *c == 0).unwrap_or(50);
-                    (String::from_utf8_lossy(&b[..end]).into_owned(), t.id, t.chunk_seq)
+                    (
+                        String::from_utf8_lossy(&b[..end]).into_owned(),
+                        t.id,
+                        t.chunk_seq,
+                    )
                 }
                 other => panic!("{other:?}"),
             })
@@ -220,7 +224,10 @@ mod tests {
             vec![("a".repeat(50), 7, 0), ("bc".to_string(), 7, 1)]
         );
         // Short: one message, id 0; very long: at most 3 chunks.
-        assert_eq!(statustext_chunks(MavSeverity::MAV_SEVERITY_INFO, "hi", 7).len(), 1);
+        assert_eq!(
+            statustext_chunks(MavSeverity::MAV_SEVERITY_INFO, "hi", 7).len(),
+            1
+        );
         assert_eq!(
             statustext_chunks(MavSeverity::MAV_SEVERITY_INFO, &"é".repeat(200), 7).len(),
             STATUSTEXT_MAX_CHUNKS

@@ -144,8 +144,12 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
             let mut vel_cov = [0.0f32; 21];
             // Diagonal of the upper-right triangle, row-major: indices 0, 6, 11, 15, 18, 20.
             for i in [0usize, 6, 11, 15, 18, 20] {
-                pose_cov[i] = 1e-4;
-                vel_cov[i] = 1e-4;
+                if let Some(c) = pose_cov.get_mut(i) {
+                    *c = 1e-4;
+                }
+                if let Some(c) = vel_cov.get_mut(i) {
+                    *c = 1e-4;
+                }
             }
             MavMessage::ODOMETRY(ODOMETRY_DATA {
                 time_usec: us(s.now_s),

@@ -325,7 +325,10 @@ fn nan_and_out_of_range_params_are_denied_and_change_nothing() {
     let out = r.command(MavCmd::MAV_CMD_DO_REPOSITION, [NAN; 7], 0);
     assert_eq!(acks(&out), vec![(192, DENIED)]);
     // The interval of ATTITUDE is unchanged (15 Hz on the GCS link, PX4 Normal).
-    assert_eq!(r.bridge.scheduler(0).unwrap().interval_s(30), Some(1.0 / 15.0));
+    assert_eq!(
+        r.bridge.scheduler(0).unwrap().interval_s(30),
+        Some(1.0 / 15.0)
+    );
 }
 
 #[test]

@@ -243,14 +243,14 @@ fn param_hash_is_px4s_crc_over_sorted_names_and_values() {
     // (reflected 0xEDB88320, no pre/post inversion) over name bytes + the 4 value bytes, in
     // byte order of the names.
     let mut entries: Vec<(String, [u8; 4])> = (0..TOTAL_PARAM_COUNT)
-        .map(|i| {
-            match params::param_value(r.vehicle.params(), &r.bridge.sim_params, i) {
+        .map(
+            |i| match params::param_value(r.vehicle.params(), &r.bridge.sim_params, i) {
                 Some(MavMessage::PARAM_VALUE(p)) => {
                     (params::char16(&p.param_id), p.param_value.to_le_bytes())
                 }
                 other => panic!("{i}: {other:?}"),
-            }
-        })
+            },
+        )
         .collect();
     entries.sort();
     let feed = |crc: &mut u32, bytes: &[u8]| {
@@ -272,7 +272,12 @@ fn param_hash_is_px4s_crc_over_sorted_names_and_values() {
     }
     assert_eq!(h0, crc);
     // A changed value changes the hash.
-    param_set(&mut r, "MIS_TAKEOFF_ALT", 7.0, MavParamType::MAV_PARAM_TYPE_REAL32);
+    param_set(
+        &mut r,
+        "MIS_TAKEOFF_ALT",
+        7.0,
+        MavParamType::MAV_PARAM_TYPE_REAL32,
+    );
     assert_ne!(hash(&r), h0);
 }
 
@@ -293,7 +298,12 @@ fn hash_check_read_answers_and_hash_check_set_stops_the_list() {
     // A list, then PARAM_SET _HASH_CHECK (QGC's cache matched): the stream stops.
     request_list(&mut r);
     assert!(!tick(&mut r, 0.002).is_empty());
-    let out = param_set(&mut r, params::HASH_CHECK, 0.0, MavParamType::MAV_PARAM_TYPE_UINT32);
+    let out = param_set(
+        &mut r,
+        params::HASH_CHECK,
+        0.0,
+        MavParamType::MAV_PARAM_TYPE_UINT32,
+    );
     assert!(param_values(&out).is_empty() && texts(&out).is_empty());
     assert_eq!(r.bridge.param_streams.active(), 0);
     assert!(tick(&mut r, 0.01).is_empty());

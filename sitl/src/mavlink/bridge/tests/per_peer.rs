@@ -85,9 +85,17 @@ fn an_interval_change_on_one_link_leaves_the_other_link_alone() {
     let out = command_as(&mut r, &API, INTERVAL, [32.0, 5e5, 0.0, 0.0, 0.0, 0.0, 0.0]);
     assert_eq!(acks_to(&out, &API), vec![(511, ACCEPTED)]);
     let [gcs, api] = streams(&mut r, 4.0);
-    assert_eq!(gcs.get(&30), Some(&60), "GCS keeps ATTITUDE at 15 Hz (PX4 Normal)");
+    assert_eq!(
+        gcs.get(&30),
+        Some(&60),
+        "GCS keeps ATTITUDE at 15 Hz (PX4 Normal)"
+    );
     assert_eq!(api.get(&30), None, "API has no ATTITUDE");
-    assert_eq!(gcs.get(&32), Some(&4), "GCS keeps LOCAL_POSITION_NED at 1 Hz");
+    assert_eq!(
+        gcs.get(&32),
+        Some(&4),
+        "GCS keeps LOCAL_POSITION_NED at 1 Hz"
+    );
     // Due at t0 + 0.5 k s, k = 0..=8 (t0 = the request's time, the window ends at t0 + 4 s).
     assert_eq!(api.get(&32), Some(&9));
     assert_eq!((gcs.get(&0), api.get(&0)), (Some(&4), Some(&4)));
@@ -105,7 +113,10 @@ fn an_interval_change_on_one_link_leaves_the_other_link_alone() {
     assert_eq!(gcs.get(&33), Some(&10));
     assert_eq!(api.get(&33), Some(&100));
     assert_eq!((gcs.get(&0), api.get(&0)), (Some(&2), Some(&2)));
-    assert_eq!(r.bridge.scheduler(0).unwrap().interval_s(30), Some(1.0 / 15.0));
+    assert_eq!(
+        r.bridge.scheduler(0).unwrap().interval_s(30),
+        Some(1.0 / 15.0)
+    );
     assert_eq!(r.bridge.scheduler(1).unwrap().interval_s(33), Some(0.02));
 }
 
