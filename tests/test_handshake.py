@@ -162,8 +162,8 @@ def test_unknown_parameters_get_px4s_answer(sitl, gcs):
     gcs.mav.param_set_send(gcs.target_system, gcs.target_component, b"NO_SUCH_PARAM", 1.0, mav.MAV_PARAM_TYPE_REAL32)
     t = gcs.recv("STATUSTEXT", 3.0, cond=lambda m: "unknown param:" in m.text)
     assert t.text == "[pm] unknown param: NO_SUCH_PARAM"
-    # RTL_TYPE other than 0 is refused (only straight return is flown).
-    gcs.mav.param_set_send(gcs.target_system, gcs.target_component, b"RTL_TYPE", struct.unpack("<f", struct.pack("<i", 1))[0],
+    # RTL_TYPE beyond PX4's range (0..3) is refused, the value stays.
+    gcs.mav.param_set_send(gcs.target_system, gcs.target_component, b"RTL_TYPE", struct.unpack("<f", struct.pack("<i", 7))[0],
                            mav.MAV_PARAM_TYPE_INT32)
     v = gcs.recv("PARAM_VALUE", 3.0, cond=lambda m: m.param_id == "RTL_TYPE")
     assert struct.unpack("<i", struct.pack("<f", v.param_value))[0] == 0

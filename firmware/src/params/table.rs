@@ -129,8 +129,8 @@ param_table! {
         "Manual input source: 0 RC (RC_CHANNELS_OVERRIDE) only, 1 MAVLink joystick (MANUAL_CONTROL) only, 2 and 3 both (the latest sample wins), 4 none.";
     MpcThrHover = "MPC_THR_HOVER", F32, "norm", [0.1, 0.8], 0.5,
         "Hover thrust initial guess; as PX4 with its hover-thrust estimator on, the flight stack uses the hover thrust it knows (the model's), so this is informational.";
-    RtlType = "RTL_TYPE", I32, "", [0.0, 0.0], 0.0,
-        "Return type: 0 straight to home then land (the only one Octolink flies; other values are refused).";
+    RtlType = "RTL_TYPE", I32, "", [0.0, 3.0], 0.0,
+        "Return type (PX4: 0 home, 1 mission landing, 2 mission path, 3 closest safe point); Octolink stores it but always flies 0, straight to home then land.";
     // --- Octolink controller gains (geometric controller, see module docs) ---------------------
     OctKpXy = "OCT_KP_XY", F32, "N/m", [0.01, 1000.0], 6.0,
         "Position gain k_x, north and east.";
