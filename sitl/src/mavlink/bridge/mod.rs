@@ -5,7 +5,8 @@
 //! [`Outbound`]s in [`Bridge::out`]; the real-time loop moves them to the transport.
 //!
 //! - dispatch (this module): which message goes where; HEARTBEAT, TIMESYNC, PING,
-//!   REQUEST_DATA_STREAM; telemetry and STATUSTEXT queuing;
+//!   REQUEST_DATA_STREAM (ignored, as PX4: rates change only with SET_MESSAGE_INTERVAL; SERIAL_CONTROL
+//!   gets no answer, as PX4 without a shell); telemetry and STATUSTEXT queuing;
 //! - per-link, per-peer state: one telemetry [`Scheduler`] per link (endpoint), changed only by
 //!   that link's peers and sent only to that link's peers; commands remembered per peer
 //!   ([`PeerId`]: endpoint, UDP address, sysid, compid), and who armed the vehicle (the only
@@ -13,10 +14,10 @@
 //! - [`commands`]: COMMAND_LONG / COMMAND_INT and SET_MODE, their COMMAND_ACK;
 //! - [`setpoints`]: SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL;
 //! - [`params`]: the parameter protocol, over the firmware's table and the SITL's own
-//!   ([`sim_params`]: SIM_*, SYS_FAILURE_EN);
+//!   ([`sim_params`]: SIM_*, SYS_FAILURE_EN); the list starts with `_HASH_CHECK`;
 //! - [`failure`]: MAV_CMD_INJECT_FAILURE and DO_FLIGHTTERMINATION; the injected signal failures
 //!   drop inbound messages here, before dispatch.
-//! - [`params`]: the parameter protocol;
+//! - [`link`]: RC_CHANNELS_OVERRIDE as RC input, RC_CHANNELS, FLIGHT_INFORMATION;
 //! - [`storage`]: MAV_CMD_PREFLIGHT_STORAGE (load, save, reset the stored parameters);
 //! - FILE_TRANSFER_PROTOCOL -> the FTP server ([`crate::mavlink::ftp`]), LOG_* -> the log
 //!   handler ([`crate::mavlink::logs`]), both rooted at the data dir ([`Bridge::set_data_dir`]).
@@ -33,6 +34,7 @@ pub mod calibration;
 pub mod commands;
 pub mod failure;
 pub mod follow;
+pub mod link;
 pub mod orbit;
 pub mod params;
 pub mod setpoints;
@@ -122,6 +124,12 @@ pub struct Bridge {
     pub ftp: FtpServer,
     /// Log download (no logs until [`Bridge::set_data_dir`]).
     pub logs: LogHandler,
+    /// Id of the last chunked STATUSTEXT (1..=65535, see [`Bridge::event`]).
+    pub statustext_id: u16,
+    /// Last RC input (RC_CHANNELS_OVERRIDE), see [`link`].
+    pub rc: link::RcInput,
+    /// Arming and takeoff times (FLIGHT_INFORMATION), see [`link`].
+    pub flight: link::FlightClock,
     /// The data directory's parameter file, for MAV_CMD_PREFLIGHT_STORAGE (`None`: no storage,
     /// the command is refused), see [`storage`].
     pub param_store: Option<crate::storage::params::ParamStore>,
@@ -145,12 +153,15 @@ impl Bridge {
         Self::with_links(system_id, origin, DEFAULT_LINKS)
     }
 
-    /// A bridge that schedules telemetry for `links` endpoints (0..links), each at PX4's defaults.
+    /// A bridge that schedules telemetry for `links` endpoints (0..links): link 0 (GCS) with PX4's
+    /// "Normal" stream set, the others "Onboard" ([`telemetry::sets`]).
     pub fn with_links(system_id: u8, origin: GeoOrigin, links: usize) -> Self {
         Self {
             system_id,
             origin,
-            schedulers: vec![Scheduler::default(); links],
+            schedulers: (0..links)
+                .map(|l| Scheduler::new(telemetry::LinkMode::of_endpoint(l)))
+                .collect(),
             armed_by: None,
             gcs_heartbeat_s: None,
             setpoints_ignored: 0,
@@ -164,6 +175,9 @@ impl Bridge {
             param_store: None,
             data_dir: None,
             save_requested: false,
+            statustext_id: 0,
+            rc: link::RcInput::default(),
+            flight: link::FlightClock::default(),
             out: Vec::new(),
             orbit_ack: None,
             calibration: None,
@@ -228,7 +242,9 @@ impl Bridge {
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => self.position_target_local(s, ctx),
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s) => self.position_target_global(s, ctx),
             MavMessage::SET_ATTITUDE_TARGET(s) => self.attitude_target(s, ctx),
-            MavMessage::MANUAL_CONTROL(m) => self.manual_control(m, ctx),
+            MavMessage::MANUAL_CONTROL(m) if Self::joystick_allowed(ctx) => {
+                self.manual_control(m, ctx)
+            }
             MavMessage::FOLLOW_TARGET(f) => self.follow_target(f, ctx),
             MavMessage::PARAM_REQUEST_LIST(_) => self.param_request_list(inb, ctx),
             MavMessage::PARAM_REQUEST_READ(r) => self.param_request_read(inb, r, ctx),
@@ -256,19 +272,10 @@ impl Bridge {
                 };
                 self.send(inb.reply_dest(), MavMessage::PING(reply));
             }
-            MavMessage::REQUEST_DATA_STREAM(r) => {
-                let interval_us = if r.start_stop == 0 || r.req_message_rate == 0 {
-                    -1.0
-                } else {
-                    1e6 / f64::from(r.req_message_rate)
-                };
-                // Only the sender's link changes (an unknown endpoint: nothing).
-                if let Some(s) = self.schedulers.get_mut(inb.endpoint) {
-                    for id in telemetry::data_stream_ids(r.req_stream_id as u8) {
-                        s.set_interval(*id, interval_us, now_s);
-                    }
-                }
-            }
+            // PX4 ignores REQUEST_DATA_STREAM: one client's request must not change the rates
+            // another client chose (MAVProxy sends it at connect).
+            MavMessage::REQUEST_DATA_STREAM(_) => {}
+            MavMessage::RC_CHANNELS_OVERRIDE(m) => self.rc_override(m, ctx),
             MavMessage::MISSION_REQUEST_LIST(_)
             | MavMessage::MISSION_COUNT(_)
             | MavMessage::MISSION_ITEM(_)
@@ -293,6 +300,8 @@ impl Bridge {
     /// parameter-list values due, and the FTP and log-download packets due (in the room the
     /// parameter streams left).
     pub fn telemetry(&mut self, snap: &Snapshot) {
+        let c = snap.vehicle.commander();
+        self.flight.update(c.armed(), c.landed());
         let queued = self.out.len();
         self.param_stream_tick(snap.vehicle.params(), snap.now_s);
         let used = self.out.len().saturating_sub(queued);
@@ -308,7 +317,7 @@ impl Bridge {
                 schedule.due(snap.now_s, &mut due);
             }
             for id in &due {
-                telemetry::build_all(*id, snap, &mut msgs);
+                self.link_messages(*id, snap, &mut msgs);
                 for m in msgs.drain(..) {
                     self.send(Dest::Endpoint(link), m);
                 }
@@ -323,9 +332,12 @@ impl Bridge {
         self.calibration_tick(now_s, v);
     }
 
-    /// Queue a STATUSTEXT for a commander event.
+    /// Queue a STATUSTEXT for a commander event, at PX4's severity; a text longer than 50 bytes
+    /// goes out in chunks sharing a non-zero id ([`wire::statustext_chunks`]).
     pub fn event(&mut self, severity: Severity, text: &str) {
-        self.statustext(px4::mav_severity(severity), text);
+        self.statustext_id = self.statustext_id.wrapping_add(1).max(1);
+        let chunks = wire::statustext_chunks(px4::mav_severity(severity), text, self.statustext_id);
+        self.out.extend(chunks);
     }
 }
 

@@ -82,6 +82,7 @@ impl Rig {
                 system_id: 1,
                 accel_ned_m_s2: [0.0; 3],
                 ftp: false,
+                omega_cmd_rad_s: [0.0; firmware::airframe::MAX_ROTORS],
             },
             now_s: 1.0,
             link_is_signed: false,
@@ -324,8 +325,11 @@ fn nan_and_out_of_range_params_are_denied_and_change_nothing() {
     // DO_REPOSITION needs COMMAND_INT (lat/lon): as COMMAND_LONG it is denied.
     let out = r.command(MavCmd::MAV_CMD_DO_REPOSITION, [NAN; 7], 0);
     assert_eq!(acks(&out), vec![(192, DENIED)]);
-    // The interval of ATTITUDE is unchanged.
-    assert_eq!(r.bridge.scheduler(0).unwrap().interval_s(30), Some(0.02));
+    // The interval of ATTITUDE is unchanged (15 Hz on the GCS link, PX4 Normal).
+    assert_eq!(
+        r.bridge.scheduler(0).unwrap().interval_s(30),
+        Some(1.0 / 15.0)
+    );
 }
 
 #[test]

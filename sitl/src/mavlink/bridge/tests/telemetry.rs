@@ -47,26 +47,24 @@ fn telemetry_follows_the_default_rates() {
             "id {id}: {n} messages, want {want}"
         );
     };
-    expect(0, 1.0); // HEARTBEAT
-    expect(1, 0.2); // SYS_STATUS
-    expect(30, 0.02); // ATTITUDE
-    expect(31, 0.02); // ATTITUDE_QUATERNION
-    expect(32, 0.033); // LOCAL_POSITION_NED
-    expect(33, 0.02); // GLOBAL_POSITION_INT
-    expect(74, 0.25); // VFR_HUD
-    expect(147, 1.0); // BATTERY_STATUS
-    expect(242, 2.0); // HOME_POSITION
-    expect(245, 0.2); // EXTENDED_SYS_STATE
+    // PX4's "Normal" set on the GCS link (telemetry::sets::NORMAL).
+    for (id, hz) in telemetry::sets::NORMAL {
+        if id == 65 || id == 250 || id == 251 || id == 360 {
+            continue; // RC_CHANNELS: only while RC input is fresh; the estimate: estimator off
+        }
+        expect(id, 1.0 / hz);
+    }
     assert_eq!(c.get(&0), Some(&10));
-    assert_eq!(c.get(&30), Some(&500));
-    // Only the default streams; the estimate (DEBUG_VECT 250, NAMED_VALUE_FLOAT 251) only while
-    // the estimator runs (OCT_EST_EN 0 here), ORBIT_EXECUTION_STATUS (360) only in Orbit.
-    assert_eq!(c.len(), telemetry::DEFAULT_STREAMS.len() - 3);
+    assert_eq!(c.get(&30), Some(&150));
+    // Only the default streams: RC_CHANNELS needs RC input, the estimate (DEBUG_VECT 250,
+    // NAMED_VALUE_FLOAT 251) the estimator (OCT_EST_EN 0 here), ORBIT_EXECUTION_STATUS (360)
+    // Orbit mode.
+    assert_eq!(c.len(), telemetry::sets::NORMAL.len() - 4);
     assert!(!c.contains_key(&250) && !c.contains_key(&251) && !c.contains_key(&360));
 }
 
 #[test]
-fn the_estimate_goes_out_at_10_hz_while_the_estimator_runs() {
+fn the_estimate_goes_out_at_10_hz_on_the_api_link_while_the_estimator_runs() {
     let mut r = Rig::new();
     r.vehicle
         .set_param("OCT_EST_EN", 1.0, firmware::params::ParamType::I32)
@@ -79,11 +77,11 @@ fn the_estimate_goes_out_at_10_hz_while_the_estimator_runs() {
         r.bridge.telemetry(&snap);
         for o in r.bridge.out.drain(..) {
             let name = match &o.msg {
-                OutMsg::Msg(MavMessage::DEBUG_VECT(d)) if o.dest == Dest::Endpoint(0) => {
+                OutMsg::Msg(MavMessage::DEBUG_VECT(d)) if o.dest == Dest::Endpoint(1) => {
                     assert!(d.x.is_finite() && d.y.is_finite() && d.z.is_finite());
                     d.name.to_str().unwrap_or_default().to_string()
                 }
-                OutMsg::Msg(MavMessage::NAMED_VALUE_FLOAT(n)) if o.dest == Dest::Endpoint(0) => {
+                OutMsg::Msg(MavMessage::NAMED_VALUE_FLOAT(n)) if o.dest == Dest::Endpoint(1) => {
                     // At rest the estimate is the nominal mass.
                     assert!((n.value - 1.5).abs() < 0.05, "{}", n.value);
                     n.name.to_str().unwrap_or_default().to_string()
@@ -116,10 +114,10 @@ fn set_message_interval_changes_the_rate() {
     // -1 stops it.
     r.command(interval, [30.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
     assert_eq!(stream(&mut r, 2.0).get(&30), None);
-    // 0 restores the default (50 Hz).
+    // 0 restores the default (15 Hz, PX4 Normal).
     r.command(interval, [30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
     let c = stream(&mut r, 2.0);
-    assert!((c[&30] as i64 - 100).abs() <= 1, "{}", c[&30]);
+    assert!((c[&30] as i64 - 30).abs() <= 1, "{}", c[&30]);
     // HEARTBEAT's interval is refused (FAILED, as PX4), whatever the value.
     for iv in [-1.0, 0.0, 2e6] {
         let out = r.command(interval, [0.0, iv, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
