@@ -16,6 +16,7 @@
 //!   ([`sim_params`]: SIM_*, SYS_FAILURE_EN);
 //! - [`failure`]: MAV_CMD_INJECT_FAILURE and DO_FLIGHTTERMINATION; the injected signal failures
 //!   drop inbound messages here, before dispatch.
+//! - [`storage`]: MAV_CMD_PREFLIGHT_STORAGE (load, save, reset the stored parameters).
 //!
 //! The submodules add `impl Bridge` blocks and use this module's state; this module uses none of
 //! their items (no cycle). May use the rest of the MAVLink wing below it (wire, context, telemetry, mission, px4, geo),
@@ -30,6 +31,7 @@ pub mod failure;
 pub mod params;
 pub mod setpoints;
 pub mod sim_params;
+pub mod storage;
 
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::context::Snapshot;
@@ -107,6 +109,9 @@ pub struct Bridge {
     pub sim_params: sim_params::SimParams,
     /// Failures injected with MAV_CMD_INJECT_FAILURE (see [`failure`]).
     pub failures: failure::InjectedFailures,
+    /// The data directory's parameter file, for MAV_CMD_PREFLIGHT_STORAGE (`None`: no storage,
+    /// the command is refused), see [`storage`].
+    pub param_store: Option<crate::storage::params::ParamStore>,
     /// Messages to send.
     pub out: Vec<Outbound>,
 }
@@ -131,6 +136,7 @@ impl Bridge {
             param_streams: params::ParamStreams::default(),
             sim_params: sim_params::SimParams::default(),
             failures: failure::InjectedFailures::default(),
+            param_store: None,
             out: Vec::new(),
         }
     }
