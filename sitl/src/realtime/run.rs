@@ -99,6 +99,8 @@ impl LinkedVehicle {
         let mut sim = SimVehicle::new(&spec, origin)?;
         sim.bridge_mut().param_store = Some(ParamStore::new(data.params_path()));
         let storage = VehicleStorage::new(data.clone(), sim.vehicle().params());
+        // MAVLink FTP and log download serve the instance's data dir.
+        sim.bridge_mut().set_data_dir(data.path());
         // Port overrides are those of the first vehicle; vehicle k of this process adds k.
         let k = i.saturating_sub(opts.instance);
         let shift = |a: SocketAddr| SocketAddr::new(a.ip(), a.port().saturating_add(k));
