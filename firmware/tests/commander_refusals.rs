@@ -8,30 +8,41 @@ mod common;
 use common::commander_sim::{mode_changed, Sim};
 
 #[test]
+fn disarmed_mode_changes_are_accepted_and_arming_checks_the_mode() {
+    // PX4 (UserModeIntention::change): any mode while disarmed; the arming gives the reason.
+    let mut s = Sim::new();
+    s.request(Request::SetMode(FlightMode::Mission)).unwrap();
+    assert_eq!(s.c.mode(), FlightMode::Mission);
+    s.refused(Request::Arm { force: false }, Refusal::ArmNoMission);
+    s.request(Request::SetMode(FlightMode::PosCtl)).unwrap();
+    s.refused(Request::Arm { force: false }, Refusal::ArmNoManualControl);
+    s.position_valid = false;
+    s.request(Request::SetMode(FlightMode::Hold)).unwrap();
+    s.refused(Request::Arm { force: false }, Refusal::ArmNoPosition);
+    s.position_valid = true;
+    // NAV_TAKEOFF while disarmed: Takeoff mode, and arming takes off to the requested altitude.
+    s.request(Request::Takeoff {
+        altitude_above_home_m: Some(4.0),
+    })
+    .unwrap();
+    assert_eq!(s.c.mode(), FlightMode::Takeoff);
+    assert!(!s.c.armed());
+    s.request(Request::Arm { force: false }).unwrap();
+    let goal = s.c.auto_goal_ned_m().unwrap();
+    let home = s.c.home_ned_m().unwrap();
+    assert!((home.z - goal.z - 4.0).abs() < 1e-9, "goal {goal:?} home {home:?}");
+}
+
+#[test]
 fn refusals_change_nothing() {
     let mut s = Sim::new();
     s.refused(Request::Disarm { force: false }, Refusal::AlreadyDisarmed);
-    s.refused(
-        Request::Takeoff {
-            altitude_above_home_m: None,
-        },
-        Refusal::TakeoffNotArmed,
-    );
     s.refused(
         Request::Takeoff {
             altitude_above_home_m: Some(Real::NAN),
         },
         Refusal::InvalidParameter,
     );
-    s.refused(
-        Request::SetMode(FlightMode::Offboard),
-        Refusal::NoOffboardSetpoint,
-    );
-    s.refused(
-        Request::SetMode(FlightMode::PosCtl),
-        Refusal::NoManualControl(FlightMode::PosCtl),
-    );
-    s.refused(Request::SetMode(FlightMode::Mission), Refusal::NoMission);
     s.refused(
         Request::Reposition {
             pos_ned_m: Vec3::new(1.0, 0.0, -3.0),
@@ -40,20 +51,10 @@ fn refusals_change_nothing() {
         },
         Refusal::RepositionNotFlying,
     );
-    s.position_valid = false;
-    s.refused(
-        Request::SetMode(FlightMode::Rtl),
-        Refusal::NoPosition(FlightMode::Rtl),
-    );
     // The current mode: accepted, nothing changes.
     let before = s.c.clone();
     s.request(Request::SetMode(FlightMode::Hold)).unwrap();
     assert_eq!(s.c, before);
-    s.refused(
-        Request::SetMode(FlightMode::PosCtl),
-        Refusal::NoPosition(FlightMode::PosCtl),
-    );
-    s.position_valid = true;
 
     // Low battery, tilted, and a mode that prevents arming.
     s.battery = Some(0.1);

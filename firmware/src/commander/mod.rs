@@ -35,11 +35,13 @@
 //!   after disarm"): a landing in Land mode ends in Hold, ready to arm again.
 //! - **Auto-disarm**: landed and no takeoff for COM_DISARM_PRFLT s after arming, or landed for
 //!   COM_DISARM_LAND s after a flight; a value <= 0 disables.
-//! - **Mode switches** are checked against the mode's requirements whether armed or not (PX4
-//!   checks them only when armed and refuses the arming later; checking early gives the user the
-//!   reason at once). Switching to the current mode is accepted and does nothing.
-//!   (The link decodes DO_SET_MODE's AUTO with sub mode 0 as Mission, as PX4 does.)
-//! - **Takeoff** (command) needs armed and a position; target altitude = home + MIS_TAKEOFF_ALT
+//! - **Mode switches** while armed are checked against the mode's requirements; while disarmed
+//!   they are always accepted, as PX4 (`UserModeIntention::change`), and the arming checks the
+//!   mode (e.g. "Arming denied: no valid mission"). Switching to the current mode is accepted and
+//!   does nothing. (The link decodes DO_SET_MODE's AUTO with sub mode 0 as Mission, as PX4 does.)
+//! - **Takeoff** (command, `takeoff`): disarmed, it switches to Takeoff and remembers the
+//!   altitude, and arming then takes off (QGroundControl's Takeoff button, as PX4); armed, it
+//!   needs a position. Target altitude = home + MIS_TAKEOFF_ALT
 //!   (or the given altitude above home); climbs at MPC_TKO_SPEED; within 0.2 m of the target
 //!   altitude with |v_z| < 0.3 m/s it switches to Hold at the takeoff target. In the air, a
 //!   takeoff never descends (target = the higher of the two).
@@ -78,6 +80,7 @@ use crate::so3::PI;
 use crate::{Real, Vec3};
 use nalgebra::Vector2;
 
+mod cruise;
 mod events;
 mod failsafe;
 pub mod failure_detector;
@@ -86,7 +89,9 @@ mod inputs;
 mod land_detector;
 mod modes;
 mod requests;
+pub mod roi;
 mod shaper;
+mod takeoff;
 
 pub use events::{DisarmReason, Event, Severity};
 pub use failure_detector::{FailureDetector, FailureDetectorInput, FailureReport};
@@ -161,6 +166,10 @@ pub struct Commander {
     events: EventQueue,
     /// Flight termination latched (until a new commander, i.e. a reboot).
     terminated: bool,
+    /// Region of interest, NED, m (see `roi`).
+    roi: Option<Vec3>,
+    /// DO_CHANGE_SPEED override of the auto modes' horizontal speed, m/s (see `cruise`).
+    speed_override: Option<Real>,
 }
 
 impl Default for Commander {
@@ -204,6 +213,8 @@ impl Commander {
             shaper: None,
             events: EventQueue::new(),
             terminated: false,
+            roi: None,
+            speed_override: None,
         }
     }
 
@@ -359,6 +370,7 @@ impl Commander {
         }
 
         self.progress(ctx);
+        self.apply_roi(ctx);
         self.failsafes(now_s, ctx);
         self.auto_disarm(now_s, ctx);
         self.guidance(now_s, dt, ctx)

@@ -228,7 +228,10 @@ impl Commander {
             self.failsafe.action = None;
             return Ok(());
         }
-        self.check_mode(m, now_s, ctx)?;
+        // PX4 (UserModeIntention::change): always allowed while disarmed; arming checks the mode.
+        if self.armed {
+            self.check_mode(m, now_s, ctx)?;
+        }
         if m == FlightMode::Takeoff {
             self.takeoff_alt_req = None;
         }
@@ -247,6 +250,9 @@ impl Commander {
         let from = self.mode;
         self.mode = m;
         self.failsafe.action = failsafe;
+        if from != m {
+            self.speed_override = None;
+        }
         if !m.prevents_arming() {
             self.mode_after_disarm = m;
         }
@@ -392,7 +398,10 @@ impl Commander {
                                 t.pos_ned_m
                             },
                             yaw: t.yaw_rad.map(wrap_yaw_or_zero).unwrap_or(yaw),
-                            speed_xy: t.speed_m_s.unwrap_or(p.mpc_xy_cruise_m_s()),
+                            speed_xy: self
+                                .speed_override
+                                .or(t.speed_m_s)
+                                .unwrap_or(p.mpc_xy_cruise_m_s()),
                             climb: p.mpc_z_vel_max_up_m_s(),
                         };
                         // From the ground, climb vertically first.

@@ -48,6 +48,18 @@ pub enum Request {
         /// Home, NED, m.
         pos_ned_m: Option<Vec3>,
     },
+    /// Point the heading of Hold, Mission and Orbit at a location (DO_SET_ROI_LOCATION), or
+    /// stop (`None`, DO_SET_ROI_NONE). See `commander::roi`.
+    SetRoi {
+        /// Region of interest, NED, m.
+        roi_ned_m: Option<Vec3>,
+    },
+    /// Change the horizontal speed of the auto modes (DO_CHANGE_SPEED); `None` = MPC_XY_CRUISE.
+    /// See `commander::cruise`.
+    ChangeSpeed {
+        /// Speed, m/s, in (0, MPC_XY_VEL_MAX].
+        speed_m_s: Option<Real>,
+    },
     /// Flight termination (MAV_CMD_DO_FLIGHTTERMINATION p1 = 1): motors off at once, latched
     /// until `Vehicle::reboot` (arming refused meanwhile). Refused while disarmed
     /// ([`Refusal::TerminationNotArmed`], PX4 answers DENIED).
@@ -177,25 +189,7 @@ impl Commander {
             }
             Request::Takeoff {
                 altitude_above_home_m,
-            } => {
-                if let Some(a) = altitude_above_home_m {
-                    if !(a.is_finite() && (0.0..=10_000.0).contains(&a)) {
-                        return Err(Refusal::InvalidParameter);
-                    }
-                }
-                if !self.armed {
-                    return Err(Refusal::TakeoffNotArmed);
-                }
-                self.check_mode(FlightMode::Takeoff, now_s, ctx)?;
-                self.takeoff_alt_req = altitude_above_home_m;
-                if self.mode == FlightMode::Takeoff {
-                    self.failsafe.action = None;
-                    self.start_takeoff(ctx);
-                } else {
-                    self.set_mode(FlightMode::Takeoff, None, ctx);
-                }
-                Ok(())
-            }
+            } => self.takeoff_request(altitude_above_home_m, now_s, ctx),
             Request::Land => self.user_mode(FlightMode::Land, now_s, ctx),
             Request::ReturnToLaunch => self.user_mode(FlightMode::Rtl, now_s, ctx),
             Request::SetMode(m) => self.user_mode(m, now_s, ctx),
@@ -240,6 +234,8 @@ impl Commander {
                 self.events.push(Event::HomeSet);
                 Ok(())
             }
+            Request::SetRoi { roi_ned_m } => self.set_roi(roi_ned_m, ctx),
+            Request::ChangeSpeed { speed_m_s } => self.change_speed(speed_m_s, ctx),
             Request::FlightTermination => {
                 if !self.armed {
                     return Err(Refusal::TerminationNotArmed);

@@ -35,6 +35,8 @@ pub const REPLIES_PER_INBOUND: usize = 4;
 pub const SPAWN_SPACING_M: f64 = 2.0;
 /// Seconds of simulated time between two `--stats` reports.
 const REPORT_EVERY_S: f64 = 10.0;
+/// After a MAVLink shutdown, how long the loop waits for the link thread to send the ACK.
+const SHUTDOWN_FLUSH: std::time::Duration = std::time::Duration::from_millis(300);
 
 /// Options of `octolink sitl`.
 #[derive(Clone, Debug)]
@@ -218,6 +220,12 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
             v.tick(now_s, dt);
         }
         if opts.duration_s.is_some_and(|d| now_s >= d) || stop.load(Ordering::Relaxed) {
+            break;
+        }
+        // MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN p1 2 on every vehicle: exit as PX4 SITL does, after
+        // the link thread had time to send the ACK.
+        if vehicles.iter().all(|v| v.sim.powered_off()) {
+            std::thread::sleep(SHUTDOWN_FLUSH);
             break;
         }
         if opts.stats && now_s >= next_report {

@@ -8,7 +8,8 @@
 //! software on the true state (ESC telemetry: the plant's true rotor speeds), forward its events
 //! as STATUSTEXT, step the mission protocol, step the plant with the rotor commands, drain the
 //! battery, queue the telemetry that is due. Changed SITL parameters (SIM_*) and injected motor
-//! failures reach the plant before the flight software steps. May use every lower wing.
+//! failures reach the plant before the flight software steps; an accepted reboot or shutdown
+//! (`power`) right after the messages. May use every lower wing.
 
 use super::error::SitlError;
 use super::spec::VehicleDescription;
@@ -53,6 +54,8 @@ pub struct SimVehicle {
     /// The SITL parameters the plant last accepted (put back when it refuses new ones).
     accepted_sim: SimParams,
     last_output: Option<VehicleOutput>,
+    /// Shut down by MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN (see `power`).
+    powered_off: bool,
 }
 
 impl SimVehicle {
@@ -83,6 +86,7 @@ impl SimVehicle {
             applied: (0, 0),
             accepted_sim: SimParams::default(),
             last_output: None,
+            powered_off: false,
         })
     }
 
@@ -182,6 +186,10 @@ impl SimVehicle {
 
     /// One tick of `dt_s` ending at `now_s` (s since boot), handling `inbound` first.
     pub fn tick(&mut self, now_s: f64, dt_s: f64, inbound: impl IntoIterator<Item = Inbound>) {
+        if self.powered_off {
+            inbound.into_iter().for_each(drop);
+            return;
+        }
         let state = self.estimate();
         let extra = self.extra();
         for inb in inbound {
@@ -205,6 +213,7 @@ impl SimVehicle {
                 self.handler_panics += 1;
             }
         }
+        self.apply_power_request();
         self.apply_world();
         let sensors = self.sensors();
         let out = self.vehicle.step(now_s, &state, &sensors);
@@ -295,5 +304,6 @@ fn drained(b: Battery) -> Battery {
     d
 }
 
+mod power;
 #[cfg(test)]
 mod tests;

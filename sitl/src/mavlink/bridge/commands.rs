@@ -6,7 +6,9 @@
 //! parameter is optional (MAVSDK sends NaN for unused ones); NaN in a required parameter, or a value
 //! out of range, is DENIED and changes nothing. A refusal of the commander (pre-arm checks, wrong
 //! state) is TEMPORARILY_REJECTED with a STATUSTEXT giving the reason; an unknown command is
-//! UNSUPPORTED. Messages requested by a command (REQUEST_MESSAGE, ...) follow their ACK.
+//! UNSUPPORTED; a command to another component FAILED. Messages requested by a command
+//! (REQUEST_MESSAGE, ...) follow their ACK. COMMAND_INT x, y are degrees * 1e7 (INT32_MAX:
+//! unset), decoded once here ([`int_to_deg`]). The table of every command: docs/commands.md.
 //!
 //! Per peer: retransmissions are recognised per [`PeerId`] (a stranger reusing a client's
 //! sysid/compid neither replays nor poisons its stored results). SET_MESSAGE_INTERVAL changes
@@ -20,18 +22,17 @@
 // SET_MODE is deprecated in MAVLink but ground stations still send it.
 #![allow(deprecated)]
 
-use super::{Bridge, CommandExecution, PeerId};
+use super::{commands_nav, commands_sys, Bridge, CommandExecution, PeerId};
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::px4;
 use crate::mavlink::telemetry;
 use crate::mavlink::wire::{Inbound, OutMsg, Outbound};
 use ::mavlink::dialects::common::{
     MavCmd, MavFrame, MavModeFlag, MavResult, AUTOPILOT_VERSION_DATA, COMMAND_INT_DATA,
-    COMMAND_LONG_DATA, HEARTBEAT_DATA, HOME_POSITION_DATA, SET_MODE_DATA,
+    COMMAND_LONG_DATA, HOME_POSITION_DATA, SET_MODE_DATA,
 };
 use ::mavlink::MessageData;
 use firmware::commander::{Refusal, Request};
-use firmware::Vec3;
 
 /// PX4's magic value in ARM_DISARM p2 that forces arming/disarming.
 pub const FORCE_MAGIC: f32 = 21196.0;
@@ -49,14 +50,23 @@ pub struct Command {
     pub command: MavCmd,
     /// Retransmission counter (COMMAND_LONG; always 0 for COMMAND_INT).
     pub confirmation: u8,
-    /// param1..param7 (COMMAND_INT's x, y as f32 in p5, p6).
+    /// param1..param7. For COMMAND_INT p5, p6 are x, y scaled as PX4 does (1e-7: degrees for
+    /// the global frames), NaN for INT32_MAX ("unset"); see [`Command::lat_lon_deg`].
     pub params: [f32; 7],
-    /// COMMAND_INT only: frame and x, y (lat, lon in 1e-7 deg for global frames).
-    pub int: Option<(MavFrame, i32, i32)>,
+    /// p5, p6 in full precision, deg (f32 rounds a latitude to ~0.5 m): COMMAND_INT x, y * 1e-7
+    /// (NaN for INT32_MAX), COMMAND_LONG p5, p6 widened.
+    pub lat_lon_deg: (f64, f64),
+    /// COMMAND_INT only: its frame (COMMAND_LONG has none: altitudes are AMSL, as PX4).
+    pub frame: Option<MavFrame>,
 }
 
-fn for_us(target_component: u8) -> bool {
-    target_component == 0 || target_component == 1
+/// COMMAND_INT x or y -> degrees (PX4 `mavlink_receiver`: value / 1e7; INT32_MAX = unset, NaN).
+pub fn int_to_deg(v: i32) -> f64 {
+    if v == i32::MAX {
+        f64::NAN
+    } else {
+        f64::from(v) * 1e-7
+    }
 }
 
 impl Bridge {
@@ -79,7 +89,7 @@ impl Bridge {
     }
 
     pub(super) fn command_long(&mut self, inb: &Inbound, c: &COMMAND_LONG_DATA, ctx: &mut LinkCtx) {
-        if !for_us(c.target_component) {
+        if !self.command_for_us(inb, c.command as u16, c.target_component) {
             return;
         }
         let cmd = Command {
@@ -88,22 +98,31 @@ impl Bridge {
             params: [
                 c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7,
             ],
-            int: None,
+            lat_lon_deg: (f64::from(c.param5), f64::from(c.param6)),
+            frame: None,
         };
         self.command(inb, &cmd, ctx);
     }
 
     pub(super) fn command_int(&mut self, inb: &Inbound, c: &COMMAND_INT_DATA, ctx: &mut LinkCtx) {
-        if !for_us(c.target_component) {
+        if !self.command_for_us(inb, c.command as u16, c.target_component) {
             return;
         }
+        let (x_deg, y_deg) = (int_to_deg(c.x), int_to_deg(c.y));
         let cmd = Command {
             command: c.command,
             confirmation: 0,
             params: [
-                c.param1, c.param2, c.param3, c.param4, c.x as f32, c.y as f32, c.z,
+                c.param1,
+                c.param2,
+                c.param3,
+                c.param4,
+                x_deg as f32,
+                y_deg as f32,
+                c.z,
             ],
-            int: Some((c.frame, c.x, c.y)),
+            lat_lon_deg: (x_deg, y_deg),
+            frame: Some(c.frame),
         };
         self.command(inb, &cmd, ctx);
     }
@@ -188,7 +207,6 @@ impl Bridge {
     fn execute(&mut self, inb: &Inbound, c: &Command, ctx: &mut LinkCtx) -> MavResult {
         use MavResult::{
             MAV_RESULT_ACCEPTED as ACCEPTED, MAV_RESULT_DENIED as DENIED,
-            MAV_RESULT_TEMPORARILY_REJECTED as TEMPORARILY_REJECTED,
             MAV_RESULT_UNSUPPORTED as UNSUPPORTED,
         };
         let p = &c.params;
@@ -196,7 +214,9 @@ impl Bridge {
             MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => {
                 let force = p[1] == FORCE_MAGIC;
                 match p[0] {
-                    1.0 => Request::Arm { force },
+                    // PX4: arm(reason, from_external || !forced): a force arm over MAVLink
+                    // still runs the pre-arm checks.
+                    1.0 => Request::Arm { force: false },
                     0.0 if force && !self.may_force_disarm(inb, ctx) => {
                         self.warn(FORCE_DISARM_DENIED_TEXT);
                         return DENIED;
@@ -211,59 +231,30 @@ impl Bridge {
             },
             MavCmd::MAV_CMD_NAV_LAND => Request::Land,
             MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH => Request::ReturnToLaunch,
-            MavCmd::MAV_CMD_DO_SET_MODE => match do_set_mode(p) {
-                Some(req) => req,
-                None => return DENIED,
+            MavCmd::MAV_CMD_DO_SET_MODE => match commands_nav::do_set_mode(p) {
+                Ok(req) => req,
+                Err(r) => return r,
             },
-            MavCmd::MAV_CMD_DO_REPOSITION => match self.reposition(c, ctx) {
-                Some(req) => req,
-                None => return DENIED,
+            MavCmd::MAV_CMD_DO_REPOSITION => return self.reposition(c, ctx),
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED => match commands_nav::change_speed(p) {
+                Ok(Some(req)) => req,
+                Ok(None) => return ACCEPTED,
+                Err(r) => return r,
             },
-            MavCmd::MAV_CMD_REQUEST_MESSAGE => {
-                if !p[0].is_finite() || p[0] < 0.0 {
-                    return DENIED;
+            MavCmd::MAV_CMD_DO_SET_HOME => return self.set_home(c, ctx),
+            MavCmd::MAV_CMD_DO_SET_ROI_LOCATION | MavCmd::MAV_CMD_DO_SET_ROI_NONE => {
+                match self.roi(c, ctx) {
+                    Ok(req) => req,
+                    Err(r) => return r,
                 }
-                let id = p[0] as u32;
-                return if telemetry::streamable(id) || telemetry::ON_REQUEST.contains(&id) {
-                    if id == HOME_POSITION_DATA::ID
-                        && ctx.vehicle.commander().home_ned_m().is_none()
-                    {
-                        TEMPORARILY_REJECTED
-                    } else {
-                        ACCEPTED
-                    }
-                } else {
-                    UNSUPPORTED
-                };
             }
+            MavCmd::MAV_CMD_REQUEST_MESSAGE => return self.request_message(p, ctx),
             MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
                 return if p[0] == 1.0 { ACCEPTED } else { DENIED };
             }
-            MavCmd::MAV_CMD_GET_HOME_POSITION => {
-                return if ctx.vehicle.commander().home_ned_m().is_some() {
-                    ACCEPTED
-                } else {
-                    TEMPORARILY_REJECTED
-                };
-            }
-            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
-                if !p[0].is_finite() || !p[1].is_finite() || p[0] < 0.0 || p[1] < -1.0 {
-                    return DENIED;
-                }
-                // PX4's set_message_interval refuses HEARTBEAT (answered FAILED).
-                if p[0] as u32 == HEARTBEAT_DATA::ID {
-                    return MavResult::MAV_RESULT_FAILED;
-                }
-                // The sender's link only.
-                let Some(s) = self.schedulers.get_mut(inb.endpoint) else {
-                    return DENIED;
-                };
-                return if s.set_interval(p[0] as u32, f64::from(p[1]), ctx.now_s) {
-                    ACCEPTED
-                } else {
-                    DENIED
-                };
-            }
+            MavCmd::MAV_CMD_GET_HOME_POSITION => return commands_sys::home_available(ctx),
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => return self.set_message_interval(inb, p, ctx),
+            MavCmd::MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN => return self.reboot_shutdown(p, ctx),
             MavCmd::MAV_CMD_INJECT_FAILURE => return self.inject_failure(c, ctx),
             MavCmd::MAV_CMD_DO_FLIGHTTERMINATION => return self.flight_termination(c, ctx),
             MavCmd::MAV_CMD_PREFLIGHT_STORAGE => return self.preflight_storage(p, ctx),
@@ -276,14 +267,7 @@ impl Bridge {
             }
             _ => return UNSUPPORTED,
         };
-        match ctx.vehicle.request(ctx.now_s, req, ctx.state, ctx.sensors) {
-            Ok(()) => ACCEPTED,
-            Err(r) if r.is_no_op() => ACCEPTED,
-            Err(r) => {
-                self.refused(r);
-                TEMPORARILY_REJECTED
-            }
-        }
+        self.request_result(req, ctx)
     }
 
     /// NAV_TAKEOFF with p7 = altitude AMSL, m (NaN: MIS_TAKEOFF_ALT).
@@ -311,45 +295,4 @@ impl Bridge {
             altitude_above_home_m: alt,
         })
     }
-
-    /// DO_REPOSITION (MAVSDK goto): COMMAND_INT with lat/lon 1e-7 deg in x, y and altitude in z
-    /// (AMSL or above home by frame), m; p1 ground speed m/s (<= 0 or NaN: default); p4 yaw rad.
-    fn reposition(&self, c: &Command, ctx: &LinkCtx) -> Option<Request> {
-        let p = &c.params;
-        let (frame, x, y) = c.int?;
-        if !p[6].is_finite() || x == 0 && y == 0 {
-            return None;
-        }
-        let (n, e, d_amsl) =
-            self.origin
-                .to_local(f64::from(x) * 1e-7, f64::from(y) * 1e-7, f64::from(p[6]));
-        let d = match frame {
-            MavFrame::MAV_FRAME_GLOBAL | MavFrame::MAV_FRAME_GLOBAL_INT => d_amsl,
-            MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
-            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT => ctx.home_z_m() - f64::from(p[6]),
-            _ => return None,
-        };
-        // p4 yaw in radians, as PX4's navigator reads it and MAVSDK's goto_location sends it
-        // (the MAVLink spec says degrees; PX4 and its clients use radians).
-        let yaw = p[3].is_finite().then(|| f64::from(p[3]));
-        let speed = (p[0].is_finite() && p[0] > 0.0).then(|| f64::from(p[0]));
-        Some(Request::Reposition {
-            pos_ned_m: Vec3::new(n, e, d),
-            yaw_rad: yaw,
-            speed_m_s: speed,
-        })
-    }
-}
-
-/// DO_SET_MODE: p1 base mode (CUSTOM_MODE_ENABLED required), p2 PX4 main mode, p3 sub mode (NaN:
-/// 0). `None` (DENIED) for NaN, out-of-range or unknown modes.
-fn do_set_mode(p: &[f32; 7]) -> Option<Request> {
-    if !p[0].is_finite() || !p[1].is_finite() || (p[0] as u32) & 1 == 0 {
-        return None;
-    }
-    let sub = if p[2].is_nan() { 0.0 } else { p[2] };
-    if !sub.is_finite() || p[1] < 0.0 || p[1] > 255.0 || !(0.0..=255.0).contains(&sub) {
-        return None;
-    }
-    px4::mode_from_main_sub(p[1] as u8, sub as u8).map(Request::SetMode)
 }

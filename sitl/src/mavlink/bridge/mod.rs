@@ -10,7 +10,9 @@
 //!   that link's peers and sent only to that link's peers; commands remembered per peer
 //!   ([`PeerId`]: endpoint, UDP address, sysid, compid), and who armed the vehicle (the only
 //!   peer besides a signed link that may force-disarm in flight, see [`commands`]);
-//! - [`commands`]: COMMAND_LONG / COMMAND_INT and SET_MODE, their COMMAND_ACK;
+//! - [`commands`]: COMMAND_LONG / COMMAND_INT and SET_MODE, their COMMAND_ACK; navigation
+//!   commands in [`commands_nav`], system commands and ACK codes in [`commands_sys`]
+//!   (docs/commands.md);
 //! - [`setpoints`]: SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL;
 //! - [`params`]: the parameter protocol, over the firmware's table and the SITL's own
 //!   ([`sim_params`]: SIM_*, SYS_FAILURE_EN);
@@ -29,6 +31,8 @@
 #![allow(deprecated)]
 
 pub mod commands;
+pub mod commands_nav;
+pub mod commands_sys;
 pub mod failure;
 pub mod params;
 pub mod setpoints;
@@ -121,6 +125,8 @@ pub struct Bridge {
     /// The data directory's parameter file, for MAV_CMD_PREFLIGHT_STORAGE (`None`: no storage,
     /// the command is refused), see [`storage`].
     pub param_store: Option<crate::storage::params::ParamStore>,
+    /// A reboot or shutdown accepted this tick, for the real-time vehicle (see [`commands_sys`]).
+    pub power_request: Option<commands_sys::PowerRequest>,
     /// Messages to send.
     pub out: Vec<Outbound>,
 }
@@ -148,6 +154,7 @@ impl Bridge {
             ftp: FtpServer::disabled(),
             logs: LogHandler::default(),
             param_store: None,
+            power_request: None,
             out: Vec::new(),
         }
     }
@@ -185,7 +192,7 @@ impl Bridge {
                 target_component,
                 ..
             } => {
-                if *target_component == 0 || *target_component == 1 {
+                if self.command_for_us(inb, *command, *target_component) {
                     self.ack(inb, *command, MavResult::MAV_RESULT_UNSUPPORTED);
                 }
                 return;
@@ -207,6 +214,8 @@ impl Bridge {
             MavMessage::COMMAND_LONG(c) => self.command_long(inb, c, ctx),
             MavMessage::COMMAND_INT(c) => self.command_int(inb, c, ctx),
             MavMessage::SET_MODE(m) => self.set_mode(m, ctx),
+            // As PX4 (tune_control): played, no reply. SITL has no buzzer.
+            MavMessage::PLAY_TUNE(_) | MavMessage::PLAY_TUNE_V2(_) => {}
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => self.position_target_local(s, ctx),
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s) => self.position_target_global(s, ctx),
             MavMessage::SET_ATTITUDE_TARGET(s) => self.attitude_target(s, ctx),

@@ -1,6 +1,7 @@
-//! Mission commands: MAV_CMD_MISSION_START (p1 first item; NaN or < 0 keeps the current one; p2
-//! ignored) -> AUTO.MISSION, and MAV_CMD_DO_SET_MISSION_CURRENT (p1 seq, p2 1 resets jump
-//! counters). May use the mission module, the context and `firmware`.
+//! Mission commands, as PX4: MAV_CMD_MISSION_START (p1 first item, -1 keeps the current one;
+//! p2 ignored) -> AUTO.MISSION and arm, DENIED without a valid mission, with a NaN or
+//! out-of-range p1, or when the mode change or the arming is refused; and
+//! MAV_CMD_DO_SET_MISSION_CURRENT (p1 seq, p2 1 resets jump counters), FAILED out of range. May use the mission module, the context and `firmware`.
 
 use super::MissionLink;
 use crate::mavlink::context::LinkCtx;
@@ -18,49 +19,49 @@ impl MissionLink {
     ) -> (MavResult, Option<Refusal>) {
         use MavResult::{
             MAV_RESULT_ACCEPTED as ACCEPTED, MAV_RESULT_DENIED as DENIED,
-            MAV_RESULT_TEMPORARILY_REJECTED as TEMPORARILY_REJECTED,
+            MAV_RESULT_FAILED as FAILED,
         };
         let v = &mut *ctx.vehicle;
         let len = v.mission().len();
-        let seq_param = |x: f32| -> Result<Option<u16>, ()> {
-            if x.is_nan() || x < 0.0 {
-                Ok(None)
-            } else if x.is_finite() && x.fract() == 0.0 && (x as usize) < len {
-                Ok(Some(x as u16))
-            } else {
-                Err(())
-            }
-        };
         match command {
             MavCmd::MAV_CMD_MISSION_START => {
-                // Without a mission the mode request below refuses (no valid mission).
-                let first = match seq_param(p[0]) {
-                    Ok(f) => f,
-                    Err(()) if len == 0 => None,
-                    Err(()) => return (DENIED, None),
-                };
-                let req = Request::SetMode(FlightMode::Mission);
-                match v.request(ctx.now_s, req, ctx.state, ctx.sensors) {
+                // PX4 Commander: DENIED without a valid mission or with p1 outside
+                // [-1, count); else switch to Mission and arm, DENIED if either is refused.
+                if !v.mission().is_valid() {
+                    return (DENIED, Some(Refusal::NoMission));
+                }
+                let p1 = p[0];
+                if !(p1.is_finite() && p1.fract() == 0.0 && p1 >= -1.0 && (p1 as f64) < len as f64)
+                {
+                    return (DENIED, None);
+                }
+                let mode = Request::SetMode(FlightMode::Mission);
+                match v.request(ctx.now_s, mode, ctx.state, ctx.sensors) {
                     Ok(()) => {}
                     Err(r) if r.is_no_op() => {}
-                    Err(r) => return (TEMPORARILY_REJECTED, Some(r)),
+                    Err(r) => return (DENIED, Some(r)),
                 }
-                if let Some(k) = first {
-                    let _ = v.mission_mut().set_current(k, true);
+                if p1 >= 0.0 {
+                    let _ = v.mission_mut().set_current(p1 as u16, true);
+                }
+                if !v.commander().armed() {
+                    let arm = Request::Arm { force: false };
+                    if let Err(r) = v.request(ctx.now_s, arm, ctx.state, ctx.sensors) {
+                        return (DENIED, Some(r));
+                    }
                 }
                 (ACCEPTED, None)
             }
             MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => {
-                if p[0].is_nan() {
-                    return (DENIED, None);
+                // PX4 navigator: FAILED unless p1 is a finite index of the mission.
+                let k = p[0];
+                if !(k.is_finite() && k >= 0.0 && k.fract() == 0.0 && (k as f64) < len as f64) {
+                    return (FAILED, None);
                 }
-                let Ok(Some(k)) = seq_param(p[0]) else {
-                    return (DENIED, None);
-                };
                 let reset = p[1] == 1.0;
-                match v.mission_mut().set_current(k, reset) {
+                match v.mission_mut().set_current(k as u16, reset) {
                     Ok(()) => (ACCEPTED, None),
-                    Err(_) => (DENIED, None),
+                    Err(_) => (FAILED, None),
                 }
             }
             _ => (MavResult::MAV_RESULT_UNSUPPORTED, None),
