@@ -228,3 +228,45 @@ pub fn change_speed(p: &[f32; 7]) -> Result<Option<Request>, MavResult> {
     }
     Ok(Some(Request::ChangeSpeed { speed_m_s: speed }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mavlink::bridge::commands::int_to_deg;
+
+    #[test]
+    fn command_int_xy_are_deg_e7_and_int32_max_is_unset() {
+        assert_eq!(int_to_deg(473_977_420), 47.397742);
+        assert_eq!(int_to_deg(-1_800_000_000), -180.0);
+        assert!(int_to_deg(i32::MAX).is_nan());
+    }
+
+    #[test]
+    fn lat_lon_out_of_range_is_invalid() {
+        assert!(lat_lon_valid(47.4, 8.5));
+        assert!(lat_lon_valid(-90.0, 180.0));
+        for (lat, lon) in [(91.0, 0.0), (0.0, 180.5), (f64::NAN, 0.0), (f64::INFINITY, 0.0)] {
+            assert!(!lat_lon_valid(lat, lon), "{lat} {lon}");
+        }
+    }
+
+    #[test]
+    fn change_speed_follows_the_mavlink_special_values() {
+        let p = |t: f32, s: f32| [t, s, -1.0, 0.0, 0.0, 0.0, 0.0];
+        assert_eq!(
+            change_speed(&p(1.0, 3.0)),
+            Ok(Some(Request::ChangeSpeed {
+                speed_m_s: Some(3.0)
+            }))
+        );
+        assert_eq!(change_speed(&p(1.0, -1.0)), Ok(None));
+        assert_eq!(
+            change_speed(&p(0.0, -2.0)),
+            Ok(Some(Request::ChangeSpeed { speed_m_s: None }))
+        );
+        assert_eq!(change_speed(&p(2.0, 1.0)), Ok(None));
+        for bad in [p(1.0, f32::NAN), p(1.0, 0.0), p(1.0, -3.0), p(4.0, 1.0), p(f32::NAN, 1.0)] {
+            assert_eq!(change_speed(&bad), Err(DENIED), "{bad:?}");
+        }
+    }
+}

@@ -265,13 +265,13 @@ fn unknown_commands_are_unsupported() {
     // A known command Octolink does not implement.
     let out = r.command(MavCmd::MAV_CMD_DO_SET_SERVO, [0.0; 7], 0);
     assert_eq!(acks(&out), vec![(183, UNSUPPORTED)]);
-    // Addressed to another component: no answer at all.
+    // Addressed to another component: FAILED, as PX4's mavlink_receiver (evaluate_target_ok).
     let out = r.send(InMsg::UnknownCommand {
         command: 31999,
         target_system: 1,
         target_component: 42,
     });
-    assert!(out.is_empty());
+    assert_eq!(acks(&out), vec![(31999, FAILED)]);
 }
 
 #[test]
@@ -279,7 +279,7 @@ fn nan_and_out_of_range_params_are_denied_and_change_nothing() {
     let mut r = Rig::new();
     r.step();
     let mode = r.vehicle.commander().mode();
-    let cases: [(MavCmd, [f32; 7]); 9] = [
+    let cases: [(MavCmd, [f32; 7]); 7] = [
         (ARM, [NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
         (ARM, [2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
         (
@@ -290,11 +290,6 @@ fn nan_and_out_of_range_params_are_denied_and_change_nothing() {
             MavCmd::MAV_CMD_DO_SET_MODE,
             [1.0, 300.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         ),
-        // Base mode without CUSTOM_MODE_ENABLED.
-        (
-            MavCmd::MAV_CMD_DO_SET_MODE,
-            [0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        ),
         (
             MavCmd::MAV_CMD_NAV_TAKEOFF,
             [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, f32::INFINITY],
@@ -303,10 +298,6 @@ fn nan_and_out_of_range_params_are_denied_and_change_nothing() {
         (
             MavCmd::MAV_CMD_NAV_TAKEOFF,
             [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2000.0],
-        ),
-        (
-            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
-            [30.0, NAN, 0.0, 0.0, 0.0, 0.0, 0.0],
         ),
         (
             MavCmd::MAV_CMD_REQUEST_MESSAGE,
@@ -319,9 +310,24 @@ fn nan_and_out_of_range_params_are_denied_and_change_nothing() {
         assert!(!r.vehicle.commander().armed());
         assert_eq!(r.vehicle.commander().mode(), mode);
     }
-    // DO_REPOSITION needs COMMAND_INT (lat/lon): as COMMAND_LONG it is denied.
+    // SET_MESSAGE_INTERVAL with NaN fails as PX4's set_message_interval does: FAILED.
+    let out = r.command(
+        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+        [30.0, NAN, 0.0, 0.0, 0.0, 0.0, 0.0],
+        0,
+    );
+    assert_eq!(acks(&out), vec![(511, FAILED)]);
+    // DO_SET_MODE with base-mode flags PX4 maps to nothing: ACCEPTED, nothing changes (PX4:
+    // TRANSITION_NOT_CHANGED); an unknown AUTO sub mode: TEMPORARILY_REJECTED.
+    let out = r.command(MavCmd::MAV_CMD_DO_SET_MODE, [0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
+    assert_eq!(acks(&out), vec![(176, ACCEPTED)]);
+    let out = r.command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 4.0, 42.0, 0.0, 0.0, 0.0, 0.0], 0);
+    assert_eq!(acks(&out), vec![(176, TEMPORARILY_REJECTED)]);
+    // DO_REPOSITION as COMMAND_LONG, all NaN (keep everything) and no CHANGE_MODE flag, while
+    // disarmed: ACCEPTED and nothing happens (PX4's navigator ignores it disarmed).
     let out = r.command(MavCmd::MAV_CMD_DO_REPOSITION, [NAN; 7], 0);
-    assert_eq!(acks(&out), vec![(192, DENIED)]);
+    assert_eq!(acks(&out), vec![(192, ACCEPTED)]);
+    assert_eq!(r.vehicle.commander().mode(), mode);
     // The interval of ATTITUDE is unchanged.
     assert_eq!(r.bridge.scheduler(0).unwrap().interval_s(30), Some(0.02));
 }
@@ -357,13 +363,13 @@ fn requested_message_follows_its_ack() {
         out[1].msg,
         OutMsg::Msg(MavMessage::AUTOPILOT_VERSION(_))
     ));
-    // A message Octolink never produces.
+    // A message Octolink never produces: DENIED, as PX4 handle_request_message_command.
     let out = r.command(
         MavCmd::MAV_CMD_REQUEST_MESSAGE,
         [9999.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         0,
     );
-    assert_eq!(acks(&out), vec![(512, UNSUPPORTED)]);
+    assert_eq!(acks(&out), vec![(512, DENIED)]);
 }
 
 #[test]

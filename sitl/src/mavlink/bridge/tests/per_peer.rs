@@ -135,7 +135,7 @@ fn no_peer_can_stop_heartbeat() {
             );
         }
     }
-    // A link number the bridge does not know is denied, not a panic.
+    // A link number the bridge does not know fails, not a panic.
     let ghost = PeerId { endpoint: 7, ..API };
     let out = command_as(
         &mut r,
@@ -143,7 +143,7 @@ fn no_peer_can_stop_heartbeat() {
         INTERVAL,
         [30.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     );
-    assert_eq!(acks_to(&out, &ghost), vec![(511, DENIED)]);
+    assert_eq!(acks_to(&out, &ghost), vec![(511, FAILED)]);
     let [gcs, api] = streams(&mut r, 5.0);
     assert_eq!((gcs.get(&0), api.get(&0)), (Some(&5), Some(&5)));
 }

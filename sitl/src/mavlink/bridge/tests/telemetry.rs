@@ -1,6 +1,6 @@
 //! Telemetry through the bridge: default rates and SET_MESSAGE_INTERVAL.
 
-use super::{acks, Rig, ACCEPTED, DENIED, FAILED};
+use super::{acks, Rig, ACCEPTED, FAILED};
 use crate::mavlink::telemetry;
 use crate::mavlink::wire::{Dest, OutMsg};
 use ::mavlink::dialects::common::{MavCmd, MavMessage};
@@ -126,7 +126,7 @@ fn set_message_interval_changes_the_rate() {
         assert_eq!(acks(&out), vec![(511, FAILED)], "{iv}");
     }
     assert_eq!(stream(&mut r, 3.0).get(&0), Some(&3));
-    // A message that cannot be streamed is denied.
+    // A message that cannot be streamed: FAILED, as PX4.
     let out = r.command(interval, [9999.0, 1000.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
-    assert_eq!(acks(&out), vec![(511, DENIED)]);
+    assert_eq!(acks(&out), vec![(511, FAILED)]);
 }
