@@ -4,7 +4,8 @@ answers with the right ACK codes (or drops the input), never panics, and keeps f
 
 Decisions checked here (see docs/px4-mavlink-compat.md):
 - NaN in a parameter the command needs, or an out-of-range value: DENIED, nothing changes.
-- Unknown command: UNSUPPORTED.
+- Unknown command: UNSUPPORTED. Unknown PX4 mode in DO_SET_MODE: TEMPORARILY_REJECTED; a
+  SET_MESSAGE_INTERVAL that fails: FAILED (PX4's codes, docs/commands.md).
 - Arming an armed vehicle is a no-op that PX4 answers ACCEPTED (TRANSITION_NOT_CHANGED); so is
   disarming a disarmed one. Disarming in the air without force is refused.
 - Exactly one COMMAND_ACK per COMMAND_LONG copy.
@@ -25,6 +26,8 @@ NAN = math.nan
 ACCEPTED = mav.MAV_RESULT_ACCEPTED
 DENIED = mav.MAV_RESULT_DENIED
 UNSUPPORTED = mav.MAV_RESULT_UNSUPPORTED
+FAILED = mav.MAV_RESULT_FAILED
+TEMPORARILY_REJECTED = mav.MAV_RESULT_TEMPORARILY_REJECTED
 REFUSED = (mav.MAV_RESULT_TEMPORARILY_REJECTED, mav.MAV_RESULT_DENIED)
 
 
@@ -50,7 +53,7 @@ def test_bad_commands_on_the_ground(sitl, api):
     base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
     assert_result(c(mav.MAV_CMD_DO_SET_MODE, base, NAN, 0), DENIED, "DO_SET_MODE p2=NaN")
     assert_result(c(mav.MAV_CMD_DO_SET_MODE, NAN, 3, 0), DENIED, "DO_SET_MODE p1=NaN")
-    assert_result(c(mav.MAV_CMD_DO_SET_MODE, base, 99, 0), DENIED, "DO_SET_MODE p2=99")
+    assert_result(c(mav.MAV_CMD_DO_SET_MODE, base, 99, 0), TEMPORARILY_REJECTED, "DO_SET_MODE p2=99")
     api.pump(1.2)
     assert api.custom_mode() == PX4_MODE["LOITER"], f"mode changed by a bad DO_SET_MODE: {api.mode_name()}"
 
@@ -65,14 +68,17 @@ def test_bad_commands_on_the_ground(sitl, api):
     )
     assert ack._latency < 0.5, f"ACK after {ack._latency:.3f} s (MAVSDK retries after 0.5 s)"
 
-    # Takeoff while disarmed: refused.
+    # Takeoff while disarmed: ACCEPTED and Takeoff mode, as PX4 (arming would take off); back to Hold.
     ack = c(mav.MAV_CMD_NAV_TAKEOFF, NAN, NAN, NAN, NAN, NAN, NAN, NAN)
-    assert_result(ack, REFUSED, "NAV_TAKEOFF while disarmed")
+    assert_result(ack, ACCEPTED, "NAV_TAKEOFF while disarmed")
+    api.wait_mode("TAKEOFF")
+    assert not api.armed()
+    assert_result(api.set_mode("LOITER"), ACCEPTED, "back to Hold")
     # Disarm while disarmed: PX4 no-op, ACCEPTED.
     assert_result(c(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0), ACCEPTED, "disarm while disarmed")
 
-    # SET_MESSAGE_INTERVAL with NaN message id: DENIED; REQUEST_MESSAGE of NaN: DENIED.
-    assert_result(c(mav.MAV_CMD_SET_MESSAGE_INTERVAL, NAN, 1e6), DENIED, "SET_MESSAGE_INTERVAL p1=NaN")
+    # SET_MESSAGE_INTERVAL with NaN message id: FAILED (PX4); REQUEST_MESSAGE of NaN: DENIED.
+    assert_result(c(mav.MAV_CMD_SET_MESSAGE_INTERVAL, NAN, 1e6), FAILED, "SET_MESSAGE_INTERVAL p1=NaN")
     assert_result(c(mav.MAV_CMD_REQUEST_MESSAGE, NAN), DENIED, "REQUEST_MESSAGE p1=NaN")
 
     # MAVSDK-style NaN "not set" parameters are fine where allowed: REQUEST_MESSAGE 148 p2..p7 NaN.

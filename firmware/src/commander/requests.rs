@@ -36,7 +36,8 @@ pub enum Request {
     SetMode(FlightMode),
     /// Fly to a position and hold there (DO_REPOSITION, MAVSDK goto): mode becomes Hold.
     Reposition {
-        /// Target, NED, m.
+        /// Target, NED, m. NaN north and east (both) or NaN down: that coordinate of the point
+        /// where the vehicle stops braking now (QGC's Pause and Change Altitude).
         pos_ned_m: Vec3,
         /// Heading at the target, rad; None keeps the heading.
         yaw_rad: Option<Real>,
@@ -198,7 +199,9 @@ impl Commander {
                 yaw_rad,
                 speed_m_s,
             } => {
-                if !vec_finite(&pos_ned_m)
+                let q = pos_ned_m;
+                if q.iter().any(|c| c.is_infinite())
+                    || q.x.is_nan() != q.y.is_nan()
                     || !opt_ok(yaw_rad)
                     || !speed_m_s.is_none_or(|s| s.is_finite() && s > 0.0)
                 {
@@ -208,13 +211,18 @@ impl Commander {
                     return Err(Refusal::RepositionNotFlying);
                 }
                 self.check_mode(FlightMode::Hold, now_s, ctx)?;
+                // NaN: where the vehicle stops braking (QGC's Pause; PX4 navigator's braking
+                // point for a reposition without a position).
+                let stop = self.stop_point(ctx);
+                let keep = |c: Real, s: Real| if c.is_nan() { s } else { c };
+                let target = Vec3::new(keep(q.x, stop.x), keep(q.y, stop.y), keep(q.z, stop.z));
                 if self.mode != FlightMode::Hold {
                     self.set_mode(FlightMode::Hold, None, ctx);
                 }
                 self.failsafe.action = None;
                 let p = ctx.params;
                 self.auto = AutoGoal {
-                    pos: pos_ned_m,
+                    pos: target,
                     yaw: yaw_rad.map(wrap_yaw_or_zero).unwrap_or(self.auto.yaw),
                     speed_xy: speed_m_s.unwrap_or(p.mpc_xy_cruise_m_s()),
                     climb: p.mpc_z_vel_max_up_m_s(),

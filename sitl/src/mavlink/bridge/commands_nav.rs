@@ -65,7 +65,8 @@ impl Bridge {
 
     /// DO_REPOSITION (MAVSDK `goto_location`, QGC Pause / Change Altitude / Go to location):
     /// p1 ground speed m/s (NaN or <= 0: default), p2 flags (bit 0: switch to Hold), p4 yaw rad
-    /// (NaN: keep), p5/p6 lat/lon (NaN: the current position), p7 altitude (NaN: the current).
+    /// (NaN: keep), p5/p6 lat/lon and p7 altitude (NaN: keep, i.e. where the vehicle stops
+    /// braking now, PX4's braking point).
     /// As PX4: the commander switches to Hold when the flag is set (always allowed while
     /// disarmed); the navigator flies to the point only while armed and in Hold.
     pub(super) fn reposition(&mut self, c: &Command, ctx: &mut LinkCtx) -> MavResult {
@@ -87,8 +88,9 @@ impl Bridge {
             return DENIED;
         }
         let alt = f64::from(p[6]);
+        // NaN stays NaN: the commander keeps that coordinate (the point where it stops).
         let Some(z_target) = (if alt.is_nan() {
-            Some(ctx.state.pos_ned_m.z)
+            Some(f64::NAN)
         } else {
             self.local_z(c.frame, alt, ctx)
         }) else {
@@ -106,9 +108,8 @@ impl Bridge {
         if !change_mode && cmdr.mode() != FlightMode::Hold {
             return ACCEPTED;
         }
-        let cur = ctx.state.pos_ned_m;
         let (n, e) = if keep_xy {
-            (cur.x, cur.y)
+            (f64::NAN, f64::NAN)
         } else {
             let (n, e, _) = self.origin.to_local(lat, lon, 0.0);
             (n, e)
