@@ -213,7 +213,12 @@ impl SimVehicle {
                 self.handler_panics += 1;
             }
         }
-        self.apply_power_request();
+        // After a reboot the flight software starts from the reset plant, not the old state.
+        let state = if self.apply_power_request() {
+            self.estimate()
+        } else {
+            state
+        };
         self.apply_world();
         let sensors = self.sensors();
         let out = self.vehicle.step(now_s, &state, &sensors);

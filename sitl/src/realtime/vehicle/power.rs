@@ -24,12 +24,19 @@ impl SimVehicle {
         self.powered_off
     }
 
-    /// Perform the reboot or shutdown the bridge accepted this tick, if any.
-    pub(super) fn apply_power_request(&mut self) {
+    /// Perform the reboot or shutdown the bridge accepted this tick, if any; true after a
+    /// reboot (the state read before it is stale).
+    pub(super) fn apply_power_request(&mut self) -> bool {
         match self.bridge.power_request.take() {
-            Some(PowerRequest::Reboot) => self.reboot(),
-            Some(PowerRequest::Shutdown) => self.powered_off = true,
-            None => {}
+            Some(PowerRequest::Reboot) => {
+                self.reboot();
+                true
+            }
+            Some(PowerRequest::Shutdown) => {
+                self.powered_off = true;
+                false
+            }
+            None => false,
         }
     }
 
