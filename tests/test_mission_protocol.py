@@ -88,7 +88,7 @@ def test_upload_download_round_trip_and_mission_current(gcs):
     assert ack.result == mav.MAV_RESULT_ACCEPTED
     c.recv("MISSION_CURRENT", 2.0, cond=lambda m: m.seq == 1, what="MISSION_CURRENT seq 1")
     ack = c.command_long(mav.MAV_CMD_DO_SET_MISSION_CURRENT, 7, 0)
-    assert ack.result == mav.MAV_RESULT_DENIED, "out of range"
+    assert ack.result == mav.MAV_RESULT_FAILED, "out of range: FAILED, as PX4's navigator"
 
     # A request beyond the list.
     c.drain()
@@ -106,9 +106,9 @@ def test_upload_download_round_trip_and_mission_current(gcs):
     mc = c.fresh("MISSION_CURRENT", 3.0)
     assert mc.total == 65535 and mc.mission_state == STATE_NO_MISSION
 
-    # MISSION_START without a mission: refused.
+    # MISSION_START without a mission: DENIED, as PX4's Commander.
     ack = c.command_long(mav.MAV_CMD_MISSION_START, 0, 0)
-    assert ack.result == mav.MAV_RESULT_TEMPORARILY_REJECTED
+    assert ack.result == mav.MAV_RESULT_DENIED
 
 
 @pytest.mark.parametrize(

@@ -65,21 +65,25 @@ def test_udpout_peer_is_adopted_on_both_links(sitl, client_factory):
 
 
 def test_set_mode_posctl_and_offboard_semantics(sitl, api):
-    """On the ground, disarmed: POSCTL needs manual input, OFFBOARD needs a setpoint stream;
-    both are refused without it and accepted with it (reported in the next heartbeats)."""
+    """On the ground, disarmed: mode changes are accepted as PX4 (docs/commands.md), but OFFBOARD
+    without a setpoint stream falls back to Hold and POSCTL without manual input cannot be armed;
+    with them, both hold (reported in the next heartbeats)."""
     api.wait_position_valid()
     lp = api.local_position()
     yaw = api.yaw_rad()
 
-    # OFFBOARD without any setpoint: refused, mode unchanged.
+    # OFFBOARD without any setpoint: accepted while disarmed (PX4), falls back to Hold.
     ack = api.set_mode("OFFBOARD")
-    assert ack.result in (mav.MAV_RESULT_TEMPORARILY_REJECTED, mav.MAV_RESULT_DENIED), ack_str(ack)
+    assert ack.result == ACCEPTED, ack_str(ack)
     api.pump(1.5)
-    assert api.custom_mode() == PX4_MODE["LOITER"], f"mode after refused OFFBOARD: {api.mode_name()}"
+    assert api.custom_mode() == PX4_MODE["LOITER"], f"mode after OFFBOARD without setpoints: {api.mode_name()}"
 
-    # POSCTL without manual control input: refused (no RC / joystick).
+    # POSCTL without manual control input: accepted while disarmed, but arming is refused.
     ack = api.set_mode("POSCTL")
-    assert ack.result in (mav.MAV_RESULT_TEMPORARILY_REJECTED, mav.MAV_RESULT_DENIED), ack_str(ack)
+    assert ack.result == ACCEPTED, ack_str(ack)
+    ack = api.arm()
+    assert ack.result == mav.MAV_RESULT_TEMPORARILY_REJECTED, ack_str(ack)
+    assert not api.armed()
 
     # POSCTL with QGC-style virtual joystick input: accepted.
     api.stream_manual_centred(rate_hz=20)

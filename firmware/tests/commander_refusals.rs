@@ -30,7 +30,10 @@ fn disarmed_mode_changes_are_accepted_and_arming_checks_the_mode() {
     s.request(Request::Arm { force: false }).unwrap();
     let goal = s.c.auto_goal_ned_m().unwrap();
     let home = s.c.home_ned_m().unwrap();
-    assert!((home.z - goal.z - 4.0).abs() < 1e-9, "goal {goal:?} home {home:?}");
+    assert!(
+        (home.z - goal.z - 4.0).abs() < 1e-9,
+        "goal {goal:?} home {home:?}"
+    );
 }
 
 #[test]

@@ -35,7 +35,11 @@ impl Commander {
     }
 
     /// Set (`Some`, NED, m, finite) or clear (`None`) the ROI.
-    pub(super) fn set_roi(&mut self, roi_ned_m: Option<Vec3>, ctx: &Context) -> Result<(), Refusal> {
+    pub(super) fn set_roi(
+        &mut self,
+        roi_ned_m: Option<Vec3>,
+        ctx: &Context,
+    ) -> Result<(), Refusal> {
         if let Some(r) = roi_ned_m {
             if !vec_finite(&r) {
                 return Err(Refusal::InvalidParameter);

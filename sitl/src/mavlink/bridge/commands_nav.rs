@@ -246,7 +246,12 @@ mod tests {
     fn lat_lon_out_of_range_is_invalid() {
         assert!(lat_lon_valid(47.4, 8.5));
         assert!(lat_lon_valid(-90.0, 180.0));
-        for (lat, lon) in [(91.0, 0.0), (0.0, 180.5), (f64::NAN, 0.0), (f64::INFINITY, 0.0)] {
+        for (lat, lon) in [
+            (91.0, 0.0),
+            (0.0, 180.5),
+            (f64::NAN, 0.0),
+            (f64::INFINITY, 0.0),
+        ] {
             assert!(!lat_lon_valid(lat, lon), "{lat} {lon}");
         }
     }
@@ -266,7 +271,13 @@ mod tests {
             Ok(Some(Request::ChangeSpeed { speed_m_s: None }))
         );
         assert_eq!(change_speed(&p(2.0, 1.0)), Ok(None));
-        for bad in [p(1.0, f32::NAN), p(1.0, 0.0), p(1.0, -3.0), p(4.0, 1.0), p(f32::NAN, 1.0)] {
+        for bad in [
+            p(1.0, f32::NAN),
+            p(1.0, 0.0),
+            p(1.0, -3.0),
+            p(4.0, 1.0),
+            p(f32::NAN, 1.0),
+        ] {
             assert_eq!(change_speed(&bad), Err(DENIED), "{bad:?}");
         }
     }

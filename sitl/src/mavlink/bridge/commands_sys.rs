@@ -37,7 +37,12 @@ impl Bridge {
     /// ignore the component; any other command must name ours (1) or all (0). A command to
     /// another component is answered FAILED (there is no component behind the autopilot to
     /// forward it to) and goes no further.
-    pub(super) fn command_for_us(&mut self, inb: &Inbound, command: u16, target_component: u8) -> bool {
+    pub(super) fn command_for_us(
+        &mut self,
+        inb: &Inbound,
+        command: u16,
+        target_component: u8,
+    ) -> bool {
         let any_component = command == MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES as u16
             || command == MavCmd::MAV_CMD_REQUEST_PROTOCOL_VERSION as u16;
         if any_component || target_component == 0 || target_component == AUTOPILOT_COMPONENT_ID {

@@ -319,9 +319,17 @@ fn nan_and_out_of_range_params_are_denied_and_change_nothing() {
     assert_eq!(acks(&out), vec![(511, FAILED)]);
     // DO_SET_MODE with base-mode flags PX4 maps to nothing: ACCEPTED, nothing changes (PX4:
     // TRANSITION_NOT_CHANGED); an unknown AUTO sub mode: TEMPORARILY_REJECTED.
-    let out = r.command(MavCmd::MAV_CMD_DO_SET_MODE, [0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
+    let out = r.command(
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        0,
+    );
     assert_eq!(acks(&out), vec![(176, ACCEPTED)]);
-    let out = r.command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 4.0, 42.0, 0.0, 0.0, 0.0, 0.0], 0);
+    let out = r.command(
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [1.0, 4.0, 42.0, 0.0, 0.0, 0.0, 0.0],
+        0,
+    );
     assert_eq!(acks(&out), vec![(176, TEMPORARILY_REJECTED)]);
     // DO_REPOSITION as COMMAND_LONG, all NaN (keep everything) and no CHANGE_MODE flag, while
     // disarmed: ACCEPTED and nothing happens (PX4's navigator ignores it disarmed).
