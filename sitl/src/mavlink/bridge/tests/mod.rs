@@ -4,6 +4,7 @@
 //! [`hostile`].
 
 mod failure;
+mod files;
 mod hostile;
 mod mission;
 mod params;
