@@ -7,7 +7,7 @@ use crate::allocation::Allocation;
 use crate::commander::{AttitudeSetpoint, Guidance, OffboardSetpoint};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
-use crate::{Real, Vec3};
+use crate::{Mat3, Real, Vec3};
 
 impl Vehicle {
     /// One control step at `now_s` (s, monotonic).
@@ -36,18 +36,23 @@ impl Vehicle {
             return self.motors_off();
         }
 
+        let mut attitude_desired = (None, None);
         let (commanded, reference, att_err, idle) = match guidance {
             Guidance::Idle => (Wrench::default(), None, 0.0, Some(0.0)),
             Guidance::SpoolIdle => (Wrench::default(), None, 0.0, Some(IDLE_SPEED_FRACTION)),
             Guidance::Track(reference) => {
-                let (w, e) = self.track(state, &reference);
+                let (w, e, d) = self.track(state, &reference);
+                attitude_desired = (d.map(|d| d.0), d.map(|d| d.1));
                 (w, Some(reference), e, None)
             }
             Guidance::Attitude(sp) | Guidance::Offboard(OffboardSetpoint::Attitude(sp)) => {
                 let (w, e) = self.attitude_wrench(state, &sp);
+                let w_d = sp.rot_frd_to_ned.transpose() * Vec3::z() * sp.yaw_rate_rad_s;
+                attitude_desired = (Some(sp.rot_frd_to_ned), Some(w_d));
                 (w, None, e, None)
             }
             Guidance::Offboard(OffboardSetpoint::Rates(sp)) => {
+                attitude_desired = (None, Some(sp.rate_frd_rad_s));
                 let tau = self.control.rate_torque(state, &sp.rate_frd_rad_s);
                 let thrust = sp.thrust.clamp(0.0, 1.0) * self.model.airframe.max_thrust_n();
                 (
@@ -66,7 +71,8 @@ impl Vehicle {
                     state.pos_ned_m,
                     crate::so3::euler_zyx(&state.rot_frd_to_ned).z,
                 );
-                let (w, e) = self.track(state, &hold);
+                let (w, e, d) = self.track(state, &hold);
+                attitude_desired = (d.map(|d| d.0), d.map(|d| d.1));
                 (w, Some(hold), e, None)
             }
         };
@@ -74,7 +80,9 @@ impl Vehicle {
             Some(fraction) => self.idle_allocation(fraction),
             None => self.allocator.allocate(&commanded),
         };
-        self.finish_step(allocation, commanded, reference, att_err)
+        let mut out = self.finish_step(allocation, commanded, reference, att_err);
+        out.attitude_desired = attitude_desired;
+        out
     }
 
     /// Every healthy rotor at `fraction` of w_max (at least w_min when spinning).
@@ -122,6 +130,7 @@ impl Vehicle {
             allocation,
             reference,
             att_err,
+            attitude_desired: (None, None),
         }
     }
 
@@ -137,12 +146,17 @@ impl Vehicle {
         self.finish_step(allocation, Wrench::default(), None, 0.0)
     }
 
-    /// Track `reference` through the control stack: (wrench, ||e_R||). Where an RPY controller
-    /// cannot be evaluated (pitch at +-90 deg) the geometric controller with the same gains flies
-    /// that step (`docs/control.md`).
-    fn track(&mut self, state: &VehicleState, reference: &FlatOutput) -> (Wrench, Real) {
+    /// Track `reference` through the control stack: (wrench, ||e_R||, the geometric controller's
+    /// (R_d, w_d) for the logs). Where an RPY controller cannot be evaluated (pitch at +-90 deg)
+    /// the geometric controller with the same gains flies that step (`docs/control.md`).
+    #[allow(clippy::type_complexity)]
+    fn track(
+        &mut self,
+        state: &VehicleState,
+        reference: &FlatOutput,
+    ) -> (Wrench, Real, Option<(Mat3, Vec3)>) {
         let (out, _fallback) = self.control.control_or_geometric(state, reference);
-        (out.wrench, out.att_err.norm())
+        (out.wrench, out.att_err.norm(), out.attitude_desired)
     }
 
     fn attitude_wrench(&self, state: &VehicleState, sp: &AttitudeSetpoint) -> (Wrench, Real) {

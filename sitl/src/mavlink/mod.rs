@@ -7,8 +7,8 @@
 //! setpoints, parameters), telemetry ([`telemetry`]), the mission protocol ([`mission`]) and
 //! PX4's local projection ([`geo`]) and the panic boundary around hostile input ([`guard`]),
 //! MAVLink FTP ([`ftp`]: codec, path jail, server) and log download ([`logs`]).
-//! May use [`crate::physics`] (battery state) and `firmware`; never the headless tools or the
-//! real-time loop.
+//! May use [`crate::physics`] (battery state), [`crate::storage`] (the tlog, the parameter file,
+//! the crash-safe write) and `firmware`; never the headless tools or the real-time loop.
 //!
 //! Inside the wing: `bridge` -> { `mission`, `telemetry`, `ftp`, `logs` } -> { `context`, `px4`,
 //! `geo`, `wire` };

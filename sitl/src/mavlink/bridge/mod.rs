@@ -127,6 +127,12 @@ pub struct Bridge {
     pub param_store: Option<crate::storage::params::ParamStore>,
     /// A reboot or shutdown accepted this tick, for the real-time vehicle (see [`commands_sys`]).
     pub power_request: Option<commands_sys::PowerRequest>,
+    /// The vehicle's data directory (`docs/storage.md`: `params`, `log/`, `tlog/`), for the
+    /// protocols that serve files (log download, FTP); `None` without one (tests, fuzzing).
+    pub data_dir: Option<crate::storage::DataDir>,
+    /// A PREFLIGHT_STORAGE save or reset asked for the parameters to be written now; the loop
+    /// hands them to its saver thread and clears this.
+    pub save_requested: bool,
     /// Messages to send.
     pub out: Vec<Outbound>,
 }
@@ -155,6 +161,8 @@ impl Bridge {
             logs: LogHandler::default(),
             param_store: None,
             power_request: None,
+            data_dir: None,
+            save_requested: false,
             out: Vec::new(),
         }
     }
