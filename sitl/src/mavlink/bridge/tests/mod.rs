@@ -404,3 +404,48 @@ fn gcs_heartbeat_is_recorded_but_not_another_autopilots() {
     ));
     assert_eq!(r.bridge.gcs_heartbeat_s, Some(r.now_s));
 }
+
+#[test]
+fn home_requests_without_a_home_are_denied() {
+    // PX4: the HOME_POSITION stream cannot send without a home, so the request is DENIED.
+    let mut r = Rig::new();
+    assert!(r.vehicle.commander().home_ned_m().is_none());
+    let out = r.command(MavCmd::MAV_CMD_GET_HOME_POSITION, [0.0; 7], 0);
+    assert_eq!(acks(&out), vec![(410, DENIED)]);
+    let out = r.command(
+        MavCmd::MAV_CMD_REQUEST_MESSAGE,
+        [242.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        0,
+    );
+    assert_eq!(acks(&out), vec![(512, DENIED)]);
+    r.step();
+    let out = r.command(MavCmd::MAV_CMD_GET_HOME_POSITION, [0.0; 7], 0);
+    assert_eq!(acks(&out), vec![(410, ACCEPTED)]);
+    assert!(out
+        .iter()
+        .any(|o| matches!(o.msg, OutMsg::Msg(MavMessage::HOME_POSITION(_)))));
+}
+
+#[test]
+fn reboot_is_refused_while_armed_and_requested_on_the_ground() {
+    let mut r = Rig::new();
+    r.step();
+    let reboot = MavCmd::MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN;
+    let out = r.command(
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        0,
+    );
+    assert_eq!(acks(&out), vec![(400, ACCEPTED)]);
+    let out = r.command(reboot, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
+    assert_eq!(acks(&out), vec![(246, DENIED)]);
+    assert!(r.bridge.power_request.is_none() && r.vehicle.commander().armed());
+    let out = r.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [0.0; 7], 0);
+    assert_eq!(acks(&out), vec![(400, ACCEPTED)]);
+    let out = r.command(reboot, [1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0], 0);
+    assert_eq!(acks(&out), vec![(246, ACCEPTED)]);
+    assert_eq!(
+        r.bridge.power_request,
+        Some(super::commands_sys::PowerRequest::Reboot)
+    );
+}
