@@ -9,9 +9,8 @@
 //! - `octolink params [--data-dir DIR [--instance N]]`: the parameter table, or the parameters
 //!   stored in DIR/<N>/params (docs/storage.md).
 //! - `octolink sweep [--scenario FILE] [--out DIR] [--orders ..] [--poles ..]`: the wrench
-//!   estimator's r x p sweep (docs/estimator.md).
-//! - `octolink compare [--out DIR]`: the three controllers side by side
-//!   (docs/controller-comparison.md).
+//!   estimator's r x p sweep (docs/estimator.md); `octolink compare [--out DIR]`: the three
+//!   controllers side by side (docs/controller-comparison.md).
 //!
 //! Exit codes: 0 success; 1 the run or writing results failed; 2 bad input (bad scenario or
 //! airframe file, bad arguments).
