@@ -25,6 +25,7 @@ use sitl::headless::output::OutputError;
 use sitl::headless::scenario::{load_airframe, Scenario};
 use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::signing::store::load_key_file;
+use sitl::realtime::cli::{parse_home, parse_speed_factor};
 use sitl::realtime::spec::VehicleDescription;
 
 /// Octolink: a MAVLink-compatible multirotor flight-controller emulator.
@@ -86,42 +87,6 @@ enum Command {
         /// Preset name (quad-x, quad-plus, hexa-x, octo-x) or airframe TOML file.
         airframe: String,
     },
-}
-
-/// `--home LAT,LON,ALT` (deg, deg, m AMSL). Errors are strings because clap's value parser
-/// prints them.
-fn parse_home(s: &str) -> Result<GeoOrigin, String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(format!(
-            "expected LAT,LON,ALT (deg, deg, m AMSL), got {s:?}"
-        ));
-    }
-    let num = |name: &str, v: &str| -> Result<f64, String> {
-        v.parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("{name} must be a finite number, got {v:?}"))
-    };
-    let home = GeoOrigin {
-        lat_deg: num("LAT", parts[0])?,
-        lon_deg: num("LON", parts[1])?,
-        alt_amsl_m: num("ALT", parts[2])?,
-    };
-    if !(-90.0..=90.0).contains(&home.lat_deg) {
-        return Err(format!("LAT must be in [-90, 90], got {}", home.lat_deg));
-    }
-    if !(-180.0..=180.0).contains(&home.lon_deg) {
-        return Err(format!("LON must be in [-180, 180], got {}", home.lon_deg));
-    }
-    Ok(home)
-}
-
-fn parse_speed_factor(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(f) if f.is_finite() && f > 0.0 => Ok(f),
-        _ => Err(format!("must be a number > 0 (1.0 = real time), got {s:?}")),
-    }
 }
 
 /// Options of `octolink sitl` (mapped onto `sitl::realtime::SitlOptions`).
@@ -232,23 +197,16 @@ fn main() -> ExitCode {
 
 fn cmd_sitl(args: &SitlArgs) -> ExitCode {
     let home = args.home.unwrap_or(GeoOrigin::PX4_DEFAULT);
-    let loaded = match &args.vehicle {
-        Some(path) => VehicleDescription::from_file(path),
-        None => VehicleDescription::from_airframe(&args.airframe),
-    };
-    let vehicle = match loaded {
+    let vehicle = match VehicleDescription::load(args.vehicle.as_deref(), &args.airframe) {
         Ok(v) => v,
         Err(e) => {
             eprintln!("octolink: error: {e}");
             return ExitCode::from(2);
         }
     };
-    for t in &vehicle.ignored_tables {
-        eprintln!(
-            "octolink: warning: {}: [{t}] is not used by `octolink sitl` (set OCT_*/SIM_* parameters)",
-            vehicle.name
-        );
-    }
+    vehicle
+        .warnings()
+        .for_each(|w| eprintln!("octolink: warning: {w}"));
     if !(args.rate_hz.is_finite() && (50.0..=10_000.0).contains(&args.rate_hz)) {
         eprintln!(
             "octolink: error: --rate-hz must be in [50, 10000], got {}",

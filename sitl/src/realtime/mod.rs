@@ -5,7 +5,8 @@
 //! pacing of the lockstep clock against wall time (`--speed-factor`, [`pacing`]), the loop
 //! statistics (`--stats`, [`stats`]), the data directory side of a vehicle (parameters that
 //! persist, ULogs: [`storage`], fed by [`ulog_topics`]), the loop itself with its UDP links ([`run`]) and its errors
-//! ([`error`]). May use every other wing.
+//! ([`error`]), and the parsers of its CLI values ([`cli`]). May use every other wing.
+pub mod cli;
 pub mod error;
 pub mod pacing;
 pub mod run;

@@ -82,6 +82,24 @@ fn no_preset(key: &str) -> ScenarioError {
 }
 
 impl VehicleDescription {
+    /// `octolink sitl`'s vehicle: the `--vehicle` file when given, else the `--airframe` spec.
+    pub fn load(vehicle_file: Option<&Path>, airframe: &str) -> Result<Self, ScenarioError> {
+        match vehicle_file {
+            Some(path) => Self::from_file(path),
+            None => Self::from_airframe(airframe),
+        }
+    }
+
+    /// One warning line per ignored table of a `--vehicle` file.
+    pub fn warnings(&self) -> impl Iterator<Item = String> + '_ {
+        self.ignored_tables.iter().map(move |t| {
+            format!(
+                "{}: [{t}] is not used by `octolink sitl` (set OCT_*/SIM_* parameters)",
+                self.name
+            )
+        })
+    }
+
     /// `--airframe SPEC`: a preset name or an airframe TOML file, flown with preset numbers.
     pub fn from_airframe(spec: &str) -> Result<Self, ScenarioError> {
         let (name, airframe) = load_airframe(spec, None)?;
