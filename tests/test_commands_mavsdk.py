@@ -70,6 +70,7 @@ def test_mavsdk_action_takeoff_hold_goto_speed_reboot(sitl_factory, client_facto
             p = obs.fresh("LOCAL_POSITION_NED")
             speeds.append(math.hypot(p.vx, p.vy))
         v = sum(speeds) / len(speeds)
+        print(f"set_current_speed(2.0): measured ground speed {v:.3f} m/s over {len(speeds)} samples")
         assert abs(v - 2.0) < 0.3, f"ground speed {v:.2f} m/s after set_current_speed(2.0)"
 
         # Reboot while armed: PX4's DENIED, MAVSDK raises; still flying.

@@ -63,6 +63,7 @@ def test_qgc_takeoff_pause_change_altitude_roi_and_reboot(sitl_factory, client_f
     want(ack, ACCEPTED, "QGC Pause (DO_REPOSITION COMMAND_LONG, NaN lat/lon/alt)")
     c.wait_until(lambda: speed_xy(c) < 0.2, 10.0, "stopped after Pause")
     p_pause = c.fresh("LOCAL_POSITION_NED")
+    print(f"Pause: stopped at x {p_pause.x:.2f} m (of 40 m)")
     assert p_pause.x < 25.0, f"did not stop: x {p_pause.x:.1f} m of 40"
     c.pump(1.0)
     p = c.fresh("LOCAL_POSITION_NED")
@@ -81,7 +82,9 @@ def test_qgc_takeoff_pause_change_altitude_roi_and_reboot(sitl_factory, client_f
     ack = c.command_int(mav.MAV_CMD_DO_SET_ROI_LOCATION, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0, 0, 0, 0,
                         round(lat * 1e7), round(lon * 1e7), 0.0)
     want(ack, ACCEPTED, "DO_SET_ROI_LOCATION")
+    t_roi = time.monotonic()
     c.wait_until(lambda: abs(wrap_pi(c.yaw_rad() - math.pi / 2)) < 0.05, 10.0, "yaw toward the ROI (east)")
+    print(f"ROI: yaw within 0.05 rad of +pi/2 after {time.monotonic() - t_roi:.2f} s wall (speed factor 3)")
     # An impossible latitude, a NaN latitude: DENIED, the ROI and yaw stay.
     want(c.command_long(mav.MAV_CMD_DO_SET_ROI_LOCATION, 0, 0, 0, 0, 95.0, lon, 0.0), DENIED, "ROI lat 95")
     want(c.command_long(mav.MAV_CMD_DO_SET_ROI_LOCATION, 0, 0, 0, 0, NAN, lon, 0.0), DENIED, "ROI lat NaN")
