@@ -92,3 +92,33 @@ fn change_speed_sets_the_reposition_speed_and_ends_with_the_mode() {
     s.request(Request::SetMode(FlightMode::Rtl)).unwrap();
     assert_eq!(s.c.speed_override_m_s(), None);
 }
+
+#[test]
+fn mission_legs_yaw_toward_the_roi_over_their_own_heading() {
+    let mut s = Sim::new();
+    s.take_off();
+    let p = s.state.pos_ned_m;
+    s.mission_valid = true;
+    s.c.set_mission_target(Some(NavTarget {
+        pos_ned_m: Vec3::new(p.x + 30.0, p.y, p.z),
+        yaw_rad: Some(0.0),
+        speed_m_s: None,
+        land: false,
+    }))
+    .unwrap();
+    s.request(Request::SetMode(FlightMode::Mission)).unwrap();
+    // ROI to the west of the whole leg: heading pi (the item's yaw 0 is overridden).
+    s.request(Request::SetRoi {
+        roi_ned_m: Some(Vec3::new(p.x, p.y - 50.0, 0.0)),
+    })
+    .unwrap();
+    s.run(3.0);
+    let pos = s.state.pos_ned_m;
+    let want = nalgebra::RealField::atan2(p.y - 50.0 - pos.y, p.x - pos.x);
+    let yaw = s.track().yaw_rad;
+    // The bearing turns as the vehicle flies the leg; the shaped heading follows it a little
+    // behind (0.07 rad measured here), far from the item's own heading 0.
+    assert!(yaw_err(yaw, want) < 0.1, "yaw {yaw} want {want}");
+    assert!(yaw_err(yaw, 0.0) > 1.5, "the item's heading won over the ROI: {yaw}");
+    assert!(pos.x > p.x + 1.0, "the leg is flown while yawing");
+}
