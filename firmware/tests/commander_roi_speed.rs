@@ -119,6 +119,9 @@ fn mission_legs_yaw_toward_the_roi_over_their_own_heading() {
     // The bearing turns as the vehicle flies the leg; the shaped heading follows it a little
     // behind (0.07 rad measured here), far from the item's own heading 0.
     assert!(yaw_err(yaw, want) < 0.1, "yaw {yaw} want {want}");
-    assert!(yaw_err(yaw, 0.0) > 1.5, "the item's heading won over the ROI: {yaw}");
+    assert!(
+        yaw_err(yaw, 0.0) > 1.5,
+        "the item's heading won over the ROI: {yaw}"
+    );
     assert!(pos.x > p.x + 1.0, "the leg is flown while yawing");
 }
