@@ -37,7 +37,8 @@ pub enum Request {
     SetMode(FlightMode),
     /// Fly to a position and hold there (DO_REPOSITION, MAVSDK goto): mode becomes Hold.
     Reposition {
-        /// Target, NED, m.
+        /// Target, NED, m. NaN north and east (both) or NaN down: that coordinate of the point
+        /// where the vehicle stops braking now (QGC's Pause and Change Altitude).
         pos_ned_m: Vec3,
         /// Heading at the target, rad; None keeps the heading.
         yaw_rad: Option<Real>,
@@ -48,6 +49,18 @@ pub enum Request {
     SetHome {
         /// Home, NED, m.
         pos_ned_m: Option<Vec3>,
+    },
+    /// Point the heading of Hold, Mission and Orbit at a location (DO_SET_ROI_LOCATION), or
+    /// stop (`None`, DO_SET_ROI_NONE). See `commander::roi`.
+    SetRoi {
+        /// Region of interest, NED, m.
+        roi_ned_m: Option<Vec3>,
+    },
+    /// Change the horizontal speed of the auto modes (DO_CHANGE_SPEED); `None` = MPC_XY_CRUISE.
+    /// See `commander::cruise`.
+    ChangeSpeed {
+        /// Speed, m/s, in (0, MPC_XY_VEL_MAX].
+        speed_m_s: Option<Real>,
     },
     /// Flight termination (MAV_CMD_DO_FLIGHTTERMINATION p1 = 1): motors off at once, latched
     /// until `Vehicle::reboot` (arming refused meanwhile). Refused while disarmed
@@ -185,25 +198,7 @@ impl Commander {
             }
             Request::Takeoff {
                 altitude_above_home_m,
-            } => {
-                if let Some(a) = altitude_above_home_m {
-                    if !(a.is_finite() && (0.0..=10_000.0).contains(&a)) {
-                        return Err(Refusal::InvalidParameter);
-                    }
-                }
-                if !self.armed {
-                    return Err(Refusal::TakeoffNotArmed);
-                }
-                self.check_mode(FlightMode::Takeoff, now_s, ctx)?;
-                self.takeoff_alt_req = altitude_above_home_m;
-                if self.mode == FlightMode::Takeoff {
-                    self.failsafe.action = None;
-                    self.start_takeoff(ctx);
-                } else {
-                    self.set_mode(FlightMode::Takeoff, None, ctx);
-                }
-                Ok(())
-            }
+            } => self.takeoff_request(altitude_above_home_m, now_s, ctx),
             Request::Land => self.user_mode(FlightMode::Land, now_s, ctx),
             Request::ReturnToLaunch => self.user_mode(FlightMode::Rtl, now_s, ctx),
             Request::SetMode(m) => self.user_mode(m, now_s, ctx),
@@ -212,7 +207,9 @@ impl Commander {
                 yaw_rad,
                 speed_m_s,
             } => {
-                if !vec_finite(&pos_ned_m)
+                let q = pos_ned_m;
+                if q.iter().any(|c| c.is_infinite())
+                    || q.x.is_nan() != q.y.is_nan()
                     || !opt_ok(yaw_rad)
                     || !speed_m_s.is_none_or(|s| s.is_finite() && s > 0.0)
                 {
@@ -222,13 +219,18 @@ impl Commander {
                     return Err(Refusal::RepositionNotFlying);
                 }
                 self.check_mode(FlightMode::Hold, now_s, ctx)?;
+                // NaN: where the vehicle stops braking (QGC's Pause; PX4 navigator's braking
+                // point for a reposition without a position).
+                let stop = self.stop_point(ctx);
+                let keep = |c: Real, s: Real| if c.is_nan() { s } else { c };
+                let target = Vec3::new(keep(q.x, stop.x), keep(q.y, stop.y), keep(q.z, stop.z));
                 if self.mode != FlightMode::Hold {
                     self.set_mode(FlightMode::Hold, None, ctx);
                 }
                 self.failsafe.action = None;
                 let p = ctx.params;
                 self.auto = AutoGoal {
-                    pos: pos_ned_m,
+                    pos: target,
                     yaw: yaw_rad.map(wrap_yaw_or_zero).unwrap_or(self.auto.yaw),
                     speed_xy: speed_m_s.unwrap_or(p.mpc_xy_cruise_m_s()),
                     climb: p.mpc_z_vel_max_up_m_s(),
@@ -249,6 +251,8 @@ impl Commander {
                 Ok(())
             }
             Request::Orbit(o) => self.request_orbit(now_s, o, ctx),
+            Request::SetRoi { roi_ned_m } => self.set_roi(roi_ned_m, ctx),
+            Request::ChangeSpeed { speed_m_s } => self.change_speed(speed_m_s, ctx),
             Request::FlightTermination => {
                 if !self.armed {
                     return Err(Refusal::TerminationNotArmed);

@@ -7,7 +7,7 @@ use crate::allocation::Allocation;
 use crate::commander::{AttitudeSetpoint, Guidance, OffboardSetpoint};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
-use crate::{Real, Vec3};
+use crate::{Mat3, Real, Vec3};
 
 impl Vehicle {
     /// One control step at `now_s` (s, monotonic).
@@ -147,15 +147,14 @@ impl Vehicle {
     }
 
     /// Track `reference` through the control stack: (wrench, ||e_R||, the geometric controller's
-    /// (R_d, w_d) for the logs). Where an RPY controller
-    /// cannot be evaluated (pitch at +-90 deg) the geometric controller with the same gains flies
-    /// that step (`docs/control.md`).
+    /// (R_d, w_d) for the logs). Where an RPY controller cannot be evaluated (pitch at +-90 deg)
+    /// the geometric controller with the same gains flies that step (`docs/control.md`).
     #[allow(clippy::type_complexity)]
     fn track(
         &mut self,
         state: &VehicleState,
         reference: &FlatOutput,
-    ) -> (Wrench, Real, Option<(crate::Mat3, Vec3)>) {
+    ) -> (Wrench, Real, Option<(Mat3, Vec3)>) {
         let (out, _fallback) = self.control.control_or_geometric(state, reference);
         (out.wrench, out.att_err.norm(), out.attitude_desired)
     }

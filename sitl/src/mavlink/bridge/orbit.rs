@@ -78,8 +78,9 @@ impl Bridge {
             }
             Some(_) => return None,
         };
-        let lat_lon = match c.int {
-            Some((frame, x, y)) => {
+        let (lat, lon) = c.lat_lon_deg;
+        let lat_lon = match c.frame {
+            Some(frame) => {
                 let global = matches!(
                     frame,
                     MavFrame::MAV_FRAME_GLOBAL
@@ -92,13 +93,11 @@ impl Bridge {
                 if !global {
                     return None;
                 }
-                match (x, y) {
-                    (i32::MAX, _) | (_, i32::MAX) => None,
-                    _ => Some((f64::from(x) * 1e-7, f64::from(y) * 1e-7)),
-                }
+                // COMMAND_INT: x or y INT32_MAX (NaN here) leaves the centre unset.
+                (lat.is_finite() && lon.is_finite()).then_some((lat, lon))
             }
-            None => match (opt(p[4])?, opt(p[5])?) {
-                (Some(lat), Some(lon)) => Some((lat, lon)),
+            None => match (opt(lat as f32)?, opt(lon as f32)?) {
+                (Some(_), Some(_)) => Some((lat, lon)),
                 (None, None) => None,
                 // One of the two set: an incomplete centre.
                 _ => return None,

@@ -49,9 +49,6 @@ pub fn decode_datagram_signed(
     decode_datagram_tapped(datagram, signing, &mut |_| {})
 }
 
-/// What receives the raw bytes of each accepted frame (the tlog), if anything.
-pub type FrameTap<'a> = Option<&'a mut dyn FnMut(&[u8])>;
-
 /// [`decode_datagram_signed`], handing the raw bytes of every frame that passes the CRC and the
 /// signing check to `tap` (the tlog), in order.
 pub fn decode_datagram_tapped(
