@@ -84,7 +84,8 @@ def test_qgc_connect_sequence(sitl, gcs):
     assert ack.result == ACCEPTED
     av = gcs.recv("AUTOPILOT_VERSION", 3.0)
     must = (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-            | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE)
+            | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+            | mav.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION)
     assert av.capabilities & must == must, f"{av.capabilities:#x}"
     assert not av.capabilities & (mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
                                   | mav.MAV_PROTOCOL_CAPABILITY_TERRAIN)

@@ -27,9 +27,9 @@ use crate::mavlink::context::LinkCtx;
 use crate::mavlink::px4;
 use crate::mavlink::wire::{Inbound, OutMsg, Outbound};
 use ::mavlink::dialects::common::{
-    MavCmd, MavFrame, MavModeFlag, MavResult, AUTOPILOT_VERSION_DATA, COMMAND_INT_DATA,
-    COMMAND_LONG_DATA, FLIGHT_INFORMATION_DATA, HOME_POSITION_DATA, PROTOCOL_VERSION_DATA,
-    SET_MODE_DATA,
+    MavCmd, MavFrame, MavModeFlag, MavResult, MavSeverity, AUTOPILOT_VERSION_DATA,
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, FLIGHT_INFORMATION_DATA, HOME_POSITION_DATA,
+    PROTOCOL_VERSION_DATA, SET_MODE_DATA,
 };
 use ::mavlink::MessageData;
 use firmware::commander::{Refusal, Request};
@@ -84,8 +84,10 @@ impl Bridge {
         });
     }
 
+    /// STATUSTEXT for a commander refusal, at CRITICAL: PX4's Commander reports refused arming,
+    /// takeoff and mode changes with `mavlink_log_critical` ("Arming denied: ...").
     pub(super) fn refused(&mut self, r: Refusal) {
-        self.warn(r.reason());
+        self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, r.reason());
     }
 
     pub(super) fn command_long(&mut self, inb: &Inbound, c: &COMMAND_LONG_DATA, ctx: &mut LinkCtx) {

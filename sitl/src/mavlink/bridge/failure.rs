@@ -80,7 +80,12 @@ impl InjectedFailures {
         if self.mavlink_signal_off {
             return restores_mavlink_signal(msg);
         }
-        !(self.rc_signal_off && matches!(msg, MavMessage::MANUAL_CONTROL(_)))
+        // RC input is MANUAL_CONTROL and RC_CHANNELS_OVERRIDE (bridge::link, COM_RC_IN_MODE).
+        !(self.rc_signal_off
+            && matches!(
+                msg,
+                MavMessage::MANUAL_CONTROL(_) | MavMessage::RC_CHANNELS_OVERRIDE(_)
+            ))
     }
 }
 

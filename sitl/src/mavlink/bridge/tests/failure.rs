@@ -9,6 +9,7 @@ use crate::mavlink::wire::InMsg;
 use crate::physics::plant::RotorFault;
 use ::mavlink::dialects::common::{
     MavAutopilot, MavCmd, MavMessage, MavResult, MavType, HEARTBEAT_DATA, MANUAL_CONTROL_DATA,
+    RC_CHANNELS_OVERRIDE_DATA,
 };
 
 const INJECT: MavCmd = MavCmd::MAV_CMD_INJECT_FAILURE;
@@ -126,7 +127,7 @@ fn mavlink_signal_off_drops_inbound_until_restored() {
 }
 
 #[test]
-fn rc_signal_off_drops_manual_control_only() {
+fn rc_signal_off_drops_rc_input_only() {
     let mut r = enabled();
     let u = f32::from(unit::SYSTEM_RC_SIGNAL);
     assert_eq!(inject(&mut r, u, f32::from(ty::OFF), 0.0), ACCEPTED);
@@ -138,8 +139,17 @@ fn rc_signal_off_drops_manual_control_only() {
         },
     )));
     assert_eq!(r.bridge.failures.dropped, 1);
+    // RC_CHANNELS_OVERRIDE is RC input too (bridge::link).
+    r.send(InMsg::Msg(MavMessage::RC_CHANNELS_OVERRIDE(
+        RC_CHANNELS_OVERRIDE_DATA {
+            target_system: 1,
+            chan1_raw: 1500,
+            ..Default::default()
+        },
+    )));
+    assert_eq!(r.bridge.failures.dropped, 2);
     r.send(heartbeat());
-    assert_eq!(r.bridge.failures.dropped, 1);
+    assert_eq!(r.bridge.failures.dropped, 2);
     assert_eq!(inject(&mut r, u, f32::from(ty::OK), 0.0), ACCEPTED);
     assert!(!r.bridge.failures.rc_signal_off);
 }

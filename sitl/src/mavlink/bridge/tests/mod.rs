@@ -226,7 +226,7 @@ fn failed_prearm_check_is_temporarily_rejected_with_a_statustext() {
     assert_eq!(
         texts(&out),
         vec![(
-            MavSeverity::MAV_SEVERITY_WARNING,
+            MavSeverity::MAV_SEVERITY_CRITICAL,
             "Arming denied: low battery".to_string()
         )]
     );
