@@ -58,8 +58,10 @@ impl StabilityMonitor {
         rot_frd_to_ned: &Mat3,
     ) -> Option<String> {
         let e = pos_err_ned_m.norm();
-        let tilt = tilt_rad(rot_frd_to_ned);
-        if !e.is_finite() || !tilt.is_finite() {
+        // cos(tilt) = R33: the bound is checked on the cosine (acos is decreasing), so the angle
+        // itself (an acos, ~80 instructions) is computed only for the message.
+        let cos_tilt = rot_frd_to_ned[(2, 2)];
+        if !e.is_finite() || !cos_tilt.is_finite() {
             return Some(format!(
                 "t = {t_s:.3} s: non-finite position error or attitude"
             ));
@@ -67,18 +69,18 @@ impl StabilityMonitor {
         let e_max = *self
             .position_bound_m
             .get_or_insert(POSITION_SLACK_M + POSITION_FACTOR * e);
-        let tilt_max = TILT_LIMIT_DEG.to_radians();
+        let cos_tilt_max = TILT_LIMIT_DEG.to_radians().cos();
         if e > e_max {
             return Some(format!(
                 "t = {t_s:.3} s: position error {e:.3} m above the bound {e_max:.3} m \
                  (1 m + 10 x the initial error)"
             ));
         }
-        let bounded = *self.upright_start.get_or_insert(tilt <= tilt_max);
-        if bounded && tilt > tilt_max {
+        let bounded = *self.upright_start.get_or_insert(cos_tilt >= cos_tilt_max);
+        if bounded && cos_tilt < cos_tilt_max {
             return Some(format!(
                 "t = {t_s:.3} s: tilt {:.1} deg past {TILT_LIMIT_DEG} deg",
-                tilt.to_degrees()
+                tilt_rad(rot_frd_to_ned).to_degrees()
             ));
         }
         None

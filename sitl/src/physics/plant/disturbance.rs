@@ -163,6 +163,10 @@ pub(super) struct Loads {
 impl Loads {
     /// Drag force at the vehicle velocity `vel_ned_m_s`, world NED, N.
     pub fn drag_ned_n(&self, vel_ned_m_s: &Vec3) -> Vec3 {
+        // No drag area (the seed's vehicles): zero, without the norm's square root.
+        if self.drag_factor_kg_m == 0.0 {
+            return Vec3::zeros();
+        }
         let v_rel = vel_ned_m_s - self.air_ned_m_s;
         -v_rel * (self.drag_factor_kg_m * v_rel.norm())
     }
