@@ -125,3 +125,46 @@ fn mission_legs_yaw_toward_the_roi_over_their_own_heading() {
     );
     assert!(pos.x > p.x + 1.0, "the leg is flown while yawing");
 }
+
+/// A ROI set while orbiting overrides the orbit's yaw behaviour: the nose follows the bearing to
+/// the ROI around the circle (issue 10: "yaw toward the point in Hold, Orbit and missions").
+#[test]
+fn orbit_yaws_toward_the_roi() {
+    let mut s = Sim::new();
+    s.take_off();
+    let p = s.state.pos_ned_m;
+    s.request(Request::Orbit(OrbitRequest {
+        radius_m: Some(8.0),
+        speed_m_s: Some(2.0),
+        yaw: Some(OrbitYaw::FrontToCenter),
+        center_ned_m: Some(nalgebra::Vector2::new(p.x + 8.0, p.y)),
+        z_ned_m: None,
+    }))
+    .unwrap();
+    s.run(10.0);
+    // ROI 60 m south-west of the circle: far from the centre, so "front to centre" and "toward
+    // the ROI" differ by a large angle around most of the circle.
+    let roi = Vec3::new(p.x - 60.0, p.y - 60.0, 0.0);
+    s.request(Request::SetRoi {
+        roi_ned_m: Some(roi),
+    })
+    .unwrap();
+    s.run(4.0);
+    let mut worst: Real = 0.0;
+    let mut centre_gap: Real = 0.0;
+    for _ in 0..300 {
+        s.step();
+        let q = s.state.pos_ned_m;
+        let to_roi = (roi.y - q.y).atan2(roi.x - q.x);
+        let to_centre = (p.y - q.y).atan2(p.x + 8.0 - q.x);
+        let yaw = s.track().yaw_rad;
+        worst = worst.max(yaw_err(yaw, to_roi));
+        centre_gap = centre_gap.max(yaw_err(yaw, to_centre));
+    }
+    assert_eq!(s.c.mode(), FlightMode::Orbit);
+    assert!(worst < 0.15, "heading off the ROI bearing by {worst} rad");
+    assert!(
+        centre_gap > 0.5,
+        "the nose still points at the centre ({centre_gap} rad)"
+    );
+}

@@ -233,6 +233,11 @@ impl Commander {
                 YawCmd::Rate(m.map_or(0.0, |m| m.r.clamp(-1.0, 1.0) * p.mpc_man_y_max_rad_s()))
             }
         };
+        // A region of interest (DO_SET_ROI_LOCATION, `roi`) overrides the yaw behaviour: the nose
+        // points at it, as in Hold and Mission.
+        let yaw_cmd = self
+            .roi_yaw_rad(&ctx.state.pos_ned_m)
+            .map_or(yaw_cmd, YawCmd::Goal);
         self.track(XyCmd::Velocity(vel), z_cmd, yaw_cmd, lim, dt, ctx)
     }
 }
