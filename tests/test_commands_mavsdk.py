@@ -93,3 +93,38 @@ def test_mavsdk_action_takeoff_hold_goto_speed_reboot(sitl_factory, client_facto
         assert abs(home.latitude_deg - HOME[0]) < 1e-5 and abs(home.longitude_deg - HOME[1]) < 1e-5, home
     finally:
         m.destroy()
+
+
+@pytest.mark.timeout(90)
+def test_mavsdk_action_terminate(sitl_factory, client_factory):
+    """Action.terminate (DO_FLIGHTTERMINATION): refused on the ground disarmed (PX4 DENIED, MAVSDK
+    raises); armed in the air it stops the motors at once, the vehicle falls, and arming stays
+    refused until a reboot."""
+    s = sitl_factory(speed_factor=2.0)
+    obs = client_factory(s.gcs_pymavlink, name="gcs-observer", source_component=190)
+    obs.wait_heartbeat()
+    m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    try:
+        assert m.add_any_connection(s.api_mavsdk) == ConnectionResult.SUCCESS
+        system = m.first_autopilot(15.0)
+        assert system is not None, "no autopilot discovered"
+        action, tel = Action(system), Telemetry(system)
+        wait_for(lambda: tel.health().is_armable, 20.0, "is_armable")
+        with pytest.raises(ActionError):
+            action.terminate()
+        assert not tel.armed()
+
+        action.set_takeoff_altitude(6.0)
+        action.arm()
+        action.takeoff()
+        wait_for(lambda: tel.position().relative_altitude_m > 5.0, 25.0, "climbing past 5 m")
+        action.terminate()
+        # Motors off: the vehicle falls freely (no thrust), faster than any controlled descent.
+        vz = obs.wait_until(lambda: (lambda v: v if v > 4.0 else None)(obs.fresh("LOCAL_POSITION_NED").vz),
+                            5.0, "falling after terminate()")
+        print(f"terminate(): falling at {vz:.1f} m/s")
+        wait_for(lambda: tel.position().relative_altitude_m < 0.5, 10.0, "on the ground")
+        with pytest.raises(ActionError):
+            action.arm()
+    finally:
+        m.destroy()
