@@ -117,6 +117,10 @@ def test_battery_critical_returns_then_lands(sitl_factory, client_factory):
     c = client_factory(s.api_pymavlink, name="api")
     c.wait_heartbeat()
     set_params(c, [("SIM_BAT_DRAIN", 25.0), ("COM_LOW_BAT_ACT", 3), ("RTL_RETURN_ALT", 5.0)])
+    # The API link streams BATTERY_STATUS at PX4's Onboard 0.5 Hz: at this drain (4 %/s) a sample
+    # would be up to 8 % stale. Ask for 10 Hz on this link, as a client that watches it does.
+    ack = c.command_long(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_BATTERY_STATUS, 100_000)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED
     c.arm_and_takeoff()
     n0 = len(c.statustexts)
     batt = []
