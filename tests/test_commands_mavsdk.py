@@ -11,23 +11,12 @@ import time
 import pytest
 
 from conftest import HOME, PX4_MODE
-from missionlib import ned_to_geodetic
+from missionlib import ned_to_geodetic, wait_for
 
 mavsdk = pytest.importorskip("mavsdk")
 from mavsdk import ComponentType, Configuration, ConnectionResult, Mavsdk  # noqa: E402
 from mavsdk.plugins.action import Action, ActionError  # noqa: E402
 from mavsdk.plugins.telemetry import FlightMode, Telemetry  # noqa: E402
-
-
-def wait_for(pred, timeout, what, period=0.05):
-    deadline = time.monotonic() + timeout
-    while True:
-        v = pred()
-        if v:
-            return v
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(period)
 
 
 @pytest.mark.timeout(120)

@@ -9,22 +9,12 @@ import time
 import pytest
 
 from conftest import mav
+from missionlib import wait_for
 
 mavsdk = pytest.importorskip("mavsdk")
 from mavsdk import ComponentType, Configuration, ConnectionResult, Mavsdk  # noqa: E402
 from mavsdk.plugins.info import Info  # noqa: E402
 from mavsdk.plugins.telemetry import Telemetry  # noqa: E402
-
-
-def wait_for(pred, timeout, what, period=0.05):
-    deadline = time.monotonic() + timeout
-    while True:
-        v = pred()
-        if v:
-            return v
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(period)
 
 
 def rates(clients, seconds, types):
