@@ -25,16 +25,7 @@ FAILED_ROTOR = 3
 WATCH_AFTER_FAILURE_S = 5.0  # simulated
 
 
-# hexa-x: known failure, recorded and not hidden. With rotor 3 OFF and yaw given up, the hexa flies
-# the mission out and sometimes lands 21-25 m from home instead of within 1 m (seen 3 times in 5
-# runs on 2026-12-15; the other runs land 0.000 m from home). Root cause not found; docs/flight-stack.md.
-HEXA_KNOWN_FAILURE = pytest.mark.xfail(
-    reason="hexa-x with rotor 3 OFF sometimes lands 21-25 m from home (docs/flight-stack.md)",
-    strict=False,
-)
-
-
-@pytest.mark.parametrize("airframe", ["octo-x", pytest.param("hexa-x", marks=HEXA_KNOWN_FAILURE)])
+@pytest.mark.parametrize("airframe", ["octo-x", "hexa-x"])
 def test_mission_goes_on_after_rotor_3_off(airframe, sitl_factory, client_factory):
     s = sitl_factory("--airframe", airframe, speed_factor=SPEED)
     obs = client_factory(s.gcs_pymavlink, name="gcs-observer", source_component=190)

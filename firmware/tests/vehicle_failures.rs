@@ -306,3 +306,86 @@ fn broken_esc_telemetry_is_harmless() {
     assert!(e.force_ned_n.iter().all(|v| v.is_finite()));
     assert!((f.s.pos_ned_m - goal).norm() < 0.5);
 }
+
+/// Hexa-X minus one rotor holding position for 40 s: yaw saturates and the vehicle turns, so its
+/// heading error sweeps through pi. The position must hold all along (the heading reference is
+/// limited once a rotor is out, `vehicle/failures.rs`), not only in the first seconds.
+#[test]
+fn hexa_minus_one_holds_position_while_it_turns() {
+    for dead in [0usize, 2] {
+        let mut f = Flight::new(hexa_model(), params(&scaled_gains(2.0, 0.045, 0.085)));
+        f.takeoff(1.0);
+        let goal = f.v.commander().auto_goal_ned_m().unwrap();
+        let yaw0 = euler_zyx(&f.s.rot_frd_to_ned).z;
+        f.dead = 1 << dead;
+        let (mut max_xy, mut turned): (Real, Real) = (0.0, 0.0);
+        let mut last_yaw = yaw0;
+        for _ in 0..(40.0 / DT_S) as usize {
+            f.step();
+            max_xy = max_xy.max((f.s.pos_ned_m - goal).xy().norm());
+            let yaw = euler_zyx(&f.s.rot_frd_to_ned).z;
+            turned += firmware::so3::wrap_pi(yaw - last_yaw);
+            last_yaw = yaw;
+        }
+        println!(
+            "hexa rotor {} dead, 40 s: turned {:.1} deg, max horizontal error {max_xy:.3} m",
+            dead + 1,
+            turned.to_degrees()
+        );
+        assert!(max_xy < 0.5, "rotor {}: {max_xy} m", dead + 1);
+    }
+}
+
+/// Hexa-X minus rotor 3 (motor lag 20 ms as the SITL presets) at 5 m, 4 m east of home, turning
+/// with yaw saturated, is sent home (RTL): the tilt stays at the degraded limit (the healthy
+/// rotors' thrust still holds the weight), the altitude holds and it lands at home. In the SITL,
+/// without the limit, the full 45 deg of MPC_TILTMAX_AIR at the start of this return cost a hexa
+/// 5 m of height: it hit the ground 2-3 m from home (docs/flight-stack.md).
+#[test]
+fn hexa_minus_one_returns_without_losing_height() {
+    let mut p = scaled_gains(2.0, 0.045, 0.085);
+    p.push((ParamId::RtlReturnAlt, 5.0));
+    let mut f = Flight::new(hexa_model(), params(&p));
+    f.motor_tau_s = 0.02;
+    f.takeoff(1.0);
+    let home = Vec3::new(f.s.pos_ned_m.x, f.s.pos_ned_m.y, 0.0);
+    f.dead = 1 << 2;
+    f.run(1.0);
+    assert_eq!(f.v.allocator().mask(), 0x3f & !(1 << 2));
+    let limit_rad = firmware::vehicle::degraded_tilt_max_rad(f.v.model(), f.v.allocator().mask());
+    f.request(Request::Reposition {
+        pos_ned_m: home + Vec3::new(0.0, 4.0, -5.0),
+        yaw_rad: None,
+        speed_m_s: None,
+    })
+    .expect("reposition accepted");
+    f.run(10.0);
+    let alt0 = f.alt_m();
+    f.request(Request::ReturnToLaunch).expect("RTL accepted");
+    let (mut max_tilt, mut min_alt): (Real, Real) = (0.0, Real::MAX);
+    let mut horizontal_m: Real = 0.0;
+    for _ in 0..(6.0 / DT_S) as usize {
+        f.step();
+        let z_up = f.s.rot_frd_to_ned[(2, 2)].clamp(-1.0, 1.0);
+        max_tilt = max_tilt.max(z_up.acos());
+        horizontal_m = (f.s.pos_ned_m - home).xy().norm();
+        if horizontal_m > 0.5 {
+            min_alt = min_alt.min(f.alt_m());
+        }
+    }
+    f.run_until(40.0, |f| !f.v.commander().armed());
+    let landed_m = (f.s.pos_ned_m - home).xy().norm();
+    println!(
+        "hexa rotor 3 dead, RTL from 4 m: max tilt {:.1} deg (limit {:.1}), lowest altitude away \
+         from home {min_alt:.2} m (from {alt0:.2} m; {horizontal_m:.2} m from home after 6 s), \
+         landed {landed_m:.3} m from home",
+        max_tilt.to_degrees(),
+        limit_rad.to_degrees()
+    );
+    // 0.02 rad over the limit: the attitude loop's overshoot (29.9 deg for 29.8 here). Without the
+    // limit (MPC_TILTMAX_AIR 45 deg) the same return tilts to 35.4 deg.
+    assert!(max_tilt < limit_rad + 0.02, "tilt {max_tilt} rad");
+    assert!(alt0 - min_alt < 0.5, "lost {} m", alt0 - min_alt);
+    assert!(landed_m < 1.0, "{landed_m} m");
+    assert!(!f.v.commander().armed());
+}

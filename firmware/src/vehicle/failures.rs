@@ -9,12 +9,77 @@
 //!   COM_SPOOLUP_TIME of arming it disarms; otherwise it terminates the flight when the circuit
 //!   breaker CBRK_FLIGHTTERM allows (any value but 121212), else it only warns (PX4's default
 //!   CBRK_FLIGHTTERM = 121212).
+//! - with a rotor taken out, the heading of the position reference is held within
+//!   [`DEGRADED_YAW_ERROR_MAX_RAD`] of the vehicle's heading ([`heading_limited`]): yaw is the
+//!   axis given up first, and the tilt must not depend on it. The geometric controller's attitude
+//!   error e_R = 1/2 vee(R_d^T R - R^T R_d) (seed eq. 53, Lee et al. 2010) scales a tilt error by
+//!   about (1 + cos e_yaw) / 2 and loses it at a yaw error of pi, so a vehicle that cannot follow
+//!   its heading (a hexa-X minus one rotor saturates yaw and turns slowly) would lose its
+//!   horizontal position. PX4 reaches the same end with its reduced attitude (tilt first, then
+//!   yaw, `AttitudeControl::update`).
+//! - with a rotor taken out, the tilt limit becomes the smaller of MPC_TILTMAX_AIR and
+//!   [`degraded_tilt_max_rad`]: the tilt at which the thrust the healthy rotors have left still
+//!   holds the weight, so that the position loop cannot trade altitude for horizontal
+//!   acceleration (PX4's position controller gives the vertical thrust priority the same way,
+//!   `PositionControl::_velocityControl`). Without it a hexa-X minus one rotor, asked for the
+//!   full 45 deg at the start of a return, lost 5 m of height and hit the ground.
 
 use super::{Sensors, Vehicle};
 use crate::allocation::{Allocator, Authority};
 use crate::commander::{Context, Event, FailureDetectorInput};
 use crate::state::VehicleState;
+use crate::trajectory::FlatOutput;
 use crate::Real;
+
+/// Largest heading error, rad, that the position reference may ask of a vehicle flying with a
+/// rotor taken out (0.5 rad = 28.6 deg: the tilt error keeps (1 + cos 0.5) / 2 = 94 % of its
+/// weight in e_R).
+pub const DEGRADED_YAW_ERROR_MAX_RAD: Real = 0.5;
+
+/// Share of the healthy rotors' thrust the tilt limit may count on (the rest is left for the
+/// attitude torques), 0..1.
+pub const DEGRADED_THRUST_SHARE: Real = 0.8;
+
+/// Tilt limit, rad (0..pi/2), with the rotors of `healthy_rotor_mask` only: the angle whose
+/// vertical thrust is the nominal weight, `acos(m g / (share T_avail))`, where `T_avail` counts
+/// the healthy rotors less one at full thrust (the rotor opposite a dead one must slow down to
+/// balance the torque) and share = [`DEGRADED_THRUST_SHARE`]. 0 when that thrust cannot hold the
+/// weight (the vehicle then descends level).
+pub fn degraded_tilt_max_rad(model: &super::VehicleModel, healthy_rotor_mask: u16) -> Real {
+    let airframe = &model.airframe;
+    let n = airframe.rotor_count();
+    let healthy = (0..n.min(16))
+        .filter(|i| healthy_rotor_mask & (1 << i) != 0)
+        .count();
+    if n == 0 || healthy < 2 {
+        return 0.0;
+    }
+    let per_rotor_n = airframe.max_thrust_n() / n as Real;
+    let available_n = DEGRADED_THRUST_SHARE * per_rotor_n * (healthy - 1) as Real;
+    let weight_n = model.mass_kg * crate::GRAVITY_M_S2;
+    if available_n <= weight_n {
+        return 0.0;
+    }
+    nalgebra::ComplexField::acos(weight_n / available_n)
+}
+
+/// `reference` with its heading moved to within [`DEGRADED_YAW_ERROR_MAX_RAD`] of the heading of
+/// `state` (yaw of the ZYX Euler angles, rad); the heading rate and acceleration feed-forward are
+/// dropped when the limit applies. Position, velocity and their derivatives are unchanged.
+pub fn heading_limited(reference: &FlatOutput, state: &VehicleState) -> FlatOutput {
+    let yaw_rad = crate::so3::euler_zyx(&state.rot_frd_to_ned).z;
+    let error_rad = crate::so3::wrap_pi(reference.yaw_rad - yaw_rad);
+    if error_rad.abs() <= DEGRADED_YAW_ERROR_MAX_RAD {
+        return *reference;
+    }
+    let limited_rad = error_rad.clamp(-DEGRADED_YAW_ERROR_MAX_RAD, DEGRADED_YAW_ERROR_MAX_RAD);
+    FlatOutput {
+        yaw_rad: crate::so3::wrap_pi(yaw_rad + limited_rad),
+        yaw_rate_rad_s: 0.0,
+        yaw_acc_rad_s2: 0.0,
+        ..*reference
+    }
+}
 
 impl Vehicle {
     pub(super) fn detect_failures(
@@ -55,6 +120,11 @@ impl Vehicle {
             };
             if remove {
                 self.allocator.set_mask(healthy);
+                self.control.set_params(Self::controller_params(
+                    &self.model,
+                    &self.params,
+                    healthy,
+                ));
             }
         }
 

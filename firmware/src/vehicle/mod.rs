@@ -37,6 +37,9 @@ mod failures;
 mod step;
 
 pub use config::COMP_RAMP_S;
+pub use failures::{
+    degraded_tilt_max_rad, heading_limited, DEGRADED_THRUST_SHARE, DEGRADED_YAW_ERROR_MAX_RAD,
+};
 
 /// Rotor speed while armed on the ground, as a fraction of w_max (PX4's idle spin, ~15 %).
 pub const IDLE_SPEED_FRACTION: Real = 0.15;
@@ -100,7 +103,11 @@ impl Vehicle {
     pub fn new(model: VehicleModel, params: Params) -> Self {
         let control = ControlStack::without_estimator(
             config::controller_kind(&params),
-            Self::controller_params(&model, &params),
+            Self::controller_params(
+                &model,
+                &params,
+                crate::allocation::all_rotors_mask(model.airframe.rotor_count()),
+            ),
         );
         let mut v = Self {
             allocator: Allocator::new(&model.airframe),
@@ -163,7 +170,19 @@ impl Vehicle {
         self.commander.is_terminated()
     }
 
-    fn controller_params(model: &VehicleModel, p: &Params) -> ControllerParams {
+    /// The controller's parameters from `p`; with rotors out of `healthy_rotor_mask` the tilt is
+    /// limited further by the thrust the healthy rotors have left
+    /// ([`failures::degraded_tilt_max_rad`]).
+    pub(super) fn controller_params(
+        model: &VehicleModel,
+        p: &Params,
+        healthy_rotor_mask: u16,
+    ) -> ControllerParams {
+        let mut max_tilt_rad = p.mpc_tiltmax_air_rad();
+        if healthy_rotor_mask != crate::allocation::all_rotors_mask(model.airframe.rotor_count()) {
+            max_tilt_rad =
+                max_tilt_rad.min(failures::degraded_tilt_max_rad(model, healthy_rotor_mask));
+        }
         ControllerParams {
             mass_kg: model.mass_kg,
             inertia_frd_kgm2: model.inertia_frd_kgm2,
@@ -171,7 +190,7 @@ impl Vehicle {
             kv: p.oct_kv(),
             kr: p.oct_kr(),
             kw: p.oct_kw(),
-            max_tilt_rad: Some(p.mpc_tiltmax_air_rad()),
+            max_tilt_rad: Some(max_tilt_rad),
         }
     }
 
@@ -194,8 +213,11 @@ impl Vehicle {
             return Err(ParamError::RefusedInFlight);
         }
         self.params = p;
-        self.control
-            .set_params(Self::controller_params(&self.model, &self.params));
+        self.control.set_params(Self::controller_params(
+            &self.model,
+            &self.params,
+            self.allocator.mask(),
+        ));
         self.control.set_kind(config::controller_kind(&self.params));
         self.sync_estimator();
         Ok(v)

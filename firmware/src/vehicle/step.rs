@@ -155,6 +155,15 @@ impl Vehicle {
         state: &VehicleState,
         reference: &FlatOutput,
     ) -> (Wrench, Real, Option<(Mat3, Vec3)>) {
+        let limited;
+        let reference = if self.allocator.mask()
+            == crate::allocation::all_rotors_mask(self.model.airframe.rotor_count())
+        {
+            reference
+        } else {
+            limited = super::failures::heading_limited(reference, state);
+            &limited
+        };
         let (out, _fallback) = self.control.control_or_geometric(state, reference);
         (out.wrench, out.att_err.norm(), out.attitude_desired)
     }
