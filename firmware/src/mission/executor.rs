@@ -1,10 +1,11 @@
 //! The mission executor ([`Mission`]): flies a [`MissionPlan`] item by item through the
 //! commander (AUTO.MISSION), reports its progress ([`MissionEvent`]) and MISSION_STATE.
 
-use super::items::{Altitude, ItemError, MissionItem, SpeedChange};
+use super::camera::Camera;
+use super::items::{ItemError, MissionItem, SpeedChange};
 use super::plan::MissionPlan;
 use super::{MISSION_CAPACITY, MISSION_EVENT_QUEUE_LEN};
-use crate::commander::{Commander, Context, FlightMode, NavTarget, Request};
+use crate::commander::{Commander, Context, FlightMode, Request};
 use crate::{Real, Vec3};
 use nalgebra::ComplexField;
 
@@ -32,6 +33,8 @@ pub enum MissionEvent {
     Reached(u16),
     /// The mission is complete (last item done, or handed over to Return).
     Finished,
+    /// A picture would be taken now (camera triggering): its sequence number, from 0 at boot.
+    CameraTrigger(u32),
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,18 +50,21 @@ enum Phase {
 /// The mission executor: the plan, the current item, and what it is doing about it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mission {
-    plan: MissionPlan,
-    jumps_done: [u16; MISSION_CAPACITY],
-    current: usize,
-    state: MissionState,
+    pub(super) plan: MissionPlan,
+    pub(super) jumps_done: [u16; MISSION_CAPACITY],
+    pub(super) current: usize,
+    pub(super) state: MissionState,
     phase: Phase,
     item_start_s: Real,
     /// Where the vehicle was when the current item started (for "here" positions), NED, m.
-    here_ned_m: Vec3,
-    speed_m_s: Option<Real>,
-    in_mission: bool,
-    restart_item: bool,
+    pub(super) here_ned_m: Vec3,
+    pub(super) speed_m_s: Option<Real>,
+    pub(super) in_mission: bool,
+    pub(super) restart_item: bool,
     opaque_id: u32,
+    pub(super) camera: Camera,
+    /// Commander mode was Return at the last update (RTL_TYPE 1 takes over on entry).
+    pub(super) was_rtl: bool,
     events: [Option<MissionEvent>; MISSION_EVENT_QUEUE_LEN],
     ev_head: usize,
     ev_len: usize,
@@ -89,6 +95,8 @@ impl Mission {
             in_mission: false,
             restart_item: false,
             opaque_id: 0,
+            camera: Camera::NEW,
+            was_rtl: false,
             events: [None; MISSION_EVENT_QUEUE_LEN],
             ev_head: 0,
             ev_len: 0,
@@ -140,7 +148,7 @@ impl Mission {
         e
     }
 
-    fn push_event(&mut self, e: MissionEvent) {
+    pub(super) fn push_event(&mut self, e: MissionEvent) {
         if self.ev_len == MISSION_EVENT_QUEUE_LEN {
             self.events[self.ev_head] = None;
             self.ev_head = (self.ev_head + 1) % MISSION_EVENT_QUEUE_LEN;
@@ -176,6 +184,7 @@ impl Mission {
         self.current = 0;
         self.phase = Phase::Approach;
         self.speed_m_s = None;
+        self.camera.stop();
         self.state = if self.plan.is_empty() {
             MissionState::NoMission
         } else {
@@ -214,6 +223,14 @@ impl Mission {
     /// Run the executor for this control step: call before [`Commander::update`] with the same
     /// `now_s` and context. Flies only in Mission mode while armed; otherwise it keeps its place.
     pub fn update(&mut self, now_s: Real, commander: &mut Commander, ctx: &Context) {
+        if commander.armed() {
+            let pos = ctx.state.pos_ned_m;
+            let (first, n) = self.camera.update(now_s, [pos.x, pos.y]);
+            for k in 0..n {
+                self.push_event(MissionEvent::CameraTrigger(first.wrapping_add(k)));
+            }
+        }
+        self.rtl_mission_landing(now_s, commander, ctx);
         let flying = commander.mode() == FlightMode::Mission && commander.armed();
         if self.plan.is_empty() {
             self.state = MissionState::NoMission;
@@ -269,58 +286,12 @@ impl Mission {
         if let Some(t) = self.target(commander, ctx) {
             // Targets are built from validated, finite items; a refusal cannot happen.
             let _ = commander.set_mission_target(Some(t));
-        } else if matches!(self.plan.get(self.current), Some(MissionItem::Delay { .. })) {
+        } else if matches!(
+            self.plan.get(self.current),
+            Some(MissionItem::Delay { .. } | MissionItem::ConditionDelay { .. })
+        ) {
             // Hold at the last target.
             let _ = commander.set_mission_target(None);
-        }
-    }
-
-    fn home_z(commander: &Commander, ctx: &Context) -> Real {
-        commander
-            .home_ned_m()
-            .map(|h| h.z)
-            .unwrap_or(ctx.state.pos_ned_m.z)
-    }
-
-    fn resolve(&self, alt: Altitude, commander: &Commander, ctx: &Context) -> Real {
-        match alt {
-            Altitude::Ned(z) => z,
-            Altitude::AboveHome(a) => Self::home_z(commander, ctx) - a,
-        }
-    }
-
-    fn ne_or_here(&self, ne: Option<[Real; 2]>) -> [Real; 2] {
-        ne.unwrap_or([self.here_ned_m.x, self.here_ned_m.y])
-    }
-
-    /// The commander target of the current item (`None` for items without one).
-    fn target(&self, commander: &Commander, ctx: &Context) -> Option<NavTarget> {
-        let item = *self.plan.get(self.current)?;
-        let mk = |ne: [Real; 2], z: Real, yaw: Option<Real>, land: bool| NavTarget {
-            pos_ned_m: Vec3::new(ne[0], ne[1], z),
-            yaw_rad: yaw,
-            speed_m_s: self.speed_m_s,
-            land,
-        };
-        match item {
-            MissionItem::Waypoint {
-                ne_m, alt, yaw_rad, ..
-            } => Some(mk(ne_m, self.resolve(alt, commander, ctx), yaw_rad, false)),
-            MissionItem::Takeoff { ne_m, alt, yaw_rad } => {
-                // Never descend to a takeoff altitude below the vehicle.
-                let z = self.resolve(alt, commander, ctx).min(self.here_ned_m.z);
-                Some(mk(self.ne_or_here(ne_m), z, yaw_rad, false))
-            }
-            MissionItem::Land { ne_m, yaw_rad } => {
-                Some(mk(self.ne_or_here(ne_m), self.here_ned_m.z, yaw_rad, true))
-            }
-            MissionItem::LoiterTime { ne_m, alt, .. } => {
-                let z = alt
-                    .map(|a| self.resolve(a, commander, ctx))
-                    .unwrap_or(self.here_ned_m.z);
-                Some(mk(self.ne_or_here(ne_m), z, None, false))
-            }
-            _ => None,
         }
     }
 
@@ -333,7 +304,27 @@ impl Mission {
         let p = ctx.params;
         let pos = ctx.state.pos_ned_m;
         match item {
-            MissionItem::Payload { .. } => {
+            MissionItem::Payload { .. } | MissionItem::LandStart => {
+                self.done(now_s, commander, ctx, true);
+                true
+            }
+            MissionItem::SetHome { pos: target } => {
+                let pos_ned_m =
+                    target.map(|(ne, a)| Vec3::new(ne[0], ne[1], self.resolve(a, commander, ctx)));
+                // Refused only without a position estimate (p1 = 1): PX4 goes on as well.
+                let _ = commander.request(now_s, Request::SetHome { pos_ned_m }, ctx);
+                self.done(now_s, commander, ctx, true);
+                true
+            }
+            MissionItem::Roi { pos: target } => {
+                let roi_ned_m =
+                    target.map(|(ne, a)| Vec3::new(ne[0], ne[1], self.resolve(a, commander, ctx)));
+                let _ = commander.request(now_s, Request::SetRoi { roi_ned_m }, ctx);
+                self.done(now_s, commander, ctx, true);
+                true
+            }
+            MissionItem::Camera(c) => {
+                self.camera.command(c, now_s, [pos.x, pos.y]);
                 self.done(now_s, commander, ctx, true);
                 true
             }
@@ -377,13 +368,16 @@ impl Mission {
                     MissionItem::Waypoint {
                         accept_radius_m, ..
                     } => self.position_reached(accept_radius_m, commander, ctx),
-                    MissionItem::LoiterTime { .. } => self.position_reached(None, commander, ctx),
+                    MissionItem::LoiterTime { .. }
+                    | MissionItem::LoiterUnlimited { .. }
+                    | MissionItem::LoiterToAlt { .. } => {
+                        self.position_reached(None, commander, ctx)
+                    }
                     MissionItem::Takeoff { .. } => {
                         let z = self.target(commander, ctx).map_or(pos.z, |t| t.pos_ned_m.z);
                         !commander.landed() && ComplexField::abs(pos.z - z) <= p.nav_mc_alt_rad_m()
                     }
                     MissionItem::Land { .. } => commander.landed(),
-                    MissionItem::Delay { .. } => true,
                     _ => true,
                 };
                 if !reached {
@@ -391,15 +385,20 @@ impl Mission {
                 }
                 let wait = match item {
                     MissionItem::Waypoint { hold_s, .. } => hold_s,
-                    MissionItem::LoiterTime { time_s, .. } | MissionItem::Delay { time_s } => {
-                        time_s
-                    }
+                    MissionItem::LoiterTime { time_s, .. }
+                    | MissionItem::Delay { time_s }
+                    | MissionItem::ConditionDelay { time_s } => time_s,
+                    // Held until the mission is moved on (MISSION_SET_CURRENT, a mode change).
+                    MissionItem::LoiterUnlimited { .. } => Real::INFINITY,
                     _ => 0.0,
                 };
                 let since = match self.phase {
                     Phase::Holding(t) => t,
                     _ => {
-                        let t = if matches!(item, MissionItem::Delay { .. }) {
+                        let t = if matches!(
+                            item,
+                            MissionItem::Delay { .. } | MissionItem::ConditionDelay { .. }
+                        ) {
                             self.item_start_s
                         } else {
                             now_s
@@ -414,17 +413,6 @@ impl Mission {
                 self.done(now_s, commander, ctx, true)
             }
         }
-    }
-
-    fn position_reached(&self, radius: Option<Real>, commander: &Commander, ctx: &Context) -> bool {
-        let Some(t) = self.target(commander, ctx) else {
-            return true;
-        };
-        let p = ctx.params;
-        let d = ctx.state.pos_ned_m - t.pos_ned_m;
-        let r = radius.unwrap_or(p.nav_acc_rad_m());
-        ComplexField::sqrt(d.x * d.x + d.y * d.y) <= r
-            && ComplexField::abs(d.z) <= p.nav_mc_alt_rad_m()
     }
 
     /// The current item is done: report it, then move on (or stop). Returns true when the

@@ -1,6 +1,7 @@
 //! Mission items and their validation: the link's [`ItemInput`] (local NED), the validated
 //! [`MissionItem`] ([`MissionItem::parse`]) and why an item was refused ([`ItemError`]).
 
+use super::camera::CameraCommand;
 use super::{cmd, MISSION_CAPACITY};
 use crate::so3;
 use crate::Real;
@@ -104,6 +105,44 @@ pub enum MissionItem {
         /// Delay, s, >= 0.
         time_s: Real,
     },
+    /// NAV_LOITER_UNLIM: fly to the position and hold there until the mission is moved on
+    /// (MISSION_SET_CURRENT, a mode change).
+    LoiterUnlimited {
+        /// North, east, m (`None`: where the vehicle is).
+        ne_m: Option<[Real; 2]>,
+        /// Altitude (`None`: the current one).
+        alt: Option<Altitude>,
+        /// Heading, rad (`None`: keep).
+        yaw_rad: Option<Real>,
+    },
+    /// NAV_LOITER_TO_ALT (multicopter): fly to the position at the altitude; done once there.
+    LoiterToAlt {
+        /// North, east, m (`None`: where the vehicle is).
+        ne_m: Option<[Real; 2]>,
+        /// Altitude.
+        alt: Altitude,
+    },
+    /// CONDITION_DELAY: the mission waits this long before the next item, the vehicle holding
+    /// its last target.
+    ConditionDelay {
+        /// Delay, s, >= 0.
+        time_s: Real,
+    },
+    /// DO_LAND_START: marks the start of the landing sequence (RTL_TYPE 1); nothing to do.
+    LandStart,
+    /// DO_SET_HOME: home at the position (`None`: where the vehicle is, p1 = 1).
+    SetHome {
+        /// North, east, m, and the altitude.
+        pos: Option<([Real; 2], Altitude)>,
+    },
+    /// DO_SET_ROI_LOCATION, DO_SET_ROI (MAV_ROI_LOCATION): heading toward the point;
+    /// DO_SET_ROI_NONE, DO_SET_ROI (MAV_ROI_NONE): `None`, clear.
+    Roi {
+        /// North, east, m, and the altitude of the region of interest.
+        pos: Option<([Real; 2], Altitude)>,
+    },
+    /// Camera triggering (DO_SET_CAM_TRIGG_DIST, IMAGE_START/STOP_CAPTURE).
+    Camera(CameraCommand),
     /// NAV_RETURN_TO_LAUNCH.
     ReturnToLaunch,
     /// DO_CHANGE_SPEED.
@@ -176,6 +215,16 @@ fn nonneg_time(t: Real, param: u8) -> Result<Real, ItemError> {
     }
 }
 
+fn finite_alt(z: Real, frame: ItemFrame) -> Result<Altitude, ItemError> {
+    if !z.is_finite() {
+        return Err(ItemError::InvalidParam(7));
+    }
+    Ok(match frame {
+        ItemFrame::AboveHome => Altitude::AboveHome(z),
+        _ => Altitude::Ned(z),
+    })
+}
+
 impl MissionItem {
     /// Validate an item. Checks: a frame with coordinates for the navigation commands that need
     /// a position (UNSUPPORTED_FRAME otherwise), finite coordinates (NaN/inf x: PARAM5_X, y:
@@ -185,15 +234,21 @@ impl MissionItem {
     /// the whole mission by [`MissionPlan::validate`].
     pub fn parse(i: &ItemInput) -> Result<MissionItem, ItemError> {
         let [p1, p2, _p3, p4] = i.params;
-        let positional = matches!(
-            i.command,
-            cmd::NAV_WAYPOINT | cmd::NAV_TAKEOFF | cmd::NAV_LAND | cmd::NAV_LOITER_TIME
-        );
+        let positional = cmd::has_coordinates(i.command, p1) && i.command != cmd::DO_SET_HOME;
         let known = positional
             || matches!(
                 i.command,
-                cmd::NAV_DELAY | cmd::NAV_RETURN_TO_LAUNCH | cmd::DO_CHANGE_SPEED | cmd::DO_JUMP
+                cmd::NAV_DELAY
+                    | cmd::NAV_RETURN_TO_LAUNCH
+                    | cmd::DO_CHANGE_SPEED
+                    | cmd::DO_JUMP
+                    | cmd::CONDITION_DELAY
+                    | cmd::DO_LAND_START
+                    | cmd::DO_SET_HOME
+                    | cmd::DO_SET_ROI_NONE
+                    | cmd::DO_SET_ROI
             )
+            || CameraCommand::is_camera(i.command)
             || cmd::PAYLOAD.contains(&i.command);
         if !known {
             return Err(ItemError::Unsupported);
@@ -216,15 +271,7 @@ impl MissionItem {
                 None => Ok(None),
             }
         };
-        let alt = |z: Real| -> Result<Altitude, ItemError> {
-            if !z.is_finite() {
-                return Err(ItemError::InvalidParam(7));
-            }
-            Ok(match i.frame {
-                ItemFrame::AboveHome => Altitude::AboveHome(z),
-                _ => Altitude::Ned(z),
-            })
-        };
+        let alt = |z: Real| finite_alt(z, i.frame);
         Ok(match i.command {
             cmd::NAV_WAYPOINT => {
                 let accept = if p2.is_nan() || p2 == 0.0 {
@@ -262,6 +309,49 @@ impl MissionItem {
                     return Err(ItemError::InvalidParam(1));
                 }
                 MissionItem::Delay { time_s: p1 }
+            }
+            cmd::NAV_LOITER_UNLIM => MissionItem::LoiterUnlimited {
+                ne_m: ne(false)?,
+                alt: if i.z.is_nan() { None } else { Some(alt(i.z)?) },
+                yaw_rad: opt_yaw(p4),
+            },
+            cmd::NAV_LOITER_TO_ALT => MissionItem::LoiterToAlt {
+                ne_m: ne(false)?,
+                alt: alt(i.z)?,
+            },
+            cmd::CONDITION_DELAY => {
+                if !(p1.is_finite() && p1 >= 0.0) {
+                    return Err(ItemError::InvalidParam(1));
+                }
+                MissionItem::ConditionDelay { time_s: p1 }
+            }
+            cmd::DO_LAND_START => MissionItem::LandStart,
+            cmd::DO_SET_HOME => {
+                if p1 == 1.0 {
+                    MissionItem::SetHome { pos: None }
+                } else {
+                    let n = ne(true)?.unwrap_or([0.0, 0.0]);
+                    MissionItem::SetHome {
+                        pos: Some((n, alt(i.z)?)),
+                    }
+                }
+            }
+            cmd::DO_SET_ROI_LOCATION => MissionItem::Roi {
+                pos: Some((ne(true)?.unwrap_or([0.0, 0.0]), alt(i.z)?)),
+            },
+            cmd::DO_SET_ROI_NONE => MissionItem::Roi { pos: None },
+            cmd::DO_SET_ROI => match p1 {
+                // MAV_ROI_LOCATION (positional, above) is handled with the coordinates.
+                r if r == cmd::ROI_LOCATION => MissionItem::Roi {
+                    pos: Some((ne(true)?.unwrap_or([0.0, 0.0]), alt(i.z)?)),
+                },
+                r if r == cmd::ROI_NONE => MissionItem::Roi { pos: None },
+                // MAV_ROI_WPNEXT / WPINDEX: accepted as PX4 does; a multicopter ignores them.
+                r if r == 1.0 || r == 2.0 => MissionItem::Payload { command: i.command },
+                _ => return Err(ItemError::InvalidParam(1)),
+            },
+            c if CameraCommand::is_camera(c) => {
+                MissionItem::Camera(CameraCommand::parse(c, i.params)?)
             }
             cmd::NAV_RETURN_TO_LAUNCH => MissionItem::ReturnToLaunch,
             cmd::DO_CHANGE_SPEED => {
@@ -306,7 +396,13 @@ impl MissionItem {
     pub fn is_nav(&self) -> bool {
         !matches!(
             self,
-            MissionItem::ChangeSpeed(_) | MissionItem::Jump { .. } | MissionItem::Payload { .. }
+            MissionItem::ChangeSpeed(_)
+                | MissionItem::Jump { .. }
+                | MissionItem::Payload { .. }
+                | MissionItem::LandStart
+                | MissionItem::SetHome { .. }
+                | MissionItem::Roi { .. }
+                | MissionItem::Camera(_)
         )
     }
 }

@@ -37,10 +37,14 @@
 //! Mission mode part-way), complete (last item done, or handed over to Return). Entering Mission
 //! mode again after completion restarts at item 0.
 
+mod camera;
 mod executor;
 mod items;
+mod landing;
 mod plan;
+mod targets;
 
+pub use camera::{CameraCommand, CAMERA_MAX_TRIGGERS_PER_UPDATE};
 pub use executor::{Mission, MissionEvent, MissionState};
 pub use items::{Altitude, ItemError, ItemFrame, ItemInput, MissionItem, SpeedChange};
 pub use plan::MissionPlan;
@@ -68,15 +72,58 @@ pub mod cmd {
     pub const DO_JUMP: u16 = 177;
     /// MAV_CMD_DO_CHANGE_SPEED.
     pub const DO_CHANGE_SPEED: u16 = 178;
+    /// MAV_CMD_NAV_LOITER_UNLIM.
+    pub const NAV_LOITER_UNLIM: u16 = 17;
+    /// MAV_CMD_NAV_LOITER_TURNS (refused: PX4 does not parse it).
+    pub const NAV_LOITER_TURNS: u16 = 18;
+    /// MAV_CMD_NAV_LOITER_TO_ALT.
+    pub const NAV_LOITER_TO_ALT: u16 = 31;
+    /// MAV_CMD_CONDITION_DELAY.
+    pub const CONDITION_DELAY: u16 = 112;
+    /// MAV_CMD_CONDITION_YAW (refused in missions: PX4 does not parse it).
+    pub const CONDITION_YAW: u16 = 115;
+    /// MAV_CMD_DO_SET_HOME.
+    pub const DO_SET_HOME: u16 = 179;
+    /// MAV_CMD_DO_LAND_START.
+    pub const DO_LAND_START: u16 = 189;
+    /// MAV_CMD_DO_SET_ROI_LOCATION.
+    pub const DO_SET_ROI_LOCATION: u16 = 195;
+    /// MAV_CMD_DO_SET_ROI_NONE.
+    pub const DO_SET_ROI_NONE: u16 = 197;
+    /// MAV_CMD_DO_SET_ROI (deprecated; p1 MAV_ROI mode).
+    pub const DO_SET_ROI: u16 = 201;
+    /// MAV_CMD_DO_SET_CAM_TRIGG_DIST.
+    pub const DO_SET_CAM_TRIGG_DIST: u16 = 206;
+    /// MAV_CMD_IMAGE_START_CAPTURE.
+    pub const IMAGE_START_CAPTURE: u16 = 2000;
+    /// MAV_CMD_IMAGE_STOP_CAPTURE.
+    pub const IMAGE_STOP_CAPTURE: u16 = 2001;
+    /// MAV_CMD_DO_VTOL_TRANSITION (refused on a multicopter).
+    pub const DO_VTOL_TRANSITION: u16 = 3000;
+    /// MAV_ROI_NONE (DO_SET_ROI p1).
+    pub const ROI_NONE: crate::Real = 0.0;
+    /// MAV_ROI_LOCATION (DO_SET_ROI p1).
+    pub const ROI_LOCATION: crate::Real = 3.0;
 
-    /// Payload commands (camera, gimbal, region of interest) a SITL without payload accepts and
-    /// completes at once, as PX4 SITL without a camera does, so that QGroundControl surveys and
-    /// MAVSDK camera/gimbal actions upload and fly: DO_DIGICAM_CONTROL 203, DO_MOUNT_CONFIGURE 204,
-    /// DO_MOUNT_CONTROL 205, DO_SET_CAM_TRIGG_DIST 206, DO_SET_ROI 201, DO_SET_CAM_TRIGG_INTERVAL
-    /// 214, SET_CAMERA_MODE 530, DO_GIMBAL_MANAGER_PITCHYAW 1000, DO_GIMBAL_MANAGER_CONFIGURE 1001,
-    /// IMAGE_START_CAPTURE 2000, IMAGE_STOP_CAPTURE 2001, VIDEO_START_CAPTURE 2500,
-    /// VIDEO_STOP_CAPTURE 2501.
-    pub const PAYLOAD: [u16; 13] = [
-        201, 203, 204, 205, 206, 214, 530, 1000, 1001, 2000, 2001, 2500, 2501,
-    ];
+    /// The item carries a position in x/y/z (lat/lon/alt in the global frames) that the link
+    /// converts to the local frame: the navigation items, DO_SET_ROI_LOCATION, DO_SET_ROI with
+    /// p1 = MAV_ROI_LOCATION, and DO_SET_HOME with p1 != 1 (p1 = 1: the current position).
+    pub fn has_coordinates(command: u16, p1: crate::Real) -> bool {
+        match command {
+            NAV_WAYPOINT | NAV_TAKEOFF | NAV_LAND | NAV_LOITER_TIME | NAV_LOITER_UNLIM
+            | NAV_LOITER_TO_ALT | DO_SET_ROI_LOCATION => true,
+            DO_SET_ROI => p1 == ROI_LOCATION,
+            DO_SET_HOME => p1 != 1.0,
+            _ => false,
+        }
+    }
+
+    /// Payload commands (camera, gimbal) a SITL without payload accepts and completes at once,
+    /// as PX4 SITL without a camera or gimbal does, so that QGroundControl surveys and MAVSDK
+    /// camera/gimbal actions upload and fly: DO_DIGICAM_CONTROL 203, DO_MOUNT_CONFIGURE 204,
+    /// DO_MOUNT_CONTROL 205, DO_SET_CAM_TRIGG_INTERVAL 214, SET_CAMERA_MODE 530,
+    /// DO_GIMBAL_MANAGER_PITCHYAW 1000, DO_GIMBAL_MANAGER_CONFIGURE 1001, VIDEO_START_CAPTURE
+    /// 2500, VIDEO_STOP_CAPTURE 2501. The camera triggers (206, 2000, 2001) are
+    /// [`super::CameraCommand`]s.
+    pub const PAYLOAD: [u16; 9] = [203, 204, 205, 214, 530, 1000, 1001, 2500, 2501];
 }

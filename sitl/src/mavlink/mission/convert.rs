@@ -132,10 +132,7 @@ pub fn mav_frame(frame: u8) -> MavFrame {
 /// Convert a received item into the executor's input: frame semantics, lat/lon to local NED.
 pub fn to_input(raw: &RawItem, xy: Xy, origin: &GeoOrigin) -> Result<ItemInput, ItemError> {
     use firmware::mission::cmd;
-    let positional = matches!(
-        raw.command,
-        cmd::NAV_WAYPOINT | cmd::NAV_TAKEOFF | cmd::NAV_LAND | cmd::NAV_LOITER_TIME
-    );
+    let positional = cmd::has_coordinates(raw.command, f64::from(raw.params[0]));
     let raw_xy = match xy {
         Xy::Int(x, y) => [f64::from(x), f64::from(y)],
         Xy::Float(x, y) => [f64::from(x), f64::from(y)],
@@ -164,6 +161,16 @@ pub fn to_input(raw: &RawItem, xy: Xy, origin: &GeoOrigin) -> Result<ItemInput, 
                 ..mission_frame
             })
         }
+        // DO_SET_HOME carries lat/lon/alt (AMSL) in param5..7 in the mission frame too
+        // (MISSION_ITEM_INT: 1e-7 deg, MISSION_ITEM: deg).
+        frame::MISSION if raw.command == cmd::DO_SET_HOME => to_input(
+            &RawItem {
+                frame: frame::GLOBAL_INT,
+                ..*raw
+            },
+            xy,
+            origin,
+        ),
         frame::GLOBAL
         | frame::GLOBAL_RELATIVE_ALT
         | frame::GLOBAL_INT

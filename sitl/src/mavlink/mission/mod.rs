@@ -57,8 +57,9 @@ use crate::mavlink::context::LinkCtx;
 use crate::mavlink::px4;
 use crate::mavlink::wire::{self, Dest, Inbound, Outbound};
 use ::mavlink::dialects::common::{
-    MavMessage, MavMissionResult, MavMissionType, MavSeverity, MISSION_ACK_DATA,
-    MISSION_CURRENT_DATA, MISSION_ITEM_REACHED_DATA, MISSION_REQUEST_INT_DATA,
+    MavMessage, MavMissionResult, MavMissionType, MavSeverity, CAMERA_TRIGGER_DATA,
+    MISSION_ACK_DATA, MISSION_CURRENT_DATA, MISSION_ITEM_REACHED_DATA, MISSION_REQUEST_DATA,
+    MISSION_REQUEST_INT_DATA,
 };
 use convert::{item_crc, RawItem};
 use firmware::commander::FlightMode;
@@ -75,6 +76,9 @@ pub const MAX_RETRIES: u32 = 5;
 pub const STALL_PENALTY_S: f64 = 5.0;
 /// A download whose client is silent this long is forgotten, s.
 pub const DOWNLOAD_TIMEOUT_S: f64 = 5.0;
+
+/// Most float clients remembered (the oldest is forgotten).
+pub const FLOAT_CLIENTS: usize = 8;
 
 /// MAV_MISSION_TYPE numbers.
 const TYPE_MISSION: u8 = MavMissionType::MAV_MISSION_TYPE_MISSION as u8;
@@ -128,6 +132,8 @@ struct Upload {
     retries: u32,
     /// No item has arrived since the first COUNT.
     stalled: bool,
+    /// Items are requested with MISSION_REQUEST_INT (false: MISSION_REQUEST, a float client).
+    int: bool,
 }
 
 /// A finished upload, remembered to answer a repeated last item with the same ACK.
@@ -147,6 +153,9 @@ pub struct MissionLink {
     download: Option<(Partner, f64)>,
     /// Sender of an upload that expired without an item, and when (s since boot).
     stalled: Option<(Partner, f64)>,
+    /// Clients that spoke float lately (sent MISSION_ITEM or MISSION_REQUEST), newest last, at
+    /// most [`FLOAT_CLIENTS`]: their uploads are requested with MISSION_REQUEST.
+    float_clients: Vec<Partner>,
     /// Uploads accepted.
     pub uploads_accepted: u64,
     /// Uploads refused, cancelled or timed out.
@@ -223,17 +232,26 @@ fn ack_accepted(out: &mut Vec<Outbound>, to: &Partner, mission_type: u8, opaque_
     ack(out, to, mission_type, accepted, opaque_id);
 }
 
-fn request(out: &mut Vec<Outbound>, to: &Partner, seq: u16) {
-    send(
-        out,
-        to.dest(),
+/// Ask `to` for item `seq` of a mission upload: MISSION_REQUEST_INT (`int`) or MISSION_REQUEST.
+fn request(out: &mut Vec<Outbound>, to: &Partner, seq: u16, int: bool) {
+    let mission_type = MavMissionType::MAV_MISSION_TYPE_MISSION;
+    let (target_system, target_component) = (to.sysid, to.compid);
+    let msg = if int {
         MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
             seq,
-            target_system: to.sysid,
-            target_component: to.compid,
-            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-        }),
-    );
+            target_system,
+            target_component,
+            mission_type,
+        })
+    } else {
+        MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
+            seq,
+            target_system,
+            target_component,
+            mission_type,
+        })
+    };
+    send(out, to.dest(), msg);
 }
 
 impl MissionLink {
@@ -277,9 +295,11 @@ impl MissionLink {
                 self.request_list(now_s, &from, r.mission_type as u8, out)
             }
             MavMessage::MISSION_REQUEST_INT(r) => {
+                self.note_float(&from, false);
                 self.serve(now_s, &from, r.seq, r.mission_type as u8, true, out)
             }
             MavMessage::MISSION_REQUEST(r) => {
+                self.note_float(&from, true);
                 self.serve(now_s, &from, r.seq, r.mission_type as u8, false, out)
             }
             MavMessage::MISSION_ACK(a) => self.client_ack(&from, a, out),
@@ -287,10 +307,12 @@ impl MissionLink {
                 self.count(&from, c.count, c.mission_type as u8, ctx, out)
             }
             MavMessage::MISSION_ITEM_INT(i) => {
+                self.note_float(&from, false);
                 let (raw, xy) = RawItem::from_item_int(i);
                 self.item(&from, (i.seq, i.mission_type as u8), (raw, xy), ctx, out);
             }
             MavMessage::MISSION_ITEM(i) => {
+                self.note_float(&from, true);
                 let (raw, xy) = RawItem::from_item(i);
                 self.item(&from, (i.seq, i.mission_type as u8), (raw, xy), ctx, out);
             }
@@ -354,6 +376,14 @@ impl MissionLink {
                     send_current = true;
                     text(out, MavSeverity::MAV_SEVERITY_INFO, "Mission finished");
                 }
+                MissionEvent::CameraTrigger(seq) => send(
+                    out,
+                    Dest::All,
+                    MavMessage::CAMERA_TRIGGER(CAMERA_TRIGGER_DATA {
+                        time_usec: (now_s.max(0.0) * 1e6) as u64,
+                        seq,
+                    }),
+                ),
             }
         }
         if send_current {

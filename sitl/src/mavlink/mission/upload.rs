@@ -8,7 +8,7 @@
 use super::convert::{to_input, RawItem, Xy};
 use super::{
     ack, ack_accepted, ack_error, request, warn, LastUpload, MissionLink, Partner, Upload,
-    MAX_RETRIES, RETRY_S, STALL_PENALTY_S, TYPE_FENCE, TYPE_MISSION, TYPE_RALLY,
+    FLOAT_CLIENTS, MAX_RETRIES, RETRY_S, STALL_PENALTY_S, TYPE_FENCE, TYPE_MISSION, TYPE_RALLY,
 };
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::px4;
@@ -18,6 +18,17 @@ use firmware::mission::{ItemError, MissionItem, MISSION_CAPACITY};
 use num_traits::FromPrimitive;
 
 impl MissionLink {
+    /// Remember whether `from` speaks float (MISSION_ITEM / MISSION_REQUEST) or INT.
+    pub(super) fn note_float(&mut self, from: &Partner, float: bool) {
+        self.float_clients.retain(|p| !p.same_client(from));
+        if float {
+            if self.float_clients.len() >= FLOAT_CLIENTS {
+                self.float_clients.remove(0);
+            }
+            self.float_clients.push(*from);
+        }
+    }
+
     /// MISSION_COUNT: start (or restart) an upload, clear with 0, refuse fence/rally items.
     pub(super) fn count(
         &mut self,
@@ -100,8 +111,10 @@ impl MissionLink {
             last_sent_s: ctx.now_s,
             retries,
             stalled: true,
+            int: !self.float_clients.contains(from),
         });
-        request(out, from, 0);
+        let int = !self.float_clients.contains(from);
+        request(out, from, 0, int);
     }
 
     pub(super) fn fail_upload(&mut self, seq: u16, e: ItemError, out: &mut Vec<Outbound>) {
@@ -146,7 +159,7 @@ impl MissionLink {
                 // A repeat: the client did not see our request for `next`.
                 let next = up.next;
                 up.last_sent_s = ctx.now_s;
-                request(out, &up.partner, next);
+                request(out, &up.partner, next, up.int);
             }
             // Ahead of sequence: ignored; the retry timer asks for the right one again.
             return;
@@ -169,6 +182,8 @@ impl MissionLink {
             self.fail_upload(seq, e, out);
             return;
         }
+        // Request the rest the way the client answers (PX4's _int_mode).
+        up.int = matches!(xy, Xy::Int(..));
         up.items.push(raw);
         up.next += 1;
         up.retries = 0;
@@ -176,7 +191,7 @@ impl MissionLink {
         up.last_sent_s = ctx.now_s;
         if up.next < up.count {
             let next = up.next;
-            request(out, &up.partner, next);
+            request(out, &up.partner, next, up.int);
             return;
         }
         // Complete: whole-mission checks, then swap.
@@ -238,6 +253,16 @@ impl MissionLink {
                 return;
             }
         }
+        if let Some(up) = self.upload.as_mut() {
+            let unsupported = MavMissionResult::MAV_MISSION_UNSUPPORTED;
+            if up.partner.same_client(from) && a.mavtype == unsupported {
+                // PX4: the client does not support this request kind; ask with the other.
+                up.int = !up.int;
+                let (p, n, int) = (up.partner, up.next, up.int);
+                request(out, &p, n, int);
+                return;
+            }
+        }
         let cancel = self
             .upload
             .as_ref()
@@ -257,8 +282,12 @@ impl MissionLink {
                 if up.retries < MAX_RETRIES {
                     up.retries += 1;
                     up.last_sent_s = now_s;
+                    if up.stalled {
+                        // No item yet: maybe the client speaks only the other kind.
+                        up.int = !up.int;
+                    }
                     let (p, n) = (up.partner, up.next);
-                    request(out, &p, n);
+                    request(out, &p, n, up.int);
                 } else {
                     give_up = true;
                 }
