@@ -13,8 +13,8 @@ fn validation_codes() {
     let ok = wp(1.0, 2.0, 3.0);
     assert!(parse(ok).is_ok());
     let err = |i: ItemInput| parse(i).unwrap_err();
-    // Unsupported command (MAV_CMD_NAV_LOITER_UNLIM 17) -> UNSUPPORTED 3.
-    assert_eq!(err(ItemInput { command: 17, ..ok }), ItemError::Unsupported);
+    // Unsupported command (MAV_CMD_NAV_LOITER_TURNS 18, PX4 does not parse it) -> UNSUPPORTED 3.
+    assert_eq!(err(ItemInput { command: 18, ..ok }), ItemError::Unsupported);
     // A waypoint without coordinates frame -> UNSUPPORTED_FRAME 2.
     assert_eq!(
         err(ItemInput {
