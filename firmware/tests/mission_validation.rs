@@ -93,7 +93,7 @@ fn validation_codes() {
     assert_eq!(err(jump(1.5, 1.0)), ItemError::InvalidParam(1));
     assert_eq!(err(jump(1.0, -2.0)), ItemError::InvalidParam(2));
     assert!(parse(jump(0.0, -1.0)).is_ok(), "-1: forever");
-    // Payload commands (camera): accepted, no effect, not navigation.
+    // Camera: IMAGE_START_CAPTURE of one picture, a camera trigger, not navigation.
     let photo = parse(item(
         2000,
         ItemFrame::Mission,
@@ -102,7 +102,13 @@ fn validation_codes() {
         NAN,
     ))
     .unwrap();
-    assert_eq!(photo, MissionItem::Payload { command: 2000 });
+    assert_eq!(
+        photo,
+        MissionItem::Camera(CameraCommand::StartCapture {
+            interval_s: 0.0,
+            count: Some(1)
+        })
+    );
     assert!(!photo.is_nav());
 
     // Whole-mission checks: jump targets.
