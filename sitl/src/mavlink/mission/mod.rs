@@ -153,8 +153,8 @@ pub struct MissionLink {
     download: Option<(Partner, f64)>,
     /// Sender of an upload that expired without an item, and when (s since boot).
     stalled: Option<(Partner, f64)>,
-    /// Clients that spoke float lately (sent MISSION_ITEM or MISSION_REQUEST), newest last, at
-    /// most [`FLOAT_CLIENTS`]: their uploads are requested with MISSION_REQUEST.
+    /// Clients whose last uploaded item was a MISSION_ITEM (float), newest last, at most
+    /// [`FLOAT_CLIENTS`]: their next uploads are requested with MISSION_REQUEST.
     float_clients: Vec<Partner>,
     /// Uploads accepted.
     pub uploads_accepted: u64,
@@ -295,11 +295,9 @@ impl MissionLink {
                 self.request_list(now_s, &from, r.mission_type as u8, out)
             }
             MavMessage::MISSION_REQUEST_INT(r) => {
-                self.note_float(&from, false);
                 self.serve(now_s, &from, r.seq, r.mission_type as u8, true, out)
             }
             MavMessage::MISSION_REQUEST(r) => {
-                self.note_float(&from, true);
                 self.serve(now_s, &from, r.seq, r.mission_type as u8, false, out)
             }
             MavMessage::MISSION_ACK(a) => self.client_ack(&from, a, out),

@@ -18,7 +18,7 @@ use firmware::mission::{ItemError, MissionItem, MISSION_CAPACITY};
 use num_traits::FromPrimitive;
 
 impl MissionLink {
-    /// Remember whether `from` speaks float (MISSION_ITEM / MISSION_REQUEST) or INT.
+    /// Remember whether `from` uploads float (MISSION_ITEM) or INT (MISSION_ITEM_INT) items.
     pub(super) fn note_float(&mut self, from: &Partner, float: bool) {
         self.float_clients.retain(|p| !p.same_client(from));
         if float {
