@@ -117,11 +117,11 @@ def test_upload_download_round_trip_and_mission_current(gcs):
         (Item(mav.MAV_CMD_NAV_WAYPOINT, x=473977420, y=85455940, z=math.nan), MISSION_INVALID_PARAM7),
         (Item(mav.MAV_CMD_NAV_WAYPOINT, x=0, y=0, z=10.0), MISSION_INVALID_PARAM5_X),
         (Item(mav.MAV_CMD_NAV_WAYPOINT, frame=mav.MAV_FRAME_LOCAL_ENU, x=1, y=1, z=10.0), MISSION_UNSUPPORTED_FRAME),
-        (Item(mav.MAV_CMD_NAV_LOITER_UNLIM, x=473977420, y=85455940, z=10.0), MISSION_UNSUPPORTED),
+        (Item(mav.MAV_CMD_NAV_LOITER_TURNS, x=473977420, y=85455940, z=10.0), MISSION_UNSUPPORTED),
         (Item(31999, frame=mav.MAV_FRAME_MISSION), MISSION_UNSUPPORTED),  # unknown to the dialect
         (Item(mav.MAV_CMD_DO_JUMP, frame=mav.MAV_FRAME_MISSION, params=(9.0, 1.0, 0.0, 0.0)), MISSION_INVALID_PARAM1),
     ],
-    ids=["nan-altitude", "lat-lon-zero", "local-enu-frame", "loiter-unlim", "unknown-command", "jump-out-of-range"],
+    ids=["nan-altitude", "lat-lon-zero", "local-enu-frame", "loiter-turns", "unknown-command", "jump-out-of-range"],
 )
 def test_refused_upload_leaves_the_old_mission(gcs, bad, code):
     c = gcs
