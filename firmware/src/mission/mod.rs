@@ -20,7 +20,19 @@
 //! | 20 NAV_RETURN_TO_LAUNCH | switch to Return (AUTO.RTL), as PX4 does; the mission is complete | (the mode change) |
 //! | 178 DO_CHANGE_SPEED | p1 speed type (0 air, 1 ground: horizontal speed; 2/3 climb/descent: ignored), p2 speed m/s (-1 no change, -2 default MPC_XY_CRUISE) | at once |
 //! | 177 DO_JUMP | p1 target seq, p2 repeat count (-1 forever): jump p2 times, then continue | at once |
-//! | payload ([`cmd::PAYLOAD`]: camera, gimbal, ROI) | nothing (no payload in the SITL), as PX4 SITL without a camera | at once |
+//! | 17 NAV_LOITER_UNLIM | fly to the position (lat/lon 0: here; z NaN: current altitude), p4 yaw, hold | never: until MISSION_SET_CURRENT or a mode change |
+//! | 31 NAV_LOITER_TO_ALT | fly to the position (lat/lon 0: here) at the altitude (multicopter: a waypoint) | position and altitude reached |
+//! | 112 CONDITION_DELAY | the mission waits p1 s, holding the last target | p1 s |
+//! | 189 DO_LAND_START | marks the landing sequence (RTL_TYPE 1, [`Mission::land_start_index`]) | at once |
+//! | 179 DO_SET_HOME | home at p5..p7 (p1 = 1: where the vehicle is) | at once |
+//! | 195 DO_SET_ROI_LOCATION, 201 DO_SET_ROI p1 3 | the auto modes face the location (`commander::roi`) | at once |
+//! | 197 DO_SET_ROI_NONE, 201 DO_SET_ROI p1 0 | clear the ROI | at once |
+//! | camera ([`CameraCommand`]: 206, 2000, 2001) | distance / interval triggering: [`MissionEvent::CameraTrigger`] | at once |
+//! | payload ([`cmd::PAYLOAD`]: gimbal, video, camera modes) | nothing (no payload in the SITL), as PX4 SITL without a camera | at once |
+//!
+//! Refused with MAV_MISSION_UNSUPPORTED as PX4 does: 18 NAV_LOITER_TURNS, 115 CONDITION_YAW (PX4's
+//! mission parser has neither), 3000 DO_VTOL_TRANSITION (a multicopter). The table with every
+//! decision: `docs/mission-items.md`.
 //!
 //! A mission started on the ground climbs vertically to the first target's altitude first (the
 //! commander's mission climb), so a mission without NAV_TAKEOFF works, as on PX4. Legs join
@@ -30,7 +42,7 @@
 //!
 //! # Progress
 //! [`Mission::pop_event`] gives [`MissionEvent::Current`] whenever the current item changes and
-//! [`MissionEvent::Reached`] when a navigation item, DO_CHANGE_SPEED or a payload command is done
+//! [`MissionEvent::Reached`] when a navigation item, DO_CHANGE_SPEED or a DO / payload command is done
 //! (PX4 sends MISSION_ITEM_REACHED for those; not for DO_JUMP, and not for NAV_RETURN_TO_LAUNCH, whose
 //! flight belongs to Return mode — MAVSDK's `is_mission_finished` counts on exactly that).
 //! [`Mission::state`] is MAVLink's MISSION_STATE: no mission, not started, active, paused (left
