@@ -1,99 +1,51 @@
-"""Shared fixtures for the SITL tests: start the real `octolink sitl` binary on private UDP ports
-and talk to it with the real clients (pymavlink here; MAVSDK in test_mavsdk_*.py).
+"""Shared fixtures for the SITL tests: a thin layer over the `octolink-testing` pytest plugin
+(gcs-scripts/octolink_testing/plugin.py, docs/testing.md), which starts the real `octolink sitl`
+binary on ephemeral ports and talks to it with the real clients (pymavlink here; MAVSDK in
+test_mavsdk_*.py).
 
-Every test gets its own SITL process bound to free ports, so parallel or leftover runs never
-collide with each other or with a PX4 SITL on the default ports:
+Every SITL binds port 0 on both links and writes the ports it got to its --ready-file; the
+fixtures wait for that file, so parallel suites (pytest-xdist -n 2, two checkouts at once) never
+collide and nothing probes for a "free" port. A client sends first to the bound port (pymavlink
+``udpout:127.0.0.1:P``, MAVSDK ``udpout://127.0.0.1:P``) and the vehicle answers it.
 
-    octolink sitl --api-port B --api-remote 127.0.0.1:A --gcs-port C --gcs-remote 127.0.0.1:D
-
-The vehicle sends to A (API link) and D (GCS link) and answers whoever sends to B and C. A client
-listens with pymavlink ``udpin:127.0.0.1:A`` (or MAVSDK ``udpin://127.0.0.1:A``); its replies go
-back to B because udpin answers the last sender.
+Fixtures kept for the existing tests: ``sitl_factory(*extra_args, speed_factor=1.0, name=None)``,
+``sitl``, ``client_factory(url, **MavClient kwargs)``, ``api``. New tests may use the plugin's
+``octolink_sitl(airframe=, vehicles=, speed_factor=, params=, extra_args=)`` directly.
 
 Environment:
-    OCTOLINK_BIN   the binary (default: <repo>/target/release/octolink)
+    OCTOLINK_BIN   the binary (default here: <repo>/target/release/octolink)
 
-The SITL's stdout/stderr go to a file in the test's tmp_path; it is attached to the report of a
-failing test. A SITL that exits on its own (panic, crash) fails the test at teardown, and so does
-a "panicked" line in its log.
+The SITL's stdout/stderr go to a file in the test's tmp_path; the plugin attaches its tail, the
+ULog files and the tlog path to the report of a failing test. A SITL that exits on its own (panic,
+crash) fails the test at teardown, and so does a "panicked" line in its log.
 """
 
 from __future__ import annotations
 
-import atexit
-import math
 import os
-import signal
-import socket
-import struct
-import subprocess
-import time
+import sys
 from pathlib import Path
 
 import pytest
 
-os.environ.setdefault("MAVLINK20", "1")  # pymavlink: speak MAVLink 2 from the first frame on
-from pymavlink import mavutil  # noqa: E402
-
 REPO = Path(__file__).resolve().parents[1]
 OCTOLINK_BIN = os.environ.get("OCTOLINK_BIN", str(REPO / "target" / "release" / "octolink"))
+os.environ.setdefault("OCTOLINK_BIN", OCTOLINK_BIN)  # the plugin's default binary too
 GCS_SCRIPTS = REPO / "gcs-scripts"
+
+# This checkout's plugin, also when an older octolink-testing is installed; when the installed one
+# is loaded already (pytest11 entry point of the same name) this is the same plugin, not a second.
+sys.path.insert(0, str(GCS_SCRIPTS))
+pytest_plugins = ["octolink_testing.plugin"]
+from octolink_testing.pymav import (  # noqa: E402,F401  (re-exported: tests import them from here)
+    ARMED_FLAG, HOME, MASK_POS_VEL, MASK_POSITION, MASK_VELOCITY, MAV_RESULT_NAME, PX4_MODE,
+    PX4_MODE_NAME, MavClient, MavTimeout, ack_str, decode_param_value, f32, int32_to_param_float,
+    mav, mavutil, param_float_to_int32, wrap_pi,
+)
+from octolink_testing.sitl import OctolinkSitl, StartError  # noqa: E402
 
 # Default per-test timeout (pytest-timeout); tests may override with @pytest.mark.timeout(N).
 DEFAULT_TEST_TIMEOUT_S = 150
-
-mav = mavutil.mavlink
-
-# PX4 custom_mode values ((main << 16) | (sub << 24)), see docs/px4-mavlink-compat.md.
-PX4_MODE = {
-    "MANUAL": 1 << 16,
-    "ALTCTL": 2 << 16,
-    "POSCTL": 3 << 16,
-    "TAKEOFF": (4 << 16) | (2 << 24),
-    "LOITER": (4 << 16) | (3 << 24),
-    "MISSION": (4 << 16) | (4 << 24),
-    "RTL": (4 << 16) | (5 << 24),
-    "LAND": (4 << 16) | (6 << 24),
-    "OFFBOARD": 6 << 16,
-    "STABILIZED": 7 << 16,
-}
-PX4_MODE_NAME = {v: k for k, v in PX4_MODE.items()}
-
-MAV_RESULT_NAME = {
-    0: "ACCEPTED",
-    1: "TEMPORARILY_REJECTED",
-    2: "DENIED",
-    3: "UNSUPPORTED",
-    4: "FAILED",
-    5: "IN_PROGRESS",
-    6: "CANCELLED",
-}
-
-# SET_POSITION_TARGET_LOCAL_NED type masks (PX4 / MAVSDK values).
-MASK_POSITION = 2552  # x y z + yaw
-MASK_VELOCITY = 2503  # vx vy vz + yaw
-MASK_POS_VEL = 2496
-ARMED_FLAG = mav.MAV_MODE_FLAG_SAFETY_ARMED  # 128
-
-HOME = (47.397742, 8.545594, 488.0)
-
-_live_processes: list[subprocess.Popen] = []
-
-
-@atexit.register
-def _kill_leftovers() -> None:
-    for p in _live_processes:
-        if p.poll() is None:
-            try:
-                os.killpg(p.pid, signal.SIGKILL)
-            except OSError:
-                pass
-
-
-# ------------------------------------------------------------------------------------------------
-# pytest plumbing
-# ------------------------------------------------------------------------------------------------
-
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
@@ -101,140 +53,106 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.timeout(DEFAULT_TEST_TIMEOUT_S))
 
 
-@pytest.hookimpl(hookwrapper=True)
-def pytest_runtest_makereport(item, call):
-    outcome = yield
-    rep = outcome.get_result()
-    if rep.failed:
-        for s in getattr(item, "_octolink_sitls", []):
-            rep.sections.append((f"octolink sitl log [{s.name}] {s.log_path}", s.log_tail()))
-
-
 # ------------------------------------------------------------------------------------------------
-# The SITL process
+# The SITL process (the plugin's OctolinkSitl under the interface the tests were written against)
 # ------------------------------------------------------------------------------------------------
-
-
-def free_udp_ports(n: int) -> list[int]:
-    """n distinct free UDP ports on 127.0.0.1 (bound to port 0, then released)."""
-    socks, ports = [], []
-    try:
-        while len(ports) < n:
-            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            s.bind(("127.0.0.1", 0))
-            socks.append(s)
-            ports.append(s.getsockname()[1])
-    finally:
-        for s in socks:
-            s.close()
-    return ports
 
 
 class Sitl:
-    """One `octolink sitl` process on private ports."""
+    """One `octolink sitl` process on ephemeral ports: ``Sitl(log_dir, name, args, speed_factor)``,
+    then ``start()``. After start, ``api_port``/``gcs_port`` are the ports it bound (from its ready
+    file) and ``data_dir`` is its --data-dir root (instance i in ``data_dir / str(i)``).
+
+    ``args[4:12]`` are the port, data-dir and ready-file flags; a test may replace them with fixed
+    ``--api-port P --api-remote H:R --gcs-port P --gcs-remote H:R`` (and set ``api_remote`` /
+    ``gcs_remote``): the plugin then adds --data-dir and --ready-file itself and the ``*_pymavlink``
+    strings listen (udpin) on the remote ports as before."""
 
     def __init__(self, log_dir: Path, name: str = "sitl", args=(), speed_factor: float = 1.0):
         self.name = name
-        self.api_port, self.api_remote, self.gcs_port, self.gcs_remote = free_udp_ports(4)
-        self.log_path = Path(log_dir) / f"{name}.log"
+        self.workdir = Path(log_dir) / f"octolink-{name}"
+        self.api_port = self.gcs_port = 0
+        self.api_remote: int | None = None  # a port a udpin client listens on, if a test chose one
+        self.gcs_remote: int | None = None
         self.args = [
-            OCTOLINK_BIN,
-            "sitl",
-            "--speed-factor",
-            str(speed_factor),
-            "--api-port",
-            str(self.api_port),
-            "--api-remote",
-            f"127.0.0.1:{self.api_remote}",
-            "--gcs-port",
-            str(self.gcs_port),
-            "--gcs-remote",
-            f"127.0.0.1:{self.gcs_remote}",
+            OCTOLINK_BIN, "sitl", "--speed-factor", str(speed_factor),
+            "--api-port", "0", "--gcs-port", "0",
+            # Each SITL keeps its parameters, ULogs and tlogs in the test's tmp dir, never in the
+            # shared ./octolink-data (a parameter one test sets must not leak into the next).
+            "--data-dir", str(Path(log_dir) / f"data-{name}"),
+            "--ready-file", str(self.workdir / "ready.json"),
             *[str(a) for a in args],
         ]
-        # Each SITL keeps its parameters, ULogs and tlogs in the test's tmp dir, never in the
-        # shared ./octolink-data (a parameter one test sets must not leak into the next).
-        self.data_dir = Path(log_dir) / f"data-{name}"
-        if "--data-dir" not in self.args:
-            self.args += ["--data-dir", str(self.data_dir)]
-        else:
-            self.data_dir = Path(self.args[self.args.index("--data-dir") + 1])
-        self.proc: subprocess.Popen | None = None
+        self._sitl: OctolinkSitl | None = None
+        self.proc = None
         self.exit_before_stop: int | None = None
-        self._log = None
+        self._log = None  # kept for tests that closed it; the child owns its output file
+        self._done = False
+
+    @property
+    def log_path(self) -> Path:
+        return self._sitl.log_path if self._sitl else self.workdir / "octolink.log"
+
+    @property
+    def data_dir(self) -> Path:
+        a = self._sitl.args if self._sitl else self.args
+        return Path(a[a.index("--data-dir") + 1]) if "--data-dir" in a else self.workdir / "data"
 
     # Connection strings a client uses.
     @property
     def api_pymavlink(self) -> str:
-        return f"udpin:127.0.0.1:{self.api_remote}"
+        if self.api_remote:
+            return f"udpin:127.0.0.1:{self.api_remote}"
+        return f"udpout:127.0.0.1:{self.api_port}"
 
     @property
     def gcs_pymavlink(self) -> str:
-        return f"udpin:127.0.0.1:{self.gcs_remote}"
+        if self.gcs_remote:
+            return f"udpin:127.0.0.1:{self.gcs_remote}"
+        return f"udpout:127.0.0.1:{self.gcs_port}"
 
     @property
     def api_mavsdk(self) -> str:
-        return f"udpin://127.0.0.1:{self.api_remote}"
+        if self.api_remote:
+            return f"udpin://127.0.0.1:{self.api_remote}"
+        return f"udpout://127.0.0.1:{self.api_port}"
 
     def start(self) -> "Sitl":
-        if not os.path.isfile(OCTOLINK_BIN):
-            pytest.fail(f"octolink binary not found at {OCTOLINK_BIN} (set OCTOLINK_BIN or build it)")
-        self._log = open(self.log_path, "wb")
-        self._log.write(("$ " + " ".join(self.args) + "\n").encode())
-        self._log.flush()
-        env = dict(os.environ, RUST_BACKTRACE="1")
-        self.proc = subprocess.Popen(
-            self.args,
-            stdout=self._log,
-            stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL,
-            env=env,
-            start_new_session=True,
-        )
-        _live_processes.append(self.proc)
-        time.sleep(0.2)
-        if self.proc.poll() is not None:
-            pytest.fail(
-                f"octolink sitl exited at once with code {self.proc.returncode}:\n{self.log_tail()}"
-            )
+        try:
+            self._sitl = OctolinkSitl.start(self.workdir, binary=self.args[0], extra_args=self.args[2:],
+                                            name=self.name)
+        except StartError as e:
+            pytest.fail(f"octolink sitl [{self.name}] did not start: {e}", pytrace=False)
+        self.proc = self._sitl.proc
+        self.api_port = self._sitl.vehicle.api_port
+        self.gcs_port = self._sitl.vehicle.gcs_port
         return self
 
     def alive(self) -> bool:
-        return self.proc is not None and self.proc.poll() is None
+        return self._sitl is not None and self._sitl.alive()
 
     def stop(self) -> None:
-        if self.proc is None or getattr(self, "_stopped", False):
+        """SIGTERM, SIGKILL after 10 s. A test that ended the process on purpose sets
+        ``_stopped = True`` first so the exit is not reported as a crash."""
+        if self._sitl is None or self._done:
             return
-        self._stopped = True
-        if self.proc.poll() is not None:
-            self.exit_before_stop = self.proc.returncode
-        else:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait(timeout=5)
-        if self._log:
-            self._log.close()
-            self._log = None
+        self._done = True
+        on_purpose = getattr(self, "_stopped", False)
+        self._sitl.stop()
+        if not on_purpose:
+            self.exit_before_stop = self._sitl.exit_before_stop
 
     def log_text(self) -> str:
-        try:
-            return self.log_path.read_text(errors="replace")
-        except OSError:
-            return ""
+        return self._sitl.log_text() if self._sitl else ""
 
     def log_tail(self, n_chars: int = 20000) -> str:
-        t = self.log_text()
-        return t if len(t) <= n_chars else "...\n" + t[-n_chars:]
+        return self._sitl.log_tail(n_chars) if self._sitl else ""
 
 
 @pytest.fixture
-def sitl_factory(request, tmp_path):
+def sitl_factory(tmp_path):
     """Start SITLs: ``sitl_factory(*extra_args, speed_factor=1.0, name="sitl")``."""
     sitls: list[Sitl] = []
-    request.node._octolink_sitls = sitls
 
     def make(*args, speed_factor: float = 1.0, name: str | None = None) -> Sitl:
         s = Sitl(tmp_path, name or f"sitl{len(sitls)}", args, speed_factor)
@@ -251,8 +169,7 @@ def sitl_factory(request, tmp_path):
         if "panicked" in s.log_text():
             problems.append(f"[{s.name}] panicked")
     if problems:
-        tails = "\n\n".join(f"--- {s.name} ({s.log_path}) ---\n{s.log_tail()}" for s in sitls)
-        pytest.fail("SITL crashed: " + "; ".join(problems) + "\n" + tails, pytrace=False)
+        pytest.fail("SITL crashed: " + "; ".join(problems) + " (logs in the report sections)", pytrace=False)
 
 
 @pytest.fixture
@@ -283,470 +200,3 @@ def api(sitl, client_factory) -> "MavClient":
     return c
 
 
-# ------------------------------------------------------------------------------------------------
-# Parameter value encoding (PX4: INT32 bytewise in the float field)
-# ------------------------------------------------------------------------------------------------
-
-
-def int32_to_param_float(v: int) -> float:
-    return struct.unpack("<f", struct.pack("<i", int(v)))[0]
-
-
-def param_float_to_int32(f: float) -> int:
-    return struct.unpack("<i", struct.pack("<f", f))[0]
-
-
-def decode_param_value(msg) -> float | int:
-    """The value of a PARAM_VALUE, INT32 types decoded bytewise."""
-    if msg.param_type in (
-        mav.MAV_PARAM_TYPE_INT32,
-        mav.MAV_PARAM_TYPE_UINT32,
-        mav.MAV_PARAM_TYPE_INT16,
-        mav.MAV_PARAM_TYPE_UINT16,
-        mav.MAV_PARAM_TYPE_INT8,
-        mav.MAV_PARAM_TYPE_UINT8,
-    ):
-        return param_float_to_int32(msg.param_value)
-    return msg.param_value
-
-
-def f32(x: float) -> float:
-    """x rounded to float32, as it travels in a MAVLink float field."""
-    return struct.unpack("<f", struct.pack("<f", x))[0]
-
-
-# ------------------------------------------------------------------------------------------------
-# pymavlink client with a message pump
-# ------------------------------------------------------------------------------------------------
-
-
-class MavTimeout(AssertionError):
-    pass
-
-
-class MavClient:
-    """A pymavlink connection plus what every test needs: waits with timeouts, command/ACK
-    matching, parameter get/set, and streams (setpoints, manual control, GCS heartbeat) that keep
-    flowing at their rates during every wait, from a single thread."""
-
-    def __init__(
-        self,
-        url: str,
-        name: str = "client",
-        source_system: int = 255,
-        source_component: int = 0,
-        heartbeat: bool = True,
-    ):
-        self.name = name
-        self.url = url
-        self.conn = mavutil.mavlink_connection(
-            url, source_system=source_system, source_component=source_component, autoreconnect=False
-        )
-        self.t0 = time.monotonic()
-        self.send_heartbeat = heartbeat
-        self._next_hb = 0.0
-        self._streams: dict[str, list] = {}  # name -> [make_msg, period, next_due]
-        self.last: dict[str, object] = {}  # latest message per type from the vehicle
-        self.last_time: dict[str, float] = {}
-        self.counts: dict[str, int] = {}
-        self.statustexts: list[str] = []
-        self.acks: list = []  # every COMMAND_ACK seen, with ._t = monotonic arrival time
-        self.heartbeats: list = []  # (monotonic time, HEARTBEAT)
-        self.hooks: list = []  # callables(msg) run on every vehicle message
-        self.target_system = None
-        self.target_component = 1
-
-    def close(self) -> None:
-        try:
-            self.conn.close()
-        except Exception:
-            pass
-
-    @property
-    def mav(self):
-        return self.conn.mav
-
-    def ms(self) -> int:
-        return int((time.monotonic() - self.t0) * 1000) & 0xFFFFFFFF
-
-    # --- streams -----------------------------------------------------------------------------
-
-    def start_stream(self, key: str, make_msg, rate_hz: float) -> None:
-        """Send make_msg() now and then at rate_hz during every wait until stop_stream(key)."""
-        self._streams[key] = [make_msg, 1.0 / rate_hz, 0.0]
-        self._tick()
-
-    def stop_stream(self, key: str) -> None:
-        self._streams.pop(key, None)
-
-    def _tick(self) -> None:
-        now = time.monotonic()
-        if self.send_heartbeat and now >= self._next_hb and self.conn_has_peer():
-            self.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, mav.MAV_STATE_ACTIVE)
-            self._next_hb = now + 1.0
-        for s in self._streams.values():
-            if now >= s[2]:
-                msg = s[0]()
-                if msg is not None:
-                    self.mav.send(msg)
-                nxt = s[2] + s[1]
-                s[2] = nxt if nxt > now else now + s[1]
-
-    def conn_has_peer(self) -> bool:
-        # udpin only knows where to send after the vehicle spoke; udpout always does.
-        clients = getattr(self.conn, "clients", None)
-        return clients is None or len(clients) > 0 or not getattr(self.conn, "udp_server", False)
-
-    # --- receiving ---------------------------------------------------------------------------
-
-    def _recv_one(self, max_wait: float):
-        self._tick()
-        m = self.conn.recv_match(blocking=True, timeout=max(0.001, min(max_wait, 0.02)))
-        return self._process(m)
-
-    def _process(self, m):
-        if m is None or m.get_type() == "BAD_DATA":
-            return None
-        if self.target_system is not None and m.get_srcSystem() != self.target_system:
-            return m  # someone else; not the vehicle's state
-        t = m.get_type()
-        now = time.monotonic()
-        m._t = now
-        self.last[t] = m
-        self.last_time[t] = now
-        self.counts[t] = self.counts.get(t, 0) + 1
-        if t == "HEARTBEAT" and m.get_srcComponent() == 1 and m.type != mav.MAV_TYPE_GCS:
-            self.heartbeats.append((now, m))
-        elif t == "COMMAND_ACK":
-            self.acks.append(m)
-        elif t == "STATUSTEXT":
-            self.statustexts.append(m.text)
-        for h in self.hooks:
-            h(m)
-        return m
-
-    def drain(self) -> int:
-        """Process everything already queued on the socket (so that what comes next is fresh)."""
-        n = 0
-        while True:
-            m = self.conn.recv_match(blocking=False)
-            if m is None:
-                return n
-            self._process(m)
-            n += 1
-
-    def fresh(self, mtype: str, timeout: float = 2.0):
-        """The next `mtype` received after dropping what queued up meanwhile."""
-        self.drain()
-        return self.recv(mtype, timeout)
-
-    def recv(self, types, timeout: float, cond=None, what: str | None = None):
-        """Next vehicle message of one of `types` (str or list) satisfying cond(msg)."""
-        if isinstance(types, str):
-            types = [types]
-        deadline = time.monotonic() + timeout
-        while True:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise MavTimeout(
-                    f"[{self.name}] no {what or types} within {timeout:.1f} s; "
-                    f"last: {self.describe_last(types)}"
-                )
-            m = self._recv_one(left)
-            if m is None or m.get_type() not in types:
-                continue
-            if self.target_system is not None and m.get_srcSystem() != self.target_system:
-                continue
-            if cond is None or cond(m):
-                return m
-
-    def pump(self, duration: float) -> None:
-        """Keep receiving (and streaming) for `duration` seconds."""
-        deadline = time.monotonic() + duration
-        while time.monotonic() < deadline:
-            self._recv_one(deadline - time.monotonic())
-
-    def wait_until(self, pred, timeout: float, what: str):
-        """Pump until pred() is true (checked after every message); returns pred()'s value."""
-        deadline = time.monotonic() + timeout
-        while True:
-            v = pred()
-            if v:
-                return v
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise MavTimeout(f"[{self.name}] timed out after {timeout:.1f} s waiting for {what}")
-            self._recv_one(left)
-
-    def describe_last(self, types) -> str:
-        out = []
-        for t in types:
-            m = self.last.get(t)
-            out.append(f"{t}: {m.to_dict() if m is not None else None}")
-        return "; ".join(out)
-
-    def wait_heartbeat(self, timeout: float = 15.0):
-        hb = self.recv(
-            "HEARTBEAT",
-            timeout,
-            cond=lambda m: m.get_srcComponent() == 1 and m.type != mav.MAV_TYPE_GCS,
-            what="vehicle HEARTBEAT",
-        )
-        if self.target_system is None:
-            self.target_system = hb.get_srcSystem()
-            self.target_component = hb.get_srcComponent()
-            self.conn.target_system = self.target_system
-            self.conn.target_component = 0  # pymavlink's default; PX4 accepts 0
-        return hb
-
-    # --- vehicle state from telemetry ---------------------------------------------------------
-
-    def heartbeat(self):
-        return self.last.get("HEARTBEAT")
-
-    def armed(self) -> bool:
-        hb = self.heartbeat()
-        return bool(hb and hb.base_mode & ARMED_FLAG)
-
-    def custom_mode(self) -> int | None:
-        hb = self.heartbeat()
-        return hb.custom_mode if hb else None
-
-    def mode_name(self) -> str:
-        cm = self.custom_mode()
-        return PX4_MODE_NAME.get(cm, f"custom_mode={cm}")
-
-    def wait_mode(self, name: str, timeout: float = 5.0):
-        want = PX4_MODE[name]
-        return self.recv(
-            "HEARTBEAT",
-            timeout,
-            cond=lambda m: m.get_srcComponent() == 1 and m.custom_mode == want,
-            what=f"HEARTBEAT with custom_mode {name} ({want}), current {self.mode_name()}",
-        )
-
-    def wait_armed(self, armed: bool, timeout: float = 5.0):
-        return self.recv(
-            "HEARTBEAT",
-            timeout,
-            cond=lambda m: m.get_srcComponent() == 1 and bool(m.base_mode & ARMED_FLAG) == armed,
-            what=f"HEARTBEAT with armed={armed}",
-        )
-
-    def local_position(self, fresh: bool = True, timeout: float = 2.0):
-        if fresh or "LOCAL_POSITION_NED" not in self.last:
-            return self.recv("LOCAL_POSITION_NED", timeout)
-        return self.last["LOCAL_POSITION_NED"]
-
-    def relative_alt_m(self, timeout: float = 2.0) -> float:
-        return self.recv("GLOBAL_POSITION_INT", timeout).relative_alt / 1000.0
-
-    def yaw_rad(self, timeout: float = 2.0) -> float:
-        return self.recv("ATTITUDE", timeout).yaw
-
-    def landed_state(self, timeout: float = 3.0) -> int:
-        return self.recv("EXTENDED_SYS_STATE", timeout).landed_state
-
-    def wait_position_valid(self, timeout: float = 15.0) -> None:
-        """GLOBAL_POSITION_INT, LOCAL_POSITION_NED and HOME_POSITION seen (the arming needs)."""
-        self.recv("GLOBAL_POSITION_INT", timeout)
-        self.recv("LOCAL_POSITION_NED", timeout)
-        if "HOME_POSITION" not in self.last:
-            self.command_long(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HOME_POSITION)
-            self.recv("HOME_POSITION", timeout)
-
-    # --- commands ----------------------------------------------------------------------------
-
-    def send_command_long(self, command: int, *params, confirmation: int = 0) -> float:
-        self.drain()
-        p = list(params) + [0.0] * (7 - len(params))
-        self.mav.command_long_send(
-            self.target_system, self.target_component, command, confirmation, *p[:7]
-        )
-        return time.monotonic()
-
-    def command_long(self, command: int, *params, timeout: float = 3.0, confirmation: int = 0):
-        """Send COMMAND_LONG (params default 0) and return its COMMAND_ACK (with ._latency)."""
-        t_sent = self.send_command_long(command, *params, confirmation=confirmation)
-        ack = self.recv(
-            "COMMAND_ACK",
-            timeout,
-            cond=lambda m: m.command == command and m._t >= t_sent,
-            what=f"COMMAND_ACK for command {command}",
-        )
-        ack._latency = ack._t - t_sent
-        return ack
-
-    def command_int(self, command: int, frame: int, p1=0.0, p2=0.0, p3=0.0, p4=0.0, x=0, y=0, z=0.0,
-                    timeout: float = 3.0):
-        self.drain()
-        t_sent = time.monotonic()
-        self.mav.command_int_send(
-            self.target_system, self.target_component, frame, command, 0, 0, p1, p2, p3, p4, x, y, z
-        )
-        ack = self.recv(
-            "COMMAND_ACK",
-            timeout,
-            cond=lambda m: m.command == command and m._t >= t_sent,
-            what=f"COMMAND_ACK for COMMAND_INT {command}",
-        )
-        ack._latency = ack._t - t_sent
-        return ack
-
-    def arm(self, force: bool = False):
-        return self.command_long(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196 if force else 0)
-
-    def disarm(self, force: bool = False):
-        return self.command_long(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if force else 0)
-
-    def takeoff(self, amsl_alt: float = math.nan):
-        nan = math.nan
-        return self.command_long(mav.MAV_CMD_NAV_TAKEOFF, nan, nan, nan, nan, nan, nan, amsl_alt)
-
-    def land(self):
-        """NAV_LAND as pymavlink scripts send it: yaw NaN (keep heading), the rest 0."""
-        return self.command_long(mav.MAV_CMD_NAV_LAND, 0, 0, 0, math.nan, 0, 0, 0)
-
-    def set_mode(self, name: str, timeout: float = 3.0):
-        """pymavlink's own conn.set_mode(name) (DO_SET_MODE base, main, sub for PX4); returns the ACK."""
-        self.drain()
-        t_sent = time.monotonic()
-        self.conn.set_mode(name)
-        ack = self.recv(
-            "COMMAND_ACK",
-            timeout,
-            cond=lambda m: m.command == mav.MAV_CMD_DO_SET_MODE and m._t >= t_sent,
-            what=f"COMMAND_ACK for DO_SET_MODE {name}",
-        )
-        ack._latency = ack._t - t_sent
-        return ack
-
-    # --- parameters ----------------------------------------------------------------------------
-
-    def param_read(self, name: str, timeout: float = 3.0):
-        self.drain()
-        t_sent = time.monotonic()
-        self.mav.param_request_read_send(self.target_system, self.target_component, name.encode(), -1)
-        return self.recv(
-            "PARAM_VALUE",
-            timeout,
-            cond=lambda m: m.param_id == name and m._t >= t_sent,
-            what=f"PARAM_VALUE {name}",
-        )
-
-    def param_read_index(self, index: int, timeout: float = 3.0):
-        self.drain()
-        t_sent = time.monotonic()
-        self.mav.param_request_read_send(self.target_system, self.target_component, b"", index)
-        return self.recv(
-            "PARAM_VALUE",
-            timeout,
-            cond=lambda m: m.param_index == index and m._t >= t_sent,
-            what=f"PARAM_VALUE index {index}",
-        )
-
-    def param_value(self, name: str):
-        return decode_param_value(self.param_read(name))
-
-    def param_set(self, name: str, value, param_type: int = 9,  # MAV_PARAM_TYPE_REAL32
-                  timeout: float = 3.0):
-        """PARAM_SET (INT32 values encoded bytewise); returns the echoed PARAM_VALUE."""
-        if param_type == mav.MAV_PARAM_TYPE_INT32:
-            wire = int32_to_param_float(int(value))
-        else:
-            wire = float(value)
-        self.drain()
-        t_sent = time.monotonic()
-        self.mav.param_set_send(self.target_system, self.target_component, name.encode(), wire, param_type)
-        return self.recv(
-            "PARAM_VALUE",
-            timeout,
-            cond=lambda m: m.param_id == name and m._t >= t_sent,
-            what=f"PARAM_VALUE echo of PARAM_SET {name}",
-        )
-
-    # --- offboard helpers --------------------------------------------------------------------
-
-    def position_target_msg(self, x, y, z, yaw, type_mask=MASK_POSITION, frame=1,  # MAV_FRAME_LOCAL_NED
-                            vx=0.0, vy=0.0, vz=0.0):
-        return self.mav.set_position_target_local_ned_encode(
-            self.ms(), self.target_system, self.target_component, frame, type_mask,
-            x, y, z, vx, vy, vz, 0.0, 0.0, 0.0, yaw, 0.0,
-        )
-
-    def stream_position(self, x, y, z, yaw, rate_hz: float = 20.0) -> None:
-        """Stream SET_POSITION_TARGET_LOCAL_NED (type_mask 2552) to (x, y, z, yaw)."""
-        target = (float(x), float(y), float(z), float(yaw))
-        self.offboard_target = target
-        self.start_stream("setpoint", lambda: self.position_target_msg(*target), rate_hz)
-
-    def stream_velocity(self, vx, vy, vz, yaw, rate_hz: float = 20.0) -> None:
-        v = (float(vx), float(vy), float(vz), float(yaw))
-        self.start_stream(
-            "setpoint",
-            lambda: self.position_target_msg(0.0, 0.0, 0.0, v[3], MASK_VELOCITY, vx=v[0], vy=v[1], vz=v[2]),
-            rate_hz,
-        )
-
-    def stream_manual_centred(self, rate_hz: float = 20.0) -> None:
-        """MANUAL_CONTROL with centred sticks (x=y=r=0, z=500), as QGC's virtual joystick sends."""
-        self.start_stream(
-            "manual",
-            lambda: self.mav.manual_control_encode(self.target_system, 0, 0, 500, 0, 0),
-            rate_hz,
-        )
-
-    def wait_reach(self, x, y, z, tol: float, timeout: float, what: str = "target"):
-        """Pump until LOCAL_POSITION_NED is within tol (3D) of (x, y, z); returns the message."""
-        best = [math.inf]
-
-        def close(m):
-            d = math.dist((m.x, m.y, m.z), (x, y, z))
-            best[0] = min(best[0], d)
-            return d <= tol
-
-        try:
-            return self.recv("LOCAL_POSITION_NED", timeout, cond=close)
-        except MavTimeout:
-            lp = self.last.get("LOCAL_POSITION_NED")
-            raise MavTimeout(
-                f"[{self.name}] {what} ({x:.2f}, {y:.2f}, {z:.2f}) not reached within {tol} m in "
-                f"{timeout} s: closest {best[0]:.3f} m, last LOCAL_POSITION_NED "
-                f"{(round(lp.x, 3), round(lp.y, 3), round(lp.z, 3)) if lp else None}, mode {self.mode_name()}"
-            ) from None
-
-    # --- a whole phase -----------------------------------------------------------------------
-
-    def arm_and_takeoff(self, expect_alt: float = 2.5, tol: float = 0.2, timeout: float = 30.0,
-                        amsl_alt: float = math.nan):
-        """Arm, NAV_TAKEOFF (all NaN: MIS_TAKEOFF_ALT; or p7 = AMSL), wait for Hold at the altitude.
-        Returns the set of mode names seen in heartbeats from the takeoff command on."""
-        self.wait_position_valid()
-        ack = self.arm()
-        assert ack.result == mav.MAV_RESULT_ACCEPTED, f"arm: {ack_str(ack)}; {self.statustexts[-3:]}"
-        self.wait_armed(True, timeout=3.0)
-        t_cmd = time.monotonic()
-        ack = self.takeoff(amsl_alt)
-        assert ack.result == mav.MAV_RESULT_ACCEPTED, f"takeoff: {ack_str(ack)}; {self.statustexts[-3:]}"
-        self.wait_until(
-            lambda: abs(self.relative_alt_m() - expect_alt) <= tol,
-            timeout=timeout,
-            what=f"GLOBAL_POSITION_INT.relative_alt within {tol} m of {expect_alt} m",
-        )
-        t_alt = time.monotonic()
-        self.recv(
-            "HEARTBEAT",
-            5.0,
-            cond=lambda m: m.get_srcComponent() == 1 and m._t > t_alt and m.custom_mode == PX4_MODE["LOITER"],
-            what="HEARTBEAT in Hold (AUTO.LOITER) after the takeoff altitude was reached",
-        )
-        self.pump(1.0)  # settle
-        return {PX4_MODE_NAME.get(m.custom_mode, str(m.custom_mode)) for t, m in self.heartbeats if t >= t_cmd}
-
-
-def ack_str(ack) -> str:
-    return f"COMMAND_ACK(command={ack.command}, result={ack.result} {MAV_RESULT_NAME.get(ack.result, '?')})"
-
-
-def wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi

@@ -45,11 +45,17 @@ def pytest_addoption(parser):
                 metavar="S", help="wall-clock seconds to wait for the SITL's ready file (default %(default)s)")
     g.addoption("--octolink-stop-timeout", type=float, default=_sitl.DEFAULT_STOP_TIMEOUT_S,
                 metavar="S", help="wall-clock seconds between SIGTERM and SIGKILL (default %(default)s)")
+    g.addoption("--octolink-speed-factor", type=float, default=None, metavar="X",
+                help="run every SITL at this speed factor, whatever the test asks "
+                     f"(sets ${_sitl.SPEED_FACTOR_ENV}; for flake hunting)")
     g.addoption("--octolink-log-tail", type=int, default=8000, metavar="CHARS",
                 help="characters of the SITL's output attached to a failing test's report")
 
 
 def pytest_configure(config):
+    sf = config.getoption("octolink_speed_factor")
+    if sf is not None:
+        os.environ[_sitl.SPEED_FACTOR_ENV] = repr(sf)
     config.addinivalue_line(
         "markers", "octolink(**kwargs): default arguments of the octolink_sitl fixture for this test"
     )

@@ -24,7 +24,6 @@ import math
 import os
 import shutil
 import signal
-import struct
 import subprocess
 import time
 from dataclasses import dataclass, field
@@ -37,6 +36,9 @@ DEFAULT_READY_TIMEOUT_S = 30.0
 DEFAULT_STOP_TIMEOUT_S = 10.0
 #: Wall-clock seconds to wait for the PARAM_VALUE confirming one PARAM_SET (one retry each).
 DEFAULT_PARAM_TIMEOUT_S = 3.0
+
+#: Environment variable that, when set, overrides the speed factor of every launch.
+SPEED_FACTOR_ENV = "OCTOLINK_SPEED_FACTOR"
 
 # Called with every OctolinkSitl right after it started (the pytest plugin uses it to know which
 # processes ran during which test). Not part of the public API.
@@ -140,6 +142,18 @@ def _vehicle_from_json(v: Mapping) -> Vehicle:
     )
 
 
+def _without_flag(args: list[str], flag: str) -> list[str]:
+    out, skip = [], False
+    for a in args:
+        if skip:
+            skip = False
+        elif a == flag:
+            skip = True
+        elif not a.startswith(flag + "="):
+            out.append(a)
+    return out
+
+
 def _has_flag(args: Sequence[str], flag: str) -> bool:
     return any(a == flag or a.startswith(flag + "=") for a in args)
 
@@ -189,6 +203,10 @@ class OctolinkSitl:
         workdir = Path(workdir)
         workdir.mkdir(parents=True, exist_ok=True)
         extra = [str(a) for a in extra_args]
+        override = os.environ.get(SPEED_FACTOR_ENV)
+        if override:  # every launch at this speed factor (flake hunting, as PX4_SIM_SPEED_FACTOR)
+            speed_factor = float(override)
+            extra = _without_flag(extra, "--speed-factor")
         args = [find_binary(binary), "sitl"]
         ours = [
             ("--airframe", airframe),
@@ -402,18 +420,6 @@ atexit.register(_kill_leftovers)
 _INT_TYPES = {1, 2, 3, 4, 5, 6}  # MAV_PARAM_TYPE_UINT8..INT32: the value travels bytewise
 
 
-def _f32(x: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", float(x)))[0]
-
-
-def _int_to_wire(v: int) -> float:
-    return struct.unpack("<f", struct.pack("<i", int(v)))[0]
-
-
-def _wire_to_int(f: float) -> int:
-    return struct.unpack("<i", struct.pack("<f", f))[0]
-
-
 def set_params(sitl: OctolinkSitl, params: Mapping[str, float], sysids: Iterable[int] | None = None,
                timeout_s: float = DEFAULT_PARAM_TIMEOUT_S) -> None:
     """Set `params` on every vehicle (or those in `sysids`) over the vehicle's GCS link with
@@ -421,8 +427,7 @@ def set_params(sitl: OctolinkSitl, params: Mapping[str, float], sysids: Iterable
     the requested value (PX4 echoes the unchanged value on a refusal). Sends no HEARTBEAT, so the
     vehicle never counts this client as a ground station whose loss would trigger a failsafe.
     Raises :class:`ParamSetError`."""
-    os.environ.setdefault("MAVLINK20", "1")
-    from pymavlink import mavutil
+    from .pymav import mavutil  # pymavlink, imported only when parameters are set
 
     want = None if sysids is None else set(sysids)
     for v in sitl.vehicles:
@@ -447,6 +452,8 @@ def _recv_param(conn, sysid: int, name: str, timeout_s: float):
 
 
 def _set_one(conn, sysid: int, name: str, value: float, timeout_s: float) -> None:
+    from .pymav import f32, int32_to_param_float, param_float_to_int32
+
     m = None
     for _ in range(2):  # UDP: one retry of a lost request or echo
         conn.mav.param_request_read_send(sysid, 1, name.encode(), -1)
@@ -459,8 +466,8 @@ def _set_one(conn, sysid: int, name: str, value: float, timeout_s: float) -> Non
     is_int = ptype in _INT_TYPES
     if is_int and float(value) != int(value):
         raise ParamSetError(f"sysid {sysid}: {name} is an integer parameter, {value!r} is not an integer")
-    wire = _int_to_wire(int(value)) if is_int else float(value)
-    expect = int(value) if is_int else _f32(value)
+    wire = int32_to_param_float(int(value)) if is_int else float(value)
+    expect = int(value) if is_int else f32(value)
     got = None
     for _ in range(2):
         conn.mav.param_set_send(sysid, 1, name.encode(), wire, ptype)
@@ -468,7 +475,7 @@ def _set_one(conn, sysid: int, name: str, value: float, timeout_s: float) -> Non
         # A late answer to the read may come first: give the echo of the set 0.5 s more.
         t_end = time.monotonic() + 0.5
         while echo is not None:
-            got = _wire_to_int(echo.param_value) if is_int else echo.param_value
+            got = param_float_to_int32(echo.param_value) if is_int else echo.param_value
             if got == expect or (not is_int and math.isnan(got) and math.isnan(expect)):
                 return
             echo = _recv_param(conn, sysid, name, max(0.0, t_end - time.monotonic()))
