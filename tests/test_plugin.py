@@ -4,7 +4,7 @@ pytest11 entry point of an installed package loads it), the real binary and pyma
 
 - A failing test's report names the SITL's pid, its ULog and tlog paths (report section and
   junit-xml properties) and shows its output; the files exist; the process is gone afterwards.
-- ``params=`` are confirmed by PARAM_VALUE before the test body runs; a refused one is an error.
+- The README's example flies; ``params=`` are confirmed by PARAM_VALUE before the test body runs; a refused one is an error.
 - Two suites at once, one of them under pytest-xdist ``-n 2``: all pass, no port used twice.
 - No binary: the test fails with the three ways to name one.
 """
@@ -65,6 +65,15 @@ def test_params_are_set_before_the_body(octolink_sitl):
         assert c.param_value("COM_DL_LOSS_T") == 17
     finally:
         c.close()
+
+def test_readme_example(octolink_sitl):  # gcs-scripts/README.md, as written there
+    sitl = octolink_sitl(speed_factor=10, params={"MIS_TAKEOFF_ALT": 4.0})
+    c = MavClient(sitl.pymavlink_url)                # udpout:127.0.0.1:<ephemeral port>
+    assert c.wait_heartbeat().get_srcSystem() == sitl.sysid
+    c.arm_and_takeoff(expect_alt=4.0)
+    assert c.relative_alt_m() > 3.5
+    c.land()
+    c.wait_armed(False, timeout=30.0)                # MAVSDK: add_any_connection(sitl.mavsdk_url)
 
 def test_refused_param_is_an_error(octolink_sitl):
     import pytest
@@ -130,7 +139,7 @@ def test_failing_report_has_the_logs_and_suites_at_once_do_not_clash(tmp_path):
 
     # --- the failing test's report ---
     assert p_fail.returncode == 1, out_fail
-    assert "1 failed, 2 passed" in out_fail, out_fail
+    assert "1 failed, 3 passed" in out_fail, out_fail
     (rec,) = records(tmp_path / "fail")
     ulog_dir = Path(rec["data_dir"]) / "log"
     ulogs = sorted(ulog_dir.glob("*.ulg"))
