@@ -30,7 +30,7 @@ use sitl::headless::output::OutputError;
 use sitl::headless::scenario::Scenario;
 use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::signing::store::load_key_file;
-use sitl::realtime::cli::{parse_home, parse_speed_factor};
+use sitl::realtime::cli::{parse_home, parse_port, parse_speed_factor, parse_vehicles};
 use sitl::realtime::spec::VehicleDescription;
 use studies::{cmd_airframe, cmd_bench, cmd_compare, cmd_sweep};
 
@@ -127,17 +127,19 @@ struct SitlArgs {
     /// Home position LAT,LON,ALT (deg, deg, m AMSL) [default: 47.397742,8.545594,488.0].
     #[arg(long, value_parser = parse_home, allow_hyphen_values = true)]
     home: Option<GeoOrigin>,
-    /// Number of vehicles in this process (instances i..i+N-1).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=64))]
+    /// Number of vehicles in this process (instances i..i+N-1, system ids 1+i..; at most 254).
+    #[arg(long, default_value_t = 1, value_parser = parse_vehicles)]
     vehicles: u16,
     /// Physics and control rate, Hz.
     #[arg(long, default_value_t = 1000.0)]
     rate_hz: f64,
-    /// Bind the GCS link on this UDP port instead of 18570+i (with --vehicles: the first; vehicle k adds k).
-    #[arg(long)]
+    /// Bind the GCS link on this UDP port instead of 18570+i (with --vehicles: the first; vehicle
+    /// k adds k). 0: an ephemeral port for every vehicle, which answers whoever speaks first.
+    #[arg(long, value_parser = parse_port)]
     gcs_port: Option<u16>,
-    /// Bind the API link on this UDP port instead of 14580+i (with --vehicles: the first; vehicle k adds k).
-    #[arg(long)]
+    /// Bind the API link on this UDP port instead of 14580+i (with --vehicles: the first; vehicle
+    /// k adds k). 0: an ephemeral port for every vehicle, which answers whoever speaks first.
+    #[arg(long, value_parser = parse_port)]
     api_port: Option<u16>,
     /// Send GCS telemetry to HOST:PORT before any peer speaks (default 127.0.0.1:14550).
     #[arg(long)]
@@ -161,6 +163,10 @@ struct SitlArgs {
     /// Do not write the tlog (every MAVLink frame in and out) to DIR/<i>/tlog/.
     #[arg(long)]
     no_tlog: bool,
+    /// Write JSON (pid, ports, URLs, sysids, data dirs) to FILE atomically once every vehicle
+    /// accepts commands (docs/sitl.md, "Ready file"); removed at a clean exit.
+    #[arg(long, value_name = "FILE")]
+    ready_file: Option<PathBuf>,
 }
 
 impl Default for SitlArgs {
@@ -182,6 +188,7 @@ impl Default for SitlArgs {
             signing_key: None,
             data_dir: PathBuf::from("octolink-data"),
             no_tlog: false,
+            ready_file: None,
         }
     }
 }
@@ -259,12 +266,14 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         signing_key,
         data_dir: args.data_dir.clone(),
         tlog: !args.no_tlog,
+        ready_file: args.ready_file.clone(),
     };
     match sitl::realtime::run_sitl(&opts) {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("octolink: error: {e}");
-            ExitCode::from(1)
+            let usage = matches!(e, sitl::realtime::SitlError::Usage(_));
+            ExitCode::from(if usage { 2 } else { 1 })
         }
     }
 }

@@ -1,7 +1,8 @@
 //! The MAVLink transport: PX4 SITL's UDP endpoints, peers, framing and drop counters.
 //!
 //! Each endpoint binds a UDP port and starts out sending to a default remote (PX4 SITL layout:
-//! GCS binds 18570+i and sends to 14550; API binds 14580+i and sends to 14540+i). A peer that
+//! GCS binds 18570+i and sends to 14550; API binds 14580+i and sends to 14540+i), or to nobody
+//! (an ephemeral port: it answers whoever speaks first). A peer that
 //! sends a valid MAVLink frame addressed to this system (or broadcast) is adopted and receives
 //! everything the endpoint sends afterwards, so several clients can share one link
 //! ([`peers`]: bounded table, expiry, no churn). MAVLink 1 and 2 frames are accepted; we always
@@ -47,8 +48,9 @@ pub struct EndpointConfig {
     pub name: &'static str,
     /// Local address to bind, e.g. 0.0.0.0:18570.
     pub bind: SocketAddr,
-    /// Where to send before any peer has spoken, e.g. 127.0.0.1:14550.
-    pub default_remote: SocketAddr,
+    /// Where to send before any peer has spoken, e.g. 127.0.0.1:14550; `None`: nowhere until a
+    /// peer speaks (an ephemeral-port endpoint, `--gcs-port 0`).
+    pub default_remote: Option<SocketAddr>,
 }
 
 /// The simulation side of a vehicle's links.
@@ -141,7 +143,10 @@ pub fn spawn_logged(
         peers: Arc::new(Mutex::new(
             endpoints
                 .iter()
-                .map(|e| PeerTable::new(e.default_remote))
+                .map(|e| {
+                    e.default_remote
+                        .map_or_else(PeerTable::empty, PeerTable::new)
+                })
                 .collect(),
         )),
         stats: Arc::new(LinkStats::default()),

@@ -39,3 +39,22 @@ pub fn parse_speed_factor(s: &str) -> Result<f64, String> {
         _ => Err(format!("must be a number > 0 (1.0 = real time), got {s:?}")),
     }
 }
+
+/// `--vehicles N`: at least 1 (the upper bound is the system id space or, with `--swarm`, the
+/// machine; checked with the other options).
+pub fn parse_vehicles(s: &str) -> Result<u16, String> {
+    match s.parse::<u32>() {
+        Ok(0) => Err("must be at least 1 (a SITL flies one or more vehicles), got 0".into()),
+        Ok(n) => u16::try_from(n).map_err(|_| {
+            format!("{n} is more than MAVLink's system ids allow (vehicles have ids 1..=254)")
+        }),
+        Err(_) => Err(format!("must be a whole number >= 1, got {s:?}")),
+    }
+}
+
+/// `--gcs-port P` / `--api-port P`: a UDP port 0..=65535, 0 for an ephemeral port.
+pub fn parse_port(s: &str) -> Result<u16, String> {
+    s.parse::<u16>().map_err(|_| {
+        format!("must be a UDP port in 0..=65535 (0 = an ephemeral port the OS picks), got {s:?}")
+    })
+}

@@ -12,6 +12,11 @@ pub enum SitlError {
     Instance(u16),
     /// A MAVLink endpoint could not be bound or its thread started.
     Link(std::io::Error),
+    /// Options that cannot work together (vehicle count, system ids, ports, ready file); found
+    /// before anything is bound, exit 2.
+    Usage(String),
+    /// The ready file could not be written.
+    Ready(std::path::PathBuf, std::io::Error),
 }
 
 impl fmt::Display for SitlError {
@@ -20,6 +25,8 @@ impl fmt::Display for SitlError {
             SitlError::Plant(e) => write!(f, "plant: {e}"),
             SitlError::Instance(_) => write!(f, "instance must be < 255"),
             SitlError::Link(e) => write!(f, "{e}"),
+            SitlError::Usage(e) => write!(f, "{e}"),
+            SitlError::Ready(p, e) => write!(f, "cannot write the ready file {}: {e}", p.display()),
         }
     }
 }
@@ -27,7 +34,7 @@ impl fmt::Display for SitlError {
 impl std::error::Error for SitlError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
-            SitlError::Link(e) => Some(e),
+            SitlError::Link(e) | SitlError::Ready(_, e) => Some(e),
             _ => None,
         }
     }

@@ -4,11 +4,14 @@
 //! (plant + firmware `Vehicle` + MAVLink bridge, [`vehicle`]), the
 //! pacing of the lockstep clock against wall time (`--speed-factor`, [`pacing`]), the loop
 //! statistics (`--stats`, [`stats`]), the data directory side of a vehicle (parameters that
-//! persist, ULogs: [`storage`], fed by [`ulog_topics`]), the loop itself with its UDP links ([`run`]) and its errors
+//! persist, ULogs: [`storage`], fed by [`ulog_topics`]), the loop itself with its UDP links ([`run`]), their port plan ([`ports`]), the ready file
+//! ([`ready`]) and its errors
 //! ([`error`]), and the parsers of its CLI values ([`cli`]). May use every other wing.
 pub mod cli;
 pub mod error;
 pub mod pacing;
+pub mod ports;
+pub mod ready;
 pub mod run;
 pub mod spec;
 pub mod stats;

@@ -9,6 +9,8 @@
 
 use super::error::SitlError;
 use super::pacing::Pacer;
+use super::ports::{PortPlan, PortRequest, VehiclePorts};
+use super::ready::{self, ReadyInfo, ReadyVehicle};
 use super::spec::VehicleDescription;
 use super::stats::{report, report_signing, LoopStats};
 use super::storage::{load_params, VehicleStorage};
@@ -33,6 +35,8 @@ pub const MAX_INBOUND_PER_TICK: usize = 256;
 pub const REPLIES_PER_INBOUND: usize = 4;
 /// Distance between the spawn points of consecutive instances (along east), m.
 pub const SPAWN_SPACING_M: f64 = 2.0;
+/// Highest MAVLink system id a vehicle gets (255 is the ground station's by convention).
+pub const MAX_SYSID: u8 = 254;
 /// Seconds of simulated time between two `--stats` reports.
 const REPORT_EVERY_S: f64 = 10.0;
 /// After a MAVLink shutdown, how long the loop waits for the link thread to send the ACK.
@@ -75,22 +79,69 @@ pub struct SitlOptions {
     pub data_dir: PathBuf,
     /// Write a tlog of every frame in and out (`--no-tlog` turns it off; `docs/logging.md`).
     pub tlog: bool,
+    /// Write the ready file here once every vehicle accepts commands ([`super::ready`]).
+    pub ready_file: Option<PathBuf>,
+}
+
+impl SitlOptions {
+    /// The port request of these options.
+    pub fn port_request(&self) -> PortRequest {
+        PortRequest {
+            instance: self.instance,
+            vehicles: self.vehicles,
+            gcs_port: self.gcs_port,
+            api_port: self.api_port,
+            gcs_remote: self.gcs_remote,
+            api_remote: self.api_remote,
+        }
+    }
+
+    /// Check what can be checked before anything is bound: the vehicle count, the system id
+    /// space, the port plan, the ready file's directory. Errors are [`SitlError::Usage`].
+    pub fn validate(&self) -> Result<PortPlan, SitlError> {
+        if self.vehicles == 0 {
+            return Err(SitlError::Usage(
+                "--vehicles must be at least 1, got 0".into(),
+            ));
+        }
+        let last_sysid = u32::from(self.instance) + u32::from(self.vehicles);
+        if last_sysid > u32::from(MAX_SYSID) {
+            return Err(SitlError::Usage(format!(
+                "--instance {} --vehicles {} needs MAVLink system ids up to {last_sysid}, but \
+                 vehicles have ids 1..={MAX_SYSID} (one byte; 255 is the ground station's): at \
+                 most {MAX_SYSID} vehicles in one process or swarm",
+                self.instance, self.vehicles
+            )));
+        }
+        let plan =
+            PortPlan::new(&self.port_request()).map_err(|e| SitlError::Usage(e.to_string()))?;
+        if let Some(path) = &self.ready_file {
+            ready::prepare(path).map_err(SitlError::Usage)?;
+        }
+        Ok(plan)
+    }
 }
 
 /// A simulated vehicle with its UDP link.
 pub struct LinkedVehicle {
     sim: SimVehicle,
     link: LinkHandle,
-    api_remote: SocketAddr,
-    gcs_remote: SocketAddr,
+    api_remote: Option<SocketAddr>,
+    gcs_remote: Option<SocketAddr>,
     storage: VehicleStorage,
     sent: Vec<crate::mavlink::wire::Outbound>,
     tlog: Option<Arc<Tlog>>,
 }
 
 impl LinkedVehicle {
-    /// Instance `i` with local origin `origin`: its vehicle and its GCS and API endpoints.
-    pub fn new(opts: &SitlOptions, i: u16, origin: GeoOrigin) -> Result<Self, SitlError> {
+    /// Instance `i` with local origin `origin`: its vehicle and its GCS and API endpoints on
+    /// `ports`.
+    pub fn new(
+        opts: &SitlOptions,
+        i: u16,
+        origin: GeoOrigin,
+        ports: &VehiclePorts,
+    ) -> Result<Self, SitlError> {
         let system_id = u8::try_from(1 + u32::from(i)).map_err(|_| SitlError::Instance(i))?;
         let data = DataDir::for_instance(&opts.data_dir, i);
         let spec = VehicleSpec {
@@ -104,26 +155,16 @@ impl LinkedVehicle {
         let storage = VehicleStorage::new(data.clone(), sim.vehicle().params());
         // MAVLink FTP and log download serve the instance's data dir.
         sim.bridge_mut().set_data_dir(data.path());
-        // Port overrides are those of the first vehicle; vehicle k of this process adds k.
-        let k = i.saturating_sub(opts.instance);
-        let shift = |a: SocketAddr| SocketAddr::new(a.ip(), a.port().saturating_add(k));
-        let gcs_port = opts.gcs_port.map_or(18570 + i, |p| p.saturating_add(k));
-        let api_port = opts.api_port.map_or(14580 + i, |p| p.saturating_add(k));
-        let gcs_remote = opts
-            .gcs_remote
-            .map_or(([127, 0, 0, 1], 14550).into(), shift);
-        let api_remote = opts
-            .api_remote
-            .map_or(([127, 0, 0, 1], 14540 + i).into(), shift);
+        let (gcs_remote, api_remote) = (ports.gcs_remote, ports.api_remote);
         let endpoints = vec![
             EndpointConfig {
                 name: "gcs",
-                bind: ([0, 0, 0, 0], gcs_port).into(),
+                bind: ports.gcs_bind,
                 default_remote: gcs_remote,
             },
             EndpointConfig {
                 name: "api",
-                bind: ([0, 0, 0, 0], api_port).into(),
+                bind: ports.api_bind,
                 default_remote: api_remote,
             },
         ];
@@ -175,6 +216,34 @@ impl LinkedVehicle {
     pub fn storage(&self) -> &VehicleStorage {
         &self.storage
     }
+
+    /// This vehicle's entry in the ready file (instance `i`).
+    pub fn ready_entry(&self, i: u16) -> ReadyVehicle {
+        let a = self.local_addrs();
+        let gcs = a.first().copied().unwrap_or(([0, 0, 0, 0], 0).into());
+        let api = a.get(1).copied().unwrap_or(gcs);
+        let (gcs_url, gcs_mavsdk_url, gcs_pymavlink_url) = ready::urls(gcs);
+        let (api_url, mavsdk_url, pymavlink_url) = ready::urls(api);
+        let data = self.storage.data();
+        ReadyVehicle {
+            instance: u32::from(i),
+            sysid: self.sim.bridge().system_id,
+            gcs_port: gcs.port(),
+            api_port: api.port(),
+            gcs_url,
+            api_url,
+            mavsdk_url,
+            pymavlink_url,
+            gcs_mavsdk_url,
+            gcs_pymavlink_url,
+            data_dir: ready::absolute(data.path()),
+            ulog_dir: ready::absolute(&data.log_dir()),
+            tlog_path: self
+                .tlog
+                .as_ref()
+                .map(|t| ready::absolute(&t.current_path())),
+        }
+    }
 }
 
 /// Back-pressure, from the free `room` of the link's replies lane (messages): how many inbound
@@ -200,12 +269,18 @@ pub fn instance_origin(home: &GeoOrigin, i: u16) -> GeoOrigin {
 
 /// Run the SITL until killed (or `duration_s`).
 pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
+    let plan = opts.validate()?;
     let mut vehicles = Vec::new();
-    for k in 0..opts.vehicles {
+    for (k, ports) in (0..opts.vehicles).zip(&plan.vehicles) {
         // Spawn point by instance number, so one process per vehicle (--instance) and one
         // process for all (--vehicles) put instance i at the same place.
         let i = opts.instance + k;
-        vehicles.push(LinkedVehicle::new(opts, i, instance_origin(&opts.home, i))?);
+        vehicles.push(LinkedVehicle::new(
+            opts,
+            i,
+            instance_origin(&opts.home, i),
+            ports,
+        )?);
     }
     print_banner(opts, &vehicles);
     let stop = stop_on_signal();
@@ -221,6 +296,13 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         let now_s = k as f64 * dt;
         for v in vehicles.iter_mut() {
             v.tick(now_s, dt);
+        }
+        if k == 1 {
+            if let Some(path) = &opts.ready_file {
+                ready_info(opts, &vehicles)
+                    .write(path)
+                    .map_err(|e| SitlError::Ready(path.clone(), e))?;
+            }
         }
         if opts.duration_s.is_some_and(|d| now_s >= d) || stop.load(Ordering::Relaxed) {
             break;
@@ -245,6 +327,9 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         report(&stats, vehicles.iter().map(|v| v.link.report()), nominal_s);
         report_signing(vehicles.iter().map(|v| &v.link.signing.stats));
     }
+    if let Some(path) = &opts.ready_file {
+        let _ = std::fs::remove_file(path);
+    }
     for v in vehicles.iter_mut() {
         v.link.signing.persist();
         v.storage.close();
@@ -253,6 +338,21 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         }
     }
     Ok(stats)
+}
+
+/// The ready file's contents for `vehicles` (instances from `opts.instance` on).
+fn ready_info(opts: &SitlOptions, vehicles: &[LinkedVehicle]) -> ReadyInfo {
+    ReadyInfo {
+        pid: std::process::id(),
+        vehicles: vehicles
+            .iter()
+            .zip(opts.instance..)
+            .map(|(v, i)| v.ready_entry(i))
+            .collect(),
+        swarm: None,
+        speed_factor: opts.speed_factor,
+        rate_hz: opts.rate_hz,
+    }
 }
 
 /// A flag set by SIGINT or SIGTERM, so the loop ends cleanly (ULogs closed, parameters on disk,
@@ -302,16 +402,27 @@ fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle]) {
         let api = a.get(1).map_or(0, SocketAddr::port);
         let gcs = a.first().map_or(0, SocketAddr::port);
         let i = u32::from(opts.instance) + k as u32;
-        let remote = v.api_remote.port();
+        let to = |r: Option<SocketAddr>| r.map_or("whoever speaks first".into(), |a| a.to_string());
         println!(
             "  instance {i}: sysid {} | GCS link on UDP {gcs} (sends to {}: QGroundControl, MAVProxy) | API link on UDP {api} (sends to {})",
-            v.sim.bridge().system_id, v.gcs_remote, v.api_remote
+            v.sim.bridge().system_id, to(v.gcs_remote), to(v.api_remote)
         );
         if v.link.signing.is_active() {
             println!("    MAVLink 2 signing: on (unsigned and wrongly signed frames are dropped)");
         }
-        println!("    MAVSDK:    Mavsdk(...).add_any_connection(\"udpin://0.0.0.0:{remote}\")");
-        println!("    pymavlink: mavutil.mavlink_connection(\"udpin:0.0.0.0:{remote}\")");
+        match v.api_remote {
+            Some(r) => {
+                let remote = r.port();
+                println!(
+                    "    MAVSDK:    Mavsdk(...).add_any_connection(\"udpin://0.0.0.0:{remote}\")"
+                );
+                println!("    pymavlink: mavutil.mavlink_connection(\"udpin:0.0.0.0:{remote}\")");
+            }
+            None => {
+                println!("    MAVSDK:    System().connect(\"udpout://127.0.0.1:{api}\")");
+                println!("    pymavlink: mavutil.mavlink_connection(\"udpout:127.0.0.1:{api}\")");
+            }
+        }
     }
     use std::io::Write;
     let _ = std::io::stdout().flush();

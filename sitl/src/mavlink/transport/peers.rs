@@ -54,6 +54,15 @@ pub struct PeerTable {
 }
 
 impl PeerTable {
+    /// A table with no peer yet: the endpoint sends nothing until someone speaks to it (an
+    /// ephemeral-port endpoint has no a-priori partner).
+    pub fn empty() -> Self {
+        Self {
+            peers: Vec::new(),
+            counters: PeerCounters::default(),
+        }
+    }
+
     /// A table holding only the permanent `default_remote`.
     pub fn new(default_remote: SocketAddr) -> Self {
         Self {
@@ -141,7 +150,7 @@ impl PeerTable {
         self.peers.len()
     }
 
-    /// True when the table is empty (never: the default remote stays).
+    /// True when the table is empty (only without a default remote, before anyone spoke).
     pub fn is_empty(&self) -> bool {
         self.peers.is_empty()
     }
@@ -153,6 +162,19 @@ mod tests {
 
     fn addr(port: u16) -> SocketAddr {
         ([127, 0, 0, 1], port).into()
+    }
+
+    #[test]
+    fn an_empty_table_answers_whoever_speaks_first() {
+        let mut t = PeerTable::empty();
+        assert!(t.is_empty());
+        assert!(t.targets(0.0).is_empty());
+        assert!(t.admit(addr(1000), 1.0, true).is_some());
+        assert_eq!(t.targets(1.0), vec![addr(1000)]);
+        assert!(
+            t.targets(20.0).is_empty(),
+            "no permanent peer to fall back to"
+        );
     }
 
     #[test]
