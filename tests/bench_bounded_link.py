@@ -18,18 +18,19 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 os.environ.setdefault("MAVLINK20", "1")
-from conftest import OCTOLINK_BIN, MavClient, free_udp_ports, mav  # noqa: E402
+import tempfile  # noqa: E402
+
+from conftest import OCTOLINK_BIN, MavClient, OctolinkSitl, mav  # noqa: E402
 
 BIN = sys.argv[1] if len(sys.argv) > 1 else OCTOLINK_BIN
-api_port, api_remote, gcs_port, gcs_remote = free_udp_ports(4)
-LOG = Path("/tmp") / f"bench_bounded_link.{os.getpid()}.log"
-log = open(LOG, "w")
-p = subprocess.Popen([BIN, "sitl", "--stats", "--duration", "14", "--api-port", str(api_port), "--api-remote", f"127.0.0.1:{api_remote}",
-    "--gcs-port", str(gcs_port), "--gcs-remote", f"127.0.0.1:{gcs_remote}"], stdout=log, stderr=subprocess.STDOUT)
+# Ephemeral ports (the ready file says which): nothing to probe, nothing to race.
+sitl = OctolinkSitl.start(tempfile.mkdtemp(prefix="bench_bounded_link."), binary=BIN,
+                          extra_args=["--stats", "--duration", "14"])
+p, api_port, LOG = sitl.proc, sitl.vehicle.api_port, sitl.log_path
 def rss():
     for l in open(f"/proc/{p.pid}/status"):
         if l.startswith("VmRSS"): return int(l.split()[1])
-c = MavClient(f"udpin:127.0.0.1:{api_remote}")
+c = MavClient(sitl.pymavlink_url)
 c.recv("HEARTBEAT", 5)
 c.target_system = 1
 c.pump(1.0)
@@ -70,7 +71,5 @@ print("rss before", r0, "after", rss(), "kB")
 try:
     p.wait(timeout=30)
 except subprocess.TimeoutExpired:
-    p.kill()
-    p.wait(timeout=5)
-log.close()
+    sitl.stop()
 print(LOG.read_text()[-1500:])
