@@ -52,7 +52,12 @@ def fly(sitl):
 FAILING = SUITE + r'''
 def test_fails_on_purpose(octolink_sitl):
     sitl = octolink_sitl(speed_factor=2)
-    fly(sitl)
+    c = MavClient(sitl.pymavlink_url)
+    c.wait_heartbeat(timeout=10.0)
+    c.wait_position_valid()
+    assert c.arm().result == 0  # the ULog starts at arming (SDLOG_MODE 0, as PX4)
+    c.wait_armed(True)
+    c.pump(0.3)
     record("failing", sitl, tlog=str(sitl.tlog_path))
     assert False, "failing on purpose"
 
@@ -67,7 +72,7 @@ def test_params_are_set_before_the_body(octolink_sitl):
         c.close()
 
 def test_readme_example(octolink_sitl):  # gcs-scripts/README.md, as written there
-    sitl = octolink_sitl(speed_factor=10, params={"MIS_TAKEOFF_ALT": 4.0})
+    sitl = octolink_sitl(speed_factor=5, params={"MIS_TAKEOFF_ALT": 4.0})
     c = MavClient(sitl.pymavlink_url)                # udpout:127.0.0.1:<ephemeral port>
     assert c.wait_heartbeat().get_srcSystem() == sitl.sysid
     c.arm_and_takeoff(expect_alt=4.0)
@@ -96,8 +101,8 @@ def run_inner(tmp: Path, name: str, source: str, *args: str, env_extra=None) -> 
     d = tmp / name
     d.mkdir()
     (d / f"test_{name}.py").write_text(source)
-    env = dict(os.environ, PYTHONPATH=str(GCS_SCRIPTS), OUT=str(d / "out"), OCTOLINK_BIN=OCTOLINK_BIN,
-               **(env_extra or {}))
+    env = dict(os.environ, PYTHONPATH=str(GCS_SCRIPTS), OUT=str(d / "out"), OCTOLINK_BIN=OCTOLINK_BIN)
+    env.update(env_extra or {})
     cmd = [sys.executable, "-m", "pytest", "-q", "-p", "octolink_testing.plugin", "-p", "no:cacheprovider",
            "--basetemp", str(d / "tmp"), "--junitxml", str(d / "junit.xml"), *args, f"test_{name}.py"]
     return subprocess.Popen(cmd, cwd=d, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

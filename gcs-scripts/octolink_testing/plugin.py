@@ -92,12 +92,17 @@ def pytest_runtest_makereport(item, call):
             continue
         rep.sections.append((f"octolink sitl [{s.name}]", s.describe()))
         rep.sections.append((f"octolink sitl [{s.name}] output tail ({s.log_path})", s.log_tail(tail)))
-        rep.user_properties.append(("octolink_log", str(s.log_path)))
+        props = [("octolink_log", str(s.log_path))]
         for v in s.vehicles:
-            for u in v.ulogs():
-                rep.user_properties.append(("octolink_ulog", str(u)))
+            props += [("octolink_ulog", str(u)) for u in v.ulogs()]
             if v.tlog_path:
-                rep.user_properties.append(("octolink_tlog", str(v.tlog_path)))
+                props.append(("octolink_tlog", str(v.tlog_path)))
+        for p in props:
+            if p not in rep.user_properties:
+                rep.user_properties.append(p)
+            # junitxml writes the properties of the teardown report, which copies the item's.
+            if p not in item.user_properties:
+                item.user_properties.append(p)
 
 
 class SitlFactory:

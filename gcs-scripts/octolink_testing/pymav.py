@@ -111,7 +111,11 @@ class MavClient:
         source_system: int = 255,
         source_component: int = 0,
         heartbeat: bool = True,
+        heartbeat_hz: float = 1.0,
     ):
+        """`heartbeat_hz`: the GCS HEARTBEAT rate in wall-clock Hz. The vehicle times the data
+        link out after COM_DL_LOSS_T simulated seconds (10): at speed factor X, 1 Hz wall is one
+        heartbeat per X simulated seconds, so give X Hz or more from X = 5 on."""
         self.name = name
         self.url = url
         self.conn = mavutil.mavlink_connection(
@@ -119,6 +123,7 @@ class MavClient:
         )
         self.t0 = time.monotonic()
         self.send_heartbeat = heartbeat
+        self._hb_period_s = 1.0 / heartbeat_hz
         self._next_hb = 0.0
         self._streams: dict[str, list] = {}  # name -> [make_msg, period, next_due]
         self.last: dict[str, object] = {}  # latest message per type from the vehicle
@@ -158,7 +163,7 @@ class MavClient:
         now = time.monotonic()
         if self.send_heartbeat and now >= self._next_hb and self.conn_has_peer():
             self.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, mav.MAV_STATE_ACTIVE)
-            self._next_hb = now + 1.0
+            self._next_hb = now + self._hb_period_s
         for s in self._streams.values():
             if now >= s[2]:
                 msg = s[0]()
