@@ -98,6 +98,11 @@ class Sitl:
         a = self._sitl.args if self._sitl else self.args
         return Path(a[a.index("--data-dir") + 1]) if "--data-dir" in a else self.workdir / "data"
 
+    @property
+    def vehicles(self):
+        """Every vehicle's ports, sysid and URLs (octolink_testing.sitl.Vehicle), from the ready file."""
+        return self._sitl.vehicles if self._sitl else []
+
     # Connection strings a client uses.
     @property
     def api_pymavlink(self) -> str:
@@ -119,8 +124,8 @@ class Sitl:
 
     def start(self) -> "Sitl":
         try:
-            self._sitl = OctolinkSitl.start(self.workdir, binary=self.args[0], extra_args=self.args[2:],
-                                            name=self.name)
+            self._sitl = OctolinkSitl.start(self.workdir, binary=self.args[0],
+                                            extra_args=_last_wins(self.args[2:]), name=self.name)
         except StartError as e:
             pytest.fail(f"octolink sitl [{self.name}] did not start: {e}", pytrace=False)
         self.proc = self._sitl.proc
@@ -147,6 +152,24 @@ class Sitl:
 
     def log_tail(self, n_chars: int = 20000) -> str:
         return self._sitl.log_tail(n_chars) if self._sitl else ""
+
+
+_SINGLE_VALUED = {"--speed-factor", "--api-port", "--gcs-port", "--api-remote", "--gcs-remote", "--data-dir",
+                  "--ready-file"}
+
+
+def _last_wins(args: list[str]) -> list[str]:
+    """A test's own --data-dir (etc.) replaces the default one (clap refuses a flag given twice)."""
+    last = {a: k for k, a in enumerate(args) if a in _SINGLE_VALUED}
+    out, k = [], 0
+    while k < len(args):
+        a = args[k]
+        if a in _SINGLE_VALUED and last[a] != k:
+            k += 2
+            continue
+        out.append(a)
+        k += 1
+    return out
 
 
 @pytest.fixture

@@ -8,7 +8,6 @@ Not a test module; imported by tests/test_mission_*.py, test_failsafe_*.py, test
 from __future__ import annotations
 
 import math
-import socket
 import threading
 import time
 from dataclasses import dataclass, field
@@ -175,27 +174,6 @@ def same_item(got, want: Item) -> bool:
         and eq(got.z, want.z)
         and all(eq(a, b) for a, b in zip((got.param1, got.param2, got.param3, got.param4), want.params))
     )
-
-
-def consecutive_free_udp_ports(n: int, tries: int = 200) -> int:
-    """A base port b such that b..b+n-1 are free on 127.0.0.1 (checked by binding them)."""
-    import random
-
-    for _ in range(tries):
-        base = random.randint(20000, 60000 - n)
-        socks = []
-        try:
-            for p in range(base, base + n):
-                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                socks.append(s)
-                s.bind(("127.0.0.1", p))
-            return base
-        except OSError:
-            continue
-        finally:
-            for s in socks:
-                s.close()
-    raise RuntimeError(f"no {n} consecutive free UDP ports")
 
 
 def wait_for(pred, timeout: float, what: str, period: float = 0.05):

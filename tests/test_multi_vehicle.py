@@ -9,7 +9,7 @@ import pytest
 
 from conftest import HOME, MavClient, Sitl
 from missionlib import MavsdkDrone as Drone
-from missionlib import consecutive_free_udp_ports, horizontal_distance_m, ned_to_geodetic, wait_for
+from missionlib import horizontal_distance_m, ned_to_geodetic, wait_for
 
 mavsdk = pytest.importorskip("mavsdk")
 from mavsdk.plugins.mission import MissionItem, MissionPlan  # noqa: E402
@@ -21,26 +21,9 @@ SPAWN_SPACING_M = 2.0
 
 
 @pytest.fixture
-def multi_sitl(request, tmp_path):
-    """One SITL process with N vehicles; ports: vehicle k uses base + k on each link."""
-    bases = {}
-    for key in ("api_port", "api_remote", "gcs_port", "gcs_remote"):
-        while True:
-            b = consecutive_free_udp_ports(N)
-            if all(abs(b - o) >= N for o in bases.values()):
-                bases[key] = b
-                break
-    s = Sitl(tmp_path, "multi", ["--vehicles", N], SPEED)
-    s.api_port, s.api_remote, s.gcs_port, s.gcs_remote = (
-        bases["api_port"], bases["api_remote"], bases["gcs_port"], bases["gcs_remote"])
-    s.args[4:12] = ["--api-port", str(s.api_port), "--api-remote", f"127.0.0.1:{s.api_remote}",
-                    "--gcs-port", str(s.gcs_port), "--gcs-remote", f"127.0.0.1:{s.gcs_remote}"]
-    request.node._octolink_sitls = [s]
-    s.start()
-    yield s
-    s.stop()
-    assert s.exit_before_stop is None, f"SITL exited by itself:\n{s.log_tail()}"
-    assert "panicked" not in s.log_text()
+def multi_sitl(sitl_factory):
+    """One SITL process with N vehicles, each on its own ephemeral ports (from the ready file)."""
+    return sitl_factory("--vehicles", N, speed_factor=SPEED, name="multi")
 
 
 def square(origin, side, alt):
@@ -58,7 +41,8 @@ def test_three_vehicles_fly_missions_at_once(multi_sitl):
     banner = s.log_text()
     for k in range(N):
         assert f"instance {k}: sysid {k + 1}" in banner, banner
-    drones = [Drone(f"udpin://127.0.0.1:{s.api_remote + k}", timeout_s=20.0) for k in range(N)]
+    assert [v.sysid for v in s.vehicles] == list(range(1, N + 1))
+    drones = [Drone(v.mavsdk_url, timeout_s=20.0) for v in s.vehicles]
     try:
         homes = []
         for k, d in enumerate(drones):

@@ -110,10 +110,12 @@ def test_keyed_pymavlink_arms_takes_off_and_lands(sitl_factory, client_factory, 
 
 @pytest.mark.timeout(90)
 def test_unsigned_and_wrong_key_clients_are_ignored(sitl_factory, client_factory, tmp_path):
-    sitl = signed_sitl(sitl_factory, tmp_path, "--stats", speed_factor=4.0)
     # An unsigned client still hears the (signed) telemetry: pymavlink without a key ignores
-    # signatures. Its ARM gets no ACK and the vehicle stays disarmed.
-    stranger = client_factory(sitl.api_pymavlink, name="unsigned")
+    # signatures. Its ARM gets no ACK and the vehicle stays disarmed. It listens (bound first on an
+    # ephemeral port, given as the API link's remote): the vehicle never adopts an unsigned peer.
+    stranger = client_factory("udpin:127.0.0.1:0", name="unsigned")
+    sitl = signed_sitl(sitl_factory, tmp_path, "--stats", "--api-remote", stranger.local_address(),
+                       speed_factor=4.0)
     stranger.wait_heartbeat()
     with pytest.raises(MavTimeout):
         stranger.command_long(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196, timeout=2.0)
@@ -167,7 +169,9 @@ def test_flood_of_unsigned_wrong_key_and_replayed_frames_is_dropped(sitl_factory
 @pytest.mark.timeout(90)
 def test_setup_signing_installs_a_key_that_survives_a_restart(sitl_factory, client_factory, tmp_path):
     data = tmp_path / "data"
-    sitl = sitl_factory("--data-dir", data, name="first")
+    # The strangers listen on the API link's remote (bound first): an unsigned peer is never adopted.
+    stranger = client_factory("udpin:127.0.0.1:0", name="stranger")
+    sitl = sitl_factory("--data-dir", data, "--api-remote", stranger.local_address(), name="first")
     gcs = client_factory(sitl.gcs_pymavlink, name="gcs")
     gcs.wait_heartbeat()
     # Without a key, the first SETUP_SIGNING (unsigned, as MAVProxy's `signing setup` sends it)
@@ -181,7 +185,6 @@ def test_setup_signing_installs_a_key_that_survives_a_restart(sitl_factory, clie
     record = data / "0" / "mavlink-signing.bin"
     assert record.exists() and (record.stat().st_mode & 0o777) == 0o600
     # An unsigned stranger can no longer change the key nor command the vehicle.
-    stranger = client_factory(sitl.api_pymavlink, name="stranger")
     stranger.wait_heartbeat()
     stranger.mav.setup_signing_send(stranger.target_system, 1, WRONG_KEY, ts + 10**6)
     with pytest.raises(MavTimeout):
@@ -193,8 +196,8 @@ def test_setup_signing_installs_a_key_that_survives_a_restart(sitl_factory, clie
     for c in (gcs, stranger):
         c.close()
     # Restart without --signing-key: the stored key is in force.
-    again = sitl_factory("--data-dir", data, name="second")
-    stranger2 = client_factory(again.api_pymavlink, name="stranger2")
+    stranger2 = client_factory("udpin:127.0.0.1:0", name="stranger2")
+    again = sitl_factory("--data-dir", data, "--api-remote", stranger2.local_address(), name="second")
     stranger2.wait_heartbeat()
     with pytest.raises(MavTimeout):
         stranger2.command_long(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196, timeout=2.0)

@@ -136,6 +136,13 @@ class MavClient:
         self.target_system = None
         self.target_component = 1
 
+    def local_address(self) -> str:
+        """HOST:PORT this client's socket is bound to: with ``udpin:127.0.0.1:0`` the kernel picks
+        the port, and ``octolink sitl --api-remote`` (or --gcs-remote) given this address makes
+        the vehicle send to the client before it speaks (race-free: bound before the SITL starts)."""
+        host, port = self.conn.port.getsockname()[:2]
+        return f"{host}:{port}"
+
     def close(self) -> None:
         try:
             self.conn.close()
