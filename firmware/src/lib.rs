@@ -29,6 +29,7 @@ pub mod airframe;
 pub mod allocation;
 pub mod commander;
 pub mod control;
+pub mod geofence;
 pub mod mission;
 pub mod params;
 pub mod so3;

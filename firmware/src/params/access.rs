@@ -166,6 +166,14 @@ impl Params {
     pub fn gf_max_ver_dist_m(&self) -> Real {
         self.real(ParamId::GfMaxVerDist)
     }
+    /// GF_PREDICT: test the predicted stopping point instead of the position.
+    pub fn gf_predict(&self) -> bool {
+        self.int(ParamId::GfPredict) != 0
+    }
+    /// RTL_TYPE (0 home or closest rally point; see its description).
+    pub fn rtl_type(&self) -> i32 {
+        self.int(ParamId::RtlType)
+    }
     /// MAV_SYS_ID, 1..=255.
     pub fn mav_sys_id(&self) -> u8 {
         self.int(ParamId::MavSysId).clamp(1, 255) as u8

@@ -117,6 +117,8 @@ param_table! {
         "Maximum horizontal distance from home; 0 disables.";
     GfMaxVerDist = "GF_MAX_VER_DIST", F32, "m", [0.0, 10000.0], 0.0,
         "Maximum altitude above home; 0 disables.";
+    GfPredict = "GF_PREDICT", I32, "", [0.0, 1.0], 0.0,
+        "1: test the predicted stopping point (braking distance at MPC_ACC_HOR plus 0.2 s of travel) instead of the position, so the breach triggers before the fence (PX4, experimental, default off).";
     // --- MAVLink ---------------------------------------------------------------------------------
     MavSysId = "MAV_SYS_ID", I32, "", [1.0, 255.0], 1.0,
         "MAVLink system id (the SITL sets 1 + instance).";
@@ -130,7 +132,7 @@ param_table! {
     MpcThrHover = "MPC_THR_HOVER", F32, "norm", [0.1, 0.8], 0.5,
         "Hover thrust initial guess; as PX4 with its hover-thrust estimator on, the flight stack uses the hover thrust it knows (the model's), so this is informational.";
     RtlType = "RTL_TYPE", I32, "", [0.0, 3.0], 0.0,
-        "Return type (PX4: 0 home, 1 mission landing, 2 mission path, 3 closest safe point); Octolink stores it but always flies 0, straight to home then land.";
+        "Return type (PX4: 0 home or the closest rally point, 1 mission landing, 2 mission path, 3 closest safe point); Octolink flies 0 (straight to the closest of home and the rally points, then land) for every value (docs/geofence.md).";
     // --- Octolink controller gains (geometric controller, see module docs) ---------------------
     OctKpXy = "OCT_KP_XY", F32, "N/m", [0.01, 1000.0], 6.0,
         "Position gain k_x, north and east.";
