@@ -30,6 +30,13 @@ macro_rules! ctx {
                 gcs_heartbeat_s: $s.gcs_heartbeat_s,
                 ..Sensors::default()
             },
+            // GF_MAX_* (no zones), as the vehicle evaluates it each step.
+            geofence: firmware::geofence::Geofence::new().status(
+                &$s.params,
+                $s.c.home_ned_m(),
+                &$s.state.pos_ned_m,
+                &$s.state.vel_ned_m_s,
+            ),
             ..Context::new(&$s.state, &$s.params)
         }
     };

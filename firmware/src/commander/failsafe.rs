@@ -4,7 +4,6 @@
 use super::events::Event;
 use super::inputs::Context;
 use super::modes::FlightMode;
-use super::shaper::xy;
 use super::Commander;
 use crate::Real;
 
@@ -54,7 +53,7 @@ pub(super) struct FailsafeState {
     pub(super) bat_crit: bool,
     /// Battery at or below BAT_EMERGEN_THR.
     pub(super) bat_emerg: bool,
-    /// Outside GF_MAX_HOR_DIST / GF_MAX_VER_DIST from home.
+    /// Outside the fence zones or GF_MAX_HOR_DIST / GF_MAX_VER_DIST (maybe predicted).
     pub(super) gf_breach: bool,
 }
 
@@ -153,11 +152,9 @@ impl Commander {
             }
         }
 
-        // Geofence.
-        if let Some(home) = self.home {
-            let d = ctx.state.pos_ned_m - home;
-            let (hor, ver) = (p.gf_max_hor_dist_m(), p.gf_max_ver_dist_m());
-            let breach = (hor > 0.0 && xy(&d).norm() > hor) || (ver > 0.0 && -d.z > ver);
+        // Geofence: zones, GF_PREDICT and GF_MAX_* (crate::geofence evaluates them).
+        {
+            let breach = ctx.geofence.breached;
             if !breach {
                 self.failsafe.gf_breach = false;
             } else if in_air && !self.failsafe.gf_breach {

@@ -1,6 +1,7 @@
 //! Inputs of the commander: manual sticks, offboard setpoints, the mission executor's
 //! navigation target, and the per-step [`Context`].
 
+use crate::geofence::{FenceStatus, RallyPoints};
 use super::requests::Refusal;
 use super::shaper::xy;
 use super::Commander;
@@ -186,6 +187,11 @@ pub struct Context<'a> {
     pub hover_thrust: Real,
     /// Ground distance, battery, GCS link and mission facts ([`Sensors`]).
     pub sensors: Sensors,
+    /// The geofence verdict this step (`crate::geofence::Geofence::status`: zones, GF_PREDICT,
+    /// GF_MAX_*); default: no breach.
+    pub geofence: FenceStatus,
+    /// Rally points, north-east, m, for the Return destination; default: none.
+    pub rally: RallyPoints,
 }
 
 impl<'a> Context<'a> {
@@ -199,6 +205,8 @@ impl<'a> Context<'a> {
             thrust_to_weight: Real::NAN,
             hover_thrust: 0.5,
             sensors: Sensors::default(),
+            geofence: FenceStatus::default(),
+            rally: RallyPoints::new(),
         }
     }
 }

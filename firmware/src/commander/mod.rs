@@ -47,8 +47,10 @@
 //!   takeoff never descends (target = the higher of the two).
 //! - **Land** holds the horizontal position where the vehicle stops and descends at
 //!   MPC_Z_VEL_MAX_DN above MPC_LAND_ALT1, MPC_LAND_SPEED below MPC_LAND_ALT2 (linear between).
-//! - **Return**: climb to max(RTL_RETURN_ALT, current altitude) above home, fly home at
-//!   MPC_XY_CRUISE, descend to RTL_DESCEND_ALT, land (RTL_LAND_DELAY = 0, no cone, no rally points).
+//! - **Return**: climb to max(RTL_RETURN_ALT, current altitude) above home, fly at MPC_XY_CRUISE
+//!   to the closest of home and the rally points (`crate::geofence::rtl_destination_ne_m`, chosen
+//!   when Return starts), descend to RTL_DESCEND_ALT above home, land (RTL_LAND_DELAY = 0, no
+//!   cone). Arming is refused outside the geofence zones unless GF_ACTION is 0.
 //! - **Offboard**: entering needs a setpoint younger than COM_OF_LOSS_T (armed or not). When the
 //!   setpoints stop for COM_OF_LOSS_T the commander applies COM_OBL_RC_ACT (default: Position,
 //!   which without manual input falls back to Hold = position hold where the vehicle stops) and
@@ -56,7 +58,7 @@
 //! - **Manual modes** (Position, Altitude, Stabilized, Manual) need MANUAL_CONTROL input younger
 //!   than COM_RC_LOSS_T. Its loss while armed applies NAV_RCL_ACT (default Return).
 //! - Data link loss (NAV_DLL_ACT, COM_DL_LOSS_T), battery (COM_LOW_BAT_ACT, BAT_*_THR), geofence
-//!   (GF_ACTION, GF_MAX_*) and loss of the position estimate (auto modes -> Land, Position ->
+//!   (GF_ACTION on [`Context::geofence`]: zones, GF_PREDICT, GF_MAX_*; `docs/geofence.md`) and loss of the position estimate (auto modes -> Land, Position ->
 //!   Altitude) are failsafes too. PX4's COM_FAIL_ACT_T hold delay is not modelled.
 //! - **Flight termination** ([`Request::FlightTermination`], a Terminate failsafe action, or the
 //!   vehicle's failure detector through [`Commander::terminate_by_failure`]): [`Event::Terminated`],
@@ -172,6 +174,8 @@ pub struct Commander {
     land_xy: Vec2,
     land_yaw: Real,
     rtl_phase: RtlPhase,
+    /// Where Return flies, north-east, m (home or a rally point; chosen when Return starts).
+    rtl_dest_ne_m: Vec2,
     /// The reference generator while it is live (tracking modes); `None` otherwise.
     shaper: Option<Shaper>,
     events: EventQueue,
@@ -225,6 +229,7 @@ impl Commander {
             land_xy: Vec2::zeros(),
             land_yaw: 0.0,
             rtl_phase: RtlPhase::Climb,
+            rtl_dest_ne_m: Vec2::zeros(),
             shaper: None,
             events: EventQueue::new(),
             terminated: false,

@@ -350,6 +350,12 @@ impl Commander {
         }
         let z_ret = (home.z - p.rtl_return_alt_m()).min(pos.z);
         let stop = self.stop_point(ctx);
+        self.rtl_dest_ne_m = crate::geofence::rtl_destination_ne_m(
+            p.rtl_type(),
+            &xy(&home),
+            &ctx.rally,
+            &xy(&pos),
+        );
         self.rtl_phase = RtlPhase::Climb;
         self.auto = AutoGoal {
             pos: Vec3::new(stop.x, stop.y, z_ret),
@@ -379,12 +385,13 @@ impl Commander {
             }
             FlightMode::Rtl if self.armed => {
                 let home = self.home.unwrap_or(pos);
+                let dest = self.rtl_dest_ne_m;
                 let near_z = ComplexField::abs(pos.z - self.auto.pos.z) <= p.nav_mc_alt_rad_m();
                 let near_xy = (xy(&pos) - xy(&self.auto.pos)).norm() <= p.nav_acc_rad_m();
                 match self.rtl_phase {
                     RtlPhase::Climb if near_z => {
                         self.rtl_phase = RtlPhase::Return;
-                        self.auto.pos = Vec3::new(home.x, home.y, self.auto.pos.z);
+                        self.auto.pos = Vec3::new(dest.x, dest.y, self.auto.pos.z);
                     }
                     RtlPhase::Return if near_xy && near_z => {
                         self.rtl_phase = RtlPhase::Descend;

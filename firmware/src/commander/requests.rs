@@ -97,6 +97,8 @@ pub enum Refusal {
     ArmNoMission,
     /// Arming in a mode that prevents it (Land, Return).
     ArmModePrevents(FlightMode),
+    /// Arming outside the geofence zones while GF_ACTION is not 0 (PX4's pre-arm check).
+    ArmOutsideGeofence,
     /// Disarming (not forced) while not landed.
     DisarmNotLanded,
     /// Takeoff while disarmed.
@@ -141,6 +143,7 @@ impl Refusal {
             Refusal::ArmNoManualControl => "Arming denied: no manual control input",
             Refusal::ArmNoOffboardSetpoint => "Arming denied: no offboard setpoint",
             Refusal::ArmNoMission => "Arming denied: no valid mission",
+            Refusal::ArmOutsideGeofence => "Arming denied: vehicle outside geofence",
             Refusal::ArmModePrevents(m) => per_mode!(m, "Arming denied: not possible in ", " mode"),
             Refusal::DisarmNotLanded => "Disarming denied: not landed",
             Refusal::TakeoffNotArmed => "Takeoff denied: not armed",
@@ -309,6 +312,9 @@ impl Commander {
             }
             if self.mode.prevents_arming() {
                 return Err(Refusal::ArmModePrevents(self.mode));
+            }
+            if ctx.geofence.outside_now && ctx.params.gf_action() != 0 {
+                return Err(Refusal::ArmOutsideGeofence);
             }
             self.check_mode(self.mode, now_s, ctx)
                 .map_err(|e| match e {

@@ -26,6 +26,7 @@ use crate::commander::{
     Commander, Context, Event, FailureDetector, ManualInput, OffboardSetpoint, Refusal, Request,
 };
 use crate::control::{ControlStack, ControllerParams};
+use crate::geofence::{Geofence, RallyPoints};
 use crate::mission::Mission;
 use crate::params::{ParamError, ParamType, Params};
 use crate::state::{VehicleState, Wrench};
@@ -78,6 +79,10 @@ pub struct Vehicle {
     params: Params,
     commander: Commander,
     mission: Mission,
+    /// The geofence (`crate::geofence`), kept across reboots as PX4's dataman.
+    geofence: Geofence,
+    /// The rally points, kept across reboots.
+    rally: RallyPoints,
     allocator: Allocator,
     control: ControlStack<VEHICLE_MAX_ESTIMATOR_ORDER>,
     last_thrust_n: Real,
@@ -108,6 +113,8 @@ impl Vehicle {
             params,
             commander: Commander::new(),
             mission: Mission::new(),
+            geofence: Geofence::new(),
+            rally: RallyPoints::new(),
             control,
             last_thrust_n: 0.0,
             detector: FailureDetector::new(),
@@ -124,8 +131,11 @@ impl Vehicle {
     /// (PX4 keeps both in storage).
     pub fn reboot(&mut self) {
         let mission = self.mission.clone();
+        let (geofence, rally) = (self.geofence.clone(), self.rally);
         *self = Self::new(self.model, self.params);
         self.mission = mission;
+        self.geofence = geofence;
+        self.rally = rally;
     }
 
     /// The estimated external wrench (seed eq. 38), `None` while the estimator is off
@@ -222,6 +232,37 @@ impl Vehicle {
         &mut self.mission
     }
 
+    /// The geofence in force (zones north-east, m, local frame).
+    pub fn geofence(&self) -> &Geofence {
+        &self.geofence
+    }
+
+    /// Replace the geofence (a validated one: `crate::geofence::GeofenceBuilder::finish`); takes
+    /// effect at the next step, in flight too.
+    pub fn set_geofence(&mut self, fence: Geofence) {
+        self.geofence = fence;
+    }
+
+    /// The rally points (north-east, m, local frame).
+    pub fn rally(&self) -> &RallyPoints {
+        &self.rally
+    }
+
+    /// Replace the rally points; the next Return start uses them.
+    pub fn set_rally(&mut self, rally: RallyPoints) {
+        self.rally = rally;
+    }
+
+    /// The geofence verdict for `state` now (zones, GF_PREDICT, GF_MAX_* about home).
+    pub fn geofence_status(&self, state: &VehicleState) -> crate::geofence::FenceStatus {
+        self.geofence.status(
+            &self.params,
+            self.commander.home_ned_m(),
+            &state.pos_ned_m,
+            &state.vel_ned_m_s,
+        )
+    }
+
     /// Next commander event (for STATUSTEXT), oldest first.
     pub fn pop_event(&mut self) -> Option<Event> {
         self.commander.pop_event()
@@ -250,7 +291,7 @@ impl Vehicle {
         sensors: &Sensors,
     ) -> Result<(), Refusal> {
         let mission_valid = self.mission.is_valid();
-        let ctx = context(
+        let mut ctx = context(
             &self.params,
             &self.model,
             self.last_thrust_n,
@@ -258,6 +299,8 @@ impl Vehicle {
             sensors,
             mission_valid,
         );
+        ctx.geofence = self.geofence_status(state);
+        ctx.rally = self.rally;
         self.commander.request(now_s, req, &ctx)
     }
 

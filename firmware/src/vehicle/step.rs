@@ -16,7 +16,7 @@ impl Vehicle {
         let mission_valid = self.mission.is_valid();
         // A snapshot: the context borrows it while the failure actions change the vehicle.
         let params = self.params;
-        let ctx = context(
+        let mut ctx = context(
             &params,
             &self.model,
             self.last_thrust_n,
@@ -24,6 +24,8 @@ impl Vehicle {
             sensors,
             mission_valid,
         );
+        ctx.geofence = self.geofence_status(state);
+        ctx.rally = self.rally;
         if self.commander.is_terminated() {
             return self.motors_off();
         }

@@ -24,6 +24,13 @@ macro_rules! ctx {
                 mission_valid: $s.mission_valid,
                 rotor_speed_rad_s: None,
             },
+            // GF_MAX_* (no zones), as the vehicle evaluates it each step.
+            geofence: firmware::geofence::Geofence::new().status(
+                &$s.params,
+                $s.c.home_ned_m(),
+                &$s.state.pos_ned_m,
+                &$s.state.vel_ned_m_s,
+            ),
             ..Context::new(&$s.state, &$s.params)
         }
     };
