@@ -168,14 +168,19 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
         }),
         SYS_STATUS_DATA::ID => {
             // gyro 1, accel 2, mag 4, abs pressure 8, GPS 32, motor outputs 0x8000,
-            // AHRS 0x200000, battery 0x2000000, pre-arm check 0x10000000.
-            let sensors = 0x1 | 0x2 | 0x4 | 0x8 | 0x20 | 0x8000 | 0x20_0000 | 0x200_0000;
+            // geofence 0x100000 (healthy unless breached), AHRS 0x200000, battery 0x2000000,
+            // pre-arm check 0x10000000.
+            let sensors =
+                0x1 | 0x2 | 0x4 | 0x8 | 0x20 | 0x8000 | 0x10_0000 | 0x20_0000 | 0x200_0000;
             let prearm_ok = !c.armed() && c.landed() && s.battery.remaining() > 0.0;
-            let health = if prearm_ok || c.armed() {
+            let mut health = if prearm_ok || c.armed() {
                 sensors | 0x1000_0000
             } else {
                 sensors
             };
+            if s.vehicle.geofence_status(s.state).breached {
+                health &= !0x10_0000;
+            }
             MavMessage::SYS_STATUS(SYS_STATUS_DATA {
                 onboard_control_sensors_present: MavSysStatusSensor::from_bits_truncate(
                     sensors | 0x1000_0000,

@@ -1,7 +1,7 @@
 //! Mission download: MISSION_REQUEST_LIST -> MISSION_COUNT -> MISSION_REQUEST_INT (or
 //! MISSION_REQUEST: then MISSION_ITEM in degrees) -> items exactly as uploaded -> the client's
 //! MISSION_ACK. Items are served statelessly by seq; a seq beyond the list is answered
-//! MAV_MISSION_INVALID_SEQUENCE. Fence and rally lists are empty. Another client's upload in
+//! MAV_MISSION_INVALID_SEQUENCE. Fence and rally lists are served the same way. Another client's upload in
 //! progress does not block a download: it reads the stored mission.
 //!
 //! May use the mission module's state and helpers and the `mavlink` crate's messages.
@@ -13,7 +13,7 @@ use super::convert::mav_frame;
 use super::{ack_error, mav_type, send, text, MissionLink, Partner, TYPE_MISSION};
 use crate::mavlink::wire::Outbound;
 use ::mavlink::dialects::common::{
-    MavCmd, MavMessage, MavMissionType, MavSeverity, MISSION_COUNT_DATA, MISSION_ITEM_DATA,
+    MavCmd, MavMessage, MavSeverity, MISSION_COUNT_DATA, MISSION_ITEM_DATA,
     MISSION_ITEM_INT_DATA,
 };
 use firmware::mission::ItemError;
@@ -47,7 +47,7 @@ impl MissionLink {
                 self.download = (!self.stored.is_empty()).then_some((*from, now_s));
                 (self.stored.len() as u16, self.opaque_id())
             }
-            _ => (0, 0),
+            t => (self.list(t).len() as u16, self.list_id(t)),
         };
         send(
             out,
@@ -72,9 +72,7 @@ impl MissionLink {
         int: bool,
         out: &mut Vec<Outbound>,
     ) {
-        let item = (mission_type == TYPE_MISSION)
-            .then(|| self.stored.get(usize::from(seq)))
-            .flatten();
+        let item = self.list(mission_type).get(usize::from(seq));
         let Some(it) = item.copied() else {
             ack_error(out, from, mission_type, ItemError::InvalidSequence);
             return;
@@ -101,7 +99,7 @@ impl MissionLink {
                 frame: mav_frame(it.frame),
                 current: u8::from(seq == 0),
                 autocontinue: it.autocontinue,
-                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                mission_type: mav_type(mission_type),
             })
         } else {
             let (frame, scale) = it.float_frame_and_scale();
@@ -120,7 +118,7 @@ impl MissionLink {
                 frame: mav_frame(frame),
                 current: u8::from(seq == 0),
                 autocontinue: it.autocontinue,
-                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                mission_type: mav_type(mission_type),
             })
         };
         send(out, from.dest(), msg);

@@ -27,10 +27,9 @@
 //!   MISSION_REQUEST: then MISSION_ITEM in degrees) -> items exactly as uploaded -> the client's
 //!   MISSION_ACK. Items are served statelessly by seq; a seq beyond the list is answered
 //!   MAV_MISSION_INVALID_SEQUENCE.
-//! - **Fence (1) and rally (2)** are not implemented: lists are empty (COUNT 0), COUNT 0 and
-//!   CLEAR_ALL are ACCEPTED, an upload with items is refused at once with
-//!   MAV_MISSION_UNSUPPORTED, so QGroundControl's connect sequence (mission, fence, rally
-//!   downloads) completes and a fence upload fails clearly. Other mission types: UNSUPPORTED.
+//! - **Fence (1) and rally (2)**: uploads, clears and validation in [`fence`] (rally items in
+//!   [`rally`]); downloads as the mission's, from [`MissionLink::list`]. Other mission types:
+//!   UNSUPPORTED.
 //! - MISSION_CLEAR_ALL (type 0 or 255), MISSION_SET_CURRENT, MAV_CMD_DO_SET_MISSION_CURRENT (224:
 //!   p1 seq, p2 1 resets jump counters) and MAV_CMD_MISSION_START (300: p1 first item, NaN or < 0
 //!   keeps the current one; p2 ignored) -> AUTO.MISSION.
@@ -39,7 +38,7 @@
 //!   MISSION_ITEM_REACHED when an item is done.
 //!
 //! Coordinates: see [`convert`]. Submodules: [`convert`] (items), [`upload`], [`download`],
-//! [`commands`] (MISSION_START, DO_SET_MISSION_CURRENT); this module holds the transfer state,
+//! [`commands`] (MISSION_START, DO_SET_MISSION_CURRENT), [`fence`] and [`rally`]; this module holds the transfer state,
 //! dispatch, progress and timeouts; `upload`, `download` and `commands` add `impl MissionLink`
 //! blocks and this module uses none of their items (no cycle). May use wire, context, px4, geo
 //! and `firmware`.
@@ -51,6 +50,8 @@
 pub mod commands;
 pub mod convert;
 pub mod download;
+pub mod fence;
+pub mod rally;
 pub mod upload;
 
 use crate::mavlink::context::LinkCtx;
@@ -147,6 +148,8 @@ pub struct MissionLink {
     download: Option<(Partner, f64)>,
     /// Sender of an upload that expired without an item, and when (s since boot).
     stalled: Option<(Partner, f64)>,
+    /// Fence and rally transfers and their stored items ([`fence`]).
+    pub geo: fence::GeoLink,
     /// Uploads accepted.
     pub uploads_accepted: u64,
     /// Uploads refused, cancelled or timed out.
@@ -174,8 +177,8 @@ pub fn mission_current(v: &Vehicle) -> MavMessage {
             MISSION_MODE_SUSPENDED
         },
         mission_id: m.opaque_id(),
-        fence_id: 0,
-        rally_points_id: 0,
+        fence_id: v.geofence().opaque_id(),
+        rally_points_id: v.rally().opaque_id(),
     })
 }
 
@@ -272,6 +275,9 @@ impl MissionLink {
     ) -> bool {
         let from = Partner::of(inb);
         let now_s = ctx.now_s;
+        if self.geo_handle(&from, msg, ctx, out) {
+            return true;
+        }
         match msg {
             MavMessage::MISSION_REQUEST_LIST(r) => {
                 self.request_list(now_s, &from, r.mission_type as u8, out)
@@ -326,6 +332,11 @@ impl MissionLink {
             self.download = None;
             v.mission_mut().clear();
         }
+        if mission_type == TYPE_ALL && !(self.geo_clear(TYPE_FENCE, v) & self.geo_clear(TYPE_RALLY, v)) {
+            warn(out, "Clear refused: fence/rally upload active");
+            ack_error(out, from, mission_type, ItemError::Error);
+            return;
+        }
         if matches!(
             mission_type,
             TYPE_MISSION | TYPE_FENCE | TYPE_RALLY | TYPE_ALL
@@ -360,6 +371,7 @@ impl MissionLink {
             send(out, Dest::All, mission_current(v));
         }
         self.upload_timeouts(now_s, out);
+        self.geo_tick(now_s, out);
         if self
             .download
             .is_some_and(|(_, t)| now_s - t > DOWNLOAD_TIMEOUT_S)

@@ -1,5 +1,5 @@
 //! Mission upload: MISSION_COUNT -> MISSION_REQUEST_INT per item -> MISSION_ITEM(_INT) ->
-//! MISSION_ACK; retries, cancellation by the client, timeouts; fence and rally refusals.
+//! MISSION_ACK; retries, cancellation by the client, timeouts (fence and rally: `fence`).
 //!
 //! Each item is converted ([`super::convert`]) and validated by `firmware::mission` as it arrives;
 //! the new mission replaces the old one only after the last item and the whole-mission checks.
@@ -8,7 +8,7 @@
 use super::convert::{to_input, RawItem, Xy};
 use super::{
     ack, ack_accepted, ack_error, request, warn, LastUpload, MissionLink, Partner, Upload,
-    MAX_RETRIES, RETRY_S, STALL_PENALTY_S, TYPE_FENCE, TYPE_MISSION, TYPE_RALLY,
+    MAX_RETRIES, RETRY_S, STALL_PENALTY_S, TYPE_MISSION,
 };
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::px4;
@@ -28,23 +28,8 @@ impl MissionLink {
         out: &mut Vec<Outbound>,
     ) {
         match mission_type {
+            // Fence and rally COUNTs never get here (`fence`).
             TYPE_MISSION => {}
-            TYPE_FENCE | TYPE_RALLY => {
-                if count == 0 {
-                    ack_accepted(out, from, mission_type, 0);
-                } else {
-                    warn(
-                        out,
-                        if mission_type == TYPE_FENCE {
-                            "Geofence upload not supported (use GF_MAX_*)"
-                        } else {
-                            "Rally point upload not supported"
-                        },
-                    );
-                    ack_error(out, from, mission_type, ItemError::Unsupported);
-                }
-                return;
-            }
             _ => {
                 ack_error(out, from, mission_type, ItemError::Unsupported);
                 return;
@@ -209,6 +194,9 @@ impl MissionLink {
     /// A MISSION_ITEM(_INT) that could not be decoded (unknown command or frame id).
     pub fn undecoded_item(&mut self, inb: &Inbound, it: &UndecodedItem, out: &mut Vec<Outbound>) {
         let from = Partner::of(inb);
+        if self.geo_undecoded(&from, it, out) {
+            return;
+        }
         let Some(up) = self.upload.as_ref() else {
             return;
         };
