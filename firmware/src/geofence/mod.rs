@@ -24,7 +24,7 @@ pub use circle::Circle;
 pub use predict::{braking_distance_m, test_point_ne_m, GEOFENCE_CHECK_INTERVAL_S};
 pub use rally::{rtl_destination_ne_m, RallyError, RallyPoints, RALLY_CAPACITY};
 
-use crate::mission::ItemError;
+use crate::mission::{ItemError, MissionItem, MissionPlan};
 use crate::params::Params;
 use crate::{Real, Vec3};
 use nalgebra::Vector2;
@@ -365,6 +365,25 @@ impl Geofence {
             }
         }
         !had_inclusion || inside_inclusion
+    }
+
+    /// PX4's mission feasibility check (`checkGeofence`): the index of the first mission item
+    /// whose horizontal position the zones do not allow (items without a position are skipped).
+    /// A mission with such an item is not valid: Mission mode and arming in it are refused.
+    pub fn first_violation(&self, plan: &MissionPlan) -> Option<usize> {
+        if self.is_empty() {
+            return None;
+        }
+        (0..plan.len()).find(|&k| {
+            let ne = match plan.get(k) {
+                Some(MissionItem::Waypoint { ne_m, .. }) => Some(*ne_m),
+                Some(MissionItem::Takeoff { ne_m, .. })
+                | Some(MissionItem::Land { ne_m, .. })
+                | Some(MissionItem::LoiterTime { ne_m, .. }) => *ne_m,
+                _ => None,
+            };
+            ne.is_some_and(|p| !self.allows(&Vec2::new(p[0], p[1])))
+        })
     }
 
     /// Evaluate the fence and GF_MAX_* at `pos_ned_m` moving at `vel_ned_m_s` (NED, m, m/s),

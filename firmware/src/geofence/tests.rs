@@ -254,3 +254,25 @@ fn return_goes_to_the_closest_safe_point() {
     }
     assert_eq!(r.push([0.0, 0.0]), Err(RallyError::NoSpace));
 }
+
+#[test]
+fn mission_feasibility_finds_the_first_item_outside() {
+    use crate::mission::{Altitude, MissionItem, MissionPlan};
+    let wp = |n: Real, e: Real| MissionItem::Waypoint {
+        ne_m: [n, e],
+        alt: Altitude::AboveHome(10.0),
+        hold_s: 0.0,
+        accept_radius_m: None,
+        yaw_rad: None,
+    };
+    let mut plan = MissionPlan::new();
+    plan.push(MissionItem::Delay { time_s: 1.0 }, true).unwrap();
+    plan.push(wp(0.0, 10.0), true).unwrap();
+    plan.push(wp(40.0, 40.0), true).unwrap();
+    let f = fence();
+    assert_eq!(f.first_violation(&plan), None);
+    plan.push(wp(21.0, 1.0), true).unwrap(); // in the exclusion circle
+    plan.push(wp(70.0, 0.0), true).unwrap(); // outside the inclusion square
+    assert_eq!(f.first_violation(&plan), Some(3));
+    assert_eq!(Geofence::new().first_violation(&plan), None);
+}

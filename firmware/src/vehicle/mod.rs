@@ -83,6 +83,10 @@ pub struct Vehicle {
     geofence: Geofence,
     /// The rally points, kept across reboots.
     rally: RallyPoints,
+    /// (mission opaque id, fence opaque id) the feasibility below was computed for.
+    feasibility_key: (u32, u32),
+    /// First mission item outside the fence (`Geofence::first_violation`).
+    fence_violation: Option<usize>,
     allocator: Allocator,
     control: ControlStack<VEHICLE_MAX_ESTIMATOR_ORDER>,
     last_thrust_n: Real,
@@ -115,6 +119,8 @@ impl Vehicle {
             mission: Mission::new(),
             geofence: Geofence::new(),
             rally: RallyPoints::new(),
+            feasibility_key: (0, 0),
+            fence_violation: None,
             control,
             last_thrust_n: 0.0,
             detector: FailureDetector::new(),
@@ -253,6 +259,17 @@ impl Vehicle {
         self.rally = rally;
     }
 
+    /// The first mission item the fence does not allow (PX4's feasibility check); such a
+    /// mission is not valid. Recomputed when the mission or the fence changed.
+    pub fn mission_fence_violation(&mut self) -> Option<usize> {
+        let key = (self.mission.opaque_id(), self.geofence.opaque_id());
+        if key != self.feasibility_key {
+            self.feasibility_key = key;
+            self.fence_violation = self.geofence.first_violation(self.mission.plan());
+        }
+        self.fence_violation
+    }
+
     /// The geofence verdict for `state` now (zones, GF_PREDICT, GF_MAX_* about home).
     pub fn geofence_status(&self, state: &VehicleState) -> crate::geofence::FenceStatus {
         self.geofence.status(
@@ -290,7 +307,7 @@ impl Vehicle {
         state: &VehicleState,
         sensors: &Sensors,
     ) -> Result<(), Refusal> {
-        let mission_valid = self.mission.is_valid();
+        let mission_valid = self.mission.is_valid() && self.mission_fence_violation().is_none();
         let mut ctx = context(
             &self.params,
             &self.model,

@@ -126,6 +126,14 @@ fn request(out: &mut Vec<Outbound>, to: &Partner, mission_type: u8, seq: u16) {
     );
 }
 
+/// PX4's navigator message when the mission has an item the fence does not allow (the mission
+/// is then not valid: Mission mode and arming in it are refused).
+pub(super) fn warn_fence_violation(v: &mut Vehicle, out: &mut Vec<Outbound>) {
+    if let Some(k) = v.mission_fence_violation() {
+        warn(out, &format!("Geofence violation for waypoint {}", k + 1));
+    }
+}
+
 fn name(t: u8) -> &'static str {
     if t == TYPE_FENCE {
         "Geofence"
@@ -333,6 +341,7 @@ impl MissionLink {
                 Ok(fence) => {
                     ctx.vehicle.set_geofence(fence);
                     self.geo.fence = up.items;
+                    warn_fence_violation(ctx.vehicle, out);
                 }
                 Err(e) => {
                     self.geo.uploads_failed += 1;

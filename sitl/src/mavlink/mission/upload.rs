@@ -174,6 +174,7 @@ impl MissionLink {
         let opaque_id = self.opaque_id();
         let v = &mut *ctx.vehicle;
         v.mission_mut().replace(&up.plan, opaque_id);
+        super::fence::warn_fence_violation(v, out);
         if let Some(k) = self
             .stored
             .iter()
