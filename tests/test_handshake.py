@@ -79,16 +79,16 @@ def test_qgc_connect_sequence(sitl, gcs):
     if main in expected:
         assert hb.base_mode == expected[main], f"main {main}: base_mode {hb.base_mode}"
 
-    # AUTOPILOT_VERSION: the bits that work (no fence/rally until they exist).
+    # AUTOPILOT_VERSION: the bits that work (fence and rally included; no terrain).
     ack = gcs.command_long(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
     assert ack.result == ACCEPTED
     av = gcs.recv("AUTOPILOT_VERSION", 3.0)
     must = (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT
             | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
-            | mav.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION)
+            | mav.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION | mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+            | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
     assert av.capabilities & must == must, f"{av.capabilities:#x}"
-    assert not av.capabilities & (mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
-                                  | mav.MAV_PROTOCOL_CAPABILITY_TERRAIN)
+    assert not av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_TERRAIN
 
     # PROTOCOL_VERSION both ways QGC asks: REQUEST_MESSAGE 300 and REQUEST_PROTOCOL_VERSION.
     for cmd, params in ((mav.MAV_CMD_REQUEST_MESSAGE, (300,)), (mav.MAV_CMD_REQUEST_PROTOCOL_VERSION, (1,))):

@@ -210,23 +210,24 @@ def test_fence_and_rally_answer_like_qgroundcontrol_expects(gcs):
     for t in (0, 1, 2):
         cnt, items = download(c, mission_type=t, timeout=2.0)
         assert cnt.count == 0 and cnt.mission_type == t, cnt.to_dict()
-    # Empty fence/rally uploads and clears are accepted; fence/rally items are refused clearly.
+    # Empty fence/rally uploads and clears are accepted; a fence circle is a fence item, not a
+    # rally point (fence and rally in depth: test_geofence_protocol.py).
     for t in (1, 2):
         res = upload(c, [], mission_type=t, timeout=2.0)
         assert res.ack.type == MISSION_ACCEPTED and res.ack.mission_type == t
         fence_point = Item(mav.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, params=(50.0, 0, 0, 0),
                            x=round(HOME[0] * 1e7), y=round(HOME[1] * 1e7), mission_type=t)
         res = upload(c, [fence_point], mission_type=t, timeout=2.0)
-        assert res.ack.type == MISSION_UNSUPPORTED, res.ack.to_dict()
-        assert res.requests == [], "refused at COUNT, no item requested"
-        assert any("not supported" in s for s in res.statustexts), res.statustexts
+        want = MISSION_ACCEPTED if t == 1 else MISSION_UNSUPPORTED
+        assert res.ack.type == want and res.ack.mission_type == t, res.ack.to_dict()
         c.drain()
         c.mav.mission_clear_all_send(c.target_system, c.target_component, t)
         ack = c.recv("MISSION_ACK", 2.0)
         assert ack.type == MISSION_ACCEPTED and ack.mission_type == t
-    # The autopilot advertises MISSION_INT (MAVSDK needs it); not fence/rally.
+    # The autopilot advertises MISSION_INT (MAVSDK needs it), fence and rally.
     ack = c.command_long(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
     av = c.recv("AUTOPILOT_VERSION", 2.0)
     assert av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-    assert not av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    assert av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    assert av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY

@@ -130,7 +130,7 @@ pub fn slow(
                 .bool(gcs_lost)
                 .u8(warning)
                 .bool(false)
-                .bool(false),
+                .bool(v.geofence_status(&sim.estimate()).breached),
         ),
     ]
 }
