@@ -1,11 +1,11 @@
 //! Inputs of the commander: manual sticks, offboard setpoints, the mission executor's
 //! navigation target, and the per-step [`Context`].
 
-use crate::geofence::{FenceStatus, RallyPoints};
 use super::requests::Refusal;
 use super::shaper::xy;
 use super::Commander;
 use crate::airframe::MAX_ROTORS;
+use crate::geofence::{FenceStatus, RallyPoints};
 use crate::params::Params;
 use crate::state::VehicleState;
 use crate::{Mat3, Real, Vec3};

@@ -45,7 +45,10 @@ fn point_in_concave_polygon() {
     assert!(polygon::contains(u, &p(8.0, 8.0)), "right arm");
     assert!(polygon::contains(u, &p(1.0, 5.0)), "base");
     assert!(!polygon::contains(u, &p(8.0, 5.0)), "in the notch");
-    assert!(!polygon::contains(u, &p(3.5, 5.0)), "notch, near its bottom");
+    assert!(
+        !polygon::contains(u, &p(3.5, 5.0)),
+        "notch, near its bottom"
+    );
 }
 
 #[test]
@@ -53,7 +56,13 @@ fn vertices_and_edges_count_as_inside() {
     let tri = v(&[(0.0, 0.0), (10.0, 0.0), (0.0, 10.0)]);
     let tri = &tri[..3];
     // On vertices and edges: inside (closed set).
-    for q in [p(0.0, 0.0), p(10.0, 0.0), p(0.0, 10.0), p(5.0, 0.0), p(5.0, 5.0)] {
+    for q in [
+        p(0.0, 0.0),
+        p(10.0, 0.0),
+        p(0.0, 10.0),
+        p(5.0, 0.0),
+        p(5.0, 5.0),
+    ] {
         assert!(polygon::contains(tri, &q), "{q:?}");
     }
     // Near a vertex, just outside / inside.
@@ -115,19 +124,22 @@ fn builder_refusals_and_codes() {
     );
     assert_eq!(FenceError::TooFewVertices.item_error(), ItemError::Error);
     let mut b = GeofenceBuilder::new();
-    b.push(&item(cmd::POLYGON_INCLUSION, 4.0, 0.0, 0.0)).unwrap();
+    b.push(&item(cmd::POLYGON_INCLUSION, 4.0, 0.0, 0.0))
+        .unwrap();
     assert_eq!(
         b.push(&item(cmd::POLYGON_INCLUSION, 5.0, 1.0, 0.0)),
         Err(FenceError::VertexCountMismatch)
     );
     let mut b = GeofenceBuilder::new();
-    b.push(&item(cmd::POLYGON_INCLUSION, 4.0, 0.0, 0.0)).unwrap();
+    b.push(&item(cmd::POLYGON_INCLUSION, 4.0, 0.0, 0.0))
+        .unwrap();
     assert_eq!(
         b.push(&item(cmd::CIRCLE_EXCLUSION, 4.0, 1.0, 0.0)),
         Err(FenceError::OpenPolygon)
     );
     let mut b = GeofenceBuilder::new();
-    b.push(&item(cmd::POLYGON_EXCLUSION, 3.0, 0.0, 0.0)).unwrap();
+    b.push(&item(cmd::POLYGON_EXCLUSION, 3.0, 0.0, 0.0))
+        .unwrap();
     assert_eq!(b.finish(1), Err(FenceError::OpenPolygon));
     let mut b = GeofenceBuilder::new();
     let bow = [(0.0, 0.0), (10.0, 10.0), (10.0, 0.0), (0.0, 10.0)];
@@ -142,12 +154,18 @@ fn builder_refusals_and_codes() {
             Err(FenceError::InvalidRadius)
         );
     }
-    assert_eq!(FenceError::InvalidRadius.item_error(), ItemError::InvalidParam(1));
+    assert_eq!(
+        FenceError::InvalidRadius.item_error(),
+        ItemError::InvalidParam(1)
+    );
     assert_eq!(
         b.push(&item(cmd::POLYGON_INCLUSION, 3.0, Real::NAN, 0.0)),
         Err(FenceError::InvalidPosition)
     );
-    assert_eq!(b.push(&item(16, 0.0, 0.0, 0.0)), Err(FenceError::Unsupported));
+    assert_eq!(
+        b.push(&item(16, 0.0, 0.0, 0.0)),
+        Err(FenceError::Unsupported)
+    );
     // Capacity: 64 items, then NO_SPACE; a polygon that cannot fit is refused at its first vertex.
     let mut b = GeofenceBuilder::new();
     for k in 0..FENCE_CAPACITY {
@@ -169,7 +187,8 @@ fn fence() -> Geofence {
     // Inclusion square +-50 m about the origin, exclusion circle r 5 at (20, 0), return point.
     let mut b = GeofenceBuilder::new();
     square(&mut b, cmd::POLYGON_INCLUSION, p(0.0, 0.0), 50.0).unwrap();
-    b.push(&item(cmd::CIRCLE_EXCLUSION, 5.0, 20.0, 0.0)).unwrap();
+    b.push(&item(cmd::CIRCLE_EXCLUSION, 5.0, 20.0, 0.0))
+        .unwrap();
     b.push(&item(cmd::RETURN_POINT, 0.0, 1.0, 2.0)).unwrap();
     b.finish(7).unwrap()
 }
@@ -186,11 +205,15 @@ fn zones_combine_as_px4() {
     // Two inclusion zones: inside either is enough.
     let mut b = GeofenceBuilder::new();
     square(&mut b, cmd::POLYGON_INCLUSION, p(0.0, 0.0), 5.0).unwrap();
-    b.push(&item(cmd::CIRCLE_INCLUSION, 5.0, 100.0, 0.0)).unwrap();
+    b.push(&item(cmd::CIRCLE_INCLUSION, 5.0, 100.0, 0.0))
+        .unwrap();
     let f = b.finish(1).unwrap();
     assert!(f.allows(&p(0.0, 0.0)) && f.allows(&p(103.0, 0.0)));
     assert!(!f.allows(&p(50.0, 0.0)));
-    assert!(Geofence::new().allows(&p(1e6, 1e6)), "no fence allows everything");
+    assert!(
+        Geofence::new().allows(&p(1e6, 1e6)),
+        "no fence allows everything"
+    );
 }
 
 #[test]
@@ -201,7 +224,9 @@ fn prediction_triggers_before_the_boundary() {
     let vel = Vec3::new(5.0, 0.0, 0.0);
     // Without prediction, 40 m north is inside.
     assert!(!f.status(&params, None, &pos, &vel).breached);
-    params.set("GF_PREDICT", 1.0, crate::params::ParamType::I32).unwrap();
+    params
+        .set("GF_PREDICT", 1.0, crate::params::ParamType::I32)
+        .unwrap();
     // Braking distance at 5 m/s and MPC_ACC_HOR 3: 25/6 + 1 = 5.17 m -> 45.2 m: inside.
     let d = braking_distance_m(&params, 5.0);
     assert!((d - (25.0 / 6.0 + 1.0)).abs() < 1e-9, "{d}");
@@ -228,11 +253,26 @@ fn max_distance_is_part_of_the_status() {
     params.set("GF_MAX_HOR_DIST", 12.0, ty).unwrap();
     params.set("GF_MAX_VER_DIST", 8.0, ty).unwrap();
     let still = Vec3::zeros();
-    assert!(!f.status(&params, home, &Vec3::new(11.0, 0.0, -7.0), &still).breached);
-    assert!(f.status(&params, home, &Vec3::new(12.5, 0.0, -7.0), &still).breached);
-    assert!(f.status(&params, home, &Vec3::new(0.0, 0.0, -8.5), &still).breached);
-    assert!(!f.status(&params, None, &Vec3::new(99.0, 0.0, -99.0), &still).breached);
-    assert!(!f.status(&params, home, &Vec3::new(12.5, 0.0, 0.0), &still).outside_now);
+    assert!(
+        !f.status(&params, home, &Vec3::new(11.0, 0.0, -7.0), &still)
+            .breached
+    );
+    assert!(
+        f.status(&params, home, &Vec3::new(12.5, 0.0, -7.0), &still)
+            .breached
+    );
+    assert!(
+        f.status(&params, home, &Vec3::new(0.0, 0.0, -8.5), &still)
+            .breached
+    );
+    assert!(
+        !f.status(&params, None, &Vec3::new(99.0, 0.0, -99.0), &still)
+            .breached
+    );
+    assert!(
+        !f.status(&params, home, &Vec3::new(12.5, 0.0, 0.0), &still)
+            .outside_now
+    );
 }
 
 #[test]
@@ -242,8 +282,14 @@ fn return_goes_to_the_closest_safe_point() {
     r.push([0.0, -30.0]).unwrap();
     assert_eq!(r.push([Real::NAN, 0.0]), Err(RallyError::InvalidPosition));
     let home = p(0.0, 0.0);
-    assert_eq!(rtl_destination_ne_m(0, &home, &r, &p(90.0, 5.0)), p(100.0, 0.0));
-    assert_eq!(rtl_destination_ne_m(0, &home, &r, &p(-5.0, -20.0)), p(0.0, -30.0));
+    assert_eq!(
+        rtl_destination_ne_m(0, &home, &r, &p(90.0, 5.0)),
+        p(100.0, 0.0)
+    );
+    assert_eq!(
+        rtl_destination_ne_m(0, &home, &r, &p(-5.0, -20.0)),
+        p(0.0, -30.0)
+    );
     assert_eq!(rtl_destination_ne_m(0, &home, &r, &p(5.0, 5.0)), home);
     assert_eq!(
         rtl_destination_ne_m(0, &home, &RallyPoints::new(), &p(90.0, 5.0)),

@@ -13,8 +13,7 @@ use super::convert::mav_frame;
 use super::{ack_error, mav_type, send, text, MissionLink, Partner, TYPE_MISSION};
 use crate::mavlink::wire::Outbound;
 use ::mavlink::dialects::common::{
-    MavCmd, MavMessage, MavSeverity, MISSION_COUNT_DATA, MISSION_ITEM_DATA,
-    MISSION_ITEM_INT_DATA,
+    MavCmd, MavMessage, MavSeverity, MISSION_COUNT_DATA, MISSION_ITEM_DATA, MISSION_ITEM_INT_DATA,
 };
 use firmware::mission::ItemError;
 use num_traits::FromPrimitive;

@@ -227,7 +227,13 @@ impl MissionLink {
         if let Some(up) = &self.geo.upload {
             if !up.partner.same_client(from) {
                 warn(out, "Fence/rally upload denied: another upload active");
-                ack(out, from, mission_type, MavMissionResult::MAV_MISSION_DENIED, 0);
+                ack(
+                    out,
+                    from,
+                    mission_type,
+                    MavMissionResult::MAV_MISSION_DENIED,
+                    0,
+                );
                 return;
             }
             // The same client starts again.
@@ -241,7 +247,10 @@ impl MissionLink {
         if usize::from(count) > capacity {
             self.geo.uploads_failed += 1;
             let what = name(mission_type);
-            warn(out, &format!("{what} refused: {count} items, max {capacity}"));
+            warn(
+                out,
+                &format!("{what} refused: {count} items, max {capacity}"),
+            );
             ack_error(out, from, mission_type, ItemError::NoSpace);
             return;
         }

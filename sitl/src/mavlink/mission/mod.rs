@@ -332,7 +332,9 @@ impl MissionLink {
             self.download = None;
             v.mission_mut().clear();
         }
-        if mission_type == TYPE_ALL && !(self.geo_clear(TYPE_FENCE, v) & self.geo_clear(TYPE_RALLY, v)) {
+        if mission_type == TYPE_ALL
+            && !(self.geo_clear(TYPE_FENCE, v) & self.geo_clear(TYPE_RALLY, v))
+        {
             warn(out, "Clear refused: fence/rally upload active");
             ack_error(out, from, mission_type, ItemError::Error);
             return;
