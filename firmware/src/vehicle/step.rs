@@ -13,10 +13,10 @@ impl Vehicle {
     /// One control step at `now_s` (s, monotonic).
     pub fn step(&mut self, now_s: Real, state: &VehicleState, sensors: &Sensors) -> VehicleOutput {
         self.measure_period(now_s);
-        let mission_valid = self.mission.is_valid();
+        let mission_valid = self.mission.is_valid() && self.mission_fence_violation().is_none();
         // A snapshot: the context borrows it while the failure actions change the vehicle.
         let params = self.params;
-        let ctx = context(
+        let mut ctx = context(
             &params,
             &self.model,
             self.last_thrust_n,
@@ -24,6 +24,8 @@ impl Vehicle {
             sensors,
             mission_valid,
         );
+        ctx.geofence = self.geofence_status(state);
+        ctx.rally = self.rally;
         if self.commander.is_terminated() {
             return self.motors_off();
         }
