@@ -318,3 +318,29 @@ fn rtl_type_0_and_no_landing_go_home() {
         assert!(p.x.hypot(p.y) < 1.0, "landed at home: {p:?}");
     }
 }
+
+#[test]
+fn camera_backlog_is_bounded() {
+    use firmware::mission::CAMERA_MAX_TRIGGERS_PER_UPDATE as MAX;
+    let mut s = Sim::new(params());
+    s.load(&[
+        takeoff(5.0),
+        mission_item(cmd::IMAGE_START_CAPTURE, [0.0, 0.1, 0.0, NAN]),
+        at(cmd::NAV_LOITER_TIME, [2.0, NAN, NAN, NAN], None, NAN),
+    ]);
+    s.start();
+    s.run_until(60.0, |s| s.reached().contains(&2)).unwrap();
+    // A long step (10 s of 0.1 s pictures due at once): at most MAX now, none queued after.
+    let before = s.log.len();
+    s.t += 10.0;
+    s.step();
+    s.step();
+    let shots = s.log[before..]
+        .iter()
+        .filter(|(_, e, _)| matches!(e, MissionEvent::CameraTrigger(_)))
+        .count() as u32;
+    assert!(
+        (1..=MAX + 1).contains(&shots),
+        "{shots} pictures after a 10 s gap"
+    );
+}

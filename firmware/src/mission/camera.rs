@@ -10,8 +10,8 @@ use super::items::ItemError;
 use crate::Real;
 use nalgebra::ComplexField;
 
-/// Most pictures one update may take (a distance larger than the step, or a tiny interval, is
-/// caught up over the next updates instead of flooding the link).
+/// Most pictures one update may take; interval pictures missed beyond it are dropped, so the
+/// link is never flooded.
 pub const CAMERA_MAX_TRIGGERS_PER_UPDATE: u32 = 4;
 
 /// Smallest capture interval, s (PX4's camera_trigger minimum is of this order).
@@ -173,6 +173,10 @@ impl Camera {
                 if iv.left == Some(0) {
                     break;
                 }
+            }
+            if now_s >= iv.next_s {
+                // Still behind (e.g. after a disarmed spell): the missed pictures are dropped.
+                iv.next_s = now_s + iv.period_s;
             }
             self.interval = (iv.left != Some(0)).then_some(iv);
         }
