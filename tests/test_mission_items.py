@@ -18,8 +18,10 @@ from conftest import HOME, MavClient, Sitl, mav
 from missionlib import (
     MISSION_ACCEPTED,
     MISSION_INVALID_PARAM1,
+    MISSION_INVALID_PARAM5_X,
     MISSION_UNSUPPORTED,
     Item,
+    download,
     geodetic_to_ned,
     ned_to_geodetic,
     upload,
@@ -67,13 +69,18 @@ def at(command, n, e, alt, params=(0.0, 0.0, 0.0, math.nan)):
         (do(mav.MAV_CMD_DO_SET_ROI, 7.0), MISSION_INVALID_PARAM1),
         (do(mav.MAV_CMD_CONDITION_DELAY, -1.0), MISSION_INVALID_PARAM1),
         (do(mav.MAV_CMD_IMAGE_START_CAPTURE, 0.0, 1.0, 2.5), MISSION_INVALID_PARAM3),
+        (do(mav.MAV_CMD_DO_SET_HOME, 0.0, x=910_000_000, y=85455940, z=488.0), MISSION_INVALID_PARAM5_X),
     ],
-    ids=["loiter-turns", "condition-yaw", "vtol-transition", "roi-mode", "negative-delay", "photo-count"],
+    ids=["loiter-turns", "condition-yaw", "vtol-transition", "roi-mode", "negative-delay", "photo-count",
+         "set-home-lat-91"],
 )
 def test_refused_with_px4_code(c, bad, code):
+    assert upload(c, [waypoint(1, 1, 5)]).ack.type == MISSION_ACCEPTED
     res = upload(c, [waypoint(5, 5, 5), bad])
     assert res.ack.type == code, f"ACK {res.ack.to_dict()}; texts {res.statustexts}"
     assert any("Mission item 1 refused" in t for t in res.statustexts), res.statustexts
+    _, stored = download(c)
+    assert len(stored) == 1 and stored[0].x == waypoint(1, 1, 5).x, "the old mission is kept"
 
 
 LAND_NE = (6.0, 6.0)

@@ -44,6 +44,7 @@ fn validation_of_the_new_items() {
         mission_item(cmd::DO_SET_HOME, [1.0, NAN, NAN, NAN]),
         at(cmd::DO_SET_HOME, [0.0; 4], Some([3.0, 4.0]), 0.0),
         at(cmd::DO_SET_ROI_LOCATION, [NAN; 4], Some([10.0, 0.0]), 0.0),
+        at(cmd::DO_SET_ROI_LOCATION, [NAN; 4], Some([10.0, 0.0]), NAN),
         mission_item(cmd::DO_SET_ROI_NONE, [NAN; 4]),
         at(cmd::DO_SET_ROI, [3.0, NAN, NAN, NAN], Some([1.0, 1.0]), 0.0),
         mission_item(cmd::DO_SET_ROI, [0.0, NAN, NAN, NAN]),
@@ -79,6 +80,15 @@ fn validation_of_the_new_items() {
         (mission_item(cmd::CONDITION_DELAY, [-1.0, NAN, NAN, NAN]), 1),
         (mission_item(cmd::CONDITION_DELAY, [NAN; 4]), 1),
         (at(cmd::DO_SET_ROI_LOCATION, [NAN; 4], here, 0.0), 5),
+        (
+            at(
+                cmd::DO_SET_ROI_LOCATION,
+                [NAN; 4],
+                Some([1.0, 1.0]),
+                Real::INFINITY,
+            ),
+            7,
+        ),
         (mission_item(cmd::DO_SET_ROI, [7.0, NAN, NAN, NAN]), 1),
         (at(cmd::DO_SET_HOME, [0.0; 4], here, 0.0), 5),
         (

@@ -272,6 +272,14 @@ impl MissionItem {
             }
         };
         let alt = |z: Real| finite_alt(z, i.frame);
+        // An ROI's altitude only matters to a gimbal: NaN is the home altitude (PX4 accepts it).
+        let roi_alt = |z: Real| {
+            if z.is_nan() {
+                Ok(Altitude::AboveHome(0.0))
+            } else {
+                alt(z)
+            }
+        };
         Ok(match i.command {
             cmd::NAV_WAYPOINT => {
                 let accept = if p2.is_nan() || p2 == 0.0 {
@@ -337,13 +345,13 @@ impl MissionItem {
                 }
             }
             cmd::DO_SET_ROI_LOCATION => MissionItem::Roi {
-                pos: Some((ne(true)?.unwrap_or([0.0, 0.0]), alt(i.z)?)),
+                pos: Some((ne(true)?.unwrap_or([0.0, 0.0]), roi_alt(i.z)?)),
             },
             cmd::DO_SET_ROI_NONE => MissionItem::Roi { pos: None },
             cmd::DO_SET_ROI => match p1 {
                 // MAV_ROI_LOCATION (positional, above) is handled with the coordinates.
                 r if r == cmd::ROI_LOCATION => MissionItem::Roi {
-                    pos: Some((ne(true)?.unwrap_or([0.0, 0.0]), alt(i.z)?)),
+                    pos: Some((ne(true)?.unwrap_or([0.0, 0.0]), roi_alt(i.z)?)),
                 },
                 r if r == cmd::ROI_NONE => MissionItem::Roi { pos: None },
                 // MAV_ROI_WPNEXT / WPINDEX: accepted as PX4 does; a multicopter ignores them.
