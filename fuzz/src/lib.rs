@@ -144,6 +144,7 @@ impl Rig {
             gcs_heartbeat_s: self.bridge.gcs_heartbeat_s,
             mission_valid: false,
             rotor_speed_rad_s: None,
+            raw: Default::default(),
         };
         for (header, msg) in frames {
             let inb = Inbound {

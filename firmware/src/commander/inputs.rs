@@ -6,6 +6,7 @@ use super::shaper::xy;
 use super::Commander;
 use crate::airframe::MAX_ROTORS;
 use crate::params::Params;
+use crate::sensors::SensorFrame;
 use crate::state::VehicleState;
 use crate::{Mat3, Real, Vec3};
 use nalgebra::ComplexField;
@@ -168,6 +169,9 @@ pub struct Sensors {
     /// rotor count ignored); `None` = no ESC telemetry. The failure detector compares them with
     /// the commands, and the estimator takes the wrench of these speeds as the produced one.
     pub rotor_speed_rad_s: Option<[Real; MAX_ROTORS]>,
+    /// The raw sensor samples of this step (IMU, baro, mag, GPS, rangefinder; `None` = no new
+    /// sample): the onboard estimator's input when EKF2_EN = 1 (`docs/estimation.md`).
+    pub raw: SensorFrame,
 }
 
 /// What the commander needs to know about the vehicle this step.

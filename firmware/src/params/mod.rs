@@ -37,6 +37,7 @@ use core::fmt;
 
 mod access;
 mod def;
+mod ekf;
 mod follow;
 mod table;
 

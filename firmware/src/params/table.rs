@@ -182,6 +182,49 @@ param_table! {
         "Motor failure: measured speed below (1 - this) times the command, or frozen while the command moves this much.";
     CaFailureMode = "CA_FAILURE_MODE", I32, "", [0.0, 2.0], 1.0,
         "On a detected motor failure: 0 keep allocating to it (PX4 default), 1 remove it when the other rotors keep thrust, roll, pitch and yaw (hexa, octo), 2 remove it always (a quad gives up yaw).";
+    // --- Onboard estimator (PX4 EKF2 names; docs/estimation.md) ----------------------------------
+    Ekf2En = "EKF2_EN", I32, "", [0.0, 1.0], 0.0,
+        "Onboard estimator: 0 fly on the true state (ideal sensors), 1 fly on the EKF estimate built from the raw sensor samples.";
+    Ekf2GyrNoise = "EKF2_GYR_NOISE", F32, "rad/s", [0.0001, 0.1], 0.015,
+        "Rate gyro noise for covariance prediction.";
+    Ekf2AccNoise = "EKF2_ACC_NOISE", F32, "m/s^2", [0.01, 1.0], 0.35,
+        "Accelerometer noise for covariance prediction.";
+    Ekf2GyrBNoise = "EKF2_GYR_B_NOISE", F32, "rad/s^2", [0.0, 0.01], 0.001,
+        "Process noise of the gyro bias random walk.";
+    Ekf2AccBNoise = "EKF2_ACC_B_NOISE", F32, "m/s^3", [0.0, 0.01], 0.003,
+        "Process noise of the accelerometer bias random walk.";
+    Ekf2BaroNoise = "EKF2_BARO_NOISE", F32, "m", [0.01, 15.0], 3.5,
+        "Barometric height measurement noise.";
+    Ekf2BaroGate = "EKF2_BARO_GATE", F32, "SD", [1.0, 10.0], 5.0,
+        "Gate of the barometric height innovation consistency check.";
+    Ekf2GpsPNoise = "EKF2_GPS_P_NOISE", F32, "m", [0.01, 10.0], 0.5,
+        "Lower bound of the GPS position noise (the receiver's eph/epv when larger).";
+    Ekf2GpsVNoise = "EKF2_GPS_V_NOISE", F32, "m/s", [0.01, 5.0], 0.3,
+        "GPS velocity measurement noise.";
+    Ekf2GpsPGate = "EKF2_GPS_P_GATE", F32, "SD", [1.0, 10.0], 5.0,
+        "Gate of the GPS position innovation consistency check.";
+    Ekf2GpsVGate = "EKF2_GPS_V_GATE", F32, "SD", [1.0, 10.0], 5.0,
+        "Gate of the GPS velocity innovation consistency check.";
+    Ekf2HeadNoise = "EKF2_HEAD_NOISE", F32, "rad", [0.01, 1.0], 0.3,
+        "Magnetic heading measurement noise.";
+    Ekf2HdgGate = "EKF2_HDG_GATE", F32, "SD", [1.0, 10.0], 2.6,
+        "Gate of the magnetic heading innovation consistency check.";
+    Ekf2RngNoise = "EKF2_RNG_NOISE", F32, "m", [0.01, 1.0], 0.1,
+        "Rangefinder measurement noise.";
+    Ekf2RngGate = "EKF2_RNG_GATE", F32, "SD", [1.0, 10.0], 5.0,
+        "Gate of the rangefinder innovation consistency check.";
+    Ekf2MagDecl = "EKF2_MAG_DECL", F32, "deg", [-180.0, 180.0], 0.0,
+        "Magnetic declination, used until the board gives the Earth field (SensorFrame.mag_ref_ned_gauss).";
+    Ekf2HgtRef = "EKF2_HGT_REF", I32, "", [0.0, 1.0], 0.0,
+        "Height reference: 0 barometer (GPS height when the baro fails), 1 GPS (baro when the GPS fails).";
+    Ekf2ReqEph = "EKF2_REQ_EPH", F32, "m", [2.0, 100.0], 3.0,
+        "GPS check: largest horizontal accuracy (eph) to start or keep using the GPS.";
+    Ekf2ReqEpv = "EKF2_REQ_EPV", F32, "m", [2.0, 100.0], 5.0,
+        "GPS check: largest vertical accuracy (epv) to start or keep using the GPS.";
+    Ekf2ReqNsats = "EKF2_REQ_NSATS", I32, "", [4.0, 12.0], 6.0,
+        "GPS check: fewest satellites to start or keep using the GPS.";
+    ComPosctlNavl = "COM_POSCTL_NAVL", I32, "", [0.0, 1.0], 0.0,
+        "Position mode on loss of the position estimate: 0 Altitude (Stabilized without height), 1 Land (Terminate without height).";
     // --- Logging ----------------------------------------------------------------------------------
     SdlogMode = "SDLOG_MODE", I32, "", [-1.0, 2.0], 0.0,
         "ULog logging: -1 off, 0 from arming to disarming (one file per arming), 1 from boot to disarming, 2 from boot to shutdown (read at start and at each disarm).";

@@ -26,6 +26,7 @@ use crate::commander::{
     Commander, Context, Event, FailureDetector, ManualInput, OffboardSetpoint, Refusal, Request,
 };
 use crate::control::{ControlStack, ControllerParams};
+use crate::estimation::{Estimation, EstimatorStatus};
 use crate::mission::Mission;
 use crate::params::{ParamError, ParamType, Params};
 use crate::state::{VehicleState, Wrench};
@@ -89,6 +90,8 @@ pub struct Vehicle {
     last_step_s: Option<Real>,
     /// Control period measured between the last two steps, s (the estimator's T_s).
     dt_s: Real,
+    /// The onboard state estimator (EKF2_EN) and the estimate the vehicle flies on.
+    estimation: Estimation,
 }
 
 /// Largest estimator order the flight vehicle reserves room for (the headless runner's stack holds
@@ -114,6 +117,7 @@ impl Vehicle {
             last_omega_cmd_rad_s: [0.0; MAX_ROTORS],
             last_step_s: None,
             dt_s: config::DEFAULT_DT_S,
+            estimation: Estimation::new(),
         };
         v.sync_estimator();
         v
@@ -156,6 +160,18 @@ impl Vehicle {
     /// The control stack (controller kind, estimator configuration, compensation share).
     pub fn control(&self) -> &ControlStack<VEHICLE_MAX_ESTIMATOR_ORDER> {
         &self.control
+    }
+
+    /// The state estimate the flight software flies on (NED relative to home, FRD body): the EKF's
+    /// with EKF2_EN = 1, else the true state of the last step.
+    pub fn estimate(&self) -> &VehicleState {
+        self.estimation.estimate()
+    }
+
+    /// Health of the estimate (ESTIMATOR_STATUS, pre-arm checks); [`EstimatorStatus::ideal`]
+    /// while EKF2_EN = 0.
+    pub fn estimator_status(&self) -> &EstimatorStatus {
+        self.estimation.status()
     }
 
     /// Flight termination latched (motors off until [`Self::reboot`]).

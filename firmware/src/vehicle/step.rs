@@ -13,6 +13,7 @@ impl Vehicle {
     /// One control step at `now_s` (s, monotonic).
     pub fn step(&mut self, now_s: Real, state: &VehicleState, sensors: &Sensors) -> VehicleOutput {
         self.measure_period(now_s);
+        self.estimation.pass_through(state);
         let mission_valid = self.mission.is_valid();
         // A snapshot: the context borrows it while the failure actions change the vehicle.
         let params = self.params;

@@ -23,6 +23,7 @@ macro_rules! ctx {
                 gcs_heartbeat_s: $s.gcs_heartbeat_s,
                 mission_valid: $s.mission_valid,
                 rotor_speed_rad_s: None,
+                raw: Default::default(),
             },
             ..Context::new(&$s.state, &$s.params)
         }

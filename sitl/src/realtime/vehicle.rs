@@ -169,6 +169,7 @@ impl SimVehicle {
             mission_valid: false,
             // ESC telemetry: the true (plant) rotor speeds, so a failed rotor shows.
             rotor_speed_rad_s: Some(self.plant.rotor_speeds_rad_s()),
+            raw: Default::default(),
         }
     }
 

@@ -41,6 +41,7 @@ fn heartbeat_and_extended_sys_state_encode_the_commander() {
         gcs_heartbeat_s: Some(0.0),
         mission_valid: false,
         rotor_speed_rad_s: None,
+        raw: Default::default(),
     };
     v.step(0.5, &st, &sn);
     let e = extra();

@@ -74,6 +74,7 @@ impl Rig {
                 gcs_heartbeat_s: Some(0.0),
                 mission_valid: false,
                 rotor_speed_rad_s: None,
+                raw: Default::default(),
             },
             extra: SnapExtra {
                 battery: Battery::default(),
