@@ -97,7 +97,9 @@ impl Commander {
         // Position estimate loss.
         if self.armed && !ctx.position_valid && self.mode.needs_position() {
             self.events.push(Event::PositionLost);
-            let action = if self.mode == FlightMode::PosCtl {
+            // PX4 failsafe.cpp: Position mode per COM_POSCTL_NAVL (0 Altitude, 1 Land), the
+            // auto modes Land (on the height estimate: baro, or GPS height if the baro fails).
+            let action = if self.mode == FlightMode::PosCtl && p.com_posctl_navl() == 0 {
                 FailsafeAction::AltCtl
             } else {
                 FailsafeAction::Land

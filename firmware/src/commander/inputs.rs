@@ -5,6 +5,7 @@ use super::requests::Refusal;
 use super::shaper::xy;
 use super::Commander;
 use crate::airframe::MAX_ROTORS;
+use crate::estimation::EstimatorFail;
 use crate::params::Params;
 use crate::sensors::SensorFrame;
 use crate::state::VehicleState;
@@ -190,6 +191,9 @@ pub struct Context<'a> {
     pub hover_thrust: Real,
     /// Ground distance, battery, GCS link and mission facts ([`Sensors`]).
     pub sensors: Sensors,
+    /// The estimator's first pre-flight failure (`None` = ready; always `None` with EKF2_EN = 0):
+    /// arming is refused with its PX4 text (`docs/estimation.md`).
+    pub estimator_fail: Option<EstimatorFail>,
 }
 
 impl<'a> Context<'a> {
@@ -203,6 +207,7 @@ impl<'a> Context<'a> {
             thrust_to_weight: Real::NAN,
             hover_thrust: 0.5,
             sensors: Sensors::default(),
+            estimator_fail: None,
         }
     }
 }

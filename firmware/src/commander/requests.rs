@@ -7,6 +7,7 @@ use super::modes::{per_mode, FlightMode};
 use super::orbit::OrbitRequest;
 use super::shaper::wrap_yaw_or_zero;
 use super::{AutoGoal, Commander, ARM_MAX_TILT_RAD};
+use crate::estimation::EstimatorFail;
 use crate::{Real, Vec3};
 use nalgebra::ComplexField;
 
@@ -125,6 +126,8 @@ pub enum Refusal {
     Terminated,
     /// Orbit while disarmed or landed.
     OrbitNotFlying,
+    /// Arming while the onboard estimator is not ready (PX4's "Preflight Fail: ..." texts).
+    ArmEstimator(EstimatorFail),
 }
 
 impl Refusal {
@@ -158,6 +161,7 @@ impl Refusal {
             Refusal::TerminationNotArmed => "Termination denied: not armed",
             Refusal::Terminated => "Arming denied: flight terminated, reboot",
             Refusal::OrbitNotFlying => "Orbit command rejected: not flying",
+            Refusal::ArmEstimator(e) => e.text(),
         }
     }
 
@@ -309,6 +313,11 @@ impl Commander {
             }
             if self.mode.prevents_arming() {
                 return Err(Refusal::ArmModePrevents(self.mode));
+            }
+            if let Some(e) = ctx.estimator_fail {
+                if e.blocks_all_modes() || self.mode.needs_position() {
+                    return Err(Refusal::ArmEstimator(e));
+                }
             }
             self.check_mode(self.mode, now_s, ctx)
                 .map_err(|e| match e {

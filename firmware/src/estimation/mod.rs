@@ -1,22 +1,48 @@
 //! The onboard state estimator: an error-state extended Kalman filter (Solà 2017, PX4 EKF2's
-//! states and gating) that builds the [`VehicleState`] the flight software flies on from the raw
-//! samples of [`crate::sensors::SensorFrame`]. `docs/estimation.md` has the formulation.
+//! states, gating and failure logic) that builds the [`VehicleState`] the flight software flies
+//! on from the raw samples of [`crate::sensors::SensorFrame`]. `docs/estimation.md` has the
+//! formulation, the parameters and the failsafes.
 //!
-//! With EKF2_EN = 0 the vehicle flies on the true state the caller passes, and [`Estimation`]
-//! only reports it back ([`EstimatorStatus::ideal`]).
+//! Files: `ekf` (state, covariance, the step, alignment), `predict` (IMU prediction), `fuse`
+//! (scalar fusion, gating, injection, resets), `fuse_gps` (GPS checks and delayed fusion),
+//! `fuse_aux` (height, heading, rangefinder, constant position), `buffer` (delayed states),
+//! `checks` (status, pre-flight checks, position validity), `status` (the reported types).
+//!
+//! [`Estimation`] is what the vehicle holds: the filter runs whenever the board gives IMU
+//! samples; with EKF2_EN = 0 the vehicle still flies on the true state the caller passes, and
+//! [`Estimation::estimate`] / [`Estimation::status`] report that state and
+//! [`EstimatorStatus::ideal`].
 
+mod buffer;
+mod checks;
+mod ekf;
+mod fuse;
+mod fuse_aux;
+mod fuse_gps;
+mod predict;
 mod status;
 
+pub use buffer::DELAY_BUFFER_LEN;
+pub use checks::{EstimatorFail, PositionValidity, POS_FS_EPH_M};
+pub use ekf::{
+    Cov, Ekf, Nominal, StateVec, GPS_CHECK_PASS_S, I_BA, I_BB, I_BG, I_P, I_TH, I_V,
+    NOAID_TIMEOUT_S, N_STATES, PREDICT_PERIOD_S, RESET_TIMEOUT_S,
+};
 pub use status::{flags, EstimatorStatus, Innovations};
 
+use crate::params::Params;
+use crate::sensors::SensorFrame;
 use crate::state::VehicleState;
 use crate::Vec3;
 
-/// The estimate the vehicle flies on and its health.
+/// The estimate the vehicle flies on, its health, and the filter behind it.
 #[derive(Clone, Debug)]
 pub struct Estimation {
+    ekf: Ekf,
+    enabled: bool,
     estimate: VehicleState,
     status: EstimatorStatus,
+    validity: PositionValidity,
 }
 
 impl Default for Estimation {
@@ -26,18 +52,39 @@ impl Default for Estimation {
 }
 
 impl Estimation {
-    /// At rest at home, ideal status.
+    /// At rest at home, filter not aligned, EKF2_EN off.
     pub fn new() -> Self {
         Self {
+            ekf: Ekf::new(),
+            enabled: false,
             estimate: VehicleState::at_rest(Vec3::zeros()),
             status: EstimatorStatus::ideal(),
+            validity: PositionValidity::default(),
         }
     }
 
-    /// EKF off: the estimate is the true state passed in.
-    pub fn pass_through(&mut self, truth: &VehicleState) {
-        self.estimate = *truth;
-        self.status = EstimatorStatus::ideal();
+    /// One step: run the filter on `raw` (when it has an IMU sample), then take the estimate
+    /// from it (EKF2_EN = 1) or from `truth` (EKF2_EN = 0). `landed`: the land detector's view.
+    pub fn step(&mut self, truth: &VehicleState, raw: &SensorFrame, p: &Params, landed: bool) {
+        self.enabled = p.ekf2_en();
+        if raw.imu.is_some() || self.enabled {
+            self.ekf.update(raw, p, landed);
+        }
+        if self.enabled {
+            self.estimate = self.ekf.state();
+            self.status = *self.ekf.status();
+            let xy_valid = self.ekf.tilt_aligned() && self.ekf.horizontal_aided();
+            let valid = self.validity.update(
+                self.ekf.time_s(),
+                xy_valid,
+                self.status.pos_horiz_accuracy_m,
+            );
+            self.status.converged =
+                self.ekf.tilt_aligned() && self.ekf.yaw_aligned() && valid;
+        } else {
+            self.estimate = *truth;
+            self.status = EstimatorStatus::ideal();
+        }
     }
 
     /// The state estimate (NED relative to home, FRD body).
@@ -48,5 +95,30 @@ impl Estimation {
     /// Health of the estimate.
     pub fn status(&self) -> &EstimatorStatus {
         &self.status
+    }
+
+    /// The filter (running in the background while EKF2_EN = 0 if the board gives samples).
+    pub fn ekf(&self) -> &Ekf {
+        &self.ekf
+    }
+
+    /// EKF2_EN was on at the last step.
+    pub fn enabled(&self) -> bool {
+        self.enabled
+    }
+
+    /// The local position is valid (`Context::position_valid`): always with EKF2_EN = 0, else
+    /// GPS aided within EKF2_NOAID_TOUT and eph within COM_POS_FS_EPH (PX4 hysteresis).
+    pub fn position_valid(&self) -> bool {
+        !self.enabled || self.validity.valid()
+    }
+
+    /// The first pre-flight failure (`None` = ready, and always with EKF2_EN = 0).
+    pub fn preflight_fail(&self) -> Option<EstimatorFail> {
+        if self.enabled {
+            self.ekf.preflight_fail()
+        } else {
+            None
+        }
     }
 }

@@ -174,6 +174,11 @@ impl Vehicle {
         self.estimation.status()
     }
 
+    /// The estimator (the filter itself: biases, covariance, alignment), for logs and tests.
+    pub fn estimation(&self) -> &Estimation {
+        &self.estimation
+    }
+
     /// Flight termination latched (motors off until [`Self::reboot`]).
     pub fn is_terminated(&self) -> bool {
         self.commander.is_terminated()
@@ -201,12 +206,14 @@ impl Vehicle {
         &self.params
     }
 
-    /// Set a parameter; it takes effect at the next step. Unchanged on error; OCT_CTRL is refused
-    /// in the air ([`ParamError::RefusedInFlight`]: only landed or disarmed).
+    /// Set a parameter; it takes effect at the next step. Unchanged on error; OCT_CTRL and
+    /// EKF2_EN are refused in the air ([`ParamError::RefusedInFlight`]: only landed or disarmed).
     pub fn set_param(&mut self, name: &str, value: f64, ty: ParamType) -> Result<f64, ParamError> {
         let mut p = self.params;
         let v = p.set(name, value, ty)?;
-        if p.oct_ctrl() != self.params.oct_ctrl() && self.in_air() {
+        let reboot_param =
+            p.oct_ctrl() != self.params.oct_ctrl() || p.ekf2_en() != self.params.ekf2_en();
+        if reboot_param && self.in_air() {
             return Err(ParamError::RefusedInFlight);
         }
         self.params = p;
@@ -266,6 +273,12 @@ impl Vehicle {
         sensors: &Sensors,
     ) -> Result<(), Refusal> {
         let mission_valid = self.mission.is_valid();
+        let estimate = *self.estimation.estimate();
+        let state = if self.estimation.enabled() {
+            &estimate
+        } else {
+            state
+        };
         let ctx = context(
             &self.params,
             &self.model,
@@ -273,6 +286,7 @@ impl Vehicle {
             state,
             sensors,
             mission_valid,
+            &self.estimation,
         );
         self.commander.request(now_s, req, &ctx)
     }
@@ -308,9 +322,11 @@ pub(super) fn context<'a>(
     state: &'a VehicleState,
     sensors: &Sensors,
     mission_valid: bool,
+    estimation: &Estimation,
 ) -> Context<'a> {
     let mut ctx = Context::new(state, params);
-    ctx.position_valid = true;
+    ctx.position_valid = estimation.position_valid();
+    ctx.estimator_fail = estimation.preflight_fail();
     ctx.thrust_to_weight = last_thrust_n / (model.mass_kg * GRAVITY_M_S2);
     ctx.hover_thrust = Vehicle::hover_fraction(model);
     ctx.sensors = *sensors;

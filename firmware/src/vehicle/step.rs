@@ -13,7 +13,12 @@ impl Vehicle {
     /// One control step at `now_s` (s, monotonic).
     pub fn step(&mut self, now_s: Real, state: &VehicleState, sensors: &Sensors) -> VehicleOutput {
         self.measure_period(now_s);
-        self.estimation.pass_through(state);
+        let landed = !self.in_air();
+        self.estimation
+            .step(state, &sensors.raw, &self.params, landed);
+        // With EKF2_EN = 1 everything below flies on the estimate (`docs/estimation.md`).
+        let estimate = *self.estimation.estimate();
+        let state = &estimate;
         let mission_valid = self.mission.is_valid();
         // A snapshot: the context borrows it while the failure actions change the vehicle.
         let params = self.params;
@@ -24,6 +29,7 @@ impl Vehicle {
             state,
             sensors,
             mission_valid,
+            &self.estimation,
         );
         if self.commander.is_terminated() {
             return self.motors_off();

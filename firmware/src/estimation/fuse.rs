@@ -1,0 +1,123 @@
+//! Sequential scalar fusion with PX4's innovation gate, the error injection and the resets.
+//!
+//! For a measurement z = h(x) + n, Var n = r, with Jacobian row H on the error state, innovation
+//! y = z - h(x) - H dx (dx: the error already estimated by earlier scalars of the same sample),
+//! S = H P H^T + r, test ratio y^2 / (gate^2 S) (PX4 `estimator_status` test ratios): a ratio
+//! above 1 rejects. Accepted: K = P H^T / S, dx += K y, P -= K H P (Solà 2017 eq. 274-276).
+//! After a sample, dx is injected into the nominal state (eq. 282-283) and reset to zero (the
+//! reset Jacobian G is taken as identity, eq. 287, as PX4 does).
+
+use super::ekf::{Ekf, StateVec, I_BB, I_P, I_TH, I_V, N_STATES};
+use crate::{Real, Vec3};
+use nalgebra::UnitQuaternion;
+
+/// One scalar measurement to fuse.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Scalar {
+    /// Jacobian row on the error state.
+    pub h: StateVec,
+    /// Innovation z - h(x) of the nominal state (before this sample's corrections).
+    pub innov: Real,
+    /// Measurement variance.
+    pub var: Real,
+}
+
+impl Scalar {
+    /// A measurement of error state `i` directly (H = e_i scaled by `sign`).
+    pub fn direct(i: usize, sign: Real, innov: Real, var: Real) -> Self {
+        let mut h = StateVec::zeros();
+        h[i] = sign;
+        Self { h, innov, var }
+    }
+}
+
+/// Innovation variance and test ratio of `m` against the covariance as it is now.
+pub(super) fn gate(ekf: &Ekf, m: &Scalar, gate_sd: Real) -> (Real, Real) {
+    let s = (ekf.p * m.h).dot(&m.h) + m.var;
+    let ratio = m.innov * m.innov / (gate_sd * gate_sd * s);
+    (s, ratio)
+}
+
+impl Ekf {
+    /// Fuse the scalars of one sample (already gated by the caller) and inject the correction.
+    /// Non-finite innovations or variances are skipped: nothing non-finite enters the state.
+    pub(super) fn fuse_all(&mut self, ms: &[Scalar]) {
+        let mut dx = StateVec::zeros();
+        for m in ms {
+            let ph = self.p * m.h;
+            let s = ph.dot(&m.h) + m.var;
+            let y = m.innov - m.h.dot(&dx);
+            if !(s.is_finite() && s > 0.0 && y.is_finite()) {
+                continue;
+            }
+            let k = ph / s;
+            dx += k * y;
+            // P -= K (P H)^T, symmetric form.
+            for i in 0..N_STATES {
+                for j in 0..N_STATES {
+                    self.p[(i, j)] -= k[i] * ph[j];
+                }
+            }
+        }
+        self.condition_covariance();
+        self.inject(&dx);
+    }
+
+    /// x <- x (+) dx.
+    pub(super) fn inject(&mut self, dx: &StateVec) {
+        if !dx.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        let th = Vec3::new(dx[I_TH], dx[I_TH + 1], dx[I_TH + 2]);
+        self.x.q = UnitQuaternion::from_scaled_axis(th) * self.x.q;
+        self.x.q.renormalize_fast();
+        self.x.vel_ned_m_s += Vec3::new(dx[I_V], dx[I_V + 1], dx[I_V + 2]);
+        self.x.pos_ned_m += Vec3::new(dx[I_P], dx[I_P + 1], dx[I_P + 2]);
+        self.x.gyro_bias_rad_s += Vec3::new(dx[9], dx[10], dx[11]);
+        self.x.accel_bias_m_s2 += Vec3::new(dx[12], dx[13], dx[14]);
+        self.x.baro_offset_m += dx[I_BB];
+        // Corrections also apply to the delayed states (their error is the same to first order).
+        self.buffer.shift(
+            &Vec3::new(dx[I_P], dx[I_P + 1], dx[I_P + 2]),
+            &Vec3::new(dx[I_V], dx[I_V + 1], dx[I_V + 2]),
+        );
+    }
+
+    /// Reset error states `i..i+n` to a new uncertainty `var` with no correlation (PX4 resets).
+    pub(super) fn reset_cov(&mut self, i: usize, n: usize, var: Real) {
+        for k in i..i + n {
+            for j in 0..N_STATES {
+                self.p[(k, j)] = 0.0;
+                self.p[(j, k)] = 0.0;
+            }
+            self.p[(k, k)] = var;
+        }
+    }
+
+    /// Reset the horizontal position and velocity to a GPS sample (its values at its time of
+    /// validity carried to now with its velocity).
+    pub(super) fn reset_horizontal(&mut self, pos_now: Vec3, vel: Vec3, pos_var: Real, vel_var: Real) {
+        let dp = Vec3::new(
+            pos_now.x - self.x.pos_ned_m.x,
+            pos_now.y - self.x.pos_ned_m.y,
+            0.0,
+        );
+        let dv = Vec3::new(
+            vel.x - self.x.vel_ned_m_s.x,
+            vel.y - self.x.vel_ned_m_s.y,
+            0.0,
+        );
+        self.x.pos_ned_m += dp;
+        self.x.vel_ned_m_s += dv;
+        self.buffer.shift(&dp, &dv);
+        self.reset_cov(I_P, 2, pos_var);
+        self.reset_cov(I_V, 2, vel_var);
+    }
+
+    /// Rotate the heading by `dpsi_rad` about world down (a heading reset) and reset its variance.
+    pub(super) fn reset_yaw(&mut self, dpsi_rad: Real, var: Real) {
+        let rz = UnitQuaternion::from_axis_angle(&Vec3::z_axis(), dpsi_rad);
+        self.x.q = rz * self.x.q;
+        self.reset_cov(I_TH + 2, 1, var);
+    }
+}
