@@ -182,7 +182,7 @@ impl Ekf {
             return;
         };
         if !self.tilt_aligned {
-            self.align(&imu, frame, p);
+            self.align(&imu, p);
             self.update_status();
             return;
         }
@@ -214,7 +214,7 @@ impl Ekf {
 
     /// Tilt from the averaged accelerometer (specific force at rest = -g R^T e3), then the
     /// initial covariance (PX4 EKF2 initialisation).
-    fn align(&mut self, imu: &crate::sensors::ImuSample, frame: &SensorFrame, p: &Params) {
+    fn align(&mut self, imu: &crate::sensors::ImuSample, p: &Params) {
         self.t_s += imu.dt_s;
         self.last_dt_s = imu.dt_s;
         self.last_imu_s = Some(self.t_s);
@@ -236,9 +236,6 @@ impl Ekf {
             q: UnitQuaternion::from_euler_angles(roll, pitch, 0.0),
             ..Nominal::default()
         };
-        if let Some(b) = frame.baro.filter(|b| b.alt_m.is_finite()) {
-            self.x.pos_ned_m.z = -b.alt_m;
-        }
         let mut d = StateVec::zeros();
         let set = |d: &mut StateVec, i: usize, n: usize, v: Real| {
             for k in i..i + n {

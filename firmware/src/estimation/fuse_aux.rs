@@ -18,6 +18,8 @@ use crate::sensors::{BaroSample, MagSample, RangeSample};
 use crate::so3::wrap_pi;
 use crate::{Real, Vec3};
 
+/// Uncertainty (1 sigma) of the baro offset at the first sample, m.
+pub const BARO_OFFSET_INIT_M: Real = 1.0;
 /// A height source counts as fused while its last fusion is this recent, s.
 pub const HGT_FRESH_S: Real = 1.0;
 
@@ -89,9 +91,14 @@ impl Ekf {
         let pred = -self.x.pos_ned_m.z + self.x.baro_offset_m;
         let mut m = Scalar::direct(I_P + 2, -1.0, b.alt_m - pred, p.ekf2_baro_noise_m().powi(2));
         m.h[I_BB] = 1.0;
-        if self.aid.baro_s.is_none() {
-            // First sample: take the offset so that it agrees with the estimate.
-            self.x.baro_offset_m += m.innov;
+        if self.aid.baro_s.is_none() && !self.aid.gps_started {
+            // First sample before any GPS: the height starts at the baro's (PX4 initialises the
+            // height to the reference), the offset at 0 with BARO_OFFSET_INIT_M uncertainty.
+            let dz = -m.innov;
+            self.x.pos_ned_m.z += dz;
+            self.buffer.shift(&Vec3::new(0.0, 0.0, dz), &Vec3::zeros());
+            self.reset_cov(I_P + 2, 1, m.var);
+            self.reset_cov(I_BB, 1, BARO_OFFSET_INIT_M * BARO_OFFSET_INIT_M);
             self.aid.baro_s = Some(self.t_s);
             return;
         }

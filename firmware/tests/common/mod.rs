@@ -10,6 +10,7 @@ pub mod allocation;
 pub mod commander_sim;
 pub mod flight;
 pub mod mission_sim;
+pub mod sensor_sim;
 
 use firmware::params::{ParamId, Params};
 use firmware::so3;
