@@ -70,10 +70,19 @@ fn ekf_params(cfg: &SensorConfig) -> Params {
     let mut p = Params::new();
     p.set_id(ParamId::Ekf2En, 1.0).unwrap();
     // Filter noise = simulated noise (a consistent filter), with PX4's floors where zero.
-    let rate_hz: Real = 1000.0;
+    // PX4 convention: the noise of the rate averaged over the 10 ms update (10 samples).
+    let rate_hz: Real = 10.0;
     let set = |p: &mut Params, id, v: Real| p.set_id(id, v as f64).unwrap();
-    set(&mut p, ParamId::Ekf2GyrNoise, (cfg.gyro_sd_rad_s / rate_hz.sqrt()).max(1e-3));
-    set(&mut p, ParamId::Ekf2AccNoise, (cfg.accel_sd_m_s2 / rate_hz.sqrt()).max(0.01));
+    set(
+        &mut p,
+        ParamId::Ekf2GyrNoise,
+        (cfg.gyro_sd_rad_s / rate_hz.sqrt()).max(1e-3),
+    );
+    set(
+        &mut p,
+        ParamId::Ekf2AccNoise,
+        (cfg.accel_sd_m_s2 / rate_hz.sqrt()).max(0.01),
+    );
     set(&mut p, ParamId::Ekf2BaroNoise, cfg.baro_sd_m.max(0.05));
     set(&mut p, ParamId::Ekf2GpsPNoise, cfg.gps_pos_sd_m.max(0.05));
     set(&mut p, ParamId::Ekf2GpsVNoise, cfg.gps_vel_sd_m_s.max(0.03));
@@ -144,7 +153,17 @@ impl Run {
         }
         let p = self.est.ekf().covariance();
         let mut c = nalgebra::SMatrix::<Real, 9, 9>::zeros();
-        let idx = [I_TH, I_TH + 1, I_TH + 2, I_V, I_V + 1, I_V + 2, I_P, I_P + 1, I_P + 2];
+        let idx = [
+            I_TH,
+            I_TH + 1,
+            I_TH + 2,
+            I_V,
+            I_V + 1,
+            I_V + 2,
+            I_P,
+            I_P + 1,
+            I_P + 2,
+        ];
         for i in 0..9 {
             for j in 0..9 {
                 c[(i, j)] = p[(idx[i], idx[j])];
@@ -152,6 +171,24 @@ impl Run {
         }
         let inv = c.try_inverse().expect("covariance invertible");
         (x.transpose() * inv * x)[0]
+    }
+    /// NEES of the attitude, velocity and position blocks separately (3 states each).
+    fn nees_blocks(&self) -> [Real; 3] {
+        let e = self.est.estimate();
+        let s = &self.truth.s;
+        let dr = s.rot_frd_to_ned * e.rot_frd_to_ned.transpose();
+        let errs = [
+            so3::vee(&((dr - dr.transpose()) * 0.5)),
+            s.vel_ned_m_s - e.vel_ned_m_s,
+            s.pos_ned_m - e.pos_ned_m,
+        ];
+        let p = self.est.ekf().covariance();
+        let mut out = [0.0; 3];
+        for (b, i0) in [I_TH, I_V, I_P].iter().enumerate() {
+            let c: Mat3 = p.fixed_view::<3, 3>(*i0, *i0).into();
+            out[b] = (errs[b].transpose() * c.try_inverse().unwrap() * errs[b])[0];
+        }
+        out
     }
 }
 
@@ -171,27 +208,220 @@ fn ideal_sensors_converge_to_the_truth() {
     }
     assert!(ep < 0.05, "position error {ep} m");
     assert!(ev < 0.05, "velocity error {ev} m/s");
-    assert!(ea.to_degrees() < 0.3, "attitude error {} deg", ea.to_degrees());
+    assert!(
+        ea.to_degrees() < 0.3,
+        "attitude error {} deg",
+        ea.to_degrees()
+    );
+}
+
+/// Chi-square 99 % quantile for 9 degrees of freedom.
+const CHI2_9_99: Real = 21.67;
+
+#[test]
+fn nees_is_consistent_on_a_seeded_noisy_run() {
+    let mut r = Run::new(SensorConfig::noisy(), 7);
+    r.run(20.0);
+    let mut nees = Vec::new();
+    for _ in 0..60 {
+        r.run(0.5);
+        nees.push(r.nees());
+        if std::env::var("EKF_DEBUG").is_ok() {
+            println!("{:?}", r.nees_blocks());
+        }
+    }
+    let mean = nees.iter().sum::<Real>() / nees.len() as Real;
+    let inside = nees.iter().filter(|e| **e <= CHI2_9_99).count() as Real / nees.len() as Real;
+    println!(
+        "mean NEES {mean:.2} (9 states), {:.0} % below the 99 % bound",
+        inside * 100.0
+    );
+    // A consistent filter: the mean NEES near the number of states (neither over- nor
+    // under-confident by more than 3x), and at most a few samples above the 99 % quantile.
+    assert!((3.0..=27.0).contains(&mean), "mean NEES {mean}");
+    assert!(
+        inside >= 0.9,
+        "only {inside} of the samples within the 99 % bound"
+    );
 }
 
 #[test]
-#[ignore]
-fn debug_trace() {
-    let mut r = Run::new(SensorConfig::ideal(), 1);
-    for k in 0..60 {
-        r.run(1.0);
+fn gyro_and_accel_biases_converge() {
+    let cfg = SensorConfig {
+        gyro_bias_rad_s: Vec3::new(0.01, -0.02, 0.015),
+        accel_bias_m_s2: Vec3::new(0.0, 0.0, 0.2),
+        ..SensorConfig::noisy()
+    };
+    let mut r = Run::new(cfg, 3);
+    r.run(90.0);
+    let n = r.est.ekf().nominal();
+    let eg = n.gyro_bias_rad_s - cfg.gyro_bias_rad_s;
+    let ea = n.accel_bias_m_s2.z - cfg.accel_bias_m_s2.z;
+    println!(
+        "gyro bias error {:?} rad/s, accel z bias error {ea} m/s^2",
+        eg.as_slice()
+    );
+    assert!(eg.amax() < 2e-3, "gyro bias error {eg:?}");
+    assert!(ea.abs() < 0.03, "accel z bias error {ea}");
+    let (_, _, att) = r.errors();
+    assert!(
+        att.to_degrees() < 1.0,
+        "attitude error {} deg",
+        att.to_degrees()
+    );
+}
+
+#[test]
+fn gating_rejects_an_outlier_and_nan_samples() {
+    let mut r = Run::new(SensorConfig::noisy(), 11);
+    r.run(30.0);
+    // Wait for a step with a GPS sample, then replace it by one 50 m off.
+    let before = *r.est.estimate();
+    let mut injected = false;
+    while !injected {
+        r.step_with(|f| {
+            if let Some(g) = f.gps.as_mut() {
+                g.pos_ned_m.x += 50.0;
+                injected = true;
+            }
+        });
+    }
+    let st = *r.est.status();
+    assert!(
+        st.test_ratio_pos > 1.0,
+        "outlier test ratio {}",
+        st.test_ratio_pos
+    );
+    assert!(st.flags & flags::GPS_GLITCH != 0);
+    let moved = (r.est.estimate().pos_ned_m - before.pos_ned_m).norm();
+    assert!(
+        moved < 0.5,
+        "estimate moved {moved} m on a rejected outlier"
+    );
+    // NaN and infinite samples of every sensor for 2 s: the estimate stays finite and close.
+    for k in 0..2000 {
+        r.step_with(|f| {
+            let bad = if k % 2 == 0 {
+                Real::NAN
+            } else {
+                Real::INFINITY
+            };
+            if let Some(i) = f.imu.as_mut() {
+                if k % 3 == 0 {
+                    i.gyro_frd_rad_s.x = bad;
+                }
+            }
+            if let Some(b) = f.baro.as_mut() {
+                b.alt_m = bad;
+            }
+            if let Some(m) = f.mag.as_mut() {
+                m.field_frd_gauss.y = bad;
+            }
+            if let Some(g) = f.gps.as_mut() {
+                *g = GpsSample {
+                    eph_m: bad,
+                    vel_ned_m_s: Vec3::new(bad, 0.0, 0.0),
+                    ..*g
+                };
+            }
+            f.range = Some(firmware::sensors::RangeSample { dist_m: bad });
+            f.mag_ref_ned_gauss = Some(Vec3::new(bad, 0.0, 0.0));
+        });
         let e = r.est.estimate();
-        let s = &r.truth.s;
-        let n = r.est.ekf().nominal();
-        println!(
-            "t={k} dp={:?} dv={:?} att={:.3} bg={:?} ba={:?} bb={:.3} st={:?}",
-            (e.pos_ned_m - s.pos_ned_m).as_slice(),
-            (e.vel_ned_m_s - s.vel_ned_m_s).as_slice(),
-            r.errors().2.to_degrees(),
-            n.gyro_bias_rad_s.as_slice(),
-            n.accel_bias_m_s2.as_slice(),
-            n.baro_offset_m,
-            (r.est.status().test_ratio_pos, r.est.status().test_ratio_vel, r.est.status().test_ratio_hgt, r.est.status().test_ratio_mag, r.est.status().flags),
+        assert!(
+            e.pos_ned_m
+                .iter()
+                .chain(e.vel_ned_m_s.iter())
+                .chain(e.rot_frd_to_ned.iter())
+                .all(|v| v.is_finite()),
+            "estimate not finite"
         );
     }
+    assert!(r.est.ekf().covariance().iter().all(|v| v.is_finite()));
+    let (p, _, a) = r.errors();
+    assert!(
+        p < 2.0 && a.to_degrees() < 2.0,
+        "after 2 s of garbage: {p} m, {} deg",
+        a.to_degrees()
+    );
+}
+
+#[test]
+fn gps_loss_keeps_attitude_and_height_and_invalidates_the_position() {
+    let mut r = Run::new(SensorConfig::noisy(), 5);
+    r.run(30.0);
+    assert!(r.est.position_valid());
+    r.sim.gps_on = false;
+    let t0 = r.truth.t;
+    let mut invalid_after = None;
+    let (mut worst_att, mut worst_hgt): (Real, Real) = (0.0, 0.0);
+    for _ in 0..20_000 {
+        r.step_with(|_| {});
+        if invalid_after.is_none() && !r.est.position_valid() {
+            invalid_after = Some(r.truth.t - t0);
+        }
+        let (_, _, a) = r.errors();
+        worst_att = worst_att.max(a);
+        worst_hgt = worst_hgt.max((r.est.estimate().pos_ned_m.z - r.truth.s.pos_ned_m.z).abs());
+    }
+    let t = invalid_after.expect("position invalid after the GPS loss");
+    println!("position invalid {t:.2} s after the GPS loss; worst attitude {:.2} deg, height {worst_hgt:.2} m", worst_att.to_degrees());
+    assert!(
+        (4.5..=6.5).contains(&t),
+        "invalid after {t} s (EKF2_NOAID_TOUT 5 s)"
+    );
+    assert!(r.est.status().flags & flags::CONST_POS_MODE != 0);
+    assert!(
+        worst_att.to_degrees() < 3.0,
+        "attitude {} deg",
+        worst_att.to_degrees()
+    );
+    assert!(worst_hgt < 1.0, "height error {worst_hgt} m");
+    // The GPS returns: the position is reset to it and valid again.
+    r.sim.gps_on = true;
+    r.run(5.0);
+    assert!(r.est.position_valid());
+    let (p, _, _) = r.errors();
+    assert!(p < 1.5, "position error {p} m after the GPS returned");
+}
+
+#[test]
+fn baro_loss_falls_back_to_gps_height() {
+    let mut r = Run::new(SensorConfig::noisy(), 9);
+    r.run(30.0);
+    r.sim.baro_on = false;
+    let mut worst: Real = 0.0;
+    for _ in 0..30_000 {
+        r.step_with(|_| {});
+        worst = worst.max((r.est.estimate().pos_ned_m.z - r.truth.s.pos_ned_m.z).abs());
+    }
+    assert!(!r.est.status().baro_ok);
+    assert!(
+        r.est.status().flags & flags::POS_VERT_ABS != 0,
+        "height still aided (GPS)"
+    );
+    assert!(worst < 1.0, "height error {worst} m on GPS height");
+}
+
+#[test]
+fn same_seed_gives_bit_identical_output() {
+    let run = |seed| {
+        let mut r = Run::new(SensorConfig::noisy(), seed);
+        let mut out = Vec::new();
+        for _ in 0..40 {
+            r.run(0.5);
+            let e = r.est.estimate();
+            out.extend(
+                e.pos_ned_m
+                    .iter()
+                    .chain(e.vel_ned_m_s.iter())
+                    .chain(e.rot_frd_to_ned.iter())
+                    .map(|v| v.to_bits()),
+            );
+            out.extend(r.est.ekf().covariance().iter().map(|v| v.to_bits()));
+        }
+        out
+    };
+    assert_eq!(run(42), run(42));
+    assert_ne!(run(42), run(43));
 }

@@ -3,12 +3,12 @@
 //! validity with PX4's hysteresis (`checkPosVelValidity`: valid after 1 s of passing, invalid
 //! at once; eph limit COM_POS_FS_EPH = 5 m, 2.5 times that while valid).
 
-use nalgebra::ComplexField;
 use super::ekf::{Ekf, I_P};
 use super::fuse_aux::HGT_FRESH_S;
 use super::fuse_gps::gps_fail;
 use super::status::flags;
 use crate::Real;
+use nalgebra::ComplexField;
 
 /// PX4 COM_POS_FS_EPH: largest eph for a valid local position, m (x 2.5 while valid).
 pub const POS_FS_EPH_M: Real = 5.0;
@@ -64,7 +64,9 @@ impl EstimatorFail {
             EstimatorFail::HeightUnstable => "Preflight Fail: height estimate not stable",
             EstimatorFail::GpsFixTooLow => "Preflight Fail: GPS fix too low",
             EstimatorFail::GpsSatellites => "Preflight Fail: not enough GPS Satellites",
-            EstimatorFail::GpsHorizontalError => "Preflight Fail: GPS Horizontal Pos Error too high",
+            EstimatorFail::GpsHorizontalError => {
+                "Preflight Fail: GPS Horizontal Pos Error too high"
+            }
             EstimatorFail::GpsVerticalError => "Preflight Fail: GPS Vertical Pos Error too high",
         }
     }
@@ -86,7 +88,11 @@ pub struct PositionValidity {
 impl PositionValidity {
     /// Update with this step's raw validity and eph at filter time `t_s`; returns the validity.
     pub fn update(&mut self, t_s: Real, xy_valid: bool, eph_m: Real) -> bool {
-        let limit = if self.valid { 2.5 * POS_FS_EPH_M } else { POS_FS_EPH_M };
+        let limit = if self.valid {
+            2.5 * POS_FS_EPH_M
+        } else {
+            POS_FS_EPH_M
+        };
         if xy_valid && eph_m < limit {
             if !self.valid && t_s > self.last_fail_s + POS_VALID_PROBATION_S {
                 self.valid = true;

@@ -6,13 +6,13 @@
 //! Error state (16): dtheta (0..3), dv NED (3..6), dp NED (6..9), gyro bias FRD (9..12), accel
 //! bias FRD (12..15), baro offset (15). `docs/estimation.md` has the equations.
 
-use nalgebra::{ComplexField, RealField};
 use super::buffer::DelayBuffer;
 use super::status::{EstimatorStatus, Innovations};
 use crate::params::Params;
 use crate::sensors::SensorFrame;
 use crate::state::VehicleState;
 use crate::{Mat3, Real, Vec3};
+use nalgebra::{ComplexField, RealField};
 use nalgebra::{SMatrix, SVector, UnitQuaternion};
 
 /// Number of error states.
@@ -47,7 +47,9 @@ pub const GPS_CHECK_PASS_S: Real = 10.0;
 pub const RESET_TIMEOUT_S: Real = 5.0;
 /// Without horizontal aiding this long the horizontal position is no longer valid (EKF2_NOAID_TOUT).
 pub const NOAID_TIMEOUT_S: Real = 5.0;
-/// Baro offset random walk, m/s^0.5.
+/// Invalid IMU samples in a row replaced by the last valid one (50 ms at 1 kHz).
+pub const MAX_IMU_HOLD: u32 = 50;
+/// Baro offset random walk: noise of its rate of change, m/s (PX4 convention, `predict`).
 pub const BARO_OFFSET_NOISE: Real = 0.01;
 
 /// The nominal (full) state.
@@ -122,6 +124,8 @@ pub struct Ekf {
     pub(super) align_t_s: Real,
     pub(super) tilt_aligned: bool,
     pub(super) yaw_aligned: bool,
+    /// Last valid IMU sample and how many invalid ones it has stood in for since.
+    pub(super) last_imu: Option<(crate::sensors::ImuSample, u32)>,
     /// Interval of the last IMU sample accepted, s.
     pub(super) last_dt_s: Real,
     /// Time of the last IMU sample accepted.
@@ -157,6 +161,7 @@ impl Ekf {
             align_t_s: 0.0,
             tilt_aligned: false,
             yaw_aligned: false,
+            last_imu: None,
             last_dt_s: 0.0,
             last_imu_s: None,
             decl_rad: None,
@@ -176,8 +181,7 @@ impl Ekf {
                 self.decl_rad = Some(Real::atan2(r.y, r.x));
             }
         }
-        let imu_ok = frame.imu.filter(super::predict::imu_valid);
-        let Some(imu) = imu_ok else {
+        let Some(imu) = self.imu_or_hold(frame.imu) else {
             self.update_status();
             return;
         };
@@ -189,7 +193,8 @@ impl Ekf {
         self.predict_nominal(&imu);
         if self.acc_dt_s >= PREDICT_PERIOD_S - 1e-6 {
             self.predict_covariance(p);
-            self.buffer.push(self.t_s, &self.x.pos_ned_m, &self.x.vel_ned_m_s);
+            self.buffer
+                .push(self.t_s, &self.x.pos_ned_m, &self.x.vel_ned_m_s);
         }
         if !self.yaw_aligned {
             if let Some(m) = frame.mag {
@@ -256,7 +261,29 @@ impl Ekf {
         self.acc_dv_ned = Vec3::zeros();
         self.aid.const_pos = true;
         self.aid.const_pos_ned_m = self.x.pos_ned_m;
-        self.buffer.push(self.t_s, &self.x.pos_ned_m, &self.x.vel_ned_m_s);
+        self.buffer
+            .push(self.t_s, &self.x.pos_ned_m, &self.x.vel_ned_m_s);
+    }
+
+    /// The sample to integrate: `imu` if valid; an invalid one (non-finite, out of range) is
+    /// replaced by the last valid sample for up to [`MAX_IMU_HOLD`] steps (a glitch must not
+    /// stop the integration of a moving vehicle); `None` when there is nothing to integrate.
+    fn imu_or_hold(
+        &mut self,
+        imu: Option<crate::sensors::ImuSample>,
+    ) -> Option<crate::sensors::ImuSample> {
+        let imu = imu?;
+        if super::predict::imu_valid(&imu) {
+            self.last_imu = Some((imu, 0));
+            return Some(imu);
+        }
+        match self.last_imu.as_mut() {
+            Some((last, held)) if *held < MAX_IMU_HOLD => {
+                *held += 1;
+                Some(*last)
+            }
+            _ => None,
+        }
     }
 
     /// Declination in use, rad.

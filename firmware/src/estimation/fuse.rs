@@ -96,7 +96,13 @@ impl Ekf {
 
     /// Reset the horizontal position and velocity to a GPS sample (its values at its time of
     /// validity carried to now with its velocity).
-    pub(super) fn reset_horizontal(&mut self, pos_now: Vec3, vel: Vec3, pos_var: Real, vel_var: Real) {
+    pub(super) fn reset_horizontal(
+        &mut self,
+        pos_now: Vec3,
+        vel: Vec3,
+        pos_var: Real,
+        vel_var: Real,
+    ) {
         let dp = Vec3::new(
             pos_now.x - self.x.pos_ned_m.x,
             pos_now.y - self.x.pos_ned_m.y,

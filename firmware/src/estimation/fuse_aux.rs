@@ -10,13 +10,13 @@
 //! - Constant position: without horizontal aiding for EKF2_NOAID_TOUT, a fake position (the
 //!   held one) at 10 Hz, 0.5 m on the ground, 10 m in the air (PX4 EKF2_NOAID_NOISE).
 
-use nalgebra::{ComplexField, RealField};
 use super::ekf::{Ekf, I_BB, I_P, I_TH, NOAID_TIMEOUT_S, RESET_TIMEOUT_S};
 use super::fuse::{gate, Scalar};
 use crate::params::Params;
 use crate::sensors::{BaroSample, MagSample, RangeSample};
 use crate::so3::wrap_pi;
 use crate::{Real, Vec3};
+use nalgebra::{ComplexField, RealField};
 
 /// Uncertainty (1 sigma) of the baro offset at the first sample, m.
 pub const BARO_OFFSET_INIT_M: Real = 1.0;
@@ -31,12 +31,20 @@ impl Ekf {
     /// Gate and fuse one height measurement (`baro`: the barometer, else the GPS down position);
     /// resets after a rejection longer than RESET_TIMEOUT_S.
     pub(super) fn fuse_height(&mut self, m: Scalar, baro: bool, p: &Params) {
-        let gate_sd = if baro { p.ekf2_baro_gate() } else { p.ekf2_gps_p_gate() };
+        let gate_sd = if baro {
+            p.ekf2_baro_gate()
+        } else {
+            p.ekf2_gps_p_gate()
+        };
         let (s, ratio) = gate(self, &m, gate_sd);
         if !(ratio.is_finite() && s.is_finite()) {
             return;
         }
-        let last = if baro { self.aid.baro_s } else { self.aid.gps_hgt_s };
+        let last = if baro {
+            self.aid.baro_s
+        } else {
+            self.aid.gps_hgt_s
+        };
         let reference = (p.ekf2_hgt_ref() == 0) == baro;
         let other_fresh = if baro {
             !stale(self.aid.gps_hgt_s, self.t_s, HGT_FRESH_S)
@@ -76,7 +84,8 @@ impl Ekf {
                 self.aid.baro_s = Some(self.t_s);
             } else if reference || !other_fresh {
                 self.x.pos_ned_m.z += m.innov;
-                self.buffer.shift(&Vec3::new(0.0, 0.0, m.innov), &Vec3::zeros());
+                self.buffer
+                    .shift(&Vec3::new(0.0, 0.0, m.innov), &Vec3::zeros());
                 self.reset_cov(I_P + 2, 1, m.var);
                 self.aid.gps_hgt_s = Some(self.t_s);
             }
@@ -97,8 +106,12 @@ impl Ekf {
             let dz = -m.innov;
             self.x.pos_ned_m.z += dz;
             self.buffer.shift(&Vec3::new(0.0, 0.0, dz), &Vec3::zeros());
-            self.reset_cov(I_P + 2, 1, m.var);
-            self.reset_cov(I_BB, 1, BARO_OFFSET_INIT_M * BARO_OFFSET_INIT_M);
+            // p_d = b - alt + n: the height error carries the offset's uncertainty.
+            let vb = BARO_OFFSET_INIT_M * BARO_OFFSET_INIT_M;
+            self.reset_cov(I_P + 2, 1, m.var + vb);
+            self.reset_cov(I_BB, 1, vb);
+            self.p[(I_P + 2, I_BB)] = vb;
+            self.p[(I_BB, I_P + 2)] = vb;
             self.aid.baro_s = Some(self.t_s);
             return;
         }
@@ -116,7 +129,9 @@ impl Ekf {
         if !(0.05..=2.0).contains(&h) {
             return None; // no horizontal field, or garbage
         }
-        Some(wrap_pi(Real::atan2(m_ned.y, m_ned.x) - self.declination_rad(p)))
+        Some(wrap_pi(
+            Real::atan2(m_ned.y, m_ned.x) - self.declination_rad(p),
+        ))
     }
 
     /// Heading alignment from the magnetometer (the first usable sample).
@@ -200,7 +215,11 @@ impl Ekf {
             return;
         }
         self.aid.const_pos_s = self.t_s;
-        let sd: Real = if landed || !self.aid.gps_started { 0.5 } else { 10.0 };
+        let sd: Real = if landed || !self.aid.gps_started {
+            0.5
+        } else {
+            10.0
+        };
         let d = self.aid.const_pos_ned_m - self.x.pos_ned_m;
         let ms = [
             Scalar::direct(I_P, 1.0, d.x, sd * sd),

@@ -3,12 +3,12 @@
 //! of velocity (3 axes) and position (north/east, and down as a height source), and the resets
 //! after a rejection or a loss longer than [`RESET_TIMEOUT_S`].
 
-use nalgebra::ComplexField;
 use super::ekf::{Ekf, GPS_CHECK_PASS_S, I_P, I_V, RESET_TIMEOUT_S};
 use super::fuse::{gate, Scalar};
 use crate::params::Params;
 use crate::sensors::GpsSample;
 use crate::{Real, Vec3};
+use nalgebra::ComplexField;
 
 /// GPS check failure bits ([`super::Ekf`] `gps_check_fail`), PX4 `GPS_CHECK_FAIL_*` order.
 pub mod gps_fail {
@@ -80,7 +80,8 @@ impl Ekf {
 
         // Velocity, three axes gated together (PX4: one test ratio, the largest).
         let dv = g.vel_ned_m_s - vel_then;
-        let vel: [Scalar; 3] = core::array::from_fn(|k| Scalar::direct(I_V + k, 1.0, dv[k], vel_var));
+        let vel: [Scalar; 3] =
+            core::array::from_fn(|k| Scalar::direct(I_V + k, 1.0, dv[k], vel_var));
         let mut ratio_v: Real = 0.0;
         for (k, m) in vel.iter().enumerate() {
             let (s, r) = gate(self, m, p.ekf2_gps_v_gate());
@@ -92,7 +93,8 @@ impl Ekf {
 
         // Horizontal position.
         let dp = g.pos_ned_m - pos_then;
-        let pos: [Scalar; 2] = core::array::from_fn(|k| Scalar::direct(I_P + k, 1.0, dp[k], pos_var_h));
+        let pos: [Scalar; 2] =
+            core::array::from_fn(|k| Scalar::direct(I_P + k, 1.0, dp[k], pos_var_h));
         let mut ratio_p: Real = 0.0;
         for (k, m) in pos.iter().enumerate() {
             let (s, r) = gate(self, m, p.ekf2_gps_p_gate());
@@ -132,7 +134,12 @@ impl Ekf {
     fn start_gps(&mut self, g: &GpsSample, p: &Params) {
         let pos_now = g.pos_ned_m + g.vel_ned_m_s * g.age_s;
         let pos_var = g.eph_m.max(p.ekf2_gps_p_noise_m()).powi(2);
-        self.reset_horizontal(pos_now, g.vel_ned_m_s, pos_var, p.ekf2_gps_v_noise_m_s().powi(2));
+        self.reset_horizontal(
+            pos_now,
+            g.vel_ned_m_s,
+            pos_var,
+            p.ekf2_gps_v_noise_m_s().powi(2),
+        );
         self.aid.gps_started = true;
         self.aid.gps_pos_s = Some(self.t_s);
         self.aid.gps_vel_s = Some(self.t_s);

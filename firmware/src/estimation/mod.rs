@@ -79,8 +79,7 @@ impl Estimation {
                 xy_valid,
                 self.status.pos_horiz_accuracy_m,
             );
-            self.status.converged =
-                self.ekf.tilt_aligned() && self.ekf.yaw_aligned() && valid;
+            self.status.converged = self.ekf.tilt_aligned() && self.ekf.yaw_aligned() && valid;
         } else {
             self.estimate = *truth;
             self.status = EstimatorStatus::ideal();

@@ -4,14 +4,16 @@
 //! [`PREDICT_PERIOD_S`](super::ekf::PREDICT_PERIOD_S) over the accumulated interval T:
 //! P' = F P F^T + Q with F = I + A T,
 //! d(dtheta)/dt = -R db_g, d(dv)/dt = -[R (a_m - b_a)]x dtheta - R db_a, d(dp)/dt = dv,
-//! biases and baro offset random walks; Q = diag(s_g^2, s_a^2, 0, s_bg^2, s_ba^2, s_bb^2) T.
+//! biases and baro offset random walks; Q = diag(s_g^2, s_a^2, 0, s_bg^2, s_ba^2, s_bb^2) T^2
+//! (PX4's convention: EKF2_GYR_NOISE and EKF2_ACC_NOISE are the noise of the rate and specific
+//! force averaged over the update interval, the bias noises their rates of change).
 
-use nalgebra::ComplexField;
-use super::ekf::{Cov, Ekf, I_BA, I_BB, I_BG, I_P, I_TH, I_V, BARO_OFFSET_NOISE, N_STATES};
+use super::ekf::{Cov, Ekf, BARO_OFFSET_NOISE, I_BA, I_BB, I_BG, I_P, I_TH, I_V, N_STATES};
 use crate::params::Params;
 use crate::sensors::ImuSample;
 use crate::so3::hat;
 use crate::{Real, Vec3, GRAVITY_M_S2};
+use nalgebra::ComplexField;
 use nalgebra::UnitQuaternion;
 
 /// Largest IMU interval accepted, s (a longer gap is not integrated).
@@ -24,8 +26,12 @@ const MAX_ACCEL_M_S2: Real = 1000.0;
 pub(super) fn imu_valid(s: &ImuSample) -> bool {
     s.dt_s > 0.0
         && s.dt_s <= MAX_IMU_DT_S
-        && s.gyro_frd_rad_s.iter().all(|v| v.is_finite() && v.abs() < MAX_RATE_RAD_S)
-        && s.accel_frd_m_s2.iter().all(|v| v.is_finite() && v.abs() < MAX_ACCEL_M_S2)
+        && s.gyro_frd_rad_s
+            .iter()
+            .all(|v| v.is_finite() && v.abs() < MAX_RATE_RAD_S)
+        && s.accel_frd_m_s2
+            .iter()
+            .all(|v| v.is_finite() && v.abs() < MAX_ACCEL_M_S2)
 }
 
 impl Ekf {
@@ -74,7 +80,7 @@ impl Ekf {
         ];
         for (i, n, var) in q {
             for k in i..i + n {
-                next[(k, k)] += var * t;
+                next[(k, k)] += var * t * t;
             }
         }
         self.p = next;

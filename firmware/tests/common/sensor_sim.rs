@@ -3,9 +3,7 @@
 //! optional rangefinder, all produced here from the true state. A tiny SplitMix64 + Box-Muller
 //! generator keeps the tests free of a random-number dependency and bit-reproducible.
 
-use firmware::sensors::{
-    BaroSample, GpsSample, ImuSample, MagSample, RangeSample, SensorFrame,
-};
+use firmware::sensors::{BaroSample, GpsSample, ImuSample, MagSample, RangeSample, SensorFrame};
 use firmware::state::VehicleState;
 use firmware::{Real, Vec3, GRAVITY_M_S2};
 use std::collections::VecDeque;
@@ -115,7 +113,13 @@ impl SensorSim {
 
     /// The samples of one 1 kHz step at time `t_s` for the true state `s` moving with world
     /// acceleration `acc_ned_m_s2` over the step of length `dt_s`.
-    pub fn frame(&mut self, t_s: Real, s: &VehicleState, acc_ned_m_s2: &Vec3, dt_s: Real) -> SensorFrame {
+    pub fn frame(
+        &mut self,
+        t_s: Real,
+        s: &VehicleState,
+        acc_ned_m_s2: &Vec3,
+        dt_s: Real,
+    ) -> SensorFrame {
         let c = self.cfg;
         let r = s.rot_frd_to_ned;
         let specific = r.transpose() * (acc_ned_m_s2 - Vec3::new(0.0, 0.0, GRAVITY_M_S2));
