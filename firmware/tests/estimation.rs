@@ -61,6 +61,9 @@ impl Truth {
         let w = s.rate_frd_rad_s;
         if w.norm() > 0.0 {
             s.rot_frd_to_ned *= so3::rot_from_axis_angle(&(w / w.norm()), w.norm() * DT);
+            // Keep the truth orthonormal (f32 builds drift otherwise).
+            let q = nalgebra::UnitQuaternion::from_matrix(&s.rot_frd_to_ned);
+            s.rot_frd_to_ned = *q.to_rotation_matrix().matrix();
         }
         self.t += DT;
     }
