@@ -36,6 +36,8 @@ pub struct Flight {
     /// Events the vehicle reported, with their time.
     pub events: Vec<(Real, Event)>,
     pub last: Option<VehicleOutput>,
+    /// Raw sensor samples handed to the vehicle with the next step (`Sensors::raw`).
+    pub raw: firmware::sensors::SensorFrame,
     plant: Allocator,
 }
 
@@ -91,6 +93,7 @@ impl Flight {
             esc: true,
             events: Vec::new(),
             last: None,
+            raw: Default::default(),
             plant: Allocator::new(&model.airframe),
         }
     }
@@ -99,6 +102,7 @@ impl Flight {
         Sensors {
             alt_above_ground_m: Some((-self.s.pos_ned_m.z).max(0.0)),
             rotor_speed_rad_s: self.esc.then_some(self.omega),
+            raw: self.raw,
             ..Sensors::default()
         }
     }

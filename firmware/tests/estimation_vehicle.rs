@@ -1,0 +1,198 @@
+//! The vehicle flying on its own estimate (EKF2_EN = 1) in the closed loop of
+//! `common::flight`, with seeded synthetic sensors: pre-arm checks waiting for the estimator,
+//! hover accuracy, and PX4's failsafes on a GPS loss (Hold -> Land, Position -> Altitude or Land
+//! per COM_POSCTL_NAVL), landing on the baro height.
+
+mod common;
+
+use common::flight::{params, quad_model, Flight, DT_S};
+use common::sensor_sim::{SensorConfig, SensorSim};
+use firmware::commander::{Event, FlightMode, ManualInput, Refusal, Request};
+use firmware::estimation::EstimatorFail;
+use firmware::params::{ParamId, ParamType};
+use firmware::{Real, Vec3};
+
+struct EkfFlight {
+    f: Flight,
+    sim: SensorSim,
+    acc: Vec3,
+    manual: bool,
+}
+
+impl EkfFlight {
+    fn new(cfg: SensorConfig, seed: u64, extra: &[(ParamId, f64)]) -> Self {
+        let mut pairs = vec![(ParamId::Ekf2En, 1.0)];
+        pairs.extend_from_slice(extra);
+        Self {
+            f: Flight::new(quad_model(), params(&pairs)),
+            sim: SensorSim::new(cfg, seed),
+            acc: Vec3::zeros(),
+            manual: false,
+        }
+    }
+    fn step(&mut self) {
+        let v0 = self.f.s.vel_ned_m_s;
+        self.f.raw = self.sim.frame(self.f.t, &self.f.s, &self.acc, DT_S);
+        if self.manual {
+            self.f
+                .v
+                .set_manual_input(self.f.t, ManualInput::CENTERED)
+                .unwrap();
+        }
+        self.f.step();
+        self.acc = (self.f.s.vel_ned_m_s - v0) / DT_S;
+    }
+    fn run(&mut self, seconds: Real) {
+        for _ in 0..(seconds / DT_S).round() as usize {
+            self.step();
+        }
+    }
+    fn run_until(
+        &mut self,
+        timeout_s: Real,
+        mut done: impl FnMut(&Flight) -> bool,
+    ) -> Option<Real> {
+        let t0 = self.f.t;
+        while self.f.t - t0 < timeout_s {
+            self.step();
+            if done(&self.f) {
+                return Some(self.f.t - t0);
+            }
+        }
+        None
+    }
+    fn takeoff(&mut self) {
+        self.run(12.5);
+        self.f
+            .request(Request::Arm { force: false })
+            .expect("arms once the EKF converged");
+        self.f
+            .request(Request::Takeoff {
+                altitude_above_home_m: Some(5.0),
+            })
+            .expect("takes off");
+        self.run_until(30.0, |f| f.v.commander().mode() == FlightMode::Hold)
+            .expect("takeoff done");
+        self.run(3.0);
+    }
+}
+
+#[test]
+fn arming_waits_for_the_estimator_with_px4_texts() {
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 1, &[]);
+    e.step();
+    let r = e.f.request(Request::Arm { force: false });
+    assert_eq!(r, Err(Refusal::ArmEstimator(EstimatorFail::MissingData)));
+    assert_eq!(r.unwrap_err().reason(), "Preflight Fail: ekf2 missing data");
+    // Tilt and heading aligned, GPS checks not passed for 10 s yet: no position.
+    e.run(2.0);
+    assert_eq!(
+        e.f.request(Request::Arm { force: false }),
+        Err(Refusal::ArmNoPosition)
+    );
+    e.run(10.0);
+    assert!(e.f.v.estimator_status().converged);
+    e.f.request(Request::Arm { force: false })
+        .expect("arms after convergence");
+    // EKF2_EN is not switched in the air.
+    e.f.request(Request::Takeoff {
+        altitude_above_home_m: None,
+    })
+    .unwrap();
+    e.run(3.0);
+    assert_eq!(
+        e.f.v.set_param("EKF2_EN", 0.0, ParamType::I32),
+        Err(firmware::params::ParamError::RefusedInFlight)
+    );
+
+    // Without a magnetometer the heading never aligns.
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 2, &[]);
+    e.sim.mag_on = false;
+    e.run(2.0);
+    let r = e.f.request(Request::Arm { force: false }).unwrap_err();
+    assert_eq!(r, Refusal::ArmEstimator(EstimatorFail::NoHeadingReference));
+    assert_eq!(r.reason(), "Preflight Fail: no heading reference");
+}
+
+#[test]
+fn hover_on_the_estimate() {
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 3, &[]);
+    e.takeoff();
+    let (mut sh, mut sv, mut sa, mut st) = (0.0, 0.0, 0.0, 0.0);
+    let n = 20_000;
+    for _ in 0..n {
+        e.step();
+        let est = e.f.v.estimate();
+        let d = est.pos_ned_m - e.f.s.pos_ned_m;
+        sh += d.x * d.x + d.y * d.y;
+        sv += d.z * d.z;
+        let r = est.rot_frd_to_ned.transpose() * e.f.s.rot_frd_to_ned;
+        let a = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
+        sa += a * a;
+        let dt = e.f.s.pos_ned_m - Vec3::new(0.0, 0.0, -5.0);
+        st += dt.norm_squared();
+    }
+    let rms = |s: Real| (s / n as Real).sqrt();
+    println!(
+        "hover on the EKF: estimate error RMS horizontal {:.3} m, vertical {:.3} m, attitude {:.3} deg; truth from the hold point {:.3} m",
+        rms(sh), rms(sv), rms(sa).to_degrees(), rms(st)
+    );
+    // The targets (with these synthetic sensors, `SensorConfig::noisy`).
+    assert!(rms(sh) <= 0.1, "horizontal RMS {}", rms(sh));
+    assert!(rms(sv) <= 0.2, "vertical RMS {}", rms(sv));
+    assert!(
+        rms(sa).to_degrees() <= 0.5,
+        "attitude RMS {} deg",
+        rms(sa).to_degrees()
+    );
+    assert!(rms(st) <= 0.5, "hold error {}", rms(st));
+}
+
+#[test]
+fn gps_loss_in_hold_lands_on_baro_height() {
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 4, &[]);
+    e.takeoff();
+    let lost_at = e.f.s.pos_ned_m;
+    e.sim.gps_on = false;
+    let t0 = e.f.t;
+    let t_fs = e
+        .run_until(15.0, |f| f.v.commander().mode() == FlightMode::Land)
+        .expect("Land after the GPS loss");
+    assert!(e
+        .f
+        .events
+        .iter()
+        .any(|(t, ev)| *t >= t0 && *ev == Event::PositionLost));
+    e.run_until(30.0, |f| !f.v.commander().armed())
+        .expect("lands and disarms");
+    let miss = (e.f.s.pos_ned_m - lost_at).xy().norm();
+    println!(
+        "GPS lost in Hold: Land after {t_fs:.2} s, landed {miss:.2} m from where the GPS was lost"
+    );
+    assert!((4.5..=7.0).contains(&t_fs), "failsafe after {t_fs} s");
+    assert!(e.f.s.pos_ned_m.z.abs() < 0.05, "on the ground");
+    assert!(miss < 3.0, "landed {miss} m away");
+}
+
+#[test]
+fn gps_loss_in_position_mode_follows_com_posctl_navl() {
+    for (navl, want) in [(0.0, FlightMode::AltCtl), (1.0, FlightMode::Land)] {
+        let mut e = EkfFlight::new(SensorConfig::noisy(), 5, &[(ParamId::ComPosctlNavl, navl)]);
+        e.manual = true;
+        e.takeoff();
+        e.f.request(Request::SetMode(FlightMode::PosCtl))
+            .expect("Position mode");
+        e.run(2.0);
+        e.sim.gps_on = false;
+        let t = e
+            .run_until(15.0, |f| f.v.commander().mode() != FlightMode::PosCtl)
+            .expect("failsafe");
+        assert_eq!(e.f.v.commander().mode(), want, "COM_POSCTL_NAVL {navl}");
+        assert!((4.5..=7.0).contains(&t), "after {t} s");
+        // Altitude mode holds the height on the baro.
+        e.run(5.0);
+        if want == FlightMode::AltCtl {
+            assert!((e.f.alt_m() - 5.0).abs() < 1.0, "altitude {}", e.f.alt_m());
+        }
+    }
+}
