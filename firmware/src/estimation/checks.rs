@@ -8,7 +8,6 @@ use super::fuse_aux::HGT_FRESH_S;
 use super::fuse_gps::gps_fail;
 use super::status::flags;
 use crate::Real;
-use nalgebra::ComplexField;
 
 /// PX4 COM_POS_FS_EPH: largest eph for a valid local position, m (x 2.5 while valid).
 pub const POS_FS_EPH_M: Real = 5.0;

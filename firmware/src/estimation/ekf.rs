@@ -12,7 +12,7 @@ use crate::params::Params;
 use crate::sensors::SensorFrame;
 use crate::state::VehicleState;
 use crate::{Mat3, Real, Vec3};
-use nalgebra::{ComplexField, RealField};
+use nalgebra::ComplexField;
 use nalgebra::{SMatrix, SVector, UnitQuaternion};
 
 /// Number of error states.

@@ -16,7 +16,7 @@ use crate::params::Params;
 use crate::sensors::{BaroSample, MagSample, RangeSample};
 use crate::so3::wrap_pi;
 use crate::{Real, Vec3};
-use nalgebra::{ComplexField, RealField};
+use nalgebra::ComplexField;
 
 /// Uncertainty (1 sigma) of the baro offset at the first sample, m.
 pub const BARO_OFFSET_INIT_M: Real = 1.0;

@@ -143,7 +143,7 @@ impl SensorSim {
         }
         let k = self.step;
         self.step += 1;
-        if k % 20 == 0 && self.baro_on {
+        if k.is_multiple_of(20) && self.baro_on {
             f.baro = Some(BaroSample {
                 alt_m: -s.pos_ned_m.z + c.baro_offset_m + self.rng.normal() * c.baro_sd_m,
             });
