@@ -8,6 +8,7 @@ use super::fuse_aux::HGT_FRESH_S;
 use super::fuse_gps::gps_fail;
 use super::status::flags;
 use crate::Real;
+use nalgebra::ComplexField;
 
 /// PX4 COM_POS_FS_EPH: largest eph for a valid local position, m (x 2.5 while valid).
 pub const POS_FS_EPH_M: Real = 5.0;
@@ -121,8 +122,8 @@ impl Ekf {
         s.baro_ok = fresh(self.aid.baro_s);
         s.mag_ok = fresh(self.aid.mag_s);
         let var_h = self.p[(I_P, I_P)] + self.p[(I_P + 1, I_P + 1)];
-        s.pos_horiz_accuracy_m = var_h.max(0.0).sqrt();
-        s.pos_vert_accuracy_m = self.p[(I_P + 2, I_P + 2)].max(0.0).sqrt();
+        s.pos_horiz_accuracy_m = ComplexField::sqrt(var_h.max(0.0));
+        s.pos_vert_accuracy_m = ComplexField::sqrt(self.p[(I_P + 2, I_P + 2)].max(0.0));
         let hgt = fresh(self.aid.baro_s) || fresh(self.aid.gps_hgt_s) || fresh(self.aid.rng_s);
         let mut f = 0;
         if self.tilt_aligned && imu_fresh {
@@ -152,11 +153,11 @@ impl Ekf {
         let a = (self.last_dt_s / PREFLIGHT_TAU_S).min(1.0);
         let i = &self.innov;
         let raw = [
-            i.heading_rad.abs(),
+            ComplexField::abs(i.heading_rad),
             i.gps_vel_ned_m_s.xy().norm(),
-            i.gps_vel_ned_m_s.z.abs(),
+            ComplexField::abs(i.gps_vel_ned_m_s.z),
             i.gps_pos_ned_m.xy().norm(),
-            i.baro_hgt_m.abs(),
+            ComplexField::abs(i.baro_hgt_m),
         ];
         for (l, r) in self.preflight_lpf.iter_mut().zip(raw) {
             if r.is_finite() {

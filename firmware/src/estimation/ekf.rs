@@ -12,7 +12,7 @@ use crate::params::Params;
 use crate::sensors::SensorFrame;
 use crate::state::VehicleState;
 use crate::{Mat3, Real, Vec3};
-use nalgebra::ComplexField;
+use nalgebra::{ComplexField, RealField};
 use nalgebra::{SMatrix, SVector, UnitQuaternion};
 
 /// Number of error states.
@@ -178,7 +178,7 @@ impl Ekf {
     pub fn update(&mut self, frame: &SensorFrame, p: &Params, landed: bool) {
         if let Some(r) = frame.mag_ref_ned_gauss {
             if r.iter().all(|c| c.is_finite()) && r.xy().norm() > 1e-3 {
-                self.decl_rad = Some(Real::atan2(r.y, r.x));
+                self.decl_rad = Some(RealField::atan2(r.y, r.x));
             }
         }
         let Some(imu) = self.imu_or_hold(frame.imu) else {
@@ -235,8 +235,8 @@ impl Ekf {
         if !(g > 0.8 * crate::GRAVITY_M_S2 && g < 1.2 * crate::GRAVITY_M_S2) {
             return; // moving or bad accelerometer: try again
         }
-        let roll = Real::atan2(-f.y, -f.z);
-        let pitch = Real::atan2(f.x, Real::sqrt(f.y * f.y + f.z * f.z));
+        let roll = RealField::atan2(-f.y, -f.z);
+        let pitch = RealField::atan2(f.x, ComplexField::sqrt(f.y * f.y + f.z * f.z));
         self.x = Nominal {
             q: UnitQuaternion::from_euler_angles(roll, pitch, 0.0),
             ..Nominal::default()

@@ -16,7 +16,7 @@ use crate::params::Params;
 use crate::sensors::{BaroSample, MagSample, RangeSample};
 use crate::so3::wrap_pi;
 use crate::{Real, Vec3};
-use nalgebra::ComplexField;
+use nalgebra::{ComplexField, RealField};
 
 /// Uncertainty (1 sigma) of the baro offset at the first sample, m.
 pub const BARO_OFFSET_INIT_M: Real = 1.0;
@@ -130,7 +130,7 @@ impl Ekf {
             return None; // no horizontal field, or garbage
         }
         Some(wrap_pi(
-            Real::atan2(m_ned.y, m_ned.x) - self.declination_rad(p),
+            RealField::atan2(m_ned.y, m_ned.x) - self.declination_rad(p),
         ))
     }
 
