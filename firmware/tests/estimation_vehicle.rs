@@ -196,3 +196,19 @@ fn gps_loss_in_position_mode_follows_com_posctl_navl() {
         }
     }
 }
+
+#[test]
+fn baro_loss_in_flight_holds_altitude_on_gps_height() {
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 6, &[]);
+    e.takeoff();
+    e.sim.baro_on = false;
+    let mut worst: Real = 0.0;
+    for _ in 0..20_000 {
+        e.step();
+        worst = worst.max((e.f.alt_m() - 5.0).abs());
+    }
+    assert!(!e.f.v.estimator_status().baro_ok);
+    assert_eq!(e.f.v.commander().mode(), FlightMode::Hold, "no failsafe: the height has a source");
+    println!("baro lost in Hold: worst altitude error {worst:.3} m over 20 s");
+    assert!(worst < 0.5, "altitude error {worst} m");
+}
