@@ -208,7 +208,42 @@ fn baro_loss_in_flight_holds_altitude_on_gps_height() {
         worst = worst.max((e.f.alt_m() - 5.0).abs());
     }
     assert!(!e.f.v.estimator_status().baro_ok);
-    assert_eq!(e.f.v.commander().mode(), FlightMode::Hold, "no failsafe: the height has a source");
+    assert_eq!(
+        e.f.v.commander().mode(),
+        FlightMode::Hold,
+        "no failsafe: the height has a source"
+    );
     println!("baro lost in Hold: worst altitude error {worst:.3} m over 20 s");
     assert!(worst < 0.5, "altitude error {worst} m");
+}
+
+#[test]
+fn gps_loss_mid_mission_lands() {
+    use common::mission_sim::wp;
+    use firmware::mission::{MissionItem, MissionPlan};
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 8, &[]);
+    e.takeoff();
+    let mut plan = MissionPlan::new();
+    for i in [wp(20.0, 0.0, 5.0), wp(20.0, 20.0, 5.0), wp(0.0, 0.0, 5.0)] {
+        plan.push(MissionItem::parse(&i).unwrap(), true).unwrap();
+    }
+    e.f.v.mission_mut().replace(&plan, 1);
+    e.f.request(Request::SetMode(FlightMode::Mission))
+        .expect("Mission mode");
+    e.run(6.0);
+    e.sim.gps_on = false;
+    let lost_at = e.f.s.pos_ned_m;
+    let t = e
+        .run_until(15.0, |f| f.v.commander().mode() == FlightMode::Land)
+        .expect("Land after the GPS loss");
+    let fs_at = e.f.s.pos_ned_m;
+    e.run_until(40.0, |f| !f.v.commander().armed())
+        .expect("lands and disarms");
+    let from_loss = (e.f.s.pos_ned_m - lost_at).xy().norm();
+    let from_fs = (e.f.s.pos_ned_m - fs_at).xy().norm();
+    println!(
+        "GPS lost mid-mission: Land after {t:.2} s; landed {from_loss:.2} m from the loss point, {from_fs:.2} m from where Land started"
+    );
+    assert!((4.5..=7.0).contains(&t), "failsafe after {t} s");
+    assert!(from_fs < 5.0, "landed {from_fs} m from where Land started");
 }
