@@ -247,3 +247,44 @@ fn gps_loss_mid_mission_lands() {
     assert!((4.5..=7.0).contains(&t), "failsafe after {t} s");
     assert!(from_fs < 5.0, "landed {from_fs} m from where Land started");
 }
+
+/// Seed Ex. 4 on the estimate: the momentum-based wrench estimator (OCT_EST_EN) fed by the EKF's
+/// velocities and rates, against the same flight on the true state. Mean and spread of the
+/// force estimate over 10 s of a hover pushed by a constant 0.6 N north, -0.4 N east.
+#[test]
+fn momentum_estimator_on_the_ekf_estimate() {
+    let mut out = Vec::new();
+    for ekf in [0.0, 1.0] {
+        let mut e = EkfFlight::new(
+            SensorConfig::noisy(),
+            12,
+            &[(ParamId::OctEstEn, 1.0), (ParamId::Ekf2En, ekf)],
+        );
+        e.takeoff();
+        e.f.force_ned_n = Vec3::new(0.6, -0.4, 0.0);
+        e.run(10.0);
+        let (mut sum, mut sq) = (Vec3::zeros(), Vec3::zeros());
+        let n = 10_000;
+        for _ in 0..n {
+            e.step();
+            let fz = e.f.v.wrench_estimate().unwrap().force_ned_n;
+            sum += fz;
+            sq += fz.component_mul(&fz);
+        }
+        let mean = sum / n as Real;
+        let sd = (sq / n as Real - mean.component_mul(&mean)).map(|v| v.max(0.0).sqrt());
+        println!(
+            "EKF2_EN {ekf}: force estimate mean ({:.3}, {:.3}, {:.3}) N, sd ({:.3}, {:.3}, {:.3}) N",
+            mean.x, mean.y, mean.z, sd.x, sd.y, sd.z
+        );
+        out.push((mean, sd));
+    }
+    let (truth_mean, _) = out[0];
+    let (ekf_mean, ekf_sd) = out[1];
+    assert!((truth_mean - Vec3::new(0.6, -0.4, 0.0)).xy().norm() < 0.05);
+    assert!(
+        (ekf_mean - Vec3::new(0.6, -0.4, 0.0)).xy().norm() < 0.15,
+        "EKF-fed mean {ekf_mean:?}"
+    );
+    assert!(ekf_sd.amax() < 0.2, "EKF-fed spread {ekf_sd:?}");
+}
