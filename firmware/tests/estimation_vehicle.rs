@@ -288,3 +288,27 @@ fn momentum_estimator_on_the_ekf_estimate() {
     );
     assert!(ekf_sd.amax() < 0.2, "EKF-fed spread {ekf_sd:?}");
 }
+
+#[test]
+fn estimator_failures_block_only_the_modes_that_need_a_position() {
+    // No magnetometer: no heading reference. Stabilized (manual attitude) arms anyway, as PX4.
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 13, &[]);
+    e.sim.mag_on = false;
+    e.manual = true;
+    e.run(1.0);
+    e.f.request(Request::SetMode(FlightMode::Stabilized))
+        .expect("mode change disarmed");
+    e.f.request(Request::Arm { force: false })
+        .expect("Stabilized arms without a heading");
+    e.f.request(Request::Disarm { force: false }).unwrap();
+    // Before tilt alignment even Stabilized is refused: "ekf2 missing data".
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 14, &[]);
+    e.manual = true;
+    e.step();
+    e.f.request(Request::SetMode(FlightMode::Stabilized))
+        .unwrap();
+    assert_eq!(
+        e.f.request(Request::Arm { force: false }),
+        Err(Refusal::ArmEstimator(EstimatorFail::MissingData))
+    );
+}
