@@ -94,6 +94,10 @@ pub enum Event {
     AttitudeFailure,
     /// Flight termination: motors off, latched until reboot (command or failure detector).
     Terminated,
+    /// The onboard estimator stopped fusing the GPS while armed (PX4 `estimatorCheck.cpp`).
+    GnssFusionStopped,
+    /// The onboard estimator started fusing the GPS while armed.
+    GnssFusionStarted,
 }
 
 /// STATUSTEXT of [`Event::MotorFailure`] per rotor (1-based in the text, as PX4's motor numbers).
@@ -148,6 +152,8 @@ impl Event {
                 .unwrap_or("Motor failure detected"),
             Event::AttitudeFailure => "Critical failure detected: attitude",
             Event::Terminated => "Flight termination active",
+            Event::GnssFusionStopped => "GNSS data fusion stopped",
+            Event::GnssFusionStarted => "GNSS data fusion started",
         })
     }
 
@@ -164,7 +170,7 @@ impl Event {
             | Event::AttitudeFailure
             | Event::Disarmed(DisarmReason::Failsafe) => Severity::Critical,
             Event::BatteryEmergency | Event::Terminated => Severity::Emergency,
-            Event::DataLinkLost | Event::BatteryLow => Severity::Warning,
+            Event::DataLinkLost | Event::BatteryLow | Event::GnssFusionStopped => Severity::Warning,
             Event::Disarmed(DisarmReason::Forced) => Severity::Warning,
             _ => Severity::Info,
         }

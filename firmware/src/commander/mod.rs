@@ -352,6 +352,12 @@ impl Commander {
         self.events.pop()
     }
 
+    /// Queue an event the vehicle observed outside the commander (the estimator's GNSS fusion
+    /// transitions), reported like the commander's own.
+    pub fn report(&mut self, e: Event) {
+        self.events.push(e);
+    }
+
     /// Events dropped because the queue was full.
     pub fn events_dropped(&self) -> u32 {
         self.events.dropped

@@ -43,6 +43,9 @@ pub struct Estimation {
     estimate: VehicleState,
     status: EstimatorStatus,
     validity: PositionValidity,
+    /// GPS fused at the last step, and the transition of this step (true = started).
+    gps_fused: bool,
+    gnss_transition: Option<bool>,
 }
 
 impl Default for Estimation {
@@ -60,6 +63,8 @@ impl Estimation {
             estimate: VehicleState::at_rest(Vec3::zeros()),
             status: EstimatorStatus::ideal(),
             validity: PositionValidity::default(),
+            gps_fused: false,
+            gnss_transition: None,
         }
     }
 
@@ -84,6 +89,15 @@ impl Estimation {
             self.estimate = *truth;
             self.status = EstimatorStatus::ideal();
         }
+        let fused = self.enabled && self.status.gps_ok;
+        self.gnss_transition = (fused != self.gps_fused).then_some(fused);
+        self.gps_fused = fused;
+    }
+
+    /// The GPS fusion started (`Some(true)`) or stopped (`Some(false)`) at the last step (PX4
+    /// reports "GNSS data fusion started/stopped" while armed).
+    pub fn gnss_transition(&self) -> Option<bool> {
+        self.gnss_transition
     }
 
     /// The state estimate (NED relative to home, FRD body).

@@ -16,6 +16,13 @@ impl Vehicle {
         let landed = !self.in_air();
         self.estimation
             .step(state, &sensors.raw, &self.params, landed);
+        if let (Some(started), true) = (self.estimation.gnss_transition(), self.commander.armed()) {
+            self.commander.report(if started {
+                crate::commander::Event::GnssFusionStarted
+            } else {
+                crate::commander::Event::GnssFusionStopped
+            });
+        }
         // With EKF2_EN = 1 everything below flies on the estimate (`docs/estimation.md`).
         let estimate = *self.estimation.estimate();
         let state = &estimate;
