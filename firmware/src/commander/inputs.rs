@@ -6,7 +6,9 @@ use super::shaper::xy;
 use super::Commander;
 use crate::airframe::MAX_ROTORS;
 use crate::geofence::{FenceStatus, RallyPoints};
+use crate::estimation::EstimatorFail;
 use crate::params::Params;
+use crate::sensors::SensorFrame;
 use crate::state::VehicleState;
 use crate::{Mat3, Real, Vec3};
 use nalgebra::ComplexField;
@@ -169,6 +171,9 @@ pub struct Sensors {
     /// rotor count ignored); `None` = no ESC telemetry. The failure detector compares them with
     /// the commands, and the estimator takes the wrench of these speeds as the produced one.
     pub rotor_speed_rad_s: Option<[Real; MAX_ROTORS]>,
+    /// The raw sensor samples of this step (IMU, baro, mag, GPS, rangefinder; `None` = no new
+    /// sample): the onboard estimator's input when EKF2_EN = 1 (`docs/estimation.md`).
+    pub raw: SensorFrame,
 }
 
 /// What the commander needs to know about the vehicle this step.
@@ -192,6 +197,9 @@ pub struct Context<'a> {
     pub geofence: FenceStatus,
     /// Rally points, north-east, m, for the Return destination; default: none.
     pub rally: RallyPoints,
+    /// The estimator's first pre-flight failure (`None` = ready; always `None` with EKF2_EN = 0):
+    /// arming is refused with its PX4 text (`docs/estimation.md`).
+    pub estimator_fail: Option<EstimatorFail>,
 }
 
 impl<'a> Context<'a> {
@@ -207,6 +215,7 @@ impl<'a> Context<'a> {
             sensors: Sensors::default(),
             geofence: FenceStatus::default(),
             rally: RallyPoints::new(),
+            estimator_fail: None,
         }
     }
 }

@@ -27,6 +27,7 @@ use crate::commander::{
 };
 use crate::control::{ControlStack, ControllerParams};
 use crate::geofence::{Geofence, RallyPoints};
+use crate::estimation::{Estimation, EstimatorStatus};
 use crate::mission::Mission;
 use crate::params::{ParamError, ParamType, Params};
 use crate::state::{VehicleState, Wrench};
@@ -101,6 +102,8 @@ pub struct Vehicle {
     last_step_s: Option<Real>,
     /// Control period measured between the last two steps, s (the estimator's T_s).
     dt_s: Real,
+    /// The onboard state estimator (EKF2_EN) and the estimate the vehicle flies on.
+    estimation: Estimation,
 }
 
 /// Largest estimator order the flight vehicle reserves room for (the headless runner's stack holds
@@ -134,6 +137,7 @@ impl Vehicle {
             last_omega_cmd_rad_s: [0.0; MAX_ROTORS],
             last_step_s: None,
             dt_s: config::DEFAULT_DT_S,
+            estimation: Estimation::new(),
         };
         v.sync_estimator();
         v
@@ -181,6 +185,23 @@ impl Vehicle {
         &self.control
     }
 
+    /// The state estimate the flight software flies on (NED relative to home, FRD body): the EKF's
+    /// with EKF2_EN = 1, else the true state of the last step.
+    pub fn estimate(&self) -> &VehicleState {
+        self.estimation.estimate()
+    }
+
+    /// Health of the estimate (ESTIMATOR_STATUS, pre-arm checks); [`EstimatorStatus::ideal`]
+    /// while EKF2_EN = 0.
+    pub fn estimator_status(&self) -> &EstimatorStatus {
+        self.estimation.status()
+    }
+
+    /// The estimator (the filter itself: biases, covariance, alignment), for logs and tests.
+    pub fn estimation(&self) -> &Estimation {
+        &self.estimation
+    }
+
     /// Flight termination latched (motors off until [`Self::reboot`]).
     pub fn is_terminated(&self) -> bool {
         self.commander.is_terminated()
@@ -220,12 +241,14 @@ impl Vehicle {
         &self.params
     }
 
-    /// Set a parameter; it takes effect at the next step. Unchanged on error; OCT_CTRL is refused
-    /// in the air ([`ParamError::RefusedInFlight`]: only landed or disarmed).
+    /// Set a parameter; it takes effect at the next step. Unchanged on error; OCT_CTRL and
+    /// EKF2_EN are refused in the air ([`ParamError::RefusedInFlight`]: only landed or disarmed).
     pub fn set_param(&mut self, name: &str, value: f64, ty: ParamType) -> Result<f64, ParamError> {
         let mut p = self.params;
         let v = p.set(name, value, ty)?;
-        if p.oct_ctrl() != self.params.oct_ctrl() && self.in_air() {
+        let reboot_param =
+            p.oct_ctrl() != self.params.oct_ctrl() || p.ekf2_en() != self.params.ekf2_en();
+        if reboot_param && self.in_air() {
             return Err(ParamError::RefusedInFlight);
         }
         self.params = p;
@@ -330,6 +353,12 @@ impl Vehicle {
         sensors: &Sensors,
     ) -> Result<(), Refusal> {
         let mission_valid = self.mission.is_valid() && self.mission_fence_violation().is_none();
+        let estimate = *self.estimation.estimate();
+        let state = if self.estimation.enabled() {
+            &estimate
+        } else {
+            state
+        };
         let mut ctx = context(
             &self.params,
             &self.model,
@@ -337,6 +366,7 @@ impl Vehicle {
             state,
             sensors,
             mission_valid,
+            &self.estimation,
         );
         ctx.geofence = self.geofence_status(state);
         ctx.rally = self.rally;
@@ -374,9 +404,11 @@ pub(super) fn context<'a>(
     state: &'a VehicleState,
     sensors: &Sensors,
     mission_valid: bool,
+    estimation: &Estimation,
 ) -> Context<'a> {
     let mut ctx = Context::new(state, params);
-    ctx.position_valid = true;
+    ctx.position_valid = estimation.position_valid();
+    ctx.estimator_fail = estimation.preflight_fail();
     ctx.thrust_to_weight = last_thrust_n / (model.mass_kg * GRAVITY_M_S2);
     ctx.hover_thrust = Vehicle::hover_fraction(model);
     ctx.sensors = *sensors;

@@ -13,6 +13,19 @@ impl Vehicle {
     /// One control step at `now_s` (s, monotonic).
     pub fn step(&mut self, now_s: Real, state: &VehicleState, sensors: &Sensors) -> VehicleOutput {
         self.measure_period(now_s);
+        let landed = !self.in_air();
+        self.estimation
+            .step(state, &sensors.raw, &self.params, landed);
+        if let (Some(started), true) = (self.estimation.gnss_transition(), self.commander.armed()) {
+            self.commander.report(if started {
+                crate::commander::Event::GnssFusionStarted
+            } else {
+                crate::commander::Event::GnssFusionStopped
+            });
+        }
+        // With EKF2_EN = 1 everything below flies on the estimate (`docs/estimation.md`).
+        let estimate = *self.estimation.estimate();
+        let state = &estimate;
         let mission_valid = self.mission.is_valid() && self.mission_fence_violation().is_none();
         // A snapshot: the context borrows it while the failure actions change the vehicle.
         let params = self.params;
@@ -23,6 +36,7 @@ impl Vehicle {
             state,
             sensors,
             mission_valid,
+            &self.estimation,
         );
         ctx.geofence = self.geofence_status(state);
         ctx.rally = self.rally;
