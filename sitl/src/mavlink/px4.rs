@@ -92,12 +92,12 @@ pub mod failure_type {
 /// PARAM_ENCODE_BYTEWISE 16 (INT32 values bytewise in PARAM_VALUE's float; PX4 sets 2 and 16) |
 /// SET_ATTITUDE_TARGET 64 |
 /// SET_POSITION_TARGET_LOCAL_NED 128 | SET_POSITION_TARGET_GLOBAL_INT 256 | FLIGHT_TERMINATION
-/// 2048 (MAV_CMD_DO_FLIGHTTERMINATION, `bridge::failure`) | MAVLINK2 8192 | MISSION_FENCE 65536 |
-/// MISSION_RALLY 131072 (`mission::fence`, docs/geofence.md), and FTP 32 only when `ftp` (the FTP
+/// 2048 (MAV_CMD_DO_FLIGHTTERMINATION, `bridge::failure`) | MAVLINK2 8192 | MISSION_FENCE 16384 |
+/// MISSION_RALLY 32768 (`mission::fence`, docs/geofence.md), and FTP 32 only when `ftp` (the FTP
 /// server has a root, see `mavlink::ftp`). Not set (PX4 sets some): SET_ACTUATOR_TARGET,
 /// TERRAIN, COMPASS_CALIBRATION (each gets its bit when it lands; docs/streams.md).
 pub fn capabilities(ftp: bool) -> u64 {
-    let base = 1 | 2 | 4 | 8 | 16 | 64 | 128 | 256 | 2048 | 8192 | 65536 | 131072;
+    let base = 1 | 2 | 4 | 8 | 16 | 64 | 128 | 256 | 2048 | 8192 | 16384 | 32768;
     if ftp {
         base | CAPABILITY_FTP
     } else {
