@@ -30,7 +30,7 @@ use sitl::headless::output::OutputError;
 use sitl::headless::scenario::Scenario;
 use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::signing::store::load_key_file;
-use sitl::realtime::cli::{parse_home, parse_port, parse_speed_factor, parse_vehicles};
+use sitl::realtime::cli::{parse_home, parse_port, parse_speed_factor, parse_swarm, parse_vehicles};
 use sitl::realtime::spec::VehicleDescription;
 use studies::{cmd_airframe, cmd_bench, cmd_compare, cmd_sweep};
 
@@ -167,6 +167,11 @@ struct SitlArgs {
     /// accepts commands (docs/sitl.md, "Ready file"); removed at a clean exit.
     #[arg(long, value_name = "FILE")]
     ready_file: Option<PathBuf>,
+    /// Serve all vehicles on one UDP endpoint, as a MAVLink router (sysids 1+i.., frames routed
+    /// by target system, every vehicle's telemetry to every peer); port 0: ephemeral.
+    #[arg(long, value_name = "udp:HOST:PORT", value_parser = parse_swarm,
+          conflicts_with_all = ["gcs_port", "api_port", "gcs_remote", "api_remote", "signing_key"])]
+    swarm: Option<std::net::SocketAddr>,
 }
 
 impl Default for SitlArgs {
@@ -189,6 +194,7 @@ impl Default for SitlArgs {
             data_dir: PathBuf::from("octolink-data"),
             no_tlog: false,
             ready_file: None,
+            swarm: None,
         }
     }
 }
@@ -267,6 +273,7 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         data_dir: args.data_dir.clone(),
         tlog: !args.no_tlog,
         ready_file: args.ready_file.clone(),
+        swarm: args.swarm,
     };
     match sitl::realtime::run_sitl(&opts) {
         Ok(_) => ExitCode::SUCCESS,

@@ -38,6 +38,7 @@ pub mod limits;
 pub mod peers;
 pub mod queues;
 pub mod stats;
+pub mod swarm;
 
 pub use stats::{LinkReport, LinkStats};
 

@@ -58,3 +58,21 @@ pub fn parse_port(s: &str) -> Result<u16, String> {
         format!("must be a UDP port in 0..=65535 (0 = an ephemeral port the OS picks), got {s:?}")
     })
 }
+
+/// `--swarm udp:HOST:PORT` (also `udp://HOST:PORT` or `HOST:PORT`): the one UDP address all
+/// vehicles are served on. HOST is an IP address or a name that resolves (the first address
+/// wins); PORT 0 is an ephemeral port.
+pub fn parse_swarm(s: &str) -> Result<std::net::SocketAddr, String> {
+    use std::net::ToSocketAddrs;
+    let rest = s
+        .strip_prefix("udp://")
+        .or_else(|| s.strip_prefix("udp:"))
+        .unwrap_or(s);
+    if rest.contains("://") || rest.starts_with("tcp:") {
+        return Err(format!("only UDP is served: expected udp:HOST:PORT, got {s:?}"));
+    }
+    rest.to_socket_addrs()
+        .ok()
+        .and_then(|mut a| a.next())
+        .ok_or_else(|| format!("expected udp:HOST:PORT (e.g. udp:127.0.0.1:14550), got {s:?}"))
+}

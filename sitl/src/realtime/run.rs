@@ -10,13 +10,14 @@
 use super::error::SitlError;
 use super::pacing::Pacer;
 use super::ports::{PortPlan, PortRequest, VehiclePorts};
-use super::ready::{self, ReadyInfo, ReadyVehicle};
+use super::ready::{self, ReadyInfo, ReadySwarm, ReadyVehicle};
 use super::spec::VehicleDescription;
 use super::stats::{report, report_signing, LoopStats};
 use super::storage::{load_params, VehicleStorage};
 use super::vehicle::{SimVehicle, VehicleSpec};
 use crate::mavlink::geo::GeoOrigin;
 use crate::mavlink::signing::LinkSigning;
+use crate::mavlink::transport::swarm::{spawn_swarm, Swarm};
 use crate::mavlink::transport::{self as link, EndpointConfig, LinkHandle};
 use crate::storage::params::ParamStore;
 use crate::storage::tlog::Tlog;
@@ -81,6 +82,17 @@ pub struct SitlOptions {
     pub tlog: bool,
     /// Write the ready file here once every vehicle accepts commands ([`super::ready`]).
     pub ready_file: Option<PathBuf>,
+    /// Serve every vehicle on this one UDP address instead of per-vehicle links
+    /// ([`crate::mavlink::transport::swarm`]).
+    pub swarm: Option<SocketAddr>,
+}
+
+/// Where a vehicle's link comes from.
+pub enum LinkSource<'a> {
+    /// Its own GCS and API endpoints on these ports.
+    Own(&'a VehiclePorts),
+    /// Its handle on the swarm endpoint, and the swarm's tlog.
+    Swarm(LinkHandle, Option<Arc<Tlog>>),
 }
 
 impl SitlOptions {
@@ -113,8 +125,11 @@ impl SitlOptions {
                 self.instance, self.vehicles
             )));
         }
-        let plan =
-            PortPlan::new(&self.port_request()).map_err(|e| SitlError::Usage(e.to_string()))?;
+        let plan = if self.swarm.is_some() {
+            PortPlan { vehicles: vec![] }
+        } else {
+            PortPlan::new(&self.port_request()).map_err(|e| SitlError::Usage(e.to_string()))?
+        };
         if let Some(path) = &self.ready_file {
             ready::prepare(path).map_err(SitlError::Usage)?;
         }
@@ -134,13 +149,13 @@ pub struct LinkedVehicle {
 }
 
 impl LinkedVehicle {
-    /// Instance `i` with local origin `origin`: its vehicle and its GCS and API endpoints on
-    /// `ports`.
+    /// Instance `i` with local origin `origin`: its vehicle and its link (its own GCS and API
+    /// endpoints, or its place on the swarm endpoint, whose one link streams PX4's "Normal" set).
     pub fn new(
         opts: &SitlOptions,
         i: u16,
         origin: GeoOrigin,
-        ports: &VehiclePorts,
+        source: LinkSource<'_>,
     ) -> Result<Self, SitlError> {
         let system_id = u8::try_from(1 + u32::from(i)).map_err(|_| SitlError::Instance(i))?;
         let data = DataDir::for_instance(&opts.data_dir, i);
@@ -155,6 +170,21 @@ impl LinkedVehicle {
         let storage = VehicleStorage::new(data.clone(), sim.vehicle().params());
         // MAVLink FTP and log download serve the instance's data dir.
         sim.bridge_mut().set_data_dir(data.path());
+        let ports = match source {
+            LinkSource::Own(p) => p,
+            LinkSource::Swarm(link, tlog) => {
+                sim.bridge_mut().schedulers.truncate(1);
+                return Ok(Self {
+                    sim,
+                    link,
+                    api_remote: None,
+                    gcs_remote: None,
+                    storage,
+                    sent: Vec::new(),
+                    tlog,
+                });
+            }
+        };
         let (gcs_remote, api_remote) = (ports.gcs_remote, ports.api_remote);
         let endpoints = vec![
             EndpointConfig {
@@ -271,18 +301,30 @@ pub fn instance_origin(home: &GeoOrigin, i: u16) -> GeoOrigin {
 pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
     let plan = opts.validate()?;
     let mut vehicles = Vec::new();
-    for (k, ports) in (0..opts.vehicles).zip(&plan.vehicles) {
+    let mut swarm = match opts.swarm {
+        Some(bind) => Some(start_swarm(opts, bind)?),
+        None => None,
+    };
+    for k in 0..opts.vehicles {
         // Spawn point by instance number, so one process per vehicle (--instance) and one
         // process for all (--vehicles) put instance i at the same place.
         let i = opts.instance + k;
+        let source = match (&mut swarm, plan.vehicles.get(usize::from(k))) {
+            (Some((sw, tlog)), _) if !sw.handles.is_empty() => {
+                LinkSource::Swarm(sw.handles.remove(0), tlog.clone())
+            }
+            (None, Some(ports)) => LinkSource::Own(ports),
+            _ => return Err(SitlError::Instance(i)),
+        };
         vehicles.push(LinkedVehicle::new(
             opts,
             i,
             instance_origin(&opts.home, i),
-            ports,
+            source,
         )?);
     }
-    print_banner(opts, &vehicles);
+    let swarm_addr = swarm.as_ref().map(|(s, _)| s.local_addr);
+    print_banner(opts, &vehicles, swarm_addr);
     let stop = stop_on_signal();
     let dt = 1.0 / opts.rate_hz;
     let mut pacer = Pacer::new(dt, opts.speed_factor);
@@ -299,7 +341,7 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         }
         if k == 1 {
             if let Some(path) = &opts.ready_file {
-                ready_info(opts, &vehicles)
+                ready_info(opts, &vehicles, swarm_addr)
                     .write(path)
                     .map_err(|e| SitlError::Ready(path.clone(), e))?;
             }
@@ -340,8 +382,33 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
     Ok(stats)
 }
 
+/// The swarm endpoint for `opts.vehicles` vehicles on `bind`, with one tlog for all in the first
+/// instance's data directory.
+fn start_swarm(
+    opts: &SitlOptions,
+    bind: SocketAddr,
+) -> Result<(Swarm, Option<Arc<Tlog>>), SitlError> {
+    let ids: Vec<u8> = (0..opts.vehicles)
+        .map(|k| u8::try_from(1 + u32::from(opts.instance) + u32::from(k)))
+        .collect::<Result<_, _>>()
+        .map_err(|_| SitlError::Instance(opts.instance))?;
+    let tlog = if opts.tlog {
+        let data = DataDir::for_instance(&opts.data_dir, opts.instance);
+        data.create()?;
+        Some(Arc::new(Tlog::start(data.tlog_dir())?))
+    } else {
+        None
+    };
+    let sw = spawn_swarm(bind, &ids, tlog.clone())?;
+    Ok((sw, tlog))
+}
+
 /// The ready file's contents for `vehicles` (instances from `opts.instance` on).
-fn ready_info(opts: &SitlOptions, vehicles: &[LinkedVehicle]) -> ReadyInfo {
+fn ready_info(
+    opts: &SitlOptions,
+    vehicles: &[LinkedVehicle],
+    swarm: Option<SocketAddr>,
+) -> ReadyInfo {
     ReadyInfo {
         pid: std::process::id(),
         vehicles: vehicles
@@ -349,7 +416,16 @@ fn ready_info(opts: &SitlOptions, vehicles: &[LinkedVehicle]) -> ReadyInfo {
             .zip(opts.instance..)
             .map(|(v, i)| v.ready_entry(i))
             .collect(),
-        swarm: None,
+        swarm: swarm.map(|a| {
+            let (url, mavsdk_url, pymavlink_url) = ready::urls(a);
+            ReadySwarm {
+                port: a.port(),
+                url,
+                mavsdk_url,
+                pymavlink_url,
+                sysids: vehicles.iter().map(|v| v.sim.bridge().system_id).collect(),
+            }
+        }),
         speed_factor: opts.speed_factor,
         rate_hz: opts.rate_hz,
     }
@@ -390,13 +466,28 @@ fn stop_on_signal() -> Arc<AtomicBool> {
     stop
 }
 
-fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle]) {
+fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle], swarm: Option<SocketAddr>) {
     println!(
         "Octolink SITL: {} vehicle(s), {} Hz, speed factor {}",
         vehicles.len(),
         opts.rate_hz,
         opts.speed_factor
     );
+    if let Some(a) = swarm {
+        let (_, m, p) = ready::urls(a);
+        let ids = |v: Option<&LinkedVehicle>| v.map_or(0, |v| v.sim.bridge().system_id);
+        println!(
+            "  swarm on UDP {a}: sysids {}..={} (instances {}..), one link for all (PX4 Normal streams)",
+            ids(vehicles.first()),
+            ids(vehicles.last()),
+            opts.instance
+        );
+        println!("    MAVSDK:    Mavsdk(...).add_any_connection(\"{m}\"), then systems()");
+        println!("    pymavlink: mavutil.mavlink_connection(\"{p}\"), filter by get_srcSystem()");
+        use std::io::Write;
+        let _ = std::io::stdout().flush();
+        return;
+    }
     for (k, v) in vehicles.iter().enumerate() {
         let a = v.local_addrs();
         let api = a.get(1).map_or(0, SocketAddr::port);

@@ -9,7 +9,7 @@
 //! sent a HEARTBEAT within the timeout is never evicted by a newcomer. A newcomer that finds no
 //! place is not adopted (its frames are dropped) and counted. Owns no I/O and no clock.
 
-use super::limits::TokenBucket;
+use super::limits::{TokenBucket, PEER_BURST, PEER_RATE_HZ};
 use std::net::SocketAddr;
 
 /// Most peers one endpoint answers, the default remote included.
@@ -49,6 +49,9 @@ pub struct PeerCounters {
 #[derive(Clone, Debug)]
 pub struct PeerTable {
     peers: Vec<Peer>,
+    /// Rate (frames/s) and burst of a newcomer's bucket.
+    bucket_rate_hz: f64,
+    bucket_burst: f64,
     /// What happened so far.
     pub counters: PeerCounters,
 }
@@ -59,8 +62,19 @@ impl PeerTable {
     pub fn empty() -> Self {
         Self {
             peers: Vec::new(),
+            bucket_rate_hz: PEER_RATE_HZ,
+            bucket_burst: PEER_BURST,
             counters: PeerCounters::default(),
         }
+    }
+
+    /// The same table with every newcomer's token bucket `factor` times the per-peer rate and
+    /// burst (a swarm peer speaks to `factor` vehicles). `factor` below 1 (or NaN) is taken as 1.
+    pub fn with_bucket_scale(mut self, factor: f64) -> Self {
+        let f = if factor >= 1.0 { factor } else { 1.0 };
+        self.bucket_rate_hz = PEER_RATE_HZ * f;
+        self.bucket_burst = PEER_BURST * f;
+        self
     }
 
     /// A table holding only the permanent `default_remote`.
@@ -73,6 +87,8 @@ impl PeerTable {
                 bucket: TokenBucket::peer(0.0),
                 permanent: true,
             }],
+            bucket_rate_hz: PEER_RATE_HZ,
+            bucket_burst: PEER_BURST,
             counters: PeerCounters::default(),
         }
     }
@@ -125,7 +141,7 @@ impl PeerTable {
                     addr,
                     last_heard_s: now_s,
                     last_heartbeat_s: None,
-                    bucket: TokenBucket::peer(now_s),
+                    bucket: TokenBucket::new(self.bucket_rate_hz, self.bucket_burst, now_s),
                     permanent: false,
                 });
                 self.peers.len() - 1
