@@ -81,8 +81,11 @@ def test_200_vehicles_on_one_port_answer_their_own_sysid_and_arm(swarm):
         for k in range(1, N + 1):
             conn.mav.param_request_read_send(k, 1, b"MAV_SYS_ID", -1)
         collect(conn, lambda: {k for k, a in answers.items() if not a}, 30.0, "PARAM_VALUE MAV_SYS_ID", on_msg)
+        end = time.monotonic() + 0.5  # late duplicates would arrive now
+        collect(conn, lambda: time.monotonic() < end, 5.0, "", on_msg)
         for k, a in answers.items():
             assert decode_param_value(a[0]) == k, (k, a[0])
+            assert len(a) == 1, f"sysid {k} answered {len(a)} times one request addressed to it"
         # Arm each by target system (preflight checks may need a moment: retry on refusal).
         def missing_arm():
             return {k for k in range(1, N + 1)

@@ -7,7 +7,8 @@
 //!   frames without a target (HEARTBEAT) go to every vehicle; a target no vehicle has is counted
 //!   foreign and dropped. Client frames are not forwarded to other clients.
 //! - Every vehicle's frames go to every live swarm peer (replies to the peer that asked), each frame
-//!   with its vehicle's system id and sequence. The peer table, decode limits and frame cap are those
+//!   with its vehicle's system id and sequence, packed several to a datagram (at most
+//!   [`MAX_DATAGRAM_BYTES`], as PX4 packs its network buffer; pymavlink and MAVSDK parse them all). The peer table, decode limits and frame cap are those
 //!   of one endpoint; a peer's token bucket is N times a single link's (it speaks to N vehicles).
 //! - The swarm is unsigned (`--signing-key` with `--swarm` is refused by the CLI) and writes one tlog
 //!   for all vehicles. Bounds as for one link (`docs/security-bounds.md`); N memory is bounded by N
@@ -271,6 +272,7 @@ async fn run_swarm(sock: Arc<UdpSocket>, link: Arc<SwarmLink>) {
     }
     let mut seq = vec![0u8; link.members.len()];
     let mut targets = Vec::new();
+    let mut batches = Batches::default();
     loop {
         let mut sent_any = true;
         while sent_any {
@@ -294,16 +296,59 @@ async fn run_swarm(sock: Arc<UdpSocket>, link: Arc<SwarmLink>) {
                     }
                     link.targets(out.dest, &mut targets);
                     for addr in &targets {
-                        if sock.send_to(&bytes, *addr).await.is_ok() {
-                            link.member_stats(k)
-                                .frames_tx
-                                .fetch_add(1, Ordering::Relaxed);
+                        if let Some(full) = batches.add(*addr, &bytes) {
+                            let _ = sock.send_to(&full, *addr).await;
                         }
                     }
+                    link.member_stats(k)
+                        .frames_tx
+                        .fetch_add(targets.len() as u64, Ordering::Relaxed);
                 }
+            }
+            for (addr, datagram) in batches.drain() {
+                let _ = sock.send_to(&datagram, addr).await;
             }
         }
         link.wake.notified().await;
+    }
+}
+
+/// Largest datagram the swarm sends, bytes: frames are packed as PX4's MAVLink module packs its
+/// network buffer (several frames per UDP datagram), below a 1500-byte Ethernet MTU.
+pub const MAX_DATAGRAM_BYTES: usize = 1400;
+
+/// Frames waiting to be sent, packed per peer into datagrams of at most [`MAX_DATAGRAM_BYTES`].
+#[derive(Default)]
+struct Batches {
+    open: Vec<(SocketAddr, Vec<u8>)>,
+}
+
+impl Batches {
+    /// Append `frame` to `addr`'s datagram; returns the full datagram to send first when the frame
+    /// does not fit (the frame then starts the next one).
+    fn add(&mut self, addr: SocketAddr, frame: &[u8]) -> Option<Vec<u8>> {
+        let i = match self.open.iter().position(|(a, _)| *a == addr) {
+            Some(i) => i,
+            None => {
+                self.open.push((addr, Vec::with_capacity(MAX_DATAGRAM_BYTES)));
+                self.open.len() - 1
+            }
+        };
+        let buf = &mut self.open.get_mut(i)?.1;
+        let full = if !buf.is_empty() && buf.len() + frame.len() > MAX_DATAGRAM_BYTES {
+            Some(std::mem::replace(buf, Vec::with_capacity(MAX_DATAGRAM_BYTES)))
+        } else {
+            None
+        };
+        buf.extend_from_slice(frame);
+        full
+    }
+
+    /// Every non-empty datagram, emptied.
+    fn drain(&mut self) -> impl Iterator<Item = (SocketAddr, Vec<u8>)> + '_ {
+        self.open
+            .drain(..)
+            .filter(|(_, b)| !b.is_empty())
     }
 }
 
@@ -386,6 +431,24 @@ mod tests {
             }
         }
         assert_eq!(seen.into_iter().collect::<Vec<_>>(), vec![1, 2, 3, 4, 5]);
+    }
+
+    #[test]
+    fn batches_never_pass_the_datagram_size_and_keep_the_frame_order() {
+        let mut b = Batches::default();
+        let a: SocketAddr = ([127, 0, 0, 1], 9).into();
+        let mut sent = Vec::new();
+        for k in 0..100u8 {
+            if let Some(d) = b.add(a, &[k; 50]) {
+                sent.push(d);
+            }
+        }
+        sent.extend(b.drain().map(|(_, d)| d));
+        assert!(sent.iter().all(|d| d.len() <= MAX_DATAGRAM_BYTES));
+        let all: Vec<u8> = sent.concat();
+        assert_eq!(all.len(), 5000);
+        assert!(all.chunks(50).enumerate().all(|(k, c)| c[0] == k as u8));
+        assert_eq!(b.drain().count(), 0);
     }
 
     #[test]
