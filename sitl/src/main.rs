@@ -30,7 +30,9 @@ use sitl::headless::output::OutputError;
 use sitl::headless::scenario::Scenario;
 use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::signing::store::load_key_file;
-use sitl::realtime::cli::{parse_home, parse_port, parse_speed_factor, parse_swarm, parse_vehicles};
+use sitl::realtime::cli::{
+    parse_home, parse_port, parse_speed_factor, parse_swarm, parse_vehicles,
+};
 use sitl::realtime::spec::VehicleDescription;
 use studies::{cmd_airframe, cmd_bench, cmd_compare, cmd_sweep};
 

@@ -69,7 +69,9 @@ pub fn parse_swarm(s: &str) -> Result<std::net::SocketAddr, String> {
         .or_else(|| s.strip_prefix("udp:"))
         .unwrap_or(s);
     if rest.contains("://") || rest.starts_with("tcp:") {
-        return Err(format!("only UDP is served: expected udp:HOST:PORT, got {s:?}"));
+        return Err(format!(
+            "only UDP is served: expected udp:HOST:PORT, got {s:?}"
+        ));
     }
     rest.to_socket_addrs()
         .ok()

@@ -6,9 +6,10 @@
 //! statistics (`--stats`, [`stats`]), the data directory side of a vehicle (parameters that
 //! persist, ULogs: [`storage`], fed by [`ulog_topics`]), the loop itself with its UDP links ([`run`]), their port plan ([`ports`]), the ready file
 //! ([`ready`]) and its errors
-//! ([`error`]), and the parsers of its CLI values ([`cli`]). May use every other wing.
+//! ([`error`]), its options ([`options`]) and the parsers of its CLI values ([`cli`]). May use every other wing.
 pub mod cli;
 pub mod error;
+pub mod options;
 pub mod pacing;
 pub mod ports;
 pub mod ready;
@@ -20,4 +21,5 @@ pub mod ulog_topics;
 pub mod vehicle;
 
 pub use error::SitlError;
-pub use run::{run_sitl, SitlOptions};
+pub use options::SitlOptions;
+pub use run::run_sitl;

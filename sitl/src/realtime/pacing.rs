@@ -13,6 +13,12 @@ pub struct Pacer {
     period: Duration,
     start: Instant,
     ticks_since_start: u32,
+    /// Ticks paced so far.
+    pub ticks: u64,
+    /// Ticks that reached their deadline more than one period late (the `--stats` "late" figure).
+    pub late_ticks: u64,
+    /// Times the grid was restarted (more than [`RESYNC_AFTER`] behind).
+    pub resyncs: u64,
 }
 
 impl Pacer {
@@ -22,6 +28,9 @@ impl Pacer {
             period: Duration::from_secs_f64(dt_s / speed_factor),
             start: Instant::now(),
             ticks_since_start: 0,
+            ticks: 0,
+            late_ticks: 0,
+            resyncs: 0,
         }
     }
 
@@ -34,13 +43,19 @@ impl Pacer {
     /// (`None` if late) and resynchronises when more than [`RESYNC_AFTER`] late.
     pub fn next_sleep(&mut self, now: Instant) -> Option<Duration> {
         self.ticks_since_start += 1;
+        self.ticks += 1;
         let deadline = self.start + self.period * self.ticks_since_start;
         if now < deadline {
             Some(deadline - now)
         } else {
-            if now - deadline > RESYNC_AFTER {
+            let late = now - deadline;
+            if late > self.period {
+                self.late_ticks += 1;
+            }
+            if late > RESYNC_AFTER {
                 self.start = now;
                 self.ticks_since_start = 0;
+                self.resyncs += 1;
             }
             None
         }
@@ -68,10 +83,13 @@ mod tests {
         // Slightly late: no sleep, no resync (the next deadline stays on the grid).
         assert_eq!(p.next_sleep(t0 + Duration::from_millis(2)), None);
         assert_eq!(p.start, t0);
+        assert_eq!((p.ticks, p.late_ticks), (3, 1), "1.5 ms late = 3 periods");
         // Far behind: the grid restarts at `now`.
         let late = t0 + Duration::from_secs(1);
         assert_eq!(p.next_sleep(late), None);
         assert_eq!(p.start, late);
+        assert_eq!(p.resyncs, 1);
         assert_eq!(p.next_sleep(late), Some(Duration::from_micros(500)));
+        assert_eq!((p.ticks, p.late_ticks), (5, 2));
     }
 }

@@ -8,11 +8,11 @@
 //! `--stats`. May use the vehicle, pacing and statistics modules, the transport and geo.
 
 use super::error::SitlError;
+use super::options::SitlOptions;
 use super::pacing::Pacer;
-use super::ports::{PortPlan, PortRequest, VehiclePorts};
+use super::ports::VehiclePorts;
 use super::ready::{self, ReadyInfo, ReadySwarm, ReadyVehicle};
-use super::spec::VehicleDescription;
-use super::stats::{report, report_signing, LoopStats};
+use super::stats::{report, report_signing, LoopStats, TimingStart};
 use super::storage::{load_params, VehicleStorage};
 use super::vehicle::{SimVehicle, VehicleSpec};
 use crate::mavlink::geo::GeoOrigin;
@@ -22,9 +22,7 @@ use crate::mavlink::transport::{self as link, EndpointConfig, LinkHandle};
 use crate::storage::params::ParamStore;
 use crate::storage::tlog::Tlog;
 use crate::storage::DataDir;
-use firmware::params::Params;
 use std::net::SocketAddr;
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -36,56 +34,10 @@ pub const MAX_INBOUND_PER_TICK: usize = 256;
 pub const REPLIES_PER_INBOUND: usize = 4;
 /// Distance between the spawn points of consecutive instances (along east), m.
 pub const SPAWN_SPACING_M: f64 = 2.0;
-/// Highest MAVLink system id a vehicle gets (255 is the ground station's by convention).
-pub const MAX_SYSID: u8 = 254;
 /// Seconds of simulated time between two `--stats` reports.
 const REPORT_EVERY_S: f64 = 10.0;
 /// After a MAVLink shutdown, how long the loop waits for the link thread to send the ACK.
 const SHUTDOWN_FLUSH: std::time::Duration = std::time::Duration::from_millis(300);
-
-/// Options of `octolink sitl`.
-#[derive(Clone, Debug)]
-pub struct SitlOptions {
-    /// Every vehicle's nominal model and true plant (`--airframe` preset or `--vehicle` file).
-    pub vehicle: VehicleDescription,
-    /// First instance number i (ports 18570+i, 14580+i; sysid 1+i).
-    pub instance: u16,
-    /// Number of vehicles (instances i..i+n-1); instance j spawns 2 j m east of `home`.
-    pub vehicles: u16,
-    /// Simulated seconds per wall-clock second.
-    pub speed_factor: f64,
-    /// Geodetic home of instance 0.
-    pub home: GeoOrigin,
-    /// Physics and control rate, Hz.
-    pub rate_hz: f64,
-    /// Override of the GCS bind port (of the first vehicle; vehicle k of the process adds k).
-    pub gcs_port: Option<u16>,
-    /// Override of the API bind port (of the first vehicle; vehicle k of the process adds k).
-    pub api_port: Option<u16>,
-    /// Override of where the GCS link sends first (first vehicle; vehicle k adds k to the port).
-    pub gcs_remote: Option<SocketAddr>,
-    /// Override of where the API link sends first (first vehicle; vehicle k adds k to the port).
-    pub api_remote: Option<SocketAddr>,
-    /// Stop after this much simulated time, s.
-    pub duration_s: Option<f64>,
-    /// Print loop and link statistics every 10 s and at the end.
-    pub stats: bool,
-    /// Parameters to start with.
-    pub params: Params,
-    /// MAVLink 2 signing key from `--signing-key` (wins over a stored one), see
-    /// `docs/security-signing.md`.
-    pub signing_key: Option<[u8; 32]>,
-    /// Root of the per-instance data dirs: instance i keeps its state in `data_dir/<i>`
-    /// (parameters, ULogs, tlogs, signing record; `docs/storage.md`).
-    pub data_dir: PathBuf,
-    /// Write a tlog of every frame in and out (`--no-tlog` turns it off; `docs/logging.md`).
-    pub tlog: bool,
-    /// Write the ready file here once every vehicle accepts commands ([`super::ready`]).
-    pub ready_file: Option<PathBuf>,
-    /// Serve every vehicle on this one UDP address instead of per-vehicle links
-    /// ([`crate::mavlink::transport::swarm`]).
-    pub swarm: Option<SocketAddr>,
-}
 
 /// Where a vehicle's link comes from.
 pub enum LinkSource<'a> {
@@ -93,48 +45,6 @@ pub enum LinkSource<'a> {
     Own(&'a VehiclePorts),
     /// Its handle on the swarm endpoint, and the swarm's tlog.
     Swarm(LinkHandle, Option<Arc<Tlog>>),
-}
-
-impl SitlOptions {
-    /// The port request of these options.
-    pub fn port_request(&self) -> PortRequest {
-        PortRequest {
-            instance: self.instance,
-            vehicles: self.vehicles,
-            gcs_port: self.gcs_port,
-            api_port: self.api_port,
-            gcs_remote: self.gcs_remote,
-            api_remote: self.api_remote,
-        }
-    }
-
-    /// Check what can be checked before anything is bound: the vehicle count, the system id
-    /// space, the port plan, the ready file's directory. Errors are [`SitlError::Usage`].
-    pub fn validate(&self) -> Result<PortPlan, SitlError> {
-        if self.vehicles == 0 {
-            return Err(SitlError::Usage(
-                "--vehicles must be at least 1, got 0".into(),
-            ));
-        }
-        let last_sysid = u32::from(self.instance) + u32::from(self.vehicles);
-        if last_sysid > u32::from(MAX_SYSID) {
-            return Err(SitlError::Usage(format!(
-                "--instance {} --vehicles {} needs MAVLink system ids up to {last_sysid}, but \
-                 vehicles have ids 1..={MAX_SYSID} (one byte; 255 is the ground station's): at \
-                 most {MAX_SYSID} vehicles in one process or swarm",
-                self.instance, self.vehicles
-            )));
-        }
-        let plan = if self.swarm.is_some() {
-            PortPlan { vehicles: vec![] }
-        } else {
-            PortPlan::new(&self.port_request()).map_err(|e| SitlError::Usage(e.to_string()))?
-        };
-        if let Some(path) = &self.ready_file {
-            ready::prepare(path).map_err(SitlError::Usage)?;
-        }
-        Ok(plan)
-    }
 }
 
 /// A simulated vehicle with its UDP link.
@@ -330,6 +240,7 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
     let mut pacer = Pacer::new(dt, opts.speed_factor);
     let nominal_s = pacer.period().as_secs_f64();
     let mut stats = LoopStats::default();
+    let timing = TimingStart::now();
     let mut last = Instant::now();
     let mut next_report = REPORT_EVERY_S;
     let mut k: u64 = 0;
@@ -359,6 +270,16 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
             next_report += REPORT_EVERY_S;
             report(&stats, vehicles.iter().map(|v| v.link.report()), nominal_s);
             report_signing(vehicles.iter().map(|v| &v.link.signing.stats));
+            println!(
+                "{}",
+                timing.line(
+                    pacer.ticks,
+                    pacer.late_ticks,
+                    pacer.resyncs,
+                    now_s,
+                    vehicles.len()
+                )
+            );
         }
         pacer.wait();
         let t = Instant::now();
@@ -368,6 +289,16 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
     if opts.stats {
         report(&stats, vehicles.iter().map(|v| v.link.report()), nominal_s);
         report_signing(vehicles.iter().map(|v| &v.link.signing.stats));
+        println!(
+            "{}",
+            timing.line(
+                pacer.ticks,
+                pacer.late_ticks,
+                pacer.resyncs,
+                k as f64 * dt,
+                vehicles.len(),
+            )
+        );
     }
     if let Some(path) = &opts.ready_file {
         let _ = std::fs::remove_file(path);

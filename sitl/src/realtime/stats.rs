@@ -96,6 +96,78 @@ pub fn format_report(
     )
 }
 
+/// CPU time this process has used (user + system, all threads), s, from `/proc/self/stat`
+/// (clock ticks of the Linux ABI's USER_HZ = 100); `None` where that file is missing.
+pub fn process_cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
+    let rest = text.get(text.rfind(')')? + 1..)?;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = f.get(11)?.parse().ok()?;
+    let stime: f64 = f.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
+/// The `--stats` timing line: ticks later than one period past their deadline (count and %),
+/// resyncs, sim/wall ratio, and CPU (% of one core, whole process and per vehicle) over
+/// `wall_s` of wall time and `cpu_s` of CPU time.
+pub fn format_timing(
+    ticks: u64,
+    late_ticks: u64,
+    resyncs: u64,
+    sim_s: f64,
+    wall_s: f64,
+    cpu_s: Option<f64>,
+    vehicles: usize,
+) -> String {
+    let pct = |a: f64, b: f64| if b > 0.0 { 100.0 * a / b } else { 0.0 };
+    let cpu = match cpu_s {
+        Some(c) => format!(
+            "cpu {:.1} % of one core, {:.3} % per vehicle",
+            pct(c, wall_s),
+            pct(c, wall_s) / vehicles.max(1) as f64
+        ),
+        None => "cpu n/a".into(),
+    };
+    format!(
+        "timing: {ticks} ticks, late > 1 period {late_ticks} ({:.2} %), resyncs {resyncs} | sim/wall {:.3} | {cpu}",
+        pct(late_ticks as f64, ticks as f64),
+        if wall_s > 0.0 { sim_s / wall_s } else { 0.0 }
+    )
+}
+
+/// Where the `--stats` timing line starts counting: wall clock and process CPU time.
+#[derive(Clone, Copy, Debug)]
+pub struct TimingStart {
+    wall: std::time::Instant,
+    cpu_s: Option<f64>,
+}
+
+impl TimingStart {
+    /// Now.
+    pub fn now() -> Self {
+        Self {
+            wall: std::time::Instant::now(),
+            cpu_s: process_cpu_s(),
+        }
+    }
+
+    /// The timing line ([`format_timing`]) from the start until now, `sim_s` simulated seconds
+    /// and `ticks` ticks later (`late_ticks` of them late by more than one period).
+    pub fn line(
+        &self,
+        ticks: u64,
+        late_ticks: u64,
+        resyncs: u64,
+        sim_s: f64,
+        vehicles: usize,
+    ) -> String {
+        let cpu = process_cpu_s().zip(self.cpu_s).map(|(now, t0)| now - t0);
+        let wall_s = self.wall.elapsed().as_secs_f64();
+        format_timing(ticks, late_ticks, resyncs, sim_s, wall_s, cpu, vehicles)
+    }
+}
+
 /// Print the `--stats` signing line: the signing counters summed over `links`.
 pub fn report_signing<'a>(links: impl Iterator<Item = &'a SigningStats>) {
     let mut c = [0u64; 5];
@@ -134,6 +206,19 @@ mod tests {
         }
         let (_, p99, max) = s.summary();
         assert!((p99 - 0.02).abs() < 1e-9 && max == 0.5);
+    }
+
+    #[test]
+    fn timing_line_gives_late_percent_and_cpu_per_vehicle() {
+        let t = format_timing(1000, 5, 0, 1.0, 1.0, Some(0.5), 200);
+        assert!(t.contains("late > 1 period 5 (0.50 %)"), "{t}");
+        assert!(
+            t.contains("cpu 50.0 % of one core, 0.250 % per vehicle"),
+            "{t}"
+        );
+        assert!(t.contains("sim/wall 1.000"), "{t}");
+        let cpu = process_cpu_s().expect("/proc/self/stat");
+        assert!(cpu >= 0.0 && cpu.is_finite());
     }
 
     #[test]

@@ -90,7 +90,10 @@ pub fn spawn_swarm(
         .enable_all()
         .build()?;
     let std_sock = std::net::UdpSocket::bind(bind).map_err(|e| {
-        std::io::Error::new(e.kind(), format!("cannot bind the swarm link on {bind}: {e}"))
+        std::io::Error::new(
+            e.kind(),
+            format!("cannot bind the swarm link on {bind}: {e}"),
+        )
     })?;
     std_sock.set_nonblocking(true)?;
     let local_addr = std_sock.local_addr()?;
@@ -121,7 +124,11 @@ pub fn spawn_swarm(
             } else {
                 Arc::new(Mutex::new(Vec::new()))
             },
-            stats: if k == 0 { stats.clone() } else { m.stats.clone() },
+            stats: if k == 0 {
+                stats.clone()
+            } else {
+                m.stats.clone()
+            },
             local_addrs: vec![local_addr],
             signing: Arc::new(LinkSigning::disabled()),
         })
@@ -145,7 +152,10 @@ pub fn spawn_swarm(
                 }
             })
         })?;
-    Ok(Swarm { handles, local_addr })
+    Ok(Swarm {
+        handles,
+        local_addr,
+    })
 }
 
 impl SwarmLink {
@@ -184,7 +194,10 @@ impl SwarmLink {
         let before = frames.len();
         frames.retain(|(_, m)| match m.target_system() {
             None | Some(0) => true,
-            Some(t) => self.by_sysid.get(usize::from(t)).is_some_and(Option::is_some),
+            Some(t) => self
+                .by_sysid
+                .get(usize::from(t))
+                .is_some_and(Option::is_some),
         });
         stats
             .foreign
@@ -330,13 +343,17 @@ impl Batches {
         let i = match self.open.iter().position(|(a, _)| *a == addr) {
             Some(i) => i,
             None => {
-                self.open.push((addr, Vec::with_capacity(MAX_DATAGRAM_BYTES)));
+                self.open
+                    .push((addr, Vec::with_capacity(MAX_DATAGRAM_BYTES)));
                 self.open.len() - 1
             }
         };
         let buf = &mut self.open.get_mut(i)?.1;
         let full = if !buf.is_empty() && buf.len() + frame.len() > MAX_DATAGRAM_BYTES {
-            Some(std::mem::replace(buf, Vec::with_capacity(MAX_DATAGRAM_BYTES)))
+            Some(std::mem::replace(
+                buf,
+                Vec::with_capacity(MAX_DATAGRAM_BYTES),
+            ))
         } else {
             None
         };
@@ -346,9 +363,7 @@ impl Batches {
 
     /// Every non-empty datagram, emptied.
     fn drain(&mut self) -> impl Iterator<Item = (SocketAddr, Vec<u8>)> + '_ {
-        self.open
-            .drain(..)
-            .filter(|(_, b)| !b.is_empty())
+        self.open.drain(..).filter(|(_, b)| !b.is_empty())
     }
 }
 
@@ -396,7 +411,9 @@ mod tests {
             .set_read_timeout(Some(Duration::from_secs(2)))
             .unwrap();
         // Targeted: only vehicle 3 gets it.
-        client.send_to(&frame(255, &param_read(3)), sw.local_addr).unwrap();
+        client
+            .send_to(&frame(255, &param_read(3)), sw.local_addr)
+            .unwrap();
         let got = wait_recv(&sw.handles[2]).expect("vehicle 3 got its frame");
         assert_eq!(got.msg.target_system(), Some(3));
         std::thread::sleep(Duration::from_millis(50));
@@ -404,12 +421,16 @@ mod tests {
             assert!(h.recv().is_none(), "vehicle {} got a frame for 3", k + 1);
         }
         // Broadcast (0) and untargeted (HEARTBEAT) frames reach all five.
-        client.send_to(&frame(255, &param_read(0)), sw.local_addr).unwrap();
+        client
+            .send_to(&frame(255, &param_read(0)), sw.local_addr)
+            .unwrap();
         for h in &sw.handles {
             assert!(wait_recv(h).is_some());
         }
         // Unknown target: foreign, dropped.
-        client.send_to(&frame(255, &param_read(77)), sw.local_addr).unwrap();
+        client
+            .send_to(&frame(255, &param_read(77)), sw.local_addr)
+            .unwrap();
         std::thread::sleep(Duration::from_millis(50));
         assert!(sw.handles.iter().all(|h| h.recv().is_none()));
         assert_eq!(sw.handles[0].report().counters[3], 1, "one foreign frame");
@@ -423,7 +444,9 @@ mod tests {
         let mut seen = std::collections::BTreeSet::new();
         let mut buf = [0u8; 2048];
         while seen.len() < 5 {
-            let (n, _) = client.recv_from(&mut buf).expect("telemetry from every vehicle");
+            let (n, _) = client
+                .recv_from(&mut buf)
+                .expect("telemetry from every vehicle");
             let (frames, errors) = super::super::decode_datagram(&buf[..n]);
             assert_eq!(errors, 0);
             for (h, _) in frames {
