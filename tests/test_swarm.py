@@ -4,7 +4,8 @@ pymavlink connection reads each vehicle's own MAV_SYS_ID with PARAM_REQUEST_READ
 with COMMAND_LONG, by target system; nothing addressed to one vehicle is answered by another. MAVSDK
 on the same port sees 200 autopilots. The vehicles are not flown.
 
-The machine these run on is shared (2 cores, several builds): the SITL runs at --rate-hz 250, which
+The test turns the fast streams off with one broadcast SET_MESSAGE_INTERVAL (the full set is ~8,700
+messages/s, more than a Python client on a loaded machine parses). The machine these run on is shared (2 cores, several builds): the SITL runs at --rate-hz 250, which
 changes the physics step only (telemetry rates and timeouts are in simulated seconds)."""
 
 from __future__ import annotations
@@ -19,12 +20,14 @@ from test_ports import ReadySitl
 
 N = 200
 RATE_HZ = 250
+# ATTITUDE, HIL_STATE_QUATERNION, GLOBAL_POSITION_INT, VFR_HUD, RC_CHANNELS: 39 of the 43 msgs/s.
+FAST_STREAMS = (30, 115, 33, 74, 65)
 
 
 @pytest.fixture(scope="module")
 def swarm(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("swarm")
-    s = ReadySitl(tmp, "swarm", ["--vehicles", N, "--swarm", "udp:127.0.0.1:0", "--rate-hz", RATE_HZ]).start()
+    s = ReadySitl(tmp, "swarm", ["--vehicles", N, "--swarm", "udp:127.0.0.1:0", "--rate-hz", RATE_HZ, "--stats"]).start()
     try:
         s.wait_ready(60.0)
         yield s
@@ -52,6 +55,18 @@ def collect(conn, want, timeout: float, what: str, on_msg=None):
             on_msg(m)
 
 
+def pump(conn, seconds: float, on_msg):
+    """Read (and heart-beat) for `seconds`."""
+    end = time.monotonic() + seconds
+    collect(conn, lambda: time.monotonic() < end, seconds + 5.0, "pump", on_msg)
+
+
+def pump(conn, seconds: float, on_msg):
+    """Read (and heart-beat) for `seconds`."""
+    end = time.monotonic() + seconds
+    collect(conn, lambda: time.monotonic() < end, seconds + 5.0, "pump", on_msg)
+
+
 def test_200_vehicles_on_one_port_answer_their_own_sysid_and_arm(swarm):
     info = swarm.info
     sw = info["swarm"]
@@ -74,6 +89,12 @@ def test_200_vehicles_on_one_port_answer_their_own_sysid_and_arm(swarm):
             elif t == "COMMAND_ACK" and m.command == mav.MAV_CMD_COMPONENT_ARM_DISARM:
                 (acks.get(src) if src in acks else foreign).append(m)
 
+        # A broadcast command (target 0) reaches every vehicle: turn the fast streams off, so this
+        # one Python client keeps up with 200 vehicles on a loaded machine (their full Normal set is
+        # ~8,700 messages/s; docs/performance.md).
+        for _ in range(2):
+            for msg_id in FAST_STREAMS:
+                conn.mav.command_long_send(0, 0, mav.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, -1, 0, 0, 0, 0, 0)
         # Every vehicle's telemetry reaches the one peer.
         collect(conn, lambda: set(range(1, N + 1)) - set(seen_hb), 60.0, "HEARTBEAT from every sysid", on_msg)
         assert not set(seen_hb) - set(range(1, N + 1)), sorted(seen_hb)
@@ -81,8 +102,7 @@ def test_200_vehicles_on_one_port_answer_their_own_sysid_and_arm(swarm):
         for k in range(1, N + 1):
             conn.mav.param_request_read_send(k, 1, b"MAV_SYS_ID", -1)
         collect(conn, lambda: {k for k, a in answers.items() if not a}, 30.0, "PARAM_VALUE MAV_SYS_ID", on_msg)
-        end = time.monotonic() + 0.5  # late duplicates would arrive now
-        collect(conn, lambda: time.monotonic() < end, 5.0, "", on_msg)
+        pump(conn, 0.5, on_msg)  # late duplicates would arrive now
         for k, a in answers.items():
             assert decode_param_value(a[0]) == k, (k, a[0])
             assert len(a) == 1, f"sysid {k} answered {len(a)} times one request addressed to it"
@@ -93,11 +113,11 @@ def test_200_vehicles_on_one_port_answer_their_own_sysid_and_arm(swarm):
 
         deadline = time.monotonic() + 60.0
         while missing_arm():
-            assert time.monotonic() < deadline, f"not armed: {sorted(missing_arm())[:10]}"
+            results = sorted({a.result for k in missing_arm() for a in acks[k]})
+            assert time.monotonic() < deadline, f"not armed: {sorted(missing_arm())[:10]}, results {results}"
             for k in missing_arm():
                 conn.mav.command_long_send(k, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
-            collect(conn, lambda: set() if time.monotonic() > deadline else missing_arm(),
-                    min(5.0, max(0.1, deadline - time.monotonic())), "arm ACKs", on_msg)
+            pump(conn, 1.0, on_msg)
         # Their heartbeats say armed (each its own: arming one did not arm another before).
         seen_hb.clear()
         collect(conn, lambda: {k for k in range(1, N + 1)
