@@ -81,7 +81,7 @@ mod tests {
         assert_eq!(p.next_sleep(t0), Some(Duration::from_micros(500)));
         assert_eq!(p.next_sleep(t0), Some(Duration::from_micros(1000)));
         // Slightly late: no sleep, no resync (the next deadline stays on the grid).
-        assert_eq!(p.next_sleep(t0 + Duration::from_millis(2)), None);
+        assert_eq!(p.next_sleep(t0 + Duration::from_millis(3)), None);
         assert_eq!(p.start, t0);
         assert_eq!((p.ticks, p.late_ticks), (3, 1), "1.5 ms late = 3 periods");
         // Far behind: the grid restarts at `now`.
