@@ -8,22 +8,21 @@
 //! `--stats`. May use the vehicle, pacing and statistics modules, the transport and geo.
 
 use super::error::SitlError;
+use super::options::SitlOptions;
 use super::pacing::Pacer;
-use super::ports::{PortPlan, PortRequest, VehiclePorts};
-use super::ready::{self, ReadyInfo, ReadyVehicle};
-use super::spec::VehicleDescription;
-use super::stats::{report, report_signing, LoopStats};
+use super::ports::VehiclePorts;
+use super::ready::{self, ReadyInfo, ReadySwarm, ReadyVehicle};
+use super::stats::{report, report_signing, LoopStats, TimingStart};
 use super::storage::{load_params, VehicleStorage};
 use super::vehicle::{SimVehicle, VehicleSpec};
 use crate::mavlink::geo::GeoOrigin;
 use crate::mavlink::signing::LinkSigning;
+use crate::mavlink::transport::swarm::{spawn_swarm, Swarm};
 use crate::mavlink::transport::{self as link, EndpointConfig, LinkHandle};
 use crate::storage::params::ParamStore;
 use crate::storage::tlog::Tlog;
 use crate::storage::DataDir;
-use firmware::params::Params;
 use std::net::SocketAddr;
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -35,91 +34,17 @@ pub const MAX_INBOUND_PER_TICK: usize = 256;
 pub const REPLIES_PER_INBOUND: usize = 4;
 /// Distance between the spawn points of consecutive instances (along east), m.
 pub const SPAWN_SPACING_M: f64 = 2.0;
-/// Highest MAVLink system id a vehicle gets (255 is the ground station's by convention).
-pub const MAX_SYSID: u8 = 254;
 /// Seconds of simulated time between two `--stats` reports.
 const REPORT_EVERY_S: f64 = 10.0;
 /// After a MAVLink shutdown, how long the loop waits for the link thread to send the ACK.
 const SHUTDOWN_FLUSH: std::time::Duration = std::time::Duration::from_millis(300);
 
-/// Options of `octolink sitl`.
-#[derive(Clone, Debug)]
-pub struct SitlOptions {
-    /// Every vehicle's nominal model and true plant (`--airframe` preset or `--vehicle` file).
-    pub vehicle: VehicleDescription,
-    /// First instance number i (ports 18570+i, 14580+i; sysid 1+i).
-    pub instance: u16,
-    /// Number of vehicles (instances i..i+n-1); instance j spawns 2 j m east of `home`.
-    pub vehicles: u16,
-    /// Simulated seconds per wall-clock second.
-    pub speed_factor: f64,
-    /// Geodetic home of instance 0.
-    pub home: GeoOrigin,
-    /// Physics and control rate, Hz.
-    pub rate_hz: f64,
-    /// Override of the GCS bind port (of the first vehicle; vehicle k of the process adds k).
-    pub gcs_port: Option<u16>,
-    /// Override of the API bind port (of the first vehicle; vehicle k of the process adds k).
-    pub api_port: Option<u16>,
-    /// Override of where the GCS link sends first (first vehicle; vehicle k adds k to the port).
-    pub gcs_remote: Option<SocketAddr>,
-    /// Override of where the API link sends first (first vehicle; vehicle k adds k to the port).
-    pub api_remote: Option<SocketAddr>,
-    /// Stop after this much simulated time, s.
-    pub duration_s: Option<f64>,
-    /// Print loop and link statistics every 10 s and at the end.
-    pub stats: bool,
-    /// Parameters to start with.
-    pub params: Params,
-    /// MAVLink 2 signing key from `--signing-key` (wins over a stored one), see
-    /// `docs/security-signing.md`.
-    pub signing_key: Option<[u8; 32]>,
-    /// Root of the per-instance data dirs: instance i keeps its state in `data_dir/<i>`
-    /// (parameters, ULogs, tlogs, signing record; `docs/storage.md`).
-    pub data_dir: PathBuf,
-    /// Write a tlog of every frame in and out (`--no-tlog` turns it off; `docs/logging.md`).
-    pub tlog: bool,
-    /// Write the ready file here once every vehicle accepts commands ([`super::ready`]).
-    pub ready_file: Option<PathBuf>,
-}
-
-impl SitlOptions {
-    /// The port request of these options.
-    pub fn port_request(&self) -> PortRequest {
-        PortRequest {
-            instance: self.instance,
-            vehicles: self.vehicles,
-            gcs_port: self.gcs_port,
-            api_port: self.api_port,
-            gcs_remote: self.gcs_remote,
-            api_remote: self.api_remote,
-        }
-    }
-
-    /// Check what can be checked before anything is bound: the vehicle count, the system id
-    /// space, the port plan, the ready file's directory. Errors are [`SitlError::Usage`].
-    pub fn validate(&self) -> Result<PortPlan, SitlError> {
-        if self.vehicles == 0 {
-            return Err(SitlError::Usage(
-                "--vehicles must be at least 1, got 0".into(),
-            ));
-        }
-        let last_sysid = u32::from(self.instance) + u32::from(self.vehicles);
-        if last_sysid > u32::from(MAX_SYSID) {
-            return Err(SitlError::Usage(format!(
-                "--instance {} --vehicles {} needs MAVLink system ids up to {last_sysid}, but \
-                 vehicles have ids 1..={MAX_SYSID} (one byte; 255 is the ground station's): at \
-                 most {MAX_SYSID} vehicles in one process or swarm",
-                self.instance, self.vehicles
-            )));
-        }
-        let plan =
-            PortPlan::new(&self.port_request()).map_err(|e| SitlError::Usage(e.to_string()))?;
-        if let Some(path) = &self.ready_file {
-            ready::prepare(path).map_err(SitlError::Usage)?;
-        }
-        Ok(plan)
-    }
+/// Where a vehicle's link comes from.
+pub enum LinkSource<'a> {
+    /// Its own GCS and API endpoints on these ports.
+    Own(&'a VehiclePorts),
+    /// Its handle on the swarm endpoint, and the swarm's tlog.
+    Swarm(LinkHandle, Option<Arc<Tlog>>),
 }
 
 /// A simulated vehicle with its UDP link.
@@ -134,13 +59,13 @@ pub struct LinkedVehicle {
 }
 
 impl LinkedVehicle {
-    /// Instance `i` with local origin `origin`: its vehicle and its GCS and API endpoints on
-    /// `ports`.
+    /// Instance `i` with local origin `origin`: its vehicle and its link (its own GCS and API
+    /// endpoints, or its place on the swarm endpoint, whose one link streams PX4's "Normal" set).
     pub fn new(
         opts: &SitlOptions,
         i: u16,
         origin: GeoOrigin,
-        ports: &VehiclePorts,
+        source: LinkSource<'_>,
     ) -> Result<Self, SitlError> {
         let system_id = u8::try_from(1 + u32::from(i)).map_err(|_| SitlError::Instance(i))?;
         let data = DataDir::for_instance(&opts.data_dir, i);
@@ -155,6 +80,21 @@ impl LinkedVehicle {
         let storage = VehicleStorage::new(data.clone(), sim.vehicle().params());
         // MAVLink FTP and log download serve the instance's data dir.
         sim.bridge_mut().set_data_dir(data.path());
+        let ports = match source {
+            LinkSource::Own(p) => p,
+            LinkSource::Swarm(link, tlog) => {
+                sim.bridge_mut().schedulers.truncate(1);
+                return Ok(Self {
+                    sim,
+                    link,
+                    api_remote: None,
+                    gcs_remote: None,
+                    storage,
+                    sent: Vec::new(),
+                    tlog,
+                });
+            }
+        };
         let (gcs_remote, api_remote) = (ports.gcs_remote, ports.api_remote);
         let endpoints = vec![
             EndpointConfig {
@@ -271,23 +211,36 @@ pub fn instance_origin(home: &GeoOrigin, i: u16) -> GeoOrigin {
 pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
     let plan = opts.validate()?;
     let mut vehicles = Vec::new();
-    for (k, ports) in (0..opts.vehicles).zip(&plan.vehicles) {
+    let mut swarm = match opts.swarm {
+        Some(bind) => Some(start_swarm(opts, bind)?),
+        None => None,
+    };
+    for k in 0..opts.vehicles {
         // Spawn point by instance number, so one process per vehicle (--instance) and one
         // process for all (--vehicles) put instance i at the same place.
         let i = opts.instance + k;
+        let source = match (&mut swarm, plan.vehicles.get(usize::from(k))) {
+            (Some((sw, tlog)), _) if !sw.handles.is_empty() => {
+                LinkSource::Swarm(sw.handles.remove(0), tlog.clone())
+            }
+            (None, Some(ports)) => LinkSource::Own(ports),
+            _ => return Err(SitlError::Instance(i)),
+        };
         vehicles.push(LinkedVehicle::new(
             opts,
             i,
             instance_origin(&opts.home, i),
-            ports,
+            source,
         )?);
     }
-    print_banner(opts, &vehicles);
+    let swarm_addr = swarm.as_ref().map(|(s, _)| s.local_addr);
+    print_banner(opts, &vehicles, swarm_addr);
     let stop = stop_on_signal();
     let dt = 1.0 / opts.rate_hz;
     let mut pacer = Pacer::new(dt, opts.speed_factor);
     let nominal_s = pacer.period().as_secs_f64();
     let mut stats = LoopStats::default();
+    let timing = TimingStart::now();
     let mut last = Instant::now();
     let mut next_report = REPORT_EVERY_S;
     let mut k: u64 = 0;
@@ -299,7 +252,7 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         }
         if k == 1 {
             if let Some(path) = &opts.ready_file {
-                ready_info(opts, &vehicles)
+                ready_info(opts, &vehicles, swarm_addr)
                     .write(path)
                     .map_err(|e| SitlError::Ready(path.clone(), e))?;
             }
@@ -317,6 +270,16 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
             next_report += REPORT_EVERY_S;
             report(&stats, vehicles.iter().map(|v| v.link.report()), nominal_s);
             report_signing(vehicles.iter().map(|v| &v.link.signing.stats));
+            println!(
+                "{}",
+                timing.line(
+                    pacer.ticks,
+                    pacer.late_ticks,
+                    pacer.resyncs,
+                    now_s,
+                    vehicles.len()
+                )
+            );
         }
         pacer.wait();
         let t = Instant::now();
@@ -326,6 +289,16 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
     if opts.stats {
         report(&stats, vehicles.iter().map(|v| v.link.report()), nominal_s);
         report_signing(vehicles.iter().map(|v| &v.link.signing.stats));
+        println!(
+            "{}",
+            timing.line(
+                pacer.ticks,
+                pacer.late_ticks,
+                pacer.resyncs,
+                k as f64 * dt,
+                vehicles.len(),
+            )
+        );
     }
     if let Some(path) = &opts.ready_file {
         let _ = std::fs::remove_file(path);
@@ -340,8 +313,33 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
     Ok(stats)
 }
 
+/// The swarm endpoint for `opts.vehicles` vehicles on `bind`, with one tlog for all in the first
+/// instance's data directory.
+fn start_swarm(
+    opts: &SitlOptions,
+    bind: SocketAddr,
+) -> Result<(Swarm, Option<Arc<Tlog>>), SitlError> {
+    let ids: Vec<u8> = (0..opts.vehicles)
+        .map(|k| u8::try_from(1 + u32::from(opts.instance) + u32::from(k)))
+        .collect::<Result<_, _>>()
+        .map_err(|_| SitlError::Instance(opts.instance))?;
+    let tlog = if opts.tlog {
+        let data = DataDir::for_instance(&opts.data_dir, opts.instance);
+        data.create()?;
+        Some(Arc::new(Tlog::start(data.tlog_dir())?))
+    } else {
+        None
+    };
+    let sw = spawn_swarm(bind, &ids, tlog.clone())?;
+    Ok((sw, tlog))
+}
+
 /// The ready file's contents for `vehicles` (instances from `opts.instance` on).
-fn ready_info(opts: &SitlOptions, vehicles: &[LinkedVehicle]) -> ReadyInfo {
+fn ready_info(
+    opts: &SitlOptions,
+    vehicles: &[LinkedVehicle],
+    swarm: Option<SocketAddr>,
+) -> ReadyInfo {
     ReadyInfo {
         pid: std::process::id(),
         vehicles: vehicles
@@ -349,7 +347,16 @@ fn ready_info(opts: &SitlOptions, vehicles: &[LinkedVehicle]) -> ReadyInfo {
             .zip(opts.instance..)
             .map(|(v, i)| v.ready_entry(i))
             .collect(),
-        swarm: None,
+        swarm: swarm.map(|a| {
+            let (url, mavsdk_url, pymavlink_url) = ready::urls(a);
+            ReadySwarm {
+                port: a.port(),
+                url,
+                mavsdk_url,
+                pymavlink_url,
+                sysids: vehicles.iter().map(|v| v.sim.bridge().system_id).collect(),
+            }
+        }),
         speed_factor: opts.speed_factor,
         rate_hz: opts.rate_hz,
     }
@@ -390,13 +397,28 @@ fn stop_on_signal() -> Arc<AtomicBool> {
     stop
 }
 
-fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle]) {
+fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle], swarm: Option<SocketAddr>) {
     println!(
         "Octolink SITL: {} vehicle(s), {} Hz, speed factor {}",
         vehicles.len(),
         opts.rate_hz,
         opts.speed_factor
     );
+    if let Some(a) = swarm {
+        let (_, m, p) = ready::urls(a);
+        let ids = |v: Option<&LinkedVehicle>| v.map_or(0, |v| v.sim.bridge().system_id);
+        println!(
+            "  swarm on UDP {a}: sysids {}..={} (instances {}..), one link for all (PX4 Normal streams)",
+            ids(vehicles.first()),
+            ids(vehicles.last()),
+            opts.instance
+        );
+        println!("    MAVSDK:    Mavsdk(...).add_any_connection(\"{m}\"), then systems()");
+        println!("    pymavlink: mavutil.mavlink_connection(\"{p}\"), filter by get_srcSystem()");
+        use std::io::Write;
+        let _ = std::io::stdout().flush();
+        return;
+    }
     for (k, v) in vehicles.iter().enumerate() {
         let a = v.local_addrs();
         let api = a.get(1).map_or(0, SocketAddr::port);
