@@ -66,8 +66,8 @@ def run_once(out: Path, k: int, pytest_args: list[str], timeout_s: float) -> dic
                 rec["failed"].append({"test": name, "message": (bad[0].get("message") or "")[:300]})
                 if PORT_CLASH.search(text):
                     rec["port_clash"].append(name)
-    for d in (out / f"tmp{k:03d}",):  # keep the junit and the log, not the SITL data
-        subprocess.run(["rm", "-rf", str(d)], check=False)
+    if code == 0:  # keep the junit and the log; the SITL data (tlogs, ULogs) only of a failed run
+        subprocess.run(["rm", "-rf", str(out / f"tmp{k:03d}")], check=False)
     return rec
 
 

@@ -5,6 +5,7 @@ within 1 m of home and disarms, is_mission_finished; the download returns the sa
 Then MAVSDK goto_location (DO_REPOSITION) flies to a point and holds there."""
 
 import math
+import threading
 import time
 
 import pytest
@@ -66,16 +67,30 @@ def fly_mission(drone: Drone, obs, waypoints, origin, speed_on=None, timeout=90.
             reached.append((m.seq, (gp.lat * 1e-7, gp.lon * 1e-7, gp.relative_alt / 1000) if gp else None))
 
     obs.hooks.append(hook)
-    action.arm()
-    mission.start_mission()
-    wait_for(lambda: tel.flight_mode() == FlightMode.MISSION, 5.0, "MISSION mode")
-    wait_for(tel.armed, 5.0, "armed")
-    # The observer pumps its own socket while MAVSDK flies; done when Return has disarmed.
-    deadline = time.monotonic() + timeout
-    while tel.armed():
-        obs.pump(0.1)
-        assert time.monotonic() < deadline, f"mission not done in {timeout} s; reached {reached}"
-    obs.pump(0.5)
+    # The observer reads its socket all along, on a thread: at a high speed factor the GCS link's
+    # telemetry fills the socket buffer in well under a second, and the kernel drops what comes
+    # next (MISSION_ITEM_REACHED 0 was lost at speed factor 20 while MAVSDK armed and started).
+    stop = threading.Event()
+
+    def read_all_along():
+        while not stop.is_set():
+            obs.pump(0.05)
+
+    reader = threading.Thread(target=read_all_along, daemon=True)
+    reader.start()
+    try:
+        action.arm()
+        mission.start_mission()
+        wait_for(lambda: tel.flight_mode() == FlightMode.MISSION, 5.0, "MISSION mode")
+        wait_for(tel.armed, 5.0, "armed")
+        # Done when Return has disarmed.
+        wait_for(lambda: not tel.armed(), timeout, "mission done (disarmed after Return)",
+                 period=0.1)
+        time.sleep(0.5)
+    finally:
+        stop.set()
+        reader.join(timeout=5.0)
+    assert not reader.is_alive(), "observer thread did not stop"
     return items, reached
 
 
