@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import socket
 import struct
 import time
 
@@ -112,6 +113,7 @@ class MavClient:
         source_component: int = 0,
         heartbeat: bool = True,
         heartbeat_hz: float = 1.0,
+        rcvbuf_bytes: int = 4 << 20,
     ):
         """`heartbeat_hz`: the GCS HEARTBEAT rate in wall-clock Hz. The vehicle times the data
         link out after COM_DL_LOSS_T simulated seconds (10): at speed factor X, 1 Hz wall is one
@@ -121,6 +123,12 @@ class MavClient:
         self.conn = mavutil.mavlink_connection(
             url, source_system=source_system, source_component=source_component, autoreconnect=False
         )
+        sock = getattr(self.conn, "port", None)
+        if rcvbuf_bytes and hasattr(sock, "setsockopt"):
+            try:
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, int(rcvbuf_bytes))
+            except OSError:
+                pass  # keep the default buffer
         self.t0 = time.monotonic()
         self.send_heartbeat = heartbeat
         self._hb_period_s = 1.0 / heartbeat_hz
