@@ -47,6 +47,7 @@ from octolink_testing.sitl import OctolinkSitl, StartError  # noqa: E402
 # Default per-test timeout (pytest-timeout); tests may override with @pytest.mark.timeout(N).
 DEFAULT_TEST_TIMEOUT_S = 150
 
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.get_closest_marker("timeout") is None:
