@@ -2,7 +2,7 @@
 user runs it: a separate `pytest` process on a tiny test file, the plugin loaded by name (as the
 pytest11 entry point of an installed package loads it), the real binary and pymavlink.
 
-- A failing test's report names the SITL's pid, its ULog and tlog paths (report section and
+- A module-scoped factory shares one process. A failing test's report names the SITL's pid, its ULog and tlog paths (report section and
   junit-xml properties) and shows its output; the files exist; the process is gone afterwards.
 - The README's example flies; ``params=`` are confirmed by PARAM_VALUE before the test body runs; a refused one is an error.
 - Two suites at once, one of them under pytest-xdist ``-n 2``: all pass, no port used twice.
@@ -36,7 +36,7 @@ OUT = Path(os.environ["OUT"])
 def record(name, sitl, **kw):
     OUT.mkdir(exist_ok=True)
     (OUT / f"{name}-{os.getpid()}.json").write_text(json.dumps(dict(
-        pid=sitl.pid, gcs_port=sitl.vehicle.gcs_port, api_port=sitl.vehicle.api_port,
+        name=name, pid=sitl.pid, gcs_port=sitl.vehicle.gcs_port, api_port=sitl.vehicle.api_port,
         data_dir=str(sitl.data_dir), **kw)))
 
 def fly(sitl):
@@ -79,6 +79,18 @@ def test_readme_example(octolink_sitl):  # gcs-scripts/README.md, as written the
     assert c.relative_alt_m() > 3.5
     c.land()
     c.wait_armed(False, timeout=30.0)                # MAVSDK: add_any_connection(sitl.mavsdk_url)
+
+import pytest as _pytest
+
+@_pytest.fixture(scope="module")
+def shared(octolink_sitl_module):
+    return octolink_sitl_module(name="shared")
+
+def test_module_scoped_first(shared):
+    record("shared-a", shared)
+
+def test_module_scoped_second(shared):
+    record("shared-b", shared)
 
 def test_refused_param_is_an_error(octolink_sitl):
     import pytest
@@ -144,8 +156,10 @@ def test_failing_report_has_the_logs_and_suites_at_once_do_not_clash(tmp_path):
 
     # --- the failing test's report ---
     assert p_fail.returncode == 1, out_fail
-    assert "1 failed, 3 passed" in out_fail, out_fail
-    (rec,) = records(tmp_path / "fail")
+    assert "1 failed, 5 passed" in out_fail, out_fail
+    recs = {r["name"]: r for r in records(tmp_path / "fail")}
+    assert recs["shared-a"]["pid"] == recs["shared-b"]["pid"], "module-scoped SITL not shared"
+    rec = recs["failing"]
     ulog_dir = Path(rec["data_dir"]) / "log"
     ulogs = sorted(ulog_dir.glob("*.ulg"))
     assert ulogs and all(u.stat().st_size > 0 for u in ulogs), f"no ULog in {ulog_dir}"
