@@ -22,8 +22,8 @@ cargo fmt --all -- --check
 step "cargo clippy -- -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
 
-step "firmware for thumbv7em-none-eabihf with f32"
-cargo build -p firmware --release --target thumbv7em-none-eabihf --features f32
+step "firmware-f32 (the f32 core) for thumbv7em-none-eabihf"
+cargo build -p firmware-f32 --release --target thumbv7em-none-eabihf
 
 step "cargo test (unit, property, closed-loop seed reproductions, CLI)"
 cargo test --workspace --release

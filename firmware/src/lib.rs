@@ -10,11 +10,12 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
-/// Scalar type of the core: `f64` by default, `f32` with the `f32` feature.
-#[cfg(feature = "f32")]
+/// Scalar type of the core: `f32` in the `firmware-f32` package (built with `--cfg octolink_f32`
+/// by its build script), see docs/scalar.md.
+#[cfg(octolink_f32)]
 pub type Real = f32;
-/// Scalar type of the core: `f64` by default, `f32` with the `f32` feature.
-#[cfg(not(feature = "f32"))]
+/// Scalar type of the core: `f64` in the `firmware` package, see docs/scalar.md.
+#[cfg(not(octolink_f32))]
 pub type Real = f64;
 
 /// A 3-vector of [`Real`]; the frame and unit are in the name of whatever holds it.

@@ -177,7 +177,7 @@ impl HierarchicalController {
     }
 }
 
-#[cfg(all(test, not(feature = "f32")))]
+#[cfg(all(test, not(octolink_f32)))]
 mod tests {
     use super::*;
     use crate::control::position_loop::state_on_reference;

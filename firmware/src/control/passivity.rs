@@ -102,7 +102,7 @@ impl PassivityController {
     }
 }
 
-#[cfg(all(test, not(feature = "f32")))]
+#[cfg(all(test, not(octolink_f32)))]
 mod tests {
     use super::*;
     use crate::control::position_loop::state_on_reference;

@@ -210,7 +210,7 @@ pub fn position_loop(
 /// and rates the outer loop asks for at reference `r` (eta_d does not depend on the attitude,
 /// eta_dot_d on the attitude only, eta_ddot_d on the rates too: three passes settle all three),
 /// with that desired attitude.
-#[cfg(all(test, not(feature = "f32")))]
+#[cfg(all(test, not(octolink_f32)))]
 pub(crate) fn state_on_reference(
     params: &PositionLoopParams,
     r: &FlatOutput,
@@ -228,7 +228,7 @@ pub(crate) fn state_on_reference(
     (s, d)
 }
 
-#[cfg(all(test, not(feature = "f32")))]
+#[cfg(all(test, not(octolink_f32)))]
 mod tests {
     use super::*;
     use crate::so3::rot_from_euler_zyx;

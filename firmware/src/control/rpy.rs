@@ -194,7 +194,7 @@ impl RpyState {
     }
 }
 
-#[cfg(all(test, not(feature = "f32")))]
+#[cfg(all(test, not(octolink_f32)))]
 mod tests {
     use super::*;
     use crate::so3::rot_from_euler_zyx;

@@ -27,7 +27,7 @@ pub fn gains_from_coefficients(c_descending: &[Real], out: &mut [Real]) {
     out[..r].reverse();
 }
 
-#[cfg(all(test, not(feature = "f32")))]
+#[cfg(all(test, not(octolink_f32)))]
 pub(super) mod tests {
     extern crate std;
     use super::*;

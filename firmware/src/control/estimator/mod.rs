@@ -374,5 +374,5 @@ impl<const N: usize> MomentumEstimator<N> {
     }
 }
 
-#[cfg(all(test, not(feature = "f32")))]
+#[cfg(all(test, not(octolink_f32)))]
 mod tests;
