@@ -1,7 +1,30 @@
 //! Builds the shared core source (`../src`) with `Real = f32`: sets `--cfg octolink_f32` for the
-//! library, its unit tests and the integration-test shim `tests/shared.rs` (docs/scalar.md).
+//! library, its unit tests and its integration tests, and writes `$OUT_DIR/shared_tests.rs`, one
+//! `#[path] mod` per file of `../tests/*.rs`, which `tests/shared.rs` includes: every firmware
+//! integration test also runs against the f32 core, a new test file included without an edit here
+//! (docs/scalar.md).
+use std::fmt::Write as _;
+use std::path::Path;
+
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(octolink_f32)");
     println!("cargo::rustc-cfg=octolink_f32");
     println!("cargo::rerun-if-changed=build.rs");
+    let manifest = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+    let tests = Path::new(&manifest).join("../tests");
+    println!("cargo::rerun-if-changed={}", tests.display());
+    let mut files: Vec<_> = std::fs::read_dir(&tests)
+        .expect("firmware/tests exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "rs"))
+        .collect();
+    files.sort();
+    let mut out = String::new();
+    for f in &files {
+        let stem = f.file_stem().and_then(|s| s.to_str()).expect("UTF-8 test file name");
+        let path = f.canonicalize().expect("test file path");
+        writeln!(out, "#[path = {:?}]\nmod {stem};", path.display().to_string()).unwrap();
+    }
+    let dest = Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("shared_tests.rs");
+    std::fs::write(dest, out).expect("write shared_tests.rs");
 }

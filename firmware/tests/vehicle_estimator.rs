@@ -24,7 +24,7 @@ fn disturbed_hover_with(
     hold_s: Real,
     window_s: Real,
     esc: bool,
-    ctrl: f64,
+    ctrl: Real,
 ) -> (Flight, Vec3) {
     let p = params(&[
         (ParamId::OctEstEn, 1.0),
@@ -267,13 +267,13 @@ fn bad_estimator_values_are_refused_without_change() {
     let (mut f, _) = disturbed_hover(true, 3.0, 0.5);
     let before = *f.v.params();
     let cfg = f.v.control().estimator_config();
-    let cases: [(&str, f64, ParamType, ParamError); 9] = [
+    let cases: [(&str, Real, ParamType, ParamError); 9] = [
         ("OCT_EST_ORDER", 0.0, ParamType::I32, ParamError::OutOfRange),
         ("OCT_EST_ORDER", 9.0, ParamType::I32, ParamError::OutOfRange),
         ("OCT_EST_ORDER", 2.5, ParamType::I32, ParamError::NotInteger),
         (
             "OCT_EST_POLE",
-            f64::NAN,
+            Real::NAN,
             ParamType::F32,
             ParamError::NotFinite,
         ),
@@ -281,7 +281,7 @@ fn bad_estimator_values_are_refused_without_change() {
         ("OCT_EST_POLE", -3.0, ParamType::F32, ParamError::OutOfRange),
         ("OCT_EST_POLE", 1e9, ParamType::F32, ParamError::OutOfRange),
         ("OCT_EST_EN", 2.0, ParamType::I32, ParamError::OutOfRange),
-        ("OCT_CTRL", f64::NAN, ParamType::I32, ParamError::NotFinite),
+        ("OCT_CTRL", Real::NAN, ParamType::I32, ParamError::NotFinite),
     ];
     for (name, value, ty, err) in cases {
         assert_eq!(f.v.set_param(name, value, ty), Err(err), "{name} {value}");

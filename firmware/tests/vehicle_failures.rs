@@ -13,12 +13,12 @@ mod common;
 use common::flight::{hexa_model, octo_model, params, quad_model, Flight, DT_S};
 
 /// Octo gains: the default quad gains scaled by mass and inertia (same loop frequencies).
-fn octo_params() -> Vec<(ParamId, f64)> {
+fn octo_params() -> Vec<(ParamId, Real)> {
     scaled_gains(2.5, 0.06, 0.11)
 }
 
 /// The default quad gains scaled to mass `m` and inertia (`jxy`, `jz`).
-fn scaled_gains(m: f64, jxy: f64, jz: f64) -> Vec<(ParamId, f64)> {
+fn scaled_gains(m: Real, jxy: Real, jz: Real) -> Vec<(ParamId, Real)> {
     let (m, jxy, jz) = (m / 1.5, jxy / 0.029125, jz / 0.055225);
     vec![
         (ParamId::OctKpXy, 6.0 * m),
@@ -117,7 +117,7 @@ fn hexa_minus_one_keeps_altitude() {
 }
 
 /// Quad-X in hover at `alt_m` loses the rotors in `dead`; runs 4 s.
-fn quad_rotors_off(dead: u16, cbrk: f64, ca_failure_mode: f64, alt_m: f64) -> (Flight, Real) {
+fn quad_rotors_off(dead: u16, cbrk: Real, ca_failure_mode: Real, alt_m: Real) -> (Flight, Real) {
     let mut f = Flight::new(
         quad_model(),
         params(&[

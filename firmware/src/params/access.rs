@@ -6,16 +6,15 @@ use crate::{Real, Vec3};
 
 impl Params {
     fn real(&self, id: ParamId) -> Real {
-        self.values[id as usize] as Real
+        self.real_of(id)
     }
 
     fn int(&self, id: ParamId) -> i32 {
-        // Stored I32 values are integral and within i32 (checked on set and at compile time).
-        self.values[id as usize] as i32
+        self.int_of(id)
     }
 
     fn rad(&self, id: ParamId) -> Real {
-        (self.values[id as usize] * (core::f64::consts::PI / 180.0)) as Real
+        self.real_of(id) * (crate::so3::PI / 180.0)
     }
 
     /// MIS_TAKEOFF_ALT, m above home.

@@ -7,7 +7,7 @@ use crate::Real;
 
 impl Params {
     fn flw(&self, id: ParamId) -> Real {
-        self.values[id as usize] as Real
+        self.real_of(id)
     }
     /// FLW_TGT_HT, m, >= 8 (PX4 and MAVSDK minimum): height above home (altitude mode 0) or above the target (2).
     pub fn flw_tgt_ht_m(&self) -> Real {
@@ -27,7 +27,7 @@ impl Params {
     }
     /// FLW_TGT_ALT_M: 0 fixed height above home, 1 terrain (= 0 in a flat world), 2 target + height.
     pub fn flw_tgt_alt_m(&self) -> i32 {
-        self.values[ParamId::FlwTgtAltM as usize] as i32
+        self.int_of(ParamId::FlwTgtAltM)
     }
     /// FLW_TGT_MAX_VEL, m/s, >= 0.
     pub fn flw_tgt_max_vel_m_s(&self) -> Real {

@@ -41,12 +41,57 @@ mod follow;
 mod table;
 
 pub use def::{ParamDef, ParamError, ParamType};
+use crate::Real;
 pub use table::{ParamId, PARAM_COUNT, PARAM_DEFS};
 
-/// Current values of all parameters. Small and `Copy`: hand out snapshots freely.
+/// A parameter value as it goes on the wire and as it is stored: MAVLink `param_value` is a 32-bit
+/// float or a 32-bit integer (PX4's `param_value_u`). [`Params::value`] / [`Params::set_value`] carry
+/// it exactly in both scalars (an `I32` up to 2^31 - 1 does not fit an `f32` [`Real`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParamValue {
+    /// Value of an `F32` parameter (finite).
+    F32(f32),
+    /// Value of an `I32` parameter.
+    I32(i32),
+}
+
+impl ParamValue {
+    /// The wire type of this value.
+    pub fn ty(self) -> ParamType {
+        match self {
+            ParamValue::F32(_) => ParamType::F32,
+            ParamValue::I32(_) => ParamType::I32,
+        }
+    }
+
+    /// The value as `f64`, exact (what the link and the table's ranges use).
+    pub fn as_f64(self) -> f64 {
+        match self {
+            ParamValue::F32(v) => v as f64,
+            ParamValue::I32(v) => v as f64,
+        }
+    }
+
+    /// The value at the core's precision ([`Real`]); exact except an `I32` beyond 2^24 in the f32
+    /// core (rounded to the nearest `f32`).
+    pub fn real(self) -> Real {
+        match self {
+            ParamValue::F32(v) => v as Real,
+            ParamValue::I32(v) => v as Real,
+        }
+    }
+}
+
+/// Current values of all parameters. Small (4 bytes a parameter) and `Copy`: hand out snapshots
+/// freely.
+///
+/// Stored as the 32-bit wire value of each parameter (the bits of an `f32` for `F32`, of an `i32`
+/// for `I32`, as PX4's `param_value_u`): that is exactly what the set rules keep (an `F32` value is
+/// rounded to `f32`), holds every `I32` exactly in both cores, and puts no `f64` in the f32 core's
+/// tick (docs/scalar.md). Reads return [`Real`]; [`Params::value`] gives the exact wire value.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
-    values: [f64; PARAM_COUNT],
+    bits: [u32; PARAM_COUNT],
 }
 
 impl Default for Params {
@@ -55,14 +100,22 @@ impl Default for Params {
     }
 }
 
+/// The stored bits of `v`, a value `def.check` accepted (so an `I32` is integral and in range).
+fn encode(def: &ParamDef, v: f64) -> u32 {
+    match def.ty {
+        ParamType::F32 => (v as f32).to_bits(),
+        ParamType::I32 => (v as i32) as u32,
+    }
+}
+
 impl Params {
     /// All parameters at their defaults.
     pub fn new() -> Self {
-        let mut values = [0.0; PARAM_COUNT];
-        for (v, d) in values.iter_mut().zip(PARAM_DEFS.iter()) {
-            *v = d.stored_default();
+        let mut bits = [0; PARAM_COUNT];
+        for (b, d) in bits.iter_mut().zip(PARAM_DEFS.iter()) {
+            *b = encode(d, d.stored_default());
         }
-        Self { values }
+        Self { bits }
     }
 
     /// Number of parameters (MAVLink `param_count`).
@@ -80,24 +133,33 @@ impl Params {
         PARAM_DEFS.iter().position(|d| d.name == name)
     }
 
-    /// Value of the parameter at `index`.
-    pub fn get(&self, index: usize) -> Option<f64> {
-        self.values.get(index).copied()
+    /// Exact wire value of the parameter at `index`.
+    pub fn value(&self, index: usize) -> Option<ParamValue> {
+        let (b, d) = (*self.bits.get(index)?, PARAM_DEFS.get(index)?);
+        Some(match d.ty {
+            ParamType::F32 => ParamValue::F32(f32::from_bits(b)),
+            ParamType::I32 => ParamValue::I32(b as i32),
+        })
+    }
+
+    /// Value of the parameter at `index`, at the core's precision (see [`ParamValue::real`]).
+    pub fn get(&self, index: usize) -> Option<Real> {
+        self.value(index).map(ParamValue::real)
     }
 
     /// Value of the parameter `id`.
-    pub fn get_id(&self, id: ParamId) -> f64 {
-        self.values[id as usize]
+    pub fn get_id(&self, id: ParamId) -> Real {
+        self.real_of(id)
     }
 
     /// Value of the parameter called `name`.
-    pub fn get_by_name(&self, name: &str) -> Option<f64> {
-        Self::index_of(name).map(|i| self.values[i])
+    pub fn get_by_name(&self, name: &str) -> Option<Real> {
+        Self::index_of(name).and_then(|i| self.get(i))
     }
 
     /// Set the parameter called `name` from a value of wire type `ty`; returns the stored value.
     /// On error nothing changes.
-    pub fn set(&mut self, name: &str, value: f64, ty: ParamType) -> Result<f64, ParamError> {
+    pub fn set(&mut self, name: &str, value: Real, ty: ParamType) -> Result<Real, ParamError> {
         let i = Self::index_of(name).ok_or(ParamError::UnknownName)?;
         self.set_index(i, value, ty)
     }
@@ -106,28 +168,53 @@ impl Params {
     pub fn set_index(
         &mut self,
         index: usize,
-        value: f64,
+        value: Real,
         ty: ParamType,
-    ) -> Result<f64, ParamError> {
+    ) -> Result<Real, ParamError> {
         let def = PARAM_DEFS.get(index).ok_or(ParamError::UnknownName)?;
-        let stored = def.check(value, ty)?;
-        self.values[index] = stored;
-        Ok(stored)
+        let stored = def.check(value as f64, ty)?;
+        self.bits[index] = encode(def, stored);
+        Ok(stored as Real)
+    }
+
+    /// Set the parameter at `index` from its exact wire value (the link's path: an `I32` beyond
+    /// 2^24 stays exact in the f32 core); the same rules as [`Params::set`].
+    pub fn set_value(&mut self, index: usize, value: ParamValue) -> Result<ParamValue, ParamError> {
+        let def = PARAM_DEFS.get(index).ok_or(ParamError::UnknownName)?;
+        let stored = def.check(value.as_f64(), value.ty())?;
+        self.bits[index] = encode(def, stored);
+        Ok(self.value(index).unwrap_or(value))
     }
 
     /// Set the parameter `id` with its own type (scenario files, tests); see [`Params::set`].
-    pub fn set_id(&mut self, id: ParamId, value: f64) -> Result<f64, ParamError> {
+    pub fn set_id(&mut self, id: ParamId, value: Real) -> Result<Real, ParamError> {
         self.set_index(id as usize, value, id.def().ty)
     }
 
     /// Put the parameter `id` back to its default.
     pub fn reset(&mut self, id: ParamId) {
-        self.values[id as usize] = id.def().stored_default();
+        let d = id.def();
+        self.bits[id as usize] = encode(d, d.stored_default());
     }
 
     /// Put every parameter back to its default.
     pub fn reset_all(&mut self) {
         *self = Self::new();
+    }
+
+    /// An `F32` parameter at the core's precision (an `I32` one read this way is 0: the table
+    /// decides the type; the accessors in `access` use the right one).
+    fn real_of(&self, id: ParamId) -> Real {
+        let b = self.bits[id as usize];
+        match id.def().ty {
+            ParamType::F32 => f32::from_bits(b) as Real,
+            ParamType::I32 => (b as i32) as Real,
+        }
+    }
+
+    /// An `I32` parameter.
+    fn int_of(&self, id: ParamId) -> i32 {
+        self.bits[id as usize] as i32
     }
 }
 
@@ -157,7 +244,6 @@ pub fn write_markdown<W: fmt::Write>(w: &mut W) -> fmt::Result {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Real;
 
     #[test]
     fn names_are_short_unique_and_indexed() {
@@ -183,7 +269,7 @@ mod tests {
     fn defaults_are_in_range_and_round_trip() {
         let p = Params::new();
         for (i, d) in PARAM_DEFS.iter().enumerate() {
-            let v = p.get(i).unwrap();
+            let v = p.value(i).unwrap().as_f64();
             assert!(v.is_finite());
             // The stored default passes its own check (what a GCS reads, it can write back).
             assert_eq!(d.check(v, d.ty), Ok(v), "{}", d.name);
@@ -226,7 +312,7 @@ mod tests {
         assert_eq!(p.mis_takeoff_alt_m(), 10.0);
         // Stored at f32 precision, and the stored value is accepted back unchanged.
         let stored = p.set("MPC_LAND_SPEED", 0.9, ParamType::F32).unwrap();
-        assert_eq!(stored, 0.9_f32 as f64);
+        assert_eq!(stored, 0.9_f32 as Real);
         assert_eq!(p.set("MPC_LAND_SPEED", stored, ParamType::F32), Ok(stored));
         // Range ends are inclusive.
         assert_eq!(p.set("MIS_TAKEOFF_ALT", 80.0, ParamType::F32), Ok(80.0));
@@ -249,7 +335,7 @@ mod tests {
     fn refused_sets_change_nothing() {
         let mut p = Params::new();
         let before = p;
-        let cases: [(&str, f64, ParamType, ParamError); 12] = [
+        let cases: [(&str, Real, ParamType, ParamError); 12] = [
             (
                 "MIS_TAKEOFF_ALT",
                 80.5,
@@ -264,13 +350,13 @@ mod tests {
             ),
             (
                 "MIS_TAKEOFF_ALT",
-                f64::NAN,
+                Real::NAN,
                 ParamType::F32,
                 ParamError::NotFinite,
             ),
             (
                 "MIS_TAKEOFF_ALT",
-                f64::INFINITY,
+                Real::INFINITY,
                 ParamType::F32,
                 ParamError::NotFinite,
             ),
@@ -287,7 +373,7 @@ mod tests {
             ("OCT_KP_XY", 0.0, ParamType::F32, ParamError::OutOfRange),
             (
                 "MPC_Z_VEL_MAX_UP",
-                1e300,
+                1e30,
                 ParamType::F32,
                 ParamError::OutOfRange,
             ),

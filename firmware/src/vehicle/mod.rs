@@ -27,7 +27,7 @@ use crate::commander::{
 };
 use crate::control::{ControlStack, ControllerParams};
 use crate::mission::Mission;
-use crate::params::{ParamError, ParamType, Params};
+use crate::params::{ParamError, ParamType, ParamValue, Params};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
 use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
@@ -187,9 +187,28 @@ impl Vehicle {
 
     /// Set a parameter; it takes effect at the next step. Unchanged on error; OCT_CTRL is refused
     /// in the air ([`ParamError::RefusedInFlight`]: only landed or disarmed).
-    pub fn set_param(&mut self, name: &str, value: f64, ty: ParamType) -> Result<f64, ParamError> {
+    pub fn set_param(&mut self, name: &str, value: Real, ty: ParamType) -> Result<Real, ParamError> {
         let mut p = self.params;
         let v = p.set(name, value, ty)?;
+        self.apply_params(p)?;
+        Ok(v)
+    }
+
+    /// Set a parameter from its exact wire value (the link's path); see [`Self::set_param`].
+    pub fn set_param_value(
+        &mut self,
+        name: &str,
+        value: ParamValue,
+    ) -> Result<ParamValue, ParamError> {
+        let mut p = self.params;
+        let i = Params::index_of(name).ok_or(ParamError::UnknownName)?;
+        let v = p.set_value(i, value)?;
+        self.apply_params(p)?;
+        Ok(v)
+    }
+
+    /// Take `p` as the new parameters (refusing an OCT_CTRL change in the air).
+    fn apply_params(&mut self, p: Params) -> Result<(), ParamError> {
         if p.oct_ctrl() != self.params.oct_ctrl() && self.in_air() {
             return Err(ParamError::RefusedInFlight);
         }
@@ -198,7 +217,7 @@ impl Vehicle {
             .set_params(Self::controller_params(&self.model, &self.params));
         self.control.set_kind(config::controller_kind(&self.params));
         self.sync_estimator();
-        Ok(v)
+        Ok(())
     }
 
     /// Armed and not landed.

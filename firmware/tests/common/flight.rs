@@ -67,7 +67,7 @@ pub fn hexa_model() -> VehicleModel {
 }
 
 /// Default parameters with `pairs` set.
-pub fn params(pairs: &[(ParamId, f64)]) -> Params {
+pub fn params(pairs: &[(ParamId, Real)]) -> Params {
     let mut p = Params::new();
     for (id, v) in pairs {
         p.set_id(*id, *v).unwrap();

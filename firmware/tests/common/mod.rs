@@ -37,7 +37,7 @@ pub fn follow_track(s: &mut VehicleState, f: &FlatOutput) -> Real {
 }
 
 /// Default parameters with `pairs` set.
-pub fn params_with(pairs: &[(ParamId, f64)]) -> Params {
+pub fn params_with(pairs: &[(ParamId, Real)]) -> Params {
     let mut p = Params::new();
     for (id, v) in pairs {
         p.set_id(*id, *v).unwrap();
