@@ -241,17 +241,28 @@ impl Airframe {
         g
     }
 
-    /// Numerical rank of G (singular values above 1e-9 of the largest).
+    /// Numerical rank of G: eigenvalues of `D G (D G)^T` above `allocation`'s `RANK_TOL` (4096 eps)
+    /// times the largest, with D scaling every row of G to unit norm (rank does not change, and the
+    /// thrust, torque and yaw rows, whose units differ by up to c_Q / c_T ~ 1e-2, become comparable:
+    /// without it a yaw row at 2e-2 of the thrust row is an eigenvalue at 4e-4, lost in f32).
     pub fn rank(&self) -> usize {
-        let g = self.effectiveness();
-        // Scale rows so that thrust and torque rows are comparable.
+        let mut g = self.effectiveness();
+        for mut row in g.row_iter_mut() {
+            let n = row.norm();
+            if n > 0.0 {
+                row /= n;
+            }
+        }
         let gg = g * g.transpose();
         let svd = nalgebra::linalg::SymmetricEigen::new(gg);
         let max = svd
             .eigenvalues
             .iter()
             .fold(0.0 as Real, |m, v| if *v > m { *v } else { m });
-        svd.eigenvalues.iter().filter(|v| **v > max * 1e-12).count()
+        svd.eigenvalues
+            .iter()
+            .filter(|v| **v > max * crate::allocation::RANK_TOL)
+            .count()
     }
 
     /// Largest total thrust, N: all rotors at w_max.

@@ -110,14 +110,31 @@ impl RealFieldExt {
 mod tests {
     use super::*;
 
+    /// Tolerance of the identities below: 1e-12 in f64 (as before), 64 eps = 7.6e-6 in f32.
+    /// Derivation for f32: each identity is at most ~10 roundings of O(1) values (libm sin / cos /
+    /// atan2 / asin within 1 ulp, 3-term products of the rotation matrix, a subtraction of up to
+    /// 3 pi / 2 = 4.7 in `wrap_pi`): |error| <= 10 * 4.7 eps = 47 eps < 64 eps.
+    const TOL: Real = if Real::EPSILON > 1e-10 {
+        64.0 * Real::EPSILON
+    } else {
+        1e-12
+    };
+    /// Tolerance of the near-exact identities (hat * b = a x b, wrap_pi inside the range): 1e-15 in
+    /// f64 as before, 8 eps in f32 (2 roundings of values up to 2.4).
+    const TOL_EXACT: Real = if Real::EPSILON > 1e-10 {
+        8.0 * Real::EPSILON
+    } else {
+        1e-15
+    };
+
     #[test]
     fn wrap_pi_range_and_nan_rule() {
         let pi = PI;
-        assert!((wrap_pi(3.0 * pi / 2.0) + pi / 2.0).abs() < 1e-12);
-        assert!((wrap_pi(-3.0 * pi / 2.0) - pi / 2.0).abs() < 1e-12);
-        assert!((wrap_pi(pi) - pi).abs() < 1e-12);
-        assert!((wrap_pi(-pi) - pi).abs() < 1e-12);
-        assert!((wrap_pi(0.1) - 0.1).abs() < 1e-15);
+        assert!((wrap_pi(3.0 * pi / 2.0) + pi / 2.0).abs() < TOL);
+        assert!((wrap_pi(-3.0 * pi / 2.0) - pi / 2.0).abs() < TOL);
+        assert!((wrap_pi(pi) - pi).abs() < TOL);
+        assert!((wrap_pi(-pi) - pi).abs() < TOL);
+        assert!((wrap_pi(0.1) - 0.1).abs() < TOL_EXACT);
         for k in -20..20 {
             let a = k as Real * 0.7;
             let w = wrap_pi(a);
@@ -139,22 +156,22 @@ mod tests {
         let a = Vec3::new(0.3, -1.2, 2.0);
         let b = Vec3::new(-0.7, 0.1, 0.5);
         assert_eq!(vee(&hat(&a)), a);
-        assert!((hat(&a) * b - a.cross(&b)).norm() < 1e-15);
+        assert!((hat(&a) * b - a.cross(&b)).norm() < TOL_EXACT);
     }
 
     #[test]
     fn euler_roundtrip() {
         let r = rot_from_euler_zyx(0.2, -0.4, 1.1);
         let e = euler_zyx(&r);
-        assert!((e - Vec3::new(0.2, -0.4, 1.1)).norm() < 1e-12);
-        assert!((r.transpose() * r - Mat3::identity()).norm() < 1e-12);
+        assert!((e - Vec3::new(0.2, -0.4, 1.1)).norm() < TOL);
+        assert!((r.transpose() * r - Mat3::identity()).norm() < TOL);
     }
 
     #[test]
     fn attitude_error_of_small_rotation_is_the_angle() {
         let r = rot_from_axis_angle(&Vec3::x(), 0.01);
         let e = attitude_error(&Mat3::identity(), &r);
-        assert!((e.norm() - libm_sin(0.01)).abs() < 1e-12);
+        assert!((e.norm() - libm_sin(0.01)).abs() < TOL);
         assert!(e.x > 0.0);
     }
 
@@ -165,7 +182,7 @@ mod tests {
     #[test]
     fn z_and_yaw_builds_level_attitude() {
         let r = rot_from_z_and_yaw(&Vec3::z(), 0.3).unwrap();
-        assert!((r - rot_from_euler_zyx(0.0, 0.0, 0.3)).norm() < 1e-12);
+        assert!((r - rot_from_euler_zyx(0.0, 0.0, 0.3)).norm() < TOL);
         assert!(rot_from_z_and_yaw(&Vec3::x(), 0.0).is_none());
     }
 }

@@ -134,6 +134,12 @@ mod tests {
     use super::*;
 
     /// Each derivative of the time law matches a central difference of the one before.
+    // f64 only: a central difference with these steps (1e-6, 1e-5) is rounding noise in f32
+    // (eps |f| / h = 1.2e-7 * 60 / 1e-6 = 7 for the jerk), and no step gives a useful bound there
+    // (the optimum h = (3 eps)^(1/3) = 7e-3 leaves a truncation error ~h^2 f^(3) / 6, 1e-1 relative
+    // for the septic's snap). The f32 trajectory and flat rates are checked in closed loop instead
+    // (firmware/tests/scalar_f32.rs, seed Ex. 5 in f32).
+    #[cfg(not(octolink_f32))]
     #[test]
     fn time_law_derivatives_are_consistent() {
         for law in [TimeLaw::Quintic, TimeLaw::Septic] {

@@ -115,11 +115,15 @@ proptest! {
         let u0 = alloc.pseudo_inverse() * Vector4::new(f[0], f[1], f[2], 0.0);
         let y = alloc.pseudo_inverse() * Vector4::new(0.0, 0.0, 0.0, f[3]);
         let (lo, hi) = (af.omega_min_rad_s * af.omega_min_rad_s, af.omega_max_rad_s * af.omega_max_rad_s);
-        let k = (0..af.rotor_count()).fold(Real::INFINITY, |k, i| {
+        let (k, bind) = (0..af.rotor_count()).fold((Real::INFINITY, 0), |(k, b), i| {
             let ki = if y[i] > 0.0 { (hi - u0[i]) / y[i] } else if y[i] < 0.0 { (lo - u0[i]) / y[i] } else { Real::INFINITY };
-            k.min(ki)
+            if ki < k { (ki, i) } else { (k, b) }
         });
         prop_assume!(k.is_finite() && k >= 1.0);
+        // The allocator counts a speed^2 within 64 eps u_max of the box as inside (its rounding
+        // tolerance, BOX_TOL_REL): a 0.1 % yaw excess that moves the binding rotor by less than
+        // that is not saturation. Require twice it (f64: 2.8e-14 u_max, never binding; f32: 1.5e-5).
+        prop_assume!(1e-3 * k * y[bind].abs() > 128.0 * Real::EPSILON * hi);
         let mut boundary = feasible;
         boundary.torque_frd_nm.z *= k;
         let mut desired = boundary;

@@ -12,16 +12,21 @@
 //! - otherwise thrust alone along the thrust row ([`Authority::ThrustOnly`]), or nothing
 //!   ([`Authority::None`], every request refused) when no healthy rotor is left.
 //!
-//! Rank is decided on the eigenvalues of `D G_m (D G_m)^T`: an eigenvalue below 1e-12 times the
-//! largest counts as zero (the criterion of `Airframe::rank`).
+//! Rank is decided on the eigenvalues of `D G_m (D G_m)^T`: an eigenvalue below [`RANK_TOL`]
+//! times the largest counts as zero (the criterion of `Airframe::rank`).
 
 use super::PseudoInverse;
 use crate::airframe::{Effectiveness, MAX_ROTORS};
 use crate::Real;
 use nalgebra::{Matrix3, Matrix4, SMatrix, SymmetricEigen, Vector4};
 
-/// Relative eigenvalue below which a direction counts as lost.
-const RANK_TOL: Real = 1e-12;
+/// Relative eigenvalue below which a direction counts as lost: 4096 eps (9.1e-13 in f64, where it
+/// was 1e-12; 4.9e-4 in f32). Derivation: forming `M = D G (D G)^T` from n <= 12 rotor columns
+/// rounds each entry by <= n eps |M|, and the symmetric eigen-solver adds a backward error of a few
+/// eps |M| per sweep (Golub & Van Loan 8.4), so a lost direction shows up as an eigenvalue of about
+/// (n + 4 * 10 sweeps) eps = 52 eps times the largest; 4096 eps leaves a factor ~80 above that and
+/// stays far below the smallest real eigenvalue of every airframe (> 1e-2 of the largest).
+pub(crate) const RANK_TOL: Real = 4096.0 * Real::EPSILON;
 
 /// Which wrench axes the healthy rotors still command independently.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]

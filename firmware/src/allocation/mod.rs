@@ -74,6 +74,7 @@ use crate::Real;
 use nalgebra::{ComplexField, SMatrix, SVector, Vector4};
 
 mod masked;
+pub(crate) use masked::RANK_TOL;
 
 pub use masked::Authority;
 

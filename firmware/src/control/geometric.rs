@@ -326,6 +326,7 @@ mod tests {
     use super::*;
     use crate::trajectory::{LineTrajectory, TimeLaw};
 
+    #[cfg_attr(octolink_f32, allow(dead_code))]
     fn seed_line() -> LineTrajectory {
         LineTrajectory {
             start_ned_m: Vec3::new(0.0, 0.0, 1.0),
@@ -338,6 +339,12 @@ mod tests {
     }
 
     /// w_d and w_dot_d from the closed form equal finite differences of R_d(t).
+    // f64 only: a central difference with these steps (1e-6, 1e-5) is rounding noise in f32
+    // (eps |f| / h = 1.2e-7 * 60 / 1e-6 = 7 for the jerk), and no step gives a useful bound there
+    // (the optimum h = (3 eps)^(1/3) = 7e-3 leaves a truncation error ~h^2 f^(3) / 6, 1e-1 relative
+    // for the septic's snap). The f32 trajectory and flat rates are checked in closed loop instead
+    // (firmware/tests/scalar_f32.rs, seed Ex. 5 in f32).
+    #[cfg(not(octolink_f32))]
     #[test]
     fn flat_rates_match_finite_differences() {
         let line = LineTrajectory {
