@@ -6,7 +6,8 @@ use firmware::control::estimator::EstimatorError;
 use firmware::control::{ControlStack, ControllerKind, ControllerParams, EstimatorConfig};
 use firmware::{Mat3, Vec3};
 
-use crate::headless::scenario::{self, Scenario};
+use crate::headless::scenario::{self, Scenario, ScalarKind};
+use crate::physics::core::{CoreStack, Scalar};
 
 /// The firmware's controller kind for the scenario's `controller.kind`.
 pub fn controller_kind(kind: scenario::ControllerKind) -> ControllerKind {
@@ -47,6 +48,31 @@ pub fn stack_from_scenario(sc: &Scenario) -> Result<Box<ControlStack>, Estimator
         sc.controller_dt_s(),
     )
     .map(Box::new)
+}
+
+/// The core of the scenario's `controller.scalar`.
+pub fn scalar(sc: &Scenario) -> Scalar {
+    match sc.controller.scalar {
+        ScalarKind::F64 => Scalar::F64,
+        ScalarKind::F32 => Scalar::F32,
+    }
+}
+
+/// [`stack_from_scenario`] in the core of `controller.scalar` (what `octolink run` flies).
+pub fn core_stack_from_scenario(sc: &Scenario) -> Result<CoreStack, EstimatorError> {
+    let e = &sc.estimator;
+    let estimator = e.active().then_some(EstimatorConfig {
+        order: e.order as usize,
+        pole_rad_s: e.pole,
+        compensate: e.compensate,
+    });
+    CoreStack::new(
+        scalar(sc),
+        controller_kind(sc.controller.kind),
+        controller_params(sc),
+        estimator,
+        sc.controller_dt_s(),
+    )
 }
 
 /// Settling band of `estimator_settling_time_s` in `summary.json`: 2 % of each component's final

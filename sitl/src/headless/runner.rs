@@ -14,14 +14,16 @@
 //! of every step, the full row only at `output.record_rate_hz` and for the last step; files are
 //! written by the caller after the loop. Other per-step observers hook in where the tick is made.
 
-use crate::headless::control::{stack_from_scenario, SETTLING_BAND};
+use crate::headless::control::{core_stack_from_scenario, scalar, SETTLING_BAND};
 use crate::headless::error::RunError;
 use crate::headless::output::{EnvSample, Recorder, Row, RunInfo, Summary};
-use crate::headless::scenario::{DisturbanceSchedule, Scenario, TimeLaw, TrajectoryKind};
+use crate::headless::scenario::{
+    DisturbanceSchedule, Scenario, ScenarioError, TimeLaw, TrajectoryKind,
+};
 use crate::headless::stability::{torque_warning, StabilityMonitor};
+use crate::physics::core::CoreAllocator;
 use crate::physics::plant::Plant;
-use firmware::allocation::Allocator;
-use firmware::control::stack::Controller;
+use firmware::control::ControllerKind;
 use firmware::so3::{rot_from_axis_angle, rot_from_euler_zyx};
 use firmware::state::{VehicleState, Wrench};
 use firmware::trajectory::{FlatOutput, LineTrajectory, TimeLaw as FwTimeLaw};
@@ -156,10 +158,16 @@ pub fn run_scenario_recording(
 ) -> Result<RunResult, RunError> {
     let record = recording == Recording::On;
     let nominal = sc.vehicle_airframe()?;
-    // Controller (controller.kind) and momentum-based estimator: firmware::control::ControlStack.
-    let mut stack = stack_from_scenario(sc).map_err(RunError::Control)?;
+    // Controller (controller.kind) and momentum-based estimator: firmware::control::ControlStack
+    // of the core controller.scalar picks (physics::core converts at the boundary).
+    let mut stack = core_stack_from_scenario(sc).map_err(RunError::Control)?;
     let mut failure: Option<String> = None;
-    let mut allocator = Allocator::new(&nominal);
+    let mut allocator = CoreAllocator::new(scalar(sc), &nominal).map_err(|e| {
+        ScenarioError::invalid(
+            "controller.scalar",
+            format!("the f32 core refuses vehicle.airframe rounded to f32: {e:?}"),
+        )
+    })?;
     let params = sc.plant_params()?;
     let record_env = params.environment.has_surfaces();
 
@@ -179,7 +187,7 @@ pub fn run_scenario_recording(
     let mut unstable_reason: Option<String> = None;
     // Only the RPY controllers can fail (their singularity); the run then ends on the step
     // before, whose row must be at hand.
-    let may_fail = record && !matches!(stack.controller, Controller::Geometric(_));
+    let may_fail = record && stack.kind() != ControllerKind::Geometric;
     let mut previous_row: Option<Row> = None;
 
     let started = Instant::now();

@@ -5,5 +5,6 @@
 //! vehicles), the environment (per-rotor ground and ceiling effect) and the battery. May use `firmware` only; never MAVLink,
 //! clocks, sockets or files. Units SI, world frame NED, body frame FRD.
 pub mod battery;
+pub mod core;
 pub mod environment;
 pub mod plant;

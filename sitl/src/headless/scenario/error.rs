@@ -42,7 +42,8 @@ pub struct ScenarioError {
 }
 
 impl ScenarioError {
-    pub(super) fn invalid(key: impl Into<String>, message: impl Into<String>) -> Self {
+    /// The value of `key` is invalid, with what is wrong in `message`.
+    pub fn invalid(key: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
             path: None,
             kind: ScenarioErrorKind::Invalid {

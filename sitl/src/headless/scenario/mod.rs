@@ -36,7 +36,7 @@ pub use disturbance::{
 pub use error::{ScenarioError, ScenarioErrorKind};
 pub use schema::{
     BoxConfig, ControllerConfig, ControllerKind, EnvironmentConfig, EstimatorConfig, OutputConfig,
-    PlantConfig, Scenario, TimeLaw, TrajectoryConfig, TrajectoryKind, VehicleConfig,
+    PlantConfig, ScalarKind, Scenario, TimeLaw, TrajectoryConfig, TrajectoryKind, VehicleConfig,
     SEED_INERTIA_KGM2,
 };
 

@@ -218,12 +218,26 @@ pub enum ControllerKind {
     Passivity,
 }
 
+/// Scalar type of the controller core (`controller.scalar`, docs/scalar.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ScalarKind {
+    /// The f64 core (`firmware`).
+    #[default]
+    F64,
+    /// The f32 core (`firmware-f32`): the arithmetic of a single-precision FPU, driven by the f64
+    /// plant with conversion at the boundary.
+    F32,
+}
+
 /// `[controller]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerConfig {
     /// Default geometric.
     pub kind: ControllerKind,
+    /// Scalar type of the core that flies: "f64" (default) or "f32".
+    pub scalar: ScalarKind,
     /// Controller rate, Hz, > 0. Default 1000 (seed Ts = 1 ms).
     pub rate_hz: u32,
     /// Position gain diag, N/m, >= 0. Default [100, 100, 200].
@@ -240,6 +254,7 @@ impl Default for ControllerConfig {
     fn default() -> Self {
         Self {
             kind: ControllerKind::Geometric,
+            scalar: ScalarKind::F64,
             rate_hz: 1000,
             kp: [100.0, 100.0, 200.0],
             kv: [1.0, 1.0, 20.0],
