@@ -21,10 +21,19 @@ fn main() {
     files.sort();
     let mut out = String::new();
     for f in &files {
-        let stem = f.file_stem().and_then(|s| s.to_str()).expect("UTF-8 test file name");
+        let stem = f
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .expect("UTF-8 test file name");
         let path = f.canonicalize().expect("test file path");
-        writeln!(out, "#[path = {:?}]\nmod {stem};", path.display().to_string()).unwrap();
+        writeln!(
+            out,
+            "#[path = {:?}]\nmod {stem};",
+            path.display().to_string()
+        )
+        .unwrap();
     }
-    let dest = Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("shared_tests.rs");
+    let dest =
+        Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("shared_tests.rs");
     std::fs::write(dest, out).expect("write shared_tests.rs");
 }

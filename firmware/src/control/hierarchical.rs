@@ -177,7 +177,7 @@ impl HierarchicalController {
     }
 }
 
-#[cfg(all(test, not(octolink_f32)))]
+#[cfg(test)]
 mod tests {
     use super::*;
     use crate::control::position_loop::state_on_reference;
@@ -233,6 +233,10 @@ mod tests {
     /// On a flat trajectory, a vehicle exactly on the reference with the reference attitude and
     /// rates gets exactly the feed-forward: the tracking errors stay zero (inverse dynamics).
     #[test]
+    #[cfg_attr(
+        octolink_f32,
+        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
+    )]
     fn on_reference_the_torque_is_the_inverse_dynamics() {
         let line = LineTrajectory {
             start_ned_m: Vec3::new(0.0, 0.0, 1.0),
@@ -264,7 +268,7 @@ mod tests {
     fn singular_attitude_is_an_error() {
         let c = HierarchicalController::new(params());
         let mut s = VehicleState::at_rest(Vec3::new(0.0, 0.0, 1.0));
-        s.rot_frd_to_ned = rot_from_euler_zyx(0.2, core::f64::consts::FRAC_PI_2, 0.0);
+        s.rot_frd_to_ned = rot_from_euler_zyx(0.2, crate::so3::PI / 2.0, 0.0);
         s.rate_frd_rad_s = Vec3::new(0.0, 1.0, 0.0);
         let r = c.update(
             &s,

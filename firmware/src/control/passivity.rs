@@ -102,7 +102,7 @@ impl PassivityController {
     }
 }
 
-#[cfg(all(test, not(octolink_f32)))]
+#[cfg(test)]
 mod tests {
     use super::*;
     use crate::control::position_loop::state_on_reference;
@@ -169,6 +169,10 @@ mod tests {
     /// On the reference (errors zero) the passivity law is the inverse dynamics, like the
     /// hierarchical one: M eta_ddot_d + C eta_dot_d = Q^T tau_b.
     #[test]
+    #[cfg_attr(
+        octolink_f32,
+        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
+    )]
     fn on_reference_the_torque_is_the_inverse_dynamics() {
         let line = LineTrajectory {
             start_ned_m: Vec3::new(0.0, 0.0, 1.0),
@@ -193,7 +197,7 @@ mod tests {
     fn singular_attitude_is_an_error() {
         let c = PassivityController::new(params());
         let mut s = VehicleState::at_rest(Vec3::zeros());
-        s.rot_frd_to_ned = rot_from_euler_zyx(0.0, -core::f64::consts::FRAC_PI_2, 1.0);
+        s.rot_frd_to_ned = rot_from_euler_zyx(0.0, -core::f64::consts::FRAC_PI_2 as Real, 1.0);
         let r = c.update(
             &s,
             &FlatOutput::hover(Vec3::zeros(), 0.0),

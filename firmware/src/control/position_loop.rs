@@ -210,7 +210,7 @@ pub fn position_loop(
 /// and rates the outer loop asks for at reference `r` (eta_d does not depend on the attitude,
 /// eta_dot_d on the attitude only, eta_ddot_d on the rates too: three passes settle all three),
 /// with that desired attitude.
-#[cfg(all(test, not(octolink_f32)))]
+#[cfg(test)]
 pub(crate) fn state_on_reference(
     params: &PositionLoopParams,
     r: &FlatOutput,
@@ -228,7 +228,7 @@ pub(crate) fn state_on_reference(
     (s, d)
 }
 
-#[cfg(all(test, not(octolink_f32)))]
+#[cfg(test)]
 mod tests {
     use super::*;
     use crate::so3::rot_from_euler_zyx;
@@ -236,6 +236,10 @@ mod tests {
     /// The flat-output relations invert R(eta) e3, and their derivatives match finite
     /// differences.
     #[test]
+    #[cfg_attr(
+        octolink_f32,
+        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
+    )]
     fn roll_pitch_relations_and_derivatives() {
         let a = |t: Real| {
             Vec3::new(

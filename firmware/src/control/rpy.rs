@@ -194,7 +194,7 @@ impl RpyState {
     }
 }
 
-#[cfg(all(test, not(octolink_f32)))]
+#[cfg(test)]
 mod tests {
     use super::*;
     use crate::so3::rot_from_euler_zyx;
@@ -205,6 +205,10 @@ mod tests {
 
     /// R(eta(t)) differentiated numerically gives R S(Q eta_dot): Q really maps eta_dot to w_b.
     #[test]
+    #[cfg_attr(
+        octolink_f32,
+        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
+    )]
     fn q_maps_angle_rates_to_body_rates() {
         let eta = Vec3::new(0.3, -0.5, 1.2);
         let eta_dot = Vec3::new(0.7, -0.2, 0.4);
@@ -224,6 +228,10 @@ mod tests {
     /// M_dot = C + C^T (so M_dot - 2C is skew), and M eta_ddot + C eta_dot = Q^T tau reproduces
     /// Euler's equations I w_dot + w x I w = tau.
     #[test]
+    #[cfg_attr(
+        octolink_f32,
+        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
+    )]
     fn coriolis_is_consistent_with_euler_equations() {
         let j = inertia();
         let eta = Vec3::new(-0.4, 0.6, 2.0);
@@ -247,6 +255,10 @@ mod tests {
     }
 
     #[test]
+    #[cfg_attr(
+        octolink_f32,
+        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
+    )]
     fn generalized_and_body_torques_are_inverse() {
         let eta = Vec3::new(0.2, -0.3, 0.1);
         let tau_b = Vec3::new(0.1, -0.2, 0.3);
@@ -259,7 +271,7 @@ mod tests {
     /// never a NaN or an infinity; Q, M and C stay finite.
     #[test]
     fn singularity_is_an_error_not_a_nan() {
-        let half_pi = core::f64::consts::FRAC_PI_2;
+        let half_pi = core::f64::consts::FRAC_PI_2 as Real;
         for pitch in [half_pi, -half_pi, half_pi - 1e-3, -half_pi + 5e-3] {
             let eta = Vec3::new(0.3, pitch, -0.2);
             assert!(matches!(q_inverse(&eta), Err(RpyError::Singular { .. })));

@@ -6,7 +6,7 @@ use firmware::control::estimator::EstimatorError;
 use firmware::control::{ControlStack, ControllerKind, ControllerParams, EstimatorConfig};
 use firmware::{Mat3, Vec3};
 
-use crate::headless::scenario::{self, Scenario, ScalarKind};
+use crate::headless::scenario::{self, ScalarKind, Scenario};
 use crate::physics::core::{CoreStack, Scalar};
 
 /// The firmware's controller kind for the scenario's `controller.kind`.

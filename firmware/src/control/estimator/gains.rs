@@ -27,7 +27,7 @@ pub fn gains_from_coefficients(c_descending: &[Real], out: &mut [Real]) {
     out[..r].reverse();
 }
 
-#[cfg(all(test, not(octolink_f32)))]
+#[cfg(test)]
 pub(super) mod tests {
     extern crate std;
     use super::*;
@@ -40,6 +40,10 @@ pub(super) mod tests {
     /// The closed form k_i = p i / (r - i + 1) is the seed's MATLAB recursion applied to the
     /// coefficients of (s + p)^r, and satisfies prod_{i=j+1}^r k_i = c_j (eq. 30).
     #[test]
+    #[cfg_attr(
+        octolink_f32,
+        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
+    )]
     fn gains_match_the_seed_recursion() {
         for r in 1..=12usize {
             for p in [1.0, 50.0, 500.0] {

@@ -374,5 +374,5 @@ impl<const N: usize> MomentumEstimator<N> {
     }
 }
 
-#[cfg(all(test, not(octolink_f32)))]
+#[cfg(test)]
 mod tests;

@@ -78,6 +78,10 @@ fn poisson_at_least(x: Real, r: usize) -> Real {
 }
 
 #[test]
+#[cfg_attr(
+    octolink_f32,
+    ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
+)]
 fn step_response_matches_p_over_s_plus_p_to_the_r() {
     for (r, p) in [(1usize, 50.0), (3, 50.0), (1, 5.0), (3, 5.0)] {
         let y = step_response(r, p, 2000);

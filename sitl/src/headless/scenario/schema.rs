@@ -218,8 +218,9 @@ pub enum ControllerKind {
     Passivity,
 }
 
-/// Scalar type of the controller core (`controller.scalar`, docs/scalar.md).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+/// Scalar type of the controller core (`controller.scalar`, docs/scalar.md): "f64" or "f32"; any
+/// other value is refused with a message that names the key.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ScalarKind {
     /// The f64 core (`firmware`).
@@ -228,6 +229,19 @@ pub enum ScalarKind {
     /// The f32 core (`firmware-f32`): the arithmetic of a single-precision FPU, driven by the f64
     /// plant with conversion at the boundary.
     F32,
+}
+
+impl<'de> Deserialize<'de> for ScalarKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        match s.as_str() {
+            "f64" => Ok(ScalarKind::F64),
+            "f32" => Ok(ScalarKind::F32),
+            _ => Err(serde::de::Error::custom(format!(
+                "controller.scalar must be \"f64\" or \"f32\", not {s:?}"
+            ))),
+        }
+    }
 }
 
 /// `[controller]`.

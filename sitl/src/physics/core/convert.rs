@@ -149,8 +149,16 @@ macro_rules! enum_both_ways {
 #[allow(unused_imports)]
 pub(super) use enum_both_ways;
 
-both_ways!(state::VehicleState { pos_ned_m, vel_ned_m_s, rot_frd_to_ned, rate_frd_rad_s });
-both_ways!(state::Wrench { thrust_n, torque_frd_nm });
+both_ways!(state::VehicleState {
+    pos_ned_m,
+    vel_ned_m_s,
+    rot_frd_to_ned,
+    rate_frd_rad_s
+});
+both_ways!(state::Wrench {
+    thrust_n,
+    torque_frd_nm
+});
 both_ways!(trajectory::FlatOutput {
     pos_ned_m,
     vel_ned_m_s,
@@ -161,9 +169,24 @@ both_ways!(trajectory::FlatOutput {
     yaw_rate_rad_s,
     yaw_acc_rad_s2,
 });
-both_ways!(control::ControllerParams { mass_kg, inertia_frd_kgm2, kp, kv, kr, kw, max_tilt_rad });
-both_ways!(control::EstimatorConfig { order, pole_rad_s, compensate });
-both_ways!(control::WrenchEstimate { force_ned_n, torque_rpy_nm });
+both_ways!(control::ControllerParams {
+    mass_kg,
+    inertia_frd_kgm2,
+    kp,
+    kv,
+    kr,
+    kw,
+    max_tilt_rad
+});
+both_ways!(control::EstimatorConfig {
+    order,
+    pole_rad_s,
+    compensate
+});
+both_ways!(control::WrenchEstimate {
+    force_ned_n,
+    torque_rpy_nm
+});
 both_ways!(control::stack::ControlOutput {
     wrench,
     pos_err_ned_m,
@@ -173,9 +196,24 @@ both_ways!(control::stack::ControlOutput {
     estimate,
     attitude_desired,
 });
-both_ways!(allocation::Allocation { omega_rad_s, produced, unallocated, saturated });
-both_ways!(airframe::Rotor { position_frd_m, spin, c_t, c_q, radius_m });
-enum_both_ways!(control::ControllerKind { Geometric, Hierarchical, Passivity });
+both_ways!(allocation::Allocation {
+    omega_rad_s,
+    produced,
+    unallocated,
+    saturated
+});
+both_ways!(airframe::Rotor {
+    position_frd_m,
+    spin,
+    c_t,
+    c_q,
+    radius_m
+});
+enum_both_ways!(control::ControllerKind {
+    Geometric,
+    Hierarchical,
+    Passivity
+});
 
 impl ToF64 for firmware_f32::control::rpy::RpyError {
     type Out = firmware::control::rpy::RpyError;
