@@ -3,7 +3,8 @@
 //! Owns the 6-DOF plant (rigid body, rotors with motor lag, ground contact, disturbances: wind
 //! through body drag, seeded gust, payload, external wrench; true rotor failures; the preset
 //! vehicles), the environment (per-rotor ground and ceiling effect) and the battery. May use `firmware` only; never MAVLink,
-//! clocks, sockets or files. Units SI, world frame NED, body frame FRD.
+//! clocks, sockets or files. `core` is the one boundary to the f64 or f32 controller core (may use
+//! `firmware_f32` too). Units SI, world frame NED, body frame FRD.
 pub mod battery;
 pub mod core;
 pub mod environment;
