@@ -172,7 +172,9 @@ impl Params {
         ty: ParamType,
     ) -> Result<Real, ParamError> {
         let def = PARAM_DEFS.get(index).ok_or(ParamError::UnknownName)?;
-        let stored = def.check(value as f64, ty)?;
+        // A no-op in the f64 core, a widening in the f32 one.
+        #[allow(clippy::useless_conversion)]
+        let stored = def.check(f64::from(value), ty)?;
         self.bits[index] = encode(def, stored);
         Ok(stored as Real)
     }

@@ -112,6 +112,9 @@ impl CoreStack {
 }
 
 /// An allocator of the f64 or the f32 core.
+// One per run, held by the runner: the f64 arm stays inline (no indirection on the hot path), the
+// f32 arm's spare 1 kB is not worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum CoreAllocator {
     /// `firmware::allocation::Allocator` (f64).
