@@ -64,6 +64,7 @@ impl CoreStack {
     }
 
     /// `ControlStack::step`: estimator update on `state`, then the controller toward `reference`.
+    #[inline]
     pub fn step(
         &mut self,
         state: &VehicleState,
@@ -79,6 +80,7 @@ impl CoreStack {
     }
 
     /// `ControlStack::set_produced`: the wrench the rotors produced over the last period.
+    #[inline]
     pub fn set_produced(&mut self, produced: Wrench) {
         match self {
             CoreStack::F64(s) => s.set_produced(produced),
@@ -136,6 +138,7 @@ impl CoreAllocator {
     }
 
     /// `Allocator::set_mask`: the rotors in use (bit i = rotor i).
+    #[inline]
     pub fn set_mask(&mut self, healthy_mask: u16) {
         match self {
             CoreAllocator::F64(a) => a.set_mask(healthy_mask),
@@ -144,6 +147,7 @@ impl CoreAllocator {
     }
 
     /// `Allocator::allocate`: rotor speeds for `desired`.
+    #[inline]
     pub fn allocate(&self, desired: &Wrench) -> Allocation {
         match self {
             CoreAllocator::F64(a) => a.allocate(desired),
@@ -152,6 +156,7 @@ impl CoreAllocator {
     }
 
     /// `Allocator::wrench_of`: the wrench rotor speeds `omega_rad_s` give.
+    #[inline]
     pub fn wrench_of(&self, omega_rad_s: &[f64; MAX_ROTORS]) -> Wrench {
         match self {
             CoreAllocator::F64(a) => a.wrench_of(omega_rad_s),
