@@ -6,11 +6,11 @@ use crate::Real;
 
 impl Params {
     fn ekf(&self, id: ParamId) -> Real {
-        self.values[id as usize] as Real
+        self.real_of(id)
     }
     /// EKF2_EN: fly on the EKF estimate (true) or on the true state passed in (false).
     pub fn ekf2_en(&self) -> bool {
-        self.values[ParamId::Ekf2En as usize] != 0.0
+        self.real_of(ParamId::Ekf2En) != 0.0
     }
     /// EKF2_GYR_NOISE, rad/s, > 0.
     pub fn ekf2_gyr_noise_rad_s(&self) -> Real {
@@ -74,7 +74,7 @@ impl Params {
     }
     /// EKF2_HGT_REF: 0 barometer, 1 GPS.
     pub fn ekf2_hgt_ref(&self) -> i32 {
-        self.values[ParamId::Ekf2HgtRef as usize] as i32
+        self.real_of(ParamId::Ekf2HgtRef) as i32
     }
     /// EKF2_REQ_EPH, m.
     pub fn ekf2_req_eph_m(&self) -> Real {
@@ -86,10 +86,10 @@ impl Params {
     }
     /// EKF2_REQ_NSATS, satellites.
     pub fn ekf2_req_nsats(&self) -> u8 {
-        self.values[ParamId::Ekf2ReqNsats as usize] as u8
+        self.real_of(ParamId::Ekf2ReqNsats) as u8
     }
     /// COM_POSCTL_NAVL: 0 Altitude (Stabilized without height), 1 Land (Terminate without height).
     pub fn com_posctl_navl(&self) -> i32 {
-        self.values[ParamId::ComPosctlNavl as usize] as i32
+        self.real_of(ParamId::ComPosctlNavl) as i32
     }
 }

@@ -218,12 +218,40 @@ pub enum ControllerKind {
     Passivity,
 }
 
+/// Scalar type of the controller core (`controller.scalar`, docs/scalar.md): "f64" or "f32"; any
+/// other value is refused with a message that names the key.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ScalarKind {
+    /// The f64 core (`firmware`).
+    #[default]
+    F64,
+    /// The f32 core (`firmware-f32`): the arithmetic of a single-precision FPU, driven by the f64
+    /// plant with conversion at the boundary.
+    F32,
+}
+
+impl<'de> Deserialize<'de> for ScalarKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        match s.as_str() {
+            "f64" => Ok(ScalarKind::F64),
+            "f32" => Ok(ScalarKind::F32),
+            _ => Err(serde::de::Error::custom(format!(
+                "controller.scalar must be \"f64\" or \"f32\", not {s:?}"
+            ))),
+        }
+    }
+}
+
 /// `[controller]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerConfig {
     /// Default geometric.
     pub kind: ControllerKind,
+    /// Scalar type of the core that flies: "f64" (default) or "f32".
+    pub scalar: ScalarKind,
     /// Controller rate, Hz, > 0. Default 1000 (seed Ts = 1 ms).
     pub rate_hz: u32,
     /// Position gain diag, N/m, >= 0. Default [100, 100, 200].
@@ -240,6 +268,7 @@ impl Default for ControllerConfig {
     fn default() -> Self {
         Self {
             kind: ControllerKind::Geometric,
+            scalar: ScalarKind::F64,
             rate_hz: 1000,
             kp: [100.0, 100.0, 200.0],
             kv: [1.0, 1.0, 20.0],
