@@ -360,6 +360,13 @@ impl Commander {
     /// Advance the state machine to `now_s` and return what the controller must do.
     #[must_use]
     pub fn update(&mut self, now_s: Real, ctx: &Context) -> Guidance {
+        let dt_s = self.update_state(now_s, ctx);
+        self.guidance(now_s, dt_s, ctx)
+    }
+
+    /// The state-machine half of [`Self::update`] (home, land detector, failsafes, auto-disarm):
+    /// returns the time since the last update, s, 0..=MAX_DT_S, for [`Self::update_guidance`].
+    pub(crate) fn update_state(&mut self, now_s: Real, ctx: &Context) -> Real {
         let dt = match self.last_update_s {
             Some(t) if now_s.is_finite() && t.is_finite() => (now_s - t).clamp(0.0, MAX_DT_S),
             _ => 0.0,
@@ -398,7 +405,14 @@ impl Commander {
         self.apply_roi(ctx);
         self.failsafes(now_s, ctx);
         self.auto_disarm(now_s, ctx);
-        self.guidance(now_s, dt, ctx)
+        dt
+    }
+
+    /// The reference half of [`Self::update`]: what the controller must do, after
+    /// [`Self::update_state`] returned `dt_s`.
+    #[must_use]
+    pub(crate) fn update_guidance(&mut self, now_s: Real, dt_s: Real, ctx: &Context) -> Guidance {
+        self.guidance(now_s, dt_s, ctx)
     }
 
     fn auto_disarm(&mut self, now_s: Real, ctx: &Context) {

@@ -9,7 +9,8 @@
 //! estimator in flight) and `docs/failure-detection.md`.
 //!
 //! Files: this one (the object, its accessors and requests), `step` (one control step),
-//! `config` (parameters -> control stack), `failures` (failure detector -> actions).
+//! `config` (parameters -> control stack), `failures` (failure detector -> actions), `probe`
+//! (stage markers for profiling a step on a board).
 //!
 //! `Vehicle::step(now, state, sensors)` is what a flight controller's main loop calls at its control
 //! rate. The caller (SITL or a real board's glue) passes time, the state estimate and a few sensor
@@ -34,6 +35,7 @@ use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
 
 mod config;
 mod failures;
+pub mod probe;
 mod step;
 
 pub use config::COMP_RAMP_S;

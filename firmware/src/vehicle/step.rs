@@ -1,6 +1,7 @@
 //! One control step of the [`Vehicle`]: commander -> estimator sample -> failure detector ->
 //! wrench -> allocation.
 
+use super::probe::{NoProbe, Stage, StageProbe};
 use super::{context, Sensors, Vehicle, VehicleOutput, IDLE_SPEED_FRACTION};
 use crate::airframe::MAX_ROTORS;
 use crate::allocation::Allocation;
@@ -12,6 +13,31 @@ use crate::{Mat3, Real, Vec3};
 impl Vehicle {
     /// One control step at `now_s` (s, monotonic).
     pub fn step(&mut self, now_s: Real, state: &VehicleState, sensors: &Sensors) -> VehicleOutput {
+        self.step_probed(now_s, state, sensors, &mut NoProbe)
+    }
+
+    /// [`Self::step`] with `probe` told as each [`Stage`] starts and ends (board profiling,
+    /// `docs/embedded.md`); the same result as [`Self::step`].
+    pub fn step_probed(
+        &mut self,
+        now_s: Real,
+        state: &VehicleState,
+        sensors: &Sensors,
+        probe: &mut impl StageProbe,
+    ) -> VehicleOutput {
+        probe.enter(Some(Stage::Commander));
+        let out = self.step_stages(now_s, state, sensors, probe);
+        probe.enter(None);
+        out
+    }
+
+    fn step_stages(
+        &mut self,
+        now_s: Real,
+        state: &VehicleState,
+        sensors: &Sensors,
+        probe: &mut impl StageProbe,
+    ) -> VehicleOutput {
         self.measure_period(now_s);
         let mission_valid = self.mission.is_valid();
         // A snapshot: the context borrows it while the failure actions change the vehicle.
@@ -28,14 +54,19 @@ impl Vehicle {
             return self.motors_off();
         }
         self.mission.update(now_s, &mut self.commander, &ctx);
-        let guidance = self.commander.update(now_s, &ctx);
+        let dt_s = self.commander.update_state(now_s, &ctx);
+        probe.enter(Some(Stage::Reference));
+        let guidance = self.commander.update_guidance(now_s, dt_s, &ctx);
+        probe.enter(Some(Stage::Estimator));
         self.estimator_sample(state, sensors);
+        probe.enter(Some(Stage::Commander));
         let attitude_controlled = !matches!(guidance, Guidance::Idle | Guidance::SpoolIdle);
         self.detect_failures(now_s, state, sensors, attitude_controlled, &ctx);
         if self.commander.is_terminated() || !self.commander.armed() {
             return self.motors_off();
         }
 
+        probe.enter(Some(Stage::Controller));
         let mut attitude_desired = (None, None);
         let (commanded, reference, att_err, idle) = match guidance {
             Guidance::Idle => (Wrench::default(), None, 0.0, Some(0.0)),
@@ -76,6 +107,7 @@ impl Vehicle {
                 (w, Some(hold), e, None)
             }
         };
+        probe.enter(Some(Stage::Allocation));
         let allocation = match idle {
             Some(fraction) => self.idle_allocation(fraction),
             None => self.allocator.allocate(&commanded),

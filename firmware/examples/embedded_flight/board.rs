@@ -1,0 +1,157 @@
+//! The board side: SysTick as an instruction counter, semihosting output and exit, the stack
+//! measurement, and the panic handler that makes a surviving panic path a link error.
+
+use crate::flight::{self, Console, Counter, Line};
+use core::mem::size_of;
+use cortex_m::peripheral::{syst::SystClkSource, SYST};
+use cortex_m_rt::entry;
+use firmware::vehicle::Vehicle;
+
+/// Stack budget, bytes (issue 14: <= 8 KiB).
+const STACK_BUDGET_B: u32 = 8 * 1024;
+/// What cortex-m-rt's `paint-stack` writes over the whole stack at reset.
+const PAINT: u32 = 0xCCCC_CCCC;
+
+/// SysTick counting down from 2^24 - 1 at the core clock, extended to 32 bits in software.
+/// Under `-icount shift=0` QEMU advances the clock by 1 ns per instruction, so one count is a
+/// fixed number of instructions (calibrated at start, printed).
+struct SysTickCounter {
+    last: u32,
+    total: u32,
+}
+
+impl SysTickCounter {
+    fn start(mut syst: SYST) -> Self {
+        syst.set_clock_source(SystClkSource::Core);
+        syst.set_reload(0x00FF_FFFF);
+        syst.clear_current();
+        syst.enable_counter();
+        Self {
+            last: SYST::get_current(),
+            total: 0,
+        }
+    }
+}
+
+impl Counter for SysTickCounter {
+    const REAL: bool = true;
+    #[inline(always)]
+    fn now(&mut self) -> u32 {
+        let v = SYST::get_current();
+        self.total = self
+            .total
+            .wrapping_add(self.last.wrapping_sub(v) & 0x00FF_FFFF);
+        self.last = v;
+        self.total
+    }
+}
+
+struct Semihosting(Option<cortex_m_semihosting::hio::HostStream>);
+
+impl Console for Semihosting {
+    fn write(&mut self, bytes: &[u8]) {
+        if let Some(out) = self.0.as_mut() {
+            let _ = out.write_all(bytes);
+        }
+    }
+}
+
+extern "C" {
+    static _stack_start: u32;
+    static _stack_end: u32;
+}
+
+/// Bytes of stack used so far: from the top down to the lowest word that is no longer painted.
+fn stack_used_b() -> u32 {
+    let top = core::ptr::addr_of!(_stack_start) as usize;
+    let mut p = core::ptr::addr_of!(_stack_end) as usize;
+    // SAFETY: [_stack_end, _stack_start) is the stack, RAM owned by this program; reading it
+    // with volatile loads races with nothing (single thread, no interrupts enabled).
+    while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == PAINT {
+        p += 4;
+    }
+    (top - p) as u32
+}
+
+/// The core's vehicle, in a static (docs/embedded.md, "Static placement").
+static mut VEHICLE: Option<Vehicle> = None;
+
+#[entry]
+fn main() -> ! {
+    // SAFETY: the only use of the core peripherals in this program.
+    let cp = unsafe { cortex_m::Peripherals::steal() };
+    let mut counter = SysTickCounter::start(cp.SYST);
+    let mut console = Semihosting(cortex_m_semihosting::hio::hstdout().ok());
+    let mut l = Line::new();
+
+    // Calibration: counts for exactly 20 000 `nop`s (plus the two counter reads).
+    let c0 = counter.now();
+    // SAFETY: `nop` has no effect.
+    unsafe { core::arch::asm!(".rept 20000", "nop", ".endr", options(nomem, nostack)) };
+    let c1 = counter.now();
+    let c2 = counter.now();
+    l.str("systick counts for 20000 nop: ")
+        .num(u64::from(c1.wrapping_sub(c0)))
+        .str(", for nothing: ")
+        .num(u64::from(c2.wrapping_sub(c1)));
+    l.send(&mut console);
+
+    let mut ok = true;
+    for (name, model) in crate::airframes() {
+        // SAFETY: single-threaded, no interrupt touches VEHICLE; the reference ends with the loop body.
+        #[allow(static_mut_refs)]
+        let vehicle = unsafe { VEHICLE.insert(Vehicle::new(model, flight::flight_params())) };
+        let report = flight::fly(vehicle, &model, &mut counter);
+        ok &= flight::print_report::<SysTickCounter>(name, &report, &mut console);
+        ok &= report.flight_ok();
+    }
+    let stack_b = stack_used_b();
+    l.str("stack used: ")
+        .num(u64::from(stack_b))
+        .str(" bytes (budget ")
+        .num(u64::from(STACK_BUDGET_B))
+        .str(")");
+    l.send(&mut console);
+    l.str("size_of::<Vehicle>(): ")
+        .num(size_of::<Option<Vehicle>>() as u64)
+        .str(" bytes (static, .bss)");
+    l.send(&mut console);
+    ok &= stack_b <= STACK_BUDGET_B;
+    l.str(if ok { "embedded_flight: PASS" } else { "embedded_flight: FAIL" });
+    l.send(&mut console);
+    cortex_m_semihosting::debug::exit(if ok {
+        cortex_m_semihosting::debug::EXIT_SUCCESS
+    } else {
+        cortex_m_semihosting::debug::EXIT_FAILURE
+    });
+    loop {
+        cortex_m::asm::udf();
+    }
+}
+
+/// Reports the panic and fails, in builds with `OCTOLINK_PANIC_REPORT=1` (to find a panic path).
+#[cfg(octolink_panic_report)]
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo) -> ! {
+    use core::fmt::Write;
+    if let Ok(mut out) = cortex_m_semihosting::hio::hstdout() {
+        let _ = writeln!(out, "PANIC: {info}");
+    }
+    cortex_m_semihosting::debug::exit(cortex_m_semihosting::debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::udf();
+    }
+}
+
+/// The link-time "no panic paths" check: this handler calls a function that exists nowhere, so
+/// the example links only when the optimiser removed every call to the panic machinery.
+#[cfg(not(octolink_panic_report))]
+#[panic_handler]
+fn panic(_info: &core::panic::PanicInfo) -> ! {
+    extern "Rust" {
+        #[link_name = "\n\nerror: a panic path survives in the embedded build (see docs/embedded.md: rebuild with OCTOLINK_PANIC_REPORT=1 to find it)\n\n"]
+        fn panic_path_survives() -> !;
+    }
+    // SAFETY: never runs: the symbol is undefined on purpose, so a reachable call fails the link.
+    unsafe { panic_path_survives() }
+}

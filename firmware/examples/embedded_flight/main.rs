@@ -1,0 +1,73 @@
+//! Octolink's controller core on a Cortex-M4F (QEMU mps2-an386): flies quad-x and octo-x
+//! through arm -> takeoff 2.5 m -> hold -> land against a small rigid-body model, prints the
+//! instructions of each stage of a step, the stack used and the sizes, and exits non-zero (through
+//! semihosting) when the flight fails or a budget is exceeded. See docs/embedded.md.
+//!
+//! Run (the runner is in `.cargo/config.toml`):
+//! `cargo run --release -p firmware --target thumbv7em-none-eabihf --features f32 --example embedded_flight`
+//!
+//! On the host (`cargo run -p firmware --example embedded_flight`) it flies the same script
+//! without counting, as a check of the flight itself.
+//!
+//! The board glue needs `unsafe` (SysTick registers, linker symbols, semihosting); the core keeps
+//! `forbid(unsafe_code)`.
+#![cfg_attr(target_os = "none", no_std, no_main)]
+
+mod flight;
+mod model;
+
+#[cfg(target_os = "none")]
+mod board;
+
+use firmware::airframe::Airframe;
+use firmware::vehicle::VehicleModel;
+use firmware::{Mat3, Vec3};
+
+/// The two airframes the example flies: PX4's quad-x (the Iris, 1.5 kg) and an octo-x (2.5 kg).
+pub fn airframes() -> [(&'static str, VehicleModel); 2] {
+    [
+        (
+            "quad-x",
+            VehicleModel {
+                airframe: Airframe::quad_x(),
+                mass_kg: 1.5,
+                inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.029125, 0.029125, 0.055225)),
+            },
+        ),
+        (
+            "octo-x",
+            VehicleModel {
+                airframe: Airframe::octo_x(0.25, 5.84e-6, 0.06 * 5.84e-6),
+                mass_kg: 2.5,
+                inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.06, 0.06, 0.11)),
+            },
+        ),
+    ]
+}
+
+#[cfg(not(target_os = "none"))]
+fn main() {
+    use flight::{Console, Counter};
+    struct NoCounter;
+    impl Counter for NoCounter {
+        const REAL: bool = false;
+        fn now(&mut self) -> u32 {
+            0
+        }
+    }
+    struct Stdout;
+    impl Console for Stdout {
+        fn write(&mut self, bytes: &[u8]) {
+            use std::io::Write;
+            let _ = std::io::stdout().write_all(bytes);
+        }
+    }
+    let mut ok = true;
+    for (name, model) in airframes() {
+        let mut vehicle = firmware::vehicle::Vehicle::new(model, flight::flight_params());
+        let report = flight::fly(&mut vehicle, &model, &mut NoCounter);
+        flight::print_report::<NoCounter>(name, &report, &mut Stdout);
+        ok &= report.flight_ok();
+    }
+    std::process::exit(if ok { 0 } else { 1 });
+}

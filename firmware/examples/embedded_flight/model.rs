@@ -1,0 +1,89 @@
+//! A small rigid-body model for the embedded example, in the core's scalar: the plant the f32
+//! firmware flies on the board (the SITL's full physics lives in `sitl/src/physics/`).
+//!
+//! Semi-implicit Euler at the control period, exact rotation update, first-order motor lag, a
+//! constant horizontal wind force (so the vehicle holds position tilted) and a ground plane at
+//! z = 0. Rotor thrust and torque come from the airframe's own effectiveness
+//! ([`Allocator::wrench_of`]), as in `firmware/tests/common/flight.rs`.
+
+use firmware::airframe::MAX_ROTORS;
+use firmware::allocation::Allocator;
+use firmware::so3;
+use firmware::state::VehicleState;
+use firmware::vehicle::VehicleModel;
+use firmware::{Real, Vec3, GRAVITY_M_S2};
+
+/// Motor time constant, s.
+const MOTOR_TAU_S: Real = 0.02;
+
+/// The simulated vehicle.
+pub struct Plant {
+    /// True state (the firmware reads it as its estimate).
+    pub state: VehicleState,
+    /// True rotor speeds, rad/s, motor order.
+    pub omega_rad_s: [Real; MAX_ROTORS],
+    /// Constant external force, N, NED (wind).
+    pub wind_ned_n: Vec3,
+    mass_kg: Real,
+    /// Diagonal of the inertia, FRD, kg m^2 (the example's airframes are symmetric).
+    inertia_diag_kgm2: Vec3,
+    rotors: usize,
+    effectiveness: Allocator,
+}
+
+impl Plant {
+    /// At rest on the ground at the origin; true model = `model`, wind `wind_ned_n` (N, NED).
+    pub fn new(model: &VehicleModel, wind_ned_n: Vec3) -> Self {
+        let j = &model.inertia_frd_kgm2;
+        Self {
+            state: VehicleState::at_rest(Vec3::zeros()),
+            omega_rad_s: [0.0; MAX_ROTORS],
+            wind_ned_n,
+            mass_kg: model.mass_kg,
+            inertia_diag_kgm2: Vec3::new(j.m11, j.m22, j.m33),
+            rotors: model.airframe.rotor_count(),
+            effectiveness: Allocator::new(&model.airframe),
+        }
+    }
+
+    /// Altitude above the ground, m (-z).
+    pub fn alt_m(&self) -> Real {
+        -self.state.pos_ned_m.z
+    }
+
+    /// Advance `dt_s` with the rotor commands `omega_cmd_rad_s` (rad/s, motor order).
+    pub fn step(&mut self, omega_cmd_rad_s: &[Real; MAX_ROTORS], dt_s: Real) {
+        let a = (dt_s / MOTOR_TAU_S).min(1.0);
+        for (w, cmd) in self
+            .omega_rad_s
+            .iter_mut()
+            .zip(omega_cmd_rad_s.iter())
+            .take(self.rotors)
+        {
+            *w += (cmd - *w) * a;
+        }
+        let wrench = self.effectiveness.wrench_of(&self.omega_rad_s);
+        let s = &mut self.state;
+        let weight = Vec3::z() * (self.mass_kg * GRAVITY_M_S2);
+        let f = weight - s.rot_frd_to_ned * Vec3::z() * wrench.thrust_n + self.wind_ned_n;
+        s.vel_ned_m_s += f * (dt_s / self.mass_kg);
+        s.pos_ned_m += s.vel_ned_m_s * dt_s;
+        let om = s.rate_frd_rad_s;
+        let j = self.inertia_diag_kgm2;
+        let gyro = om.cross(&j.component_mul(&om));
+        s.rate_frd_rad_s += (wrench.torque_frd_nm - gyro).component_div(&j) * dt_s;
+        let om = s.rate_frd_rad_s;
+        let rate = om.norm();
+        if rate > 0.0 {
+            s.rot_frd_to_ned *= so3::rot_from_axis_angle(&(om / rate), rate * dt_s);
+        }
+        // Ground plane: the vehicle rests on it, level, when pressed into it.
+        if s.pos_ned_m.z >= 0.0 && s.vel_ned_m_s.z >= 0.0 {
+            s.pos_ned_m.z = 0.0;
+            s.vel_ned_m_s = Vec3::zeros();
+            s.rate_frd_rad_s = Vec3::zeros();
+            let yaw = so3::yaw_of(&s.rot_frd_to_ned);
+            s.rot_frd_to_ned = so3::rot_from_euler_zyx(0.0, 0.0, yaw);
+        }
+    }
+}
