@@ -14,10 +14,12 @@ const PAINT: u32 = 0xCCCC_CCCC;
 
 /// SysTick counting down from 2^24 - 1 at the core clock, extended to 32 bits in software.
 /// Under `-icount shift=0` QEMU advances the clock by 1 ns per instruction, so one count is a
-/// fixed number of instructions (calibrated at start, printed).
+/// fixed number of instructions: 40 on mps2-an386 (25 MHz SysTick clock), calibrated at start
+/// against 20 000 `nop`s and printed. Counts are returned in instructions (resolution 40).
 struct SysTickCounter {
     last: u32,
     total: u32,
+    instr_per_count: u32,
 }
 
 impl SysTickCounter {
@@ -26,21 +28,34 @@ impl SysTickCounter {
         syst.set_reload(0x00FF_FFFF);
         syst.clear_current();
         syst.enable_counter();
-        Self {
+        let mut c = Self {
             last: SYST::get_current(),
             total: 0,
-        }
+            instr_per_count: 1,
+        };
+        let c0 = c.now();
+        // SAFETY: `nop` has no effect.
+        unsafe { core::arch::asm!(".rept 20000", "nop", ".endr", options(nomem, nostack)) };
+        let counts = c.now().wrapping_sub(c0);
+        c.instr_per_count = (CALIBRATION_NOPS + counts / 2)
+            .checked_div(counts)
+            .unwrap_or(1)
+            .max(1);
+        c
     }
 }
+
+/// Length of the calibration run, instructions.
+const CALIBRATION_NOPS: u32 = 20_000;
 
 impl Counter for SysTickCounter {
     const REAL: bool = true;
     #[inline(always)]
     fn now(&mut self) -> u32 {
         let v = SYST::get_current();
-        self.total = self
-            .total
-            .wrapping_add(self.last.wrapping_sub(v) & 0x00FF_FFFF);
+        self.total = self.total.wrapping_add(
+            (self.last.wrapping_sub(v) & 0x00FF_FFFF).wrapping_mul(self.instr_per_count),
+        );
         self.last = v;
         self.total
     }
@@ -84,18 +99,10 @@ fn main() -> ! {
     let mut console = Semihosting(cortex_m_semihosting::hio::hstdout().ok());
     let mut l = Line::new();
 
-    // Calibration: counts for exactly 20 000 `nop`s (plus the two counter reads).
-    let c0 = counter.now();
-    // SAFETY: `nop` has no effect.
-    unsafe { core::arch::asm!(".rept 20000", "nop", ".endr", options(nomem, nostack)) };
-    let c1 = counter.now();
-    let c2 = counter.now();
-    l.str("systick counts for 20000 nop: ")
-        .num(u64::from(c1.wrapping_sub(c0)))
-        .str(", for nothing: ")
-        .num(u64::from(c2.wrapping_sub(c1)));
+    l.str("SysTick: ")
+        .num(u64::from(counter.instr_per_count))
+        .str(" instructions per count (20000 nop), figures below in instructions");
     l.send(&mut console);
-
     let mut ok = true;
     for (name, model) in crate::airframes() {
         // SAFETY: single-threaded, no interrupt touches VEHICLE; the reference ends with the loop body.
@@ -117,7 +124,11 @@ fn main() -> ! {
         .str(" bytes (static, .bss)");
     l.send(&mut console);
     ok &= stack_b <= STACK_BUDGET_B;
-    l.str(if ok { "embedded_flight: PASS" } else { "embedded_flight: FAIL" });
+    l.str(if ok {
+        "embedded_flight: PASS"
+    } else {
+        "embedded_flight: FAIL"
+    });
     l.send(&mut console);
     cortex_m_semihosting::debug::exit(if ok {
         cortex_m_semihosting::debug::EXIT_SUCCESS

@@ -126,7 +126,11 @@ pub fn flight_params() -> Params {
 }
 
 /// A single flight of `vehicle` (built for `model`) against the model, in a 2 N north wind.
-pub fn fly<C: Counter>(vehicle: &mut Vehicle, model: &VehicleModel, counter: &mut C) -> FlightReport {
+pub fn fly<C: Counter>(
+    vehicle: &mut Vehicle,
+    model: &VehicleModel,
+    counter: &mut C,
+) -> FlightReport {
     let mut plant = Plant::new(model, Vec3::new(2.0, 0.0, 0.0));
     let mut t_s: Real = 0.0;
     let mut report = FlightReport {
@@ -137,30 +141,31 @@ pub fn fly<C: Counter>(vehicle: &mut Vehicle, model: &VehicleModel, counter: &mu
         hold_alt_mm: (i32::MAX, i32::MIN),
         landed_disarmed: false,
     };
-    let mut tick = |vehicle: &mut Vehicle, plant: &mut Plant, t_s: &mut Real, r: &mut FlightReport| {
-        let sensors = Sensors {
-            alt_above_ground_m: Some(plant.alt_m().max(0.0)),
-            rotor_speed_rad_s: Some(plant.omega_rad_s),
-            ..Sensors::default()
+    let mut tick =
+        |vehicle: &mut Vehicle, plant: &mut Plant, t_s: &mut Real, r: &mut FlightReport| {
+            let sensors = Sensors {
+                alt_above_ground_m: Some(plant.alt_m().max(0.0)),
+                rotor_speed_rad_s: Some(plant.omega_rad_s),
+                ..Sensors::default()
+            };
+            let mut probe = CountingProbe {
+                counter: &mut *counter,
+                current: None,
+                mark: 0,
+                per_stage: [0; 5],
+            };
+            let out = vehicle.step_probed(*t_s, &plant.state, &sensors, &mut probe);
+            let per_stage = probe.per_stage;
+            r.all.add(&per_stage);
+            let tilted = plant.state.rot_frd_to_ned.m33 < TILTED_R33;
+            if plant.alt_m() > 0.5 && tilted && vehicle.estimated_mass_kg().is_some() {
+                r.tilted.add(&per_stage);
+            }
+            let omega: [Real; MAX_ROTORS] = out.omega_cmd_rad_s;
+            plant.step(&omega, DT_S);
+            *t_s += DT_S;
+            while vehicle.pop_event().is_some() {}
         };
-        let mut probe = CountingProbe {
-            counter: &mut *counter,
-            current: None,
-            mark: 0,
-            per_stage: [0; 5],
-        };
-        let out = vehicle.step_probed(*t_s, &plant.state, &sensors, &mut probe);
-        let per_stage = probe.per_stage;
-        r.all.add(&per_stage);
-        let tilted = plant.state.rot_frd_to_ned.m33 < TILTED_R33;
-        if plant.alt_m() > 0.5 && tilted && vehicle.estimated_mass_kg().is_some() {
-            r.tilted.add(&per_stage);
-        }
-        let omega: [Real; MAX_ROTORS] = out.omega_cmd_rad_s;
-        plant.step(&omega, DT_S);
-        *t_s += DT_S;
-        while vehicle.pop_event().is_some() {}
-    };
     let request = |vehicle: &mut Vehicle, plant: &Plant, t_s: Real, req: Request| {
         let sensors = Sensors {
             alt_above_ground_m: Some(plant.alt_m().max(0.0)),
@@ -201,7 +206,10 @@ pub fn fly<C: Counter>(vehicle: &mut Vehicle, model: &VehicleModel, counter: &mu
     for _ in 0..3_000 {
         tick(vehicle, &mut plant, &mut t_s, &mut report);
         let alt_mm = (plant.alt_m() * 1000.0) as i32;
-        report.hold_alt_mm = (report.hold_alt_mm.0.min(alt_mm), report.hold_alt_mm.1.max(alt_mm));
+        report.hold_alt_mm = (
+            report.hold_alt_mm.0.min(alt_mm),
+            report.hold_alt_mm.1.max(alt_mm),
+        );
         worst_m = worst_m.max((plant.state.pos_ned_m - hold_point).norm());
     }
     report.hold_err_mm = (worst_m * 1000.0) as u32;
@@ -303,7 +311,10 @@ pub fn print_report<C: Counter>(name: &str, r: &FlightReport, console: &mut impl
     if !C::REAL {
         return true;
     }
-    for (label, s) in [("whole flight", &r.all), ("in flight, tilted, estimator on", &r.tilted)] {
+    for (label, s) in [
+        ("whole flight", &r.all),
+        ("in flight, tilted, estimator on", &r.tilted),
+    ] {
         l.str(name)
             .str(" instructions per step, ")
             .str(label)
@@ -327,7 +338,8 @@ pub fn print_report<C: Counter>(name: &str, r: &FlightReport, console: &mut impl
             .num(u64::from(s.step_max));
         l.send(console);
     }
-    let within = r.tilted.steps > 0 && r.tilted.mean(r.tilted.step_sum) <= u64::from(STEP_BUDGET_INSTR);
+    let within =
+        r.tilted.steps > 0 && r.tilted.mean(r.tilted.step_sum) <= u64::from(STEP_BUDGET_INSTR);
     l.str(name)
         .str(": step budget ")
         .num(u64::from(STEP_BUDGET_INSTR))

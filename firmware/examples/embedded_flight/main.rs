@@ -4,14 +4,17 @@
 //! semihosting) when the flight fails or a budget is exceeded. See docs/embedded.md.
 //!
 //! Run (the runner is in `.cargo/config.toml`):
-//! `cargo run --release -p firmware --target thumbv7em-none-eabihf --features f32 --example embedded_flight`
+//! `cargo run --release -p firmware-f32 --target thumbv7em-none-eabihf --example embedded_flight`
 //!
-//! On the host (`cargo run -p firmware --example embedded_flight`) it flies the same script
-//! without counting, as a check of the flight itself.
+//! On the host (`cargo run --release -p firmware-f32 --example embedded_flight`) it flies the
+//! same script in f32 without counting, as a check of the flight itself.
 //!
 //! The board glue needs `unsafe` (SysTick registers, linker symbols, semihosting); the core keeps
 //! `forbid(unsafe_code)`.
 #![cfg_attr(target_os = "none", no_std, no_main)]
+
+// The example belongs to the f32 package (`firmware/f32`); its modules say `firmware::`.
+extern crate firmware_f32 as firmware;
 
 mod flight;
 mod model;
