@@ -30,6 +30,7 @@ pub mod airframe;
 pub mod allocation;
 pub mod commander;
 pub mod control;
+pub mod fastmath;
 pub mod mission;
 pub mod params;
 pub mod so3;

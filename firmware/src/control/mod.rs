@@ -6,6 +6,7 @@
 //! NED world, FRD body, SI units (see `docs/architecture.md`).
 
 pub mod estimator;
+pub mod eta_trig;
 pub mod geometric;
 pub mod hierarchical;
 pub mod passivity;

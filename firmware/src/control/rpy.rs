@@ -26,7 +26,8 @@
 //! infinity ever reaches a controller. `Q`, `Q_dot`, `M` and `C` themselves need no inverse and
 //! are finite for finite input.
 
-use crate::so3::{euler_zyx, hat};
+pub use crate::control::eta_trig::EtaTrig;
+use crate::so3::euler_zyx;
 use crate::state::VehicleState;
 use crate::{Mat3, Real, Vec3};
 use nalgebra::ComplexField;
@@ -71,10 +72,14 @@ pub fn check(eta_rad: &Vec3) -> Result<(), RpyError> {
     if !finite3(eta_rad) {
         return Err(RpyError::NonFinite);
     }
-    if ComplexField::abs(ComplexField::cos(eta_rad.y)) < MIN_COS_PITCH {
-        return Err(RpyError::Singular {
-            pitch_rad: eta_rad.y,
-        });
+    check_cos_pitch(ComplexField::cos(eta_rad.y), eta_rad.y)
+}
+
+/// [`check`] for a pitch whose cosine is known: [`RpyError::Singular`] when
+/// |cos theta| < [`MIN_COS_PITCH`].
+fn check_cos_pitch(cos_pitch: Real, pitch_rad: Real) -> Result<(), RpyError> {
+    if ComplexField::abs(cos_pitch) < MIN_COS_PITCH {
+        return Err(RpyError::Singular { pitch_rad });
     }
     Ok(())
 }
@@ -87,47 +92,28 @@ pub fn check(eta_rad: &Vec3) -> Result<(), RpyError> {
 ///       [ 0   -s(phi)   c(theta) c(phi)     ]
 /// ```
 pub fn q_matrix(eta_rad: &Vec3) -> Mat3 {
-    let (sf, cf) = (ComplexField::sin(eta_rad.x), ComplexField::cos(eta_rad.x));
-    let (st, ct) = (ComplexField::sin(eta_rad.y), ComplexField::cos(eta_rad.y));
-    Mat3::new(1.0, 0.0, -st, 0.0, cf, ct * sf, 0.0, -sf, ct * cf)
+    EtaTrig::of_angles(eta_rad).q()
 }
 
 /// dQ/dt along `eta_dot` (rad/s), 1/s.
 pub fn q_dot_matrix(eta_rad: &Vec3, eta_dot_rad_s: &Vec3) -> Mat3 {
-    let (sf, cf) = (ComplexField::sin(eta_rad.x), ComplexField::cos(eta_rad.x));
-    let (st, ct) = (ComplexField::sin(eta_rad.y), ComplexField::cos(eta_rad.y));
-    let (fd, td) = (eta_dot_rad_s.x, eta_dot_rad_s.y);
-    Mat3::new(
-        0.0,
-        0.0,
-        -ct * td,
-        0.0,
-        -sf * fd,
-        -st * sf * td + ct * cf * fd,
-        0.0,
-        -cf * fd,
-        -st * cf * td - ct * sf * fd,
-    )
+    EtaTrig::of_angles(eta_rad).q_dot(eta_dot_rad_s)
 }
 
 /// Q(eta)^-1: angle rates of a body angular velocity, `eta_dot = Q^-1 w_b`.
 /// [`RpyError::Singular`] at the singularity.
 pub fn q_inverse(eta_rad: &Vec3) -> Result<Mat3, RpyError> {
     check(eta_rad)?;
-    let (sf, cf) = (ComplexField::sin(eta_rad.x), ComplexField::cos(eta_rad.x));
-    let (st, ct) = (ComplexField::sin(eta_rad.y), ComplexField::cos(eta_rad.y));
-    let tt = st / ct;
-    Ok(Mat3::new(
-        1.0,
-        sf * tt,
-        cf * tt,
-        0.0,
-        cf,
-        -sf,
-        0.0,
-        sf / ct,
-        cf / ct,
-    ))
+    Ok(EtaTrig::of_angles(eta_rad).q_inverse_unchecked())
+}
+
+/// [`q_inverse`] from the sines and cosines of eta (pitch `pitch_rad`, for the error).
+pub fn q_inverse_trig(trig: &EtaTrig, pitch_rad: Real) -> Result<Mat3, RpyError> {
+    if !trig.is_finite() || !pitch_rad.is_finite() {
+        return Err(RpyError::NonFinite);
+    }
+    check_cos_pitch(trig.cos_pitch, pitch_rad)?;
+    Ok(trig.q_inverse_unchecked())
 }
 
 /// Angle rates eta_dot (rad/s) of the body angular velocity `w_frd_rad_s` at attitude eta.
@@ -141,18 +127,13 @@ pub fn eta_dot_from_body_rate(eta_rad: &Vec3, w_frd_rad_s: &Vec3) -> Result<Vec3
 /// M(eta) = Q^T I_b Q, kg m^2 (seed eq. 13). `inertia_frd_kgm2` is I_b about the centre of mass
 /// in body FRD axes.
 pub fn inertia_matrix(eta_rad: &Vec3, inertia_frd_kgm2: &Mat3) -> Mat3 {
-    let q = q_matrix(eta_rad);
-    q.transpose() * inertia_frd_kgm2 * q
+    EtaTrig::of_angles(eta_rad).inertia_matrix(inertia_frd_kgm2)
 }
 
 /// C(eta, eta_dot) = Q^T I_b Q_dot - Q^T S(I_b Q eta_dot) Q, kg m^2/s; satisfies
 /// `M_dot = C + C^T` and `C eta_dot = Q^T (I_b Q_dot eta_dot + w x I_b w)` with `w = Q eta_dot`.
 pub fn coriolis_matrix(eta_rad: &Vec3, eta_dot_rad_s: &Vec3, inertia_frd_kgm2: &Mat3) -> Mat3 {
-    let q = q_matrix(eta_rad);
-    let qd = q_dot_matrix(eta_rad, eta_dot_rad_s);
-    let w = q * eta_dot_rad_s;
-    let qt = q.transpose();
-    qt * inertia_frd_kgm2 * qd - qt * hat(&(inertia_frd_kgm2 * w)) * q
+    EtaTrig::of_angles(eta_rad).coriolis_matrix(eta_dot_rad_s, inertia_frd_kgm2)
 }
 
 /// A generalized torque (N m, conjugate to eta) as the body torque (N m, FRD) that does the same
@@ -176,6 +157,8 @@ pub struct RpyState {
     pub eta_rad: Vec3,
     /// eta_dot, rad/s.
     pub eta_dot_rad_s: Vec3,
+    /// sin and cos of eta (from `R_b` itself, no trigonometry).
+    pub trig: EtaTrig,
 }
 
 impl RpyState {
@@ -186,10 +169,15 @@ impl RpyState {
             return Err(RpyError::NonFinite);
         }
         let eta = euler_zyx(&state.rot_frd_to_ned);
-        let eta_dot = eta_dot_from_body_rate(&eta, &state.rate_frd_rad_s)?;
+        let trig = EtaTrig::of_rotation(&state.rot_frd_to_ned);
+        if !finite3(&state.rate_frd_rad_s) {
+            return Err(RpyError::NonFinite);
+        }
+        let eta_dot = q_inverse_trig(&trig, eta.y)? * state.rate_frd_rad_s;
         Ok(Self {
             eta_rad: eta,
             eta_dot_rad_s: eta_dot,
+            trig,
         })
     }
 }

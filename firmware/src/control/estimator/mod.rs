@@ -50,8 +50,7 @@
 //! No heap: the state is `[Vec6; N]` for a const-generic maximum order `N` (default
 //! [`MAX_ORDER`] = 150, 7.2 kB in f64); one update costs O(r) 6-vector operations.
 
-use crate::control::rpy::{coriolis_matrix, inertia_matrix, q_matrix, RpyError, RpyState};
-use crate::so3::rot_from_euler_zyx;
+use crate::control::rpy::{EtaTrig, RpyError, RpyState};
 use crate::state::{VehicleState, Wrench};
 use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
 use nalgebra::SVector;
@@ -128,9 +127,22 @@ pub struct MomentumMeasurement {
     pub eta_rad: Vec3,
     /// eta_dot, rad/s.
     pub eta_dot_rad_s: Vec3,
+    /// sin and cos of `eta_rad`, formed once per sample; every matrix of the sample (R, Q, M, C)
+    /// is built from them ([`EtaTrig`]).
+    pub trig: EtaTrig,
 }
 
 impl MomentumMeasurement {
+    /// From velocity (m/s NED), eta (rad) and eta_dot (rad/s); the sines and cosines from eta.
+    pub fn new(vel_ned_m_s: Vec3, eta_rad: Vec3, eta_dot_rad_s: Vec3) -> Self {
+        Self {
+            vel_ned_m_s,
+            eta_rad,
+            eta_dot_rad_s,
+            trig: EtaTrig::of_angles(&eta_rad),
+        }
+    }
+
     /// From a vehicle state (eta from R_b, eta_dot = Q^-1 w_b); an error at the RPY singularity
     /// or on non-finite input.
     pub fn from_state(state: &VehicleState) -> Result<Self, RpyError> {
@@ -142,6 +154,7 @@ impl MomentumMeasurement {
             vel_ned_m_s: state.vel_ned_m_s,
             eta_rad: rpy.eta_rad,
             eta_dot_rad_s: rpy.eta_dot_rad_s,
+            trig: rpy.trig,
         })
     }
 
@@ -151,6 +164,7 @@ impl MomentumMeasurement {
             .chain(self.eta_rad.iter())
             .chain(self.eta_dot_rad_s.iter())
             .all(|x| x.is_finite())
+            && self.trig.is_finite()
     }
 }
 
@@ -176,6 +190,15 @@ impl WrenchEstimate {
     /// (what the geometric controller subtracts). An error at the RPY singularity.
     pub fn torque_frd_nm(&self, eta_rad: &Vec3) -> Result<Vec3, RpyError> {
         crate::control::rpy::body_torque_from_generalized(eta_rad, &self.torque_rpy_nm)
+    }
+
+    /// [`Self::torque_frd_nm`] at the attitude of `meas` (its sines and cosines: no trigonometry).
+    pub fn torque_frd_nm_at(&self, meas: &MomentumMeasurement) -> Result<Vec3, RpyError> {
+        if !self.torque_rpy_nm.iter().all(|x| x.is_finite()) {
+            return Err(RpyError::NonFinite);
+        }
+        let q_inv = crate::control::rpy::q_inverse_trig(&meas.trig, meas.eta_rad.y)?;
+        Ok(q_inv.transpose() * self.torque_rpy_nm)
     }
 
     /// [f; tau] as a 6-vector.
@@ -309,7 +332,7 @@ impl<const N: usize> MomentumEstimator<N> {
     /// mass and inertia: [kg m/s (NED); kg m^2/s].
     pub fn momentum(&self, meas: &MomentumMeasurement) -> Vec6 {
         let lin = meas.vel_ned_m_s * self.params.mass_kg;
-        let ang = inertia_matrix(&meas.eta_rad, &self.params.inertia_frd_kgm2) * meas.eta_dot_rad_s;
+        let ang = meas.trig.inertia_matrix(&self.params.inertia_frd_kgm2) * meas.eta_dot_rad_s;
         Vec6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
     }
 
@@ -317,12 +340,10 @@ impl<const N: usize> MomentumEstimator<N> {
     /// (seed eq. 35), for the wrench `applied` (u_T N, tau_b N m FRD).
     pub fn model_rate(&self, meas: &MomentumMeasurement, applied: &Wrench) -> Vec6 {
         let p = &self.params;
-        let eta = &meas.eta_rad;
-        let rot = rot_from_euler_zyx(eta.x, eta.y, eta.z);
-        let lin = Vec3::z() * (p.mass_kg * GRAVITY_M_S2) - rot * Vec3::z() * applied.thrust_n;
-        let c = coriolis_matrix(eta, &meas.eta_dot_rad_s, &p.inertia_frd_kgm2);
-        let ang =
-            c.transpose() * meas.eta_dot_rad_s + q_matrix(eta).transpose() * applied.torque_frd_nm;
+        let t = &meas.trig;
+        let lin = Vec3::z() * (p.mass_kg * GRAVITY_M_S2) - t.body_z_ned() * applied.thrust_n;
+        let c = t.coriolis_matrix(&meas.eta_dot_rad_s, &p.inertia_frd_kgm2);
+        let ang = c.transpose() * meas.eta_dot_rad_s + t.q().transpose() * applied.torque_frd_nm;
         Vec6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
     }
 

@@ -3,6 +3,7 @@
 
 use super::gains::tests::{binom, libm_pow};
 use super::*;
+use crate::control::rpy::inertia_matrix;
 
 fn params(order: usize, pole: Real) -> EstimatorParams {
     EstimatorParams {
@@ -35,11 +36,7 @@ fn step_response(order: usize, pole: Real, steps: usize) -> std::vec::Vec<Real> 
     let mut eta_dot = Vec3::zeros();
     let mut out = std::vec::Vec::new();
     for _ in 0..steps {
-        let m = MomentumMeasurement {
-            vel_ned_m_s: v,
-            eta_rad: eta,
-            eta_dot_rad_s: eta_dot,
-        };
+        let m = MomentumMeasurement::new(v, eta, eta_dot);
         let w = est.update(&m, &hover).unwrap();
         out.push(w.force_ned_n.x / f.x);
         // Ratios of the other components must be the same response.
@@ -147,11 +144,7 @@ fn hold_and_non_finite_input() {
         thrust_n: prm.mass_kg * GRAVITY_M_S2 - 1.0,
         torque_frd_nm: Vec3::zeros(),
     };
-    let mut m = MomentumMeasurement {
-        vel_ned_m_s: Vec3::zeros(),
-        eta_rad: Vec3::zeros(),
-        eta_dot_rad_s: Vec3::zeros(),
-    };
+    let mut m = MomentumMeasurement::new(Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
     // 1 N of thrust missing (model) plus 1 N of external force down: 2 N net down.
     for _ in 0..200 {
         est.update(&m, &hover).unwrap();

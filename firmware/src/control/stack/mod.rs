@@ -199,8 +199,9 @@ pub struct ControlStack<const N: usize = MAX_ORDER> {
     estimate: WrenchEstimate,
     /// The last body-frame torque estimate that could be formed (for the geometric controller).
     torque_body_frd_nm: Vec3,
-    /// eta of the last estimator sample (`None` if none could be formed).
-    eta_now: Option<Vec3>,
+    /// The last estimator sample (`None` if none could be formed): its eta and their sines
+    /// and cosines.
+    eta_now: Option<MomentumMeasurement>,
 }
 
 impl<const N: usize> ControlStack<N> {
@@ -308,7 +309,7 @@ impl<const N: usize> ControlStack<N> {
                     if let Ok(w) = est.update(&meas, &self.produced) {
                         self.estimate = w;
                     }
-                    self.eta_now = Some(meas.eta_rad);
+                    self.eta_now = Some(meas);
                 }
                 Err(_) => est.hold(),
             }
@@ -384,8 +385,8 @@ impl<const N: usize> ControlStack<N> {
         if k <= 0.0 {
             return Vec3::zeros();
         }
-        if let Some(eta) = self.eta_now {
-            if let Ok(t) = self.estimate.torque_frd_nm(&eta) {
+        if let Some(meas) = self.eta_now.as_ref() {
+            if let Ok(t) = self.estimate.torque_frd_nm_at(meas) {
                 self.torque_body_frd_nm = t;
             }
         }
