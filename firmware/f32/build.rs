@@ -27,11 +27,20 @@ fn main() {
     files.sort();
     let mut out = String::new();
     for f in &files {
-        let stem = f.file_stem().and_then(|s| s.to_str()).expect("UTF-8 test file name");
+        let stem = f
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .expect("UTF-8 test file name");
         let path = f.canonicalize().expect("test file path");
-        writeln!(out, "#[path = {:?}]\nmod {stem};", path.display().to_string()).unwrap();
+        writeln!(
+            out,
+            "#[path = {:?}]\nmod {stem};",
+            path.display().to_string()
+        )
+        .unwrap();
     }
-    let dest = Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("shared_tests.rs");
+    let dest =
+        Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("shared_tests.rs");
     std::fs::write(dest, out).expect("write shared_tests.rs");
 }
 
@@ -44,7 +53,10 @@ fn embedded_example_link() {
     if std::env::var_os("OCTOLINK_PANIC_REPORT").is_some_and(|v| v == "1") {
         println!("cargo::rustc-cfg=octolink_panic_report");
     }
-    if std::env::var("TARGET").unwrap_or_default().starts_with("thumb") {
+    if std::env::var("TARGET")
+        .unwrap_or_default()
+        .starts_with("thumb")
+    {
         let out = std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR");
         let out = Path::new(&out);
         std::fs::copy(MEMORY_X, out.join("memory.x")).expect("the example's memory.x is readable");

@@ -88,6 +88,37 @@ fn stack_used_b() -> u32 {
     (top - p) as u32
 }
 
+/// Instructions of one call of the maths primitives the core uses (libm's and
+/// `firmware::fastmath`'s), on an argument the optimiser cannot see.
+fn primitive_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
+    use core::hint::black_box;
+    use firmware::fastmath;
+    use nalgebra::{ComplexField, RealField};
+    let x = black_box(0.7f32);
+    let mut l = Line::new();
+    let mut cost = |name: &str, f: &dyn Fn(f32) -> f32| {
+        // Averaged over 25 calls: the counter's resolution is 40 instructions.
+        let c0 = counter.now();
+        for _ in 0..25 {
+            black_box(f(black_box(x)));
+        }
+        let n = counter.now().wrapping_sub(c0) / 25;
+        l.str("  ").str(name).str(" ").num(u64::from(n));
+        l.send(console);
+    };
+    cost("libm sqrtf", &|v| ComplexField::sqrt(v));
+    cost("fastmath::sqrt_f32", &fastmath::sqrt_f32);
+    cost("libm sinf", &|v| ComplexField::sin(v));
+    cost("libm cosf", &|v| ComplexField::cos(v));
+    cost("libm tanf", &|v| ComplexField::tan(v));
+    cost("libm atan2f", &|v| RealField::atan2(v, 0.3));
+    cost("libm asinf", &|v| ComplexField::asin(v));
+    cost("fastmath::sin_cos_f32", &|v| {
+        let (s, c) = fastmath::sin_cos_f32(v);
+        s + c
+    });
+}
+
 /// The core's vehicle, in a static (docs/embedded.md, "Static placement").
 static mut VEHICLE: Option<Vehicle> = None;
 
@@ -103,6 +134,8 @@ fn main() -> ! {
         .num(u64::from(counter.instr_per_count))
         .str(" instructions per count (20000 nop), figures below in instructions");
     l.send(&mut console);
+    primitive_costs(&mut counter, &mut console);
+
     let mut ok = true;
     for (name, model) in crate::airframes() {
         // SAFETY: single-threaded, no interrupt touches VEHICLE; the reference ends with the loop body.

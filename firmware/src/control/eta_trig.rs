@@ -70,6 +70,16 @@ impl EtaTrig {
         }
     }
 
+    /// The ZYX angles [phi, theta, psi] of `rot`, rad, with this value `EtaTrig::of_rotation(rot)`:
+    /// [`crate::so3::euler_zyx`] but pitch as atan2(-R31, cos theta) instead of asin(-R31) (the same
+    /// angle within rounding, better conditioned near +-pi/2, and a libm `asinf` is ~700
+    /// instructions on a Cortex-M4F, `atan2f` ~100).
+    pub fn angles(&self, rot: &Mat3) -> Vec3 {
+        let roll = nalgebra::RealField::atan2(rot.m32, rot.m33);
+        let pitch = nalgebra::RealField::atan2(self.sin_pitch, self.cos_pitch);
+        Vec3::new(roll, pitch, crate::so3::yaw_of(rot))
+    }
+
     /// All six values finite.
     pub fn is_finite(&self) -> bool {
         [

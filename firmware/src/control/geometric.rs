@@ -13,6 +13,7 @@
 //! (see [`flat_attitude`]) leaves the inner loop without the derivative of the outer loop's command;
 //! with the seed's gains and inertia that loop is unstable (docs/geometric-control.md).
 
+use crate::fastmath::{norm3, sin_cos};
 use crate::so3::{rot_from_z_and_yaw, vee};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
@@ -97,7 +98,7 @@ fn cross_horizontal(a: &Vec3, hx: Real, hy: Real) -> Vec3 {
 
 /// u = v/||v|| and its first two time derivatives, given v, v_dot, v_ddot.
 fn normalize_d2(v: Vec3, v1: Vec3, v2: Vec3) -> Option<(Vec3, Vec3, Vec3)> {
-    let n = v.norm();
+    let n = norm3(&v);
     if n.is_nan() || n < 1e-9 {
         return None;
     }
@@ -131,7 +132,7 @@ pub fn flat_attitude(reference: &FlatOutput, ext_accel_ned_m_s2: &Vec3) -> Optio
 /// (`[psi, psi_dot, psi_ddot]`, rad, rad/s, rad/s^2), with w_d and w_dot_d in the desired body frame.
 pub fn attitude_from_thrust_direction(b: [Vec3; 3], yaw: [Real; 3]) -> Option<FlatAttitude> {
     let (z, z1, z2) = normalize_d2(b[0], b[1], b[2])?;
-    let (s, c) = (ComplexField::sin(yaw[0]), ComplexField::cos(yaw[0]));
+    let (s, c) = sin_cos(yaw[0]);
     let (r, ra) = (yaw[1], yaw[2]);
     // x_c = (c, s, 0) and its derivatives are horizontal: the crosses skip their zero z.
     let (xc1x, xc1y) = (-s * r, c * r);
@@ -170,12 +171,36 @@ pub fn attitude_from_thrust_direction(b: [Vec3; 3], yaw: [Real; 3]) -> Option<Fl
 pub struct GeometricController {
     /// Nominal model and gains; may be changed between steps (live parameter updates).
     pub params: GeometricParams,
+    /// (max_tilt_rad, tan(max_tilt_rad)) of [`Self::new`]'s parameters: tan is formed once per
+    /// parameter change, not per step (a libm `tanf` is ~1,600 instructions on a Cortex-M4F). Used
+    /// only while `params.max_tilt_rad` still equals the first value.
+    tilt_tan: Option<(Real, Real)>,
 }
 
 impl GeometricController {
     /// A controller with the given nominal model and gains.
     pub fn new(params: GeometricParams) -> Self {
-        Self { params }
+        Self {
+            params,
+            tilt_tan: params.max_tilt_rad.map(|t| (t, ComplexField::tan(t))),
+        }
+    }
+
+    /// A controller for [`Self::attitude_control`] alone (the inner loop has no tilt limit, so
+    /// nothing is cached).
+    pub(crate) fn inner_loop(params: GeometricParams) -> Self {
+        Self {
+            params,
+            tilt_tan: None,
+        }
+    }
+
+    /// tan of `max_tilt_rad`: the cached value when it is for this angle.
+    fn tan_of_tilt(&self, max_tilt_rad: Real) -> Real {
+        match self.tilt_tan {
+            Some((t, tan)) if t == max_tilt_rad => tan,
+            _ => ComplexField::tan(max_tilt_rad),
+        }
     }
 
     /// One step. `ext_force_ned_n` / `ext_torque_frd_nm` are estimates of the external wrench to
@@ -203,7 +228,7 @@ impl GeometricController {
             - ext_force_ned_n;
         let f_unlimited = f;
         if let Some(tilt) = p.max_tilt_rad {
-            f = limit_tilt(f, tilt, m);
+            f = limit_tilt(f, self.tan_of_tilt(tilt), m);
         }
         // R e3 is the third column of R; R (w x e3) = w_y R e1 - w_x R e2 (same values as the
         // products, without the terms multiplied by zero).
@@ -235,7 +260,7 @@ impl GeometricController {
         let e_j = jerk - reference.jerk_ned_m_s3;
         let f2 =
             -gk.kp.component_mul(&e_a) - gk.kv.component_mul(&e_j) + reference.snap_ned_m_s4 * m;
-        let tilt_limited = p.max_tilt_rad.is_some() && (f - f_unlimited).norm() > 0.0;
+        let tilt_limited = p.max_tilt_rad.is_some() && (f - f_unlimited).norm_squared() > 0.0;
         let yaw = [
             reference.yaw_rad,
             reference.yaw_rate_rad_s,
@@ -250,7 +275,7 @@ impl GeometricController {
             Some(a) => (a.rot, a.rate_rad_s, a.rate_dot_rad_s2),
             // z_b,d = -F / ||F|| (eq. 51) without the derivatives (only when those are undefined).
             None => (
-                rot_from_z_and_yaw(&(-f / f.norm()), reference.yaw_rad).unwrap_or(r),
+                rot_from_z_and_yaw(&(-f / norm3(&f)), reference.yaw_rad).unwrap_or(r),
                 Vec3::zeros(),
                 Vec3::zeros(),
             ),
@@ -306,13 +331,14 @@ impl GeometricController {
     }
 }
 
-/// Limit the tilt of the thrust vector -F to `max_tilt_rad` from straight up, keeping its vertical
-/// part (at least 10 % of the weight upwards, so that z_b,d never points up).
-fn limit_tilt(f_ned_n: Vec3, max_tilt_rad: Real, mass_kg: Real) -> Vec3 {
+/// Limit the tilt of the thrust vector -F to the angle whose tangent is `tan_max_tilt` from
+/// straight up, keeping its vertical part (at least 10 % of the weight upwards, so that z_b,d
+/// never points up).
+fn limit_tilt(f_ned_n: Vec3, tan_max_tilt: Real, mass_kg: Real) -> Vec3 {
     let up = (-f_ned_n.z).max(0.1 * mass_kg * GRAVITY_M_S2);
     let horiz = Vec3::new(f_ned_n.x, f_ned_n.y, 0.0);
-    let max_h = up * ComplexField::tan(max_tilt_rad);
-    let h = horiz.norm();
+    let max_h = up * tan_max_tilt;
+    let h = norm3(&horiz);
     let horiz = if h > max_h {
         horiz * (max_h / h)
     } else {

@@ -27,7 +27,6 @@
 //! are finite for finite input.
 
 pub use crate::control::eta_trig::EtaTrig;
-use crate::so3::euler_zyx;
 use crate::state::VehicleState;
 use crate::{Mat3, Real, Vec3};
 use nalgebra::ComplexField;
@@ -168,8 +167,8 @@ impl RpyState {
         if !state.rot_frd_to_ned.iter().all(|x| x.is_finite()) {
             return Err(RpyError::NonFinite);
         }
-        let eta = euler_zyx(&state.rot_frd_to_ned);
         let trig = EtaTrig::of_rotation(&state.rot_frd_to_ned);
+        let eta = trig.angles(&state.rot_frd_to_ned);
         if !finite3(&state.rate_frd_rad_s) {
             return Err(RpyError::NonFinite);
         }

@@ -40,8 +40,8 @@ mod def;
 mod follow;
 mod table;
 
-pub use def::{ParamDef, ParamError, ParamType};
 use crate::Real;
+pub use def::{ParamDef, ParamError, ParamType};
 pub use table::{ParamId, PARAM_COUNT, PARAM_DEFS};
 
 /// A parameter value as it goes on the wire and as it is stored: MAVLink `param_value` is a 32-bit

@@ -189,7 +189,12 @@ impl Vehicle {
 
     /// Set a parameter; it takes effect at the next step. Unchanged on error; OCT_CTRL is refused
     /// in the air ([`ParamError::RefusedInFlight`]: only landed or disarmed).
-    pub fn set_param(&mut self, name: &str, value: Real, ty: ParamType) -> Result<Real, ParamError> {
+    pub fn set_param(
+        &mut self,
+        name: &str,
+        value: Real,
+        ty: ParamType,
+    ) -> Result<Real, ParamError> {
         let mut p = self.params;
         let v = p.set(name, value, ty)?;
         self.apply_params(p)?;

@@ -398,13 +398,8 @@ impl<const N: usize> ControlStack<N> {
     /// `rot_d` maps FRD to NED; `w_d` is the desired rate in the desired body frame, rad/s.
     /// Returns (tau_b N m FRD, e_R).
     pub fn attitude_torque(&self, state: &VehicleState, rot_d: &Mat3, w_d: &Vec3) -> (Vec3, Vec3) {
-        let (tau, e_r, _) = GeometricController::new(self.params.geometric()).attitude_control(
-            state,
-            rot_d,
-            w_d,
-            &Vec3::zeros(),
-            &Vec3::zeros(),
-        );
+        let (tau, e_r, _) = GeometricController::inner_loop(self.params.geometric())
+            .attitude_control(state, rot_d, w_d, &Vec3::zeros(), &Vec3::zeros());
         (tau, e_r)
     }
 
