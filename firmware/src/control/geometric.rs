@@ -422,11 +422,25 @@ mod tests {
         );
     }
 
+    /// The tangent is cached at construction and still follows a later change of the angle.
+    #[test]
+    fn tilt_tangent_cache_follows_the_parameter() {
+        let mut c = GeometricController::new(GeometricParams {
+            mass_kg: 1.5,
+            inertia_frd_kgm2: Mat3::identity() * 0.03,
+            gains: GeometricGains::seed(),
+            max_tilt_rad: Some(0.5),
+        });
+        assert_eq!(c.tan_of_tilt(0.5), ComplexField::tan(0.5));
+        c.params.max_tilt_rad = Some(0.2);
+        assert_eq!(c.tan_of_tilt(0.2), ComplexField::tan(0.2));
+    }
+
     #[test]
     fn tilt_limit_bounds_the_angle() {
         let f = limit_tilt(
             Vec3::new(100.0, 0.0, -10.0),
-            (30.0 as Real).to_radians(),
+            ComplexField::tan((30.0 as Real).to_radians()),
             1.0,
         );
         let ang = ComplexField::atan((f.x * f.x + f.y * f.y).sqrt() / -f.z);
