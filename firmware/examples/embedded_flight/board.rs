@@ -117,6 +117,77 @@ fn primitive_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
         let (s, c) = fastmath::sin_cos_f32(v);
         s + c
     });
+    block_costs(counter, console);
+}
+
+/// Instructions of the core's building blocks on a tilted, turning quad-x (one call each,
+/// averaged over 25 calls), to see where a step goes.
+fn block_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
+    use core::hint::black_box;
+    use firmware::allocation::Allocator;
+    use firmware::control::estimator::{EstimatorParams, MomentumEstimator, MomentumMeasurement};
+    use firmware::control::geometric::{GeometricController, GeometricGains, GeometricParams};
+    use firmware::state::{VehicleState, Wrench};
+    use firmware::trajectory::FlatOutput;
+    use firmware::{so3, Vec3};
+    let [(_, model), _] = crate::airframes();
+    let mut s = VehicleState::at_rest(Vec3::new(0.1, -0.2, -2.5));
+    s.rot_frd_to_ned = so3::rot_from_euler_zyx(0.12, -0.08, 0.4);
+    s.rate_frd_rad_s = Vec3::new(0.05, -0.02, 0.1);
+    s.vel_ned_m_s = Vec3::new(0.2, 0.0, -0.1);
+    let s = black_box(s);
+    let alloc = Allocator::new(&model.airframe);
+    let hover = Wrench {
+        thrust_n: 14.7,
+        torque_frd_nm: Vec3::new(0.01, -0.02, 0.005),
+    };
+    let omega = alloc.allocate(&hover).omega_rad_s;
+    let mut est = MomentumEstimator::<8>::new(EstimatorParams {
+        mass_kg: model.mass_kg,
+        inertia_frd_kgm2: model.inertia_frd_kgm2,
+        order: 1,
+        pole_rad_s: 10.0,
+        dt_s: 1e-3,
+    })
+    .ok();
+    let geo = GeometricController::new(GeometricParams {
+        mass_kg: model.mass_kg,
+        inertia_frd_kgm2: model.inertia_frd_kgm2,
+        gains: GeometricGains::seed(),
+        max_tilt_rad: Some(0.6),
+    });
+    let reference = FlatOutput::hover(Vec3::new(0.0, 0.0, -2.5), 0.3);
+    let mut l = Line::new();
+    let mut cost = |name: &str, f: &mut dyn FnMut()| {
+        let c0 = counter.now();
+        for _ in 0..25 {
+            f();
+        }
+        let n = counter.now().wrapping_sub(c0) / 25;
+        l.str("  ").str(name).str(" ").num(u64::from(n));
+        l.send(console);
+    };
+    cost("so3::euler_zyx", &mut || {
+        black_box(so3::euler_zyx(&black_box(s).rot_frd_to_ned));
+    });
+    cost("MomentumMeasurement::from_state", &mut || {
+        let _ = black_box(MomentumMeasurement::from_state(&black_box(s)));
+    });
+    let meas = MomentumMeasurement::from_state(&s).ok();
+    cost("MomentumEstimator::update (order 1)", &mut || {
+        if let (Some(e), Some(m)) = (est.as_mut(), meas.as_ref()) {
+            let _ = black_box(e.update(black_box(m), &hover));
+        }
+    });
+    cost("Allocator::wrench_of", &mut || {
+        black_box(alloc.wrench_of(&black_box(omega)));
+    });
+    cost("Allocator::allocate", &mut || {
+        black_box(alloc.allocate(&black_box(hover)));
+    });
+    cost("GeometricController::update", &mut || {
+        black_box(geo.update(&black_box(s), &reference, &Vec3::zeros(), &Vec3::zeros()));
+    });
 }
 
 /// The core's vehicle, in a static (docs/embedded.md, "Static placement").

@@ -403,7 +403,8 @@ impl Allocator {
         let mut omega_rad_s = [0.0; MAX_ROTORS];
         for (i, omega) in omega_rad_s.iter_mut().enumerate().take(self.rotor_count) {
             if self.healthy(i) {
-                *omega = ComplexField::sqrt(u[i].clamp(self.u_min, self.u_max));
+                // max/min, not clamp: no assertion (panic path) on a bad box.
+                *omega = crate::fastmath::sqrt(u[i].max(self.u_min).min(self.u_max));
             }
         }
         self.report(desired, omega_rad_s, saturated)

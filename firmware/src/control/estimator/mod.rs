@@ -332,7 +332,9 @@ impl<const N: usize> MomentumEstimator<N> {
     /// mass and inertia: [kg m/s (NED); kg m^2/s].
     pub fn momentum(&self, meas: &MomentumMeasurement) -> Vec6 {
         let lin = meas.vel_ned_m_s * self.params.mass_kg;
-        let ang = meas.trig.inertia_matrix(&self.params.inertia_frd_kgm2) * meas.eta_dot_rad_s;
+        // M eta_dot = Q^T (I_b (Q eta_dot)): two matrix-vector products instead of M itself.
+        let q = meas.trig.q();
+        let ang = q.tr_mul(&(self.params.inertia_frd_kgm2 * (q * meas.eta_dot_rad_s)));
         Vec6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
     }
 
@@ -342,8 +344,13 @@ impl<const N: usize> MomentumEstimator<N> {
         let p = &self.params;
         let t = &meas.trig;
         let lin = Vec3::z() * (p.mass_kg * GRAVITY_M_S2) - t.body_z_ned() * applied.thrust_n;
-        let c = t.coriolis_matrix(&meas.eta_dot_rad_s, &p.inertia_frd_kgm2);
-        let ang = c.transpose() * meas.eta_dot_rad_s + t.q().transpose() * applied.torque_frd_nm;
+        // C^T eta_dot with C = Q^T I Q_dot - Q^T S(I w) Q, w = Q eta_dot (rpy::coriolis_matrix):
+        // C^T eta_dot = Q_dot^T (I w) + Q^T ((I w) x w), matrix-vector products only.
+        let q = t.q();
+        let w = q * meas.eta_dot_rad_s;
+        let iw = p.inertia_frd_kgm2 * w;
+        let ct_eta_dot = t.q_dot(&meas.eta_dot_rad_s).tr_mul(&iw) + q.tr_mul(&iw.cross(&w));
+        let ang = ct_eta_dot + q.tr_mul(&applied.torque_frd_nm);
         Vec6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
     }
 
