@@ -2,7 +2,7 @@
 //! measurement, and the panic handler that makes a surviving panic path a link error.
 
 use crate::flight::{self, Console, Counter, Line};
-use core::mem::size_of;
+use core::mem::{size_of, MaybeUninit};
 use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::entry;
 use firmware::vehicle::Vehicle;
@@ -190,8 +190,9 @@ fn block_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
     });
 }
 
-/// The core's vehicle, in a static (docs/embedded.md, "Static placement").
-static mut VEHICLE: Option<Vehicle> = None;
+/// The core's vehicle, in a static (docs/embedded.md, "Static placement"): `.bss`, written in
+/// place by `Vehicle::new` at start-up.
+static mut VEHICLE: MaybeUninit<Vehicle> = MaybeUninit::uninit();
 
 #[entry]
 fn main() -> ! {
@@ -209,9 +210,10 @@ fn main() -> ! {
 
     let mut ok = true;
     for (name, model) in crate::airframes() {
-        // SAFETY: single-threaded, no interrupt touches VEHICLE; the reference ends with the loop body.
+        // SAFETY: single-threaded, no interrupt touches VEHICLE, and this is the only reference;
+        // `write` drops nothing (Vehicle has no Drop), so rewriting it for the next airframe is fine.
         #[allow(static_mut_refs)]
-        let vehicle = unsafe { VEHICLE.insert(Vehicle::new(model, flight::flight_params())) };
+        let vehicle = unsafe { VEHICLE.write(Vehicle::new(model, flight::flight_params())) };
         let report = flight::fly(vehicle, &model, &mut counter);
         ok &= flight::print_report::<SysTickCounter>(name, &report, &mut console);
         ok &= report.flight_ok();
@@ -224,7 +226,7 @@ fn main() -> ! {
         .str(")");
     l.send(&mut console);
     l.str("size_of::<Vehicle>(): ")
-        .num(size_of::<Option<Vehicle>>() as u64)
+        .num(size_of::<Vehicle>() as u64)
         .str(" bytes (static, .bss)");
     l.send(&mut console);
     ok &= stack_b <= STACK_BUDGET_B;

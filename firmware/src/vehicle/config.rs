@@ -36,25 +36,7 @@ impl Vehicle {
     /// Bring the estimator in line with OCT_EST_*: on, off (after the compensation ramped out),
     /// new order or pole (clean restart).
     pub(super) fn sync_estimator(&mut self) {
-        let p = &self.params;
-        let want = if p.oct_est_en() {
-            Some(EstimatorConfig {
-                order: p.oct_est_order(),
-                pole_rad_s: p.oct_est_pole_rad_s(),
-                compensate: p.oct_est_comp(),
-            })
-        } else if self.control.compensation_scale() > 0.0 {
-            // Ramp the compensation out first, then drop the estimator (`estimator_sample`).
-            self.control.estimator_config().map(|c| EstimatorConfig {
-                compensate: false,
-                ..c
-            })
-        } else {
-            None
-        };
-        // The table bounds order (1..=8) and pole (p T_s < 2 for T_s <= MAX_DT_S), so this cannot
-        // fail; if it ever did, the stack would keep its previous estimator.
-        let _ = self.control.set_estimator(want, self.dt_s);
+        sync_estimator(&mut self.control, &self.params, self.dt_s);
     }
 
     /// The control period from the step times (the estimator's T_s).
@@ -120,4 +102,30 @@ fn finite_or_zero(w: &[Real; crate::airframe::MAX_ROTORS]) -> [Real; crate::airf
         }
     });
     out
+}
+
+/// [`Vehicle::sync_estimator`] on a control stack, parameters and control period (s).
+pub(super) fn sync_estimator<const N: usize>(
+    control: &mut crate::control::ControlStack<N>,
+    p: &Params,
+    dt_s: Real,
+) {
+    let want = if p.oct_est_en() {
+        Some(EstimatorConfig {
+            order: p.oct_est_order(),
+            pole_rad_s: p.oct_est_pole_rad_s(),
+            compensate: p.oct_est_comp(),
+        })
+    } else if control.compensation_scale() > 0.0 {
+        // Ramp the compensation out first, then drop the estimator (`estimator_sample`).
+        control.estimator_config().map(|c| EstimatorConfig {
+            compensate: false,
+            ..c
+        })
+    } else {
+        None
+    };
+    // The table bounds order (1..=8) and pole (p T_s < 2 for T_s <= MAX_DT_S), so this cannot
+    // fail; if it ever did, the stack would keep its previous estimator.
+    let _ = control.set_estimator(want, dt_s);
 }

@@ -99,12 +99,18 @@ pub const VEHICLE_MAX_ESTIMATOR_ORDER: usize = 8;
 
 impl Vehicle {
     /// Flight software for `model` with parameters `params`.
+    ///
+    /// Built as one aggregate with no later moves, so that the optimiser writes it straight into
+    /// its destination: a board can put it in a `static` (docs/embedded.md, "Static placement";
+    /// `firmware/examples/embedded_flight/board.rs` writes it into a `static` cell at start-up).
     pub fn new(model: VehicleModel, params: Params) -> Self {
-        let control = ControlStack::without_estimator(
+        let mut control = ControlStack::without_estimator(
             config::controller_kind(&params),
             Self::controller_params(&model, &params),
         );
-        let mut v = Self {
+        // A fresh stack has no compensation to ramp out: the estimator OCT_EST_* asks for, now.
+        config::sync_estimator(&mut control, &params, config::DEFAULT_DT_S);
+        Self {
             allocator: Allocator::new(&model.airframe),
             model,
             params,
@@ -116,9 +122,7 @@ impl Vehicle {
             last_omega_cmd_rad_s: [0.0; MAX_ROTORS],
             last_step_s: None,
             dt_s: config::DEFAULT_DT_S,
-        };
-        v.sync_estimator();
-        v
+        }
     }
 
     /// Power cycle: a new commander (disarmed, Hold, no flight termination, no home), every rotor
