@@ -114,7 +114,7 @@ impl Airframe {
             "quad-x" => Some(Self::quad_x()),
             "quad-plus" => Some(Self::quad_plus()),
             "hexa-x" => Some(Self::hexa_x()),
-            "octo-x" => Some(Self::octo_x(0.25, IRIS_C_T, IRIS_C_Q)),
+            "octo-x" => Self::octo_x(0.25, IRIS_C_T, IRIS_C_Q).ok(),
             _ => None,
         }
     }
@@ -182,8 +182,15 @@ impl Airframe {
 
     /// Octo-X numbered as in the seed (Ex. 1): rotor 1 on the +x (north) arm, rotors numbered
     /// counterclockwise seen from above (rotor 2 at y < 0), rotor 1 clockwise, spins alternating;
-    /// arm length `l_m`. Its G is the seed's eq. (12).
-    pub fn octo_x(l_m: Real, c_t: Real, c_q: Real) -> Self {
+    /// arm length `l_m` (m, > 0), rotor coefficients `c_t` (> 0) and `c_q` (> 0). Its G is the
+    /// seed's eq. (12), of rank 4 for any such values (symmetric arms give roll and pitch, the
+    /// alternating spins with c_q > 0 give yaw), so only the values are checked:
+    /// [`AirframeError::BadRotor`] otherwise.
+    pub fn octo_x(l_m: Real, c_t: Real, c_q: Real) -> Result<Self, AirframeError> {
+        let ok = |v: Real| v.is_finite() && v > 0.0;
+        if !(ok(l_m) && ok(c_t) && ok(c_q)) {
+            return Err(AirframeError::BadRotor(0));
+        }
         let mut r = [Self::rotor(0.0, 0.0, 1, c_t, c_q); 8];
         for (i, slot) in r.iter_mut().enumerate() {
             // Counterclockwise seen from above = towards body -y (west) from the nose in FRD.
@@ -197,14 +204,24 @@ impl Airframe {
                 c_q,
             );
         }
-        Self::from_preset(&r)
+        Ok(Self::from_preset(&r))
     }
 
+    /// A preset from its rotors (4..=MAX_ROTORS of them), speeds 0..IRIS_OMEGA_MAX rad/s. Not
+    /// checked at run time: the presets are constants of this file, and the test
+    /// `presets_pass_the_checks_of_new` runs every one through [`Self::new`]'s checks (values and
+    /// rank). So a preset costs no eigen-decomposition and has no panic path (docs/embedded.md).
     fn from_preset(r: &[Rotor]) -> Self {
-        match Self::new(r, 0.0, IRIS_OMEGA_MAX) {
-            Ok(a) => a,
-            // Presets are checked by tests; a failure here is a programming error in this file.
-            Err(_) => panic!("invalid airframe preset"),
+        let n = r.len().min(MAX_ROTORS);
+        let mut slots = [Self::rotor(0.0, 0.0, 1, IRIS_C_T, IRIS_C_Q); MAX_ROTORS];
+        for (slot, rotor) in slots.iter_mut().zip(r) {
+            *slot = *rotor;
+        }
+        Self {
+            rotors: slots,
+            rotor_count: n,
+            omega_min_rad_s: 0.0,
+            omega_max_rad_s: IRIS_OMEGA_MAX,
         }
     }
 
@@ -225,18 +242,16 @@ impl Airframe {
 
     /// The rotors, in motor order.
     pub fn rotors(&self) -> &[Rotor] {
-        &self.rotors[..self.rotor_count]
+        // rotor_count <= MAX_ROTORS by construction; `get` keeps the slice check panic-free.
+        self.rotors.get(..self.rotor_count).unwrap_or(&self.rotors)
     }
 
     /// Effectiveness matrix G (seed eq. 2): w^2 ((rad/s)^2) -> [u_T N, tau_x, tau_y, tau_z N m].
     pub fn effectiveness(&self) -> Effectiveness {
         let mut g = Effectiveness::zeros();
-        for (i, r) in self.rotors().iter().enumerate() {
+        for (mut col, r) in g.column_iter_mut().zip(self.rotors()) {
             let [x, y, _] = r.position_frd_m;
-            g[(0, i)] = r.c_t;
-            g[(1, i)] = -y * r.c_t;
-            g[(2, i)] = x * r.c_t;
-            g[(3, i)] = Real::from(r.spin) * r.c_q;
+            col.copy_from_slice(&[r.c_t, -y * r.c_t, x * r.c_t, Real::from(r.spin) * r.c_q]);
         }
         g
     }
@@ -260,5 +275,29 @@ impl Airframe {
             .iter()
             .map(|r| r.c_t * self.omega_max_rad_s * self.omega_max_rad_s)
             .sum()
+    }
+}
+
+#[cfg(test)]
+mod preset_tests {
+    use super::*;
+
+    /// The presets skip [`Airframe::new`]'s run-time checks (`from_preset`): here they pass them.
+    #[test]
+    fn presets_pass_the_checks_of_new() {
+        let mut all: [Option<Airframe>; 6] = [None; 6];
+        for (slot, name) in all.iter_mut().zip(PRESET_NAMES) {
+            *slot = Airframe::preset(name);
+        }
+        all[4] = Airframe::octo_x(0.4, 1e-5, 2e-7).ok();
+        all[5] = Airframe::octo_x(0.1, 3e-6, 1e-8).ok();
+        for a in all.iter().flatten() {
+            let checked = Airframe::new(a.rotors(), a.omega_min_rad_s, a.omega_max_rad_s);
+            assert_eq!(checked, Ok(*a));
+        }
+        assert_eq!(all.iter().flatten().count(), PRESET_NAMES.len() + 2);
+        assert!(Airframe::octo_x(0.25, 5.84e-6, 0.0).is_err());
+        assert!(Airframe::octo_x(Real::NAN, 5.84e-6, 1e-7).is_err());
+        assert!(Airframe::octo_x(0.25, -1.0, 1e-7).is_err());
     }
 }

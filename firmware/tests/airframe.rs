@@ -42,7 +42,7 @@ fn octo_x_matches_seed_equation_12() {
     let cols: Vec<[Real; 4]> = (0..8)
         .map(|j| [rows[0][j], rows[1][j], rows[2][j], rows[3][j]])
         .collect();
-    let af = Airframe::octo_x(l, c_t, c_q);
+    let af = Airframe::octo_x(l, c_t, c_q).expect("valid octo-x");
     assert_eq!(af.rotor_count(), 8);
     assert_effectiveness(&af.effectiveness(), &cols);
 }

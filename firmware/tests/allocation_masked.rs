@@ -11,7 +11,7 @@ mod common;
 use common::allocation::{assert_close, full_scale};
 
 fn octo() -> Airframe {
-    Airframe::octo_x(0.25, 5.84e-6, 0.06 * 5.84e-6)
+    Airframe::octo_x(0.25, 5.84e-6, 0.06 * 5.84e-6).expect("valid octo-x")
 }
 
 fn without(af: &Airframe, failed: &[usize]) -> Allocator {

@@ -130,7 +130,9 @@ fn block_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
     use firmware::state::{VehicleState, Wrench};
     use firmware::trajectory::FlatOutput;
     use firmware::{so3, Vec3};
-    let [(_, model), _] = crate::airframes();
+    let [(_, Some(model)), _] = crate::airframes() else {
+        return;
+    };
     let mut s = VehicleState::at_rest(Vec3::new(0.1, -0.2, -2.5));
     s.rot_frd_to_ned = so3::rot_from_euler_zyx(0.12, -0.08, 0.4);
     s.rate_frd_rad_s = Vec3::new(0.05, -0.02, 0.1);
@@ -210,6 +212,12 @@ fn main() -> ! {
 
     let mut ok = true;
     for (name, model) in crate::airframes() {
+        let Some(model) = model else {
+            l.str(name).str(": airframe does not build");
+            l.send(&mut console);
+            ok = false;
+            continue;
+        };
         // SAFETY: single-threaded, no interrupt touches VEHICLE, and this is the only reference;
         // `write` drops nothing (Vehicle has no Drop), so rewriting it for the next airframe is fine.
         #[allow(static_mut_refs)]

@@ -27,23 +27,24 @@ use firmware::vehicle::VehicleModel;
 use firmware::{Mat3, Vec3};
 
 /// The two airframes the example flies: PX4's quad-x (the Iris, 1.5 kg) and an octo-x (2.5 kg).
-pub fn airframes() -> [(&'static str, VehicleModel); 2] {
+/// `None` for an airframe that fails to build (the example then fails).
+pub fn airframes() -> [(&'static str, Option<VehicleModel>); 2] {
     [
         (
             "quad-x",
-            VehicleModel {
+            Some(VehicleModel {
                 airframe: Airframe::quad_x(),
                 mass_kg: 1.5,
                 inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.029125, 0.029125, 0.055225)),
-            },
+            }),
         ),
         (
             "octo-x",
-            VehicleModel {
-                airframe: Airframe::octo_x(0.25, 5.84e-6, 0.06 * 5.84e-6),
+            Airframe::preset("octo-x").map(|airframe| VehicleModel {
+                airframe,
                 mass_kg: 2.5,
                 inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.06, 0.06, 0.11)),
-            },
+            }),
         ),
     ]
 }
@@ -67,6 +68,11 @@ fn main() {
     }
     let mut ok = true;
     for (name, model) in airframes() {
+        let Some(model) = model else {
+            println!("{name}: airframe does not build");
+            ok = false;
+            continue;
+        };
         let mut vehicle = firmware::vehicle::Vehicle::new(model, flight::flight_params());
         let report = flight::fly(&mut vehicle, &model, &mut NoCounter);
         flight::print_report::<NoCounter>(name, &report, &mut Stdout);

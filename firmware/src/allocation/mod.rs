@@ -255,7 +255,7 @@ impl Allocator {
 
         // 1. Thrust alone, clamped into what the collective direction can give.
         let thrust_n = if self.thrust_lo_n <= self.thrust_hi_n {
-            w[0].clamp(self.thrust_lo_n, self.thrust_hi_n)
+            w[0].max(self.thrust_lo_n).min(self.thrust_hi_n)
         } else {
             w[0]
         };
@@ -292,7 +292,7 @@ impl Allocator {
         }
         let (s_lo, s_hi) = shift_range(alpha);
         let rp_shift = if s_lo <= s_hi {
-            (0.0 as Real).clamp(s_lo, s_hi)
+            (0.0 as Real).max(s_lo).min(s_hi)
         } else {
             0.0
         };
@@ -351,8 +351,13 @@ impl Allocator {
     /// are ignored.
     pub fn wrench_of(&self, omega_rad_s: &[Real; MAX_ROTORS]) -> Wrench {
         let mut u = RotorVec::zeros();
-        for i in 0..self.rotor_count {
-            u[i] = omega_rad_s[i] * omega_rad_s[i];
+        for (u_i, w) in u
+            .as_mut_slice()
+            .iter_mut()
+            .zip(omega_rad_s)
+            .take(self.rotor_count)
+        {
+            *u_i = w * w;
         }
         Wrench::from_vector(&(self.g * u))
     }
@@ -360,9 +365,12 @@ impl Allocator {
     /// True if every rotor's u_i is within the box, up to rounding.
     fn in_box(&self, u: &RotorVec) -> bool {
         let tol = BOX_TOL_REL * self.u_max;
-        (0..self.rotor_count)
-            .filter(|&i| self.healthy(i))
-            .all(|i| u[i] >= self.u_min - tol && u[i] <= self.u_max + tol)
+        u.as_slice()
+            .iter()
+            .enumerate()
+            .take(self.rotor_count)
+            .filter(|&(i, _)| self.healthy(i))
+            .all(|(_, &u_i)| u_i >= self.u_min - tol && u_i <= self.u_max + tol)
     }
 
     /// The interval [s_lo, s_hi] of s for which `base + s dir` is within the box (widened by a
@@ -373,8 +381,9 @@ impl Allocator {
         let tol = BOX_TOL_REL * self.u_max;
         let (u_lo, u_hi) = (self.u_min - tol, self.u_max + tol);
         let (mut s_lo, mut s_hi) = (Real::NEG_INFINITY, Real::INFINITY);
-        for i in (0..self.rotor_count).filter(|&i| self.healthy(i)) {
-            let (b, d) = (base[i], dir[i]);
+        let pairs = base.as_slice().iter().zip(dir.as_slice()).enumerate();
+        let pairs = pairs.take(self.rotor_count);
+        for (_, (&b, &d)) in pairs.filter(|&(i, _)| self.healthy(i)) {
             if !(b.is_finite() && d.is_finite()) {
                 return EMPTY;
             }
@@ -401,10 +410,11 @@ impl Allocator {
     /// Clamp u into the box, take square roots, and report.
     fn finish(&self, desired: &Wrench, u: &RotorVec, saturated: bool) -> Allocation {
         let mut omega_rad_s = [0.0; MAX_ROTORS];
-        for (i, omega) in omega_rad_s.iter_mut().enumerate().take(self.rotor_count) {
+        let slots = omega_rad_s.iter_mut().zip(u.as_slice()).enumerate();
+        for (i, (omega, u_i)) in slots.take(self.rotor_count) {
             if self.healthy(i) {
                 // max/min, not clamp: no assertion (panic path) on a bad box.
-                *omega = crate::fastmath::sqrt(u[i].max(self.u_min).min(self.u_max));
+                *omega = crate::fastmath::sqrt(u_i.max(self.u_min).min(self.u_max));
             }
         }
         self.report(desired, omega_rad_s, saturated)

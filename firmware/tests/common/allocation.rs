@@ -21,7 +21,7 @@ pub fn airframe(index: usize) -> Airframe {
     let af = match index % 3 {
         0 => Airframe::quad_x(),
         1 => Airframe::hexa_x(),
-        _ => Airframe::octo_x(0.25, 5.84e-6, 0.06 * 5.84e-6),
+        _ => Airframe::octo_x(0.25, 5.84e-6, 0.06 * 5.84e-6).expect("valid octo-x"),
     };
     if index < 3 {
         af

@@ -51,7 +51,7 @@ pub fn quad_model() -> VehicleModel {
 /// An octo-X, 0.25 m arms, Iris rotors, 2.5 kg.
 pub fn octo_model() -> VehicleModel {
     VehicleModel {
-        airframe: Airframe::octo_x(0.25, 5.84e-6, 0.06 * 5.84e-6),
+        airframe: Airframe::octo_x(0.25, 5.84e-6, 0.06 * 5.84e-6).expect("valid octo-x"),
         mass_kg: 2.5,
         inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.06, 0.06, 0.11)),
     }

@@ -276,7 +276,7 @@ impl<const N: usize> MomentumEstimator<N> {
 
     /// Gains k_1..k_r, 1/s.
     pub fn gains(&self) -> &[Real] {
-        &self.gains[..self.params.order]
+        self.gains.get(..self.params.order).unwrap_or(&[])
     }
 
     /// Back to rest: q = 0, every gamma_i = 0, estimate 0.
@@ -376,17 +376,24 @@ impl<const N: usize> MomentumEstimator<N> {
                 self.q_prev = q;
             }
             (false, Some(prev)) => {
-                let r = self.params.order;
                 let ts = self.params.dt_s;
-                let est = self.gamma[r - 1];
                 let b = self.model_rate(&prev, applied);
+                // 1 <= order <= N (checked by `new`); slices and `get` keep this free of
+                // bounds checks (no panic path, docs/embedded.md).
+                let r = self.params.order.min(N);
+                let (gamma, gains) = (&mut self.gamma[..r], &self.gains[..r]);
+                let est = gamma.last().copied().unwrap_or_else(Vec6::zeros);
                 // Descending, so that gamma_{i-1} is still the value at k (seed eq. 36).
                 for i in (1..r).rev() {
-                    let d = (self.gamma[i - 1] - est) * (self.gains[i] * ts);
-                    self.gamma[i] += d;
+                    if let (Some(&lower), Some(&k_i)) = (gamma.get(i - 1), gains.get(i)) {
+                        if let Some(g) = gamma.get_mut(i) {
+                            *g += (lower - est) * (k_i * ts);
+                        }
+                    }
                 }
-                let d = (q - self.q_prev - est * ts - b * ts) * self.gains[0];
-                self.gamma[0] += d;
+                if let (Some(g), Some(&k_1)) = (gamma.first_mut(), gains.first()) {
+                    *g += (q - self.q_prev - est * ts - b * ts) * k_1;
+                }
                 self.q_prev = q;
             }
             // First sample after `new`/`reset`: q(0) stays 0 (the seed's start from rest).
@@ -398,7 +405,12 @@ impl<const N: usize> MomentumEstimator<N> {
 
     /// The current estimate (gamma_r).
     pub fn estimate(&self) -> WrenchEstimate {
-        WrenchEstimate::from_vec6(&self.gamma[self.params.order - 1])
+        self.params
+            .order
+            .checked_sub(1)
+            .and_then(|i| self.gamma.get(i))
+            .map(WrenchEstimate::from_vec6)
+            .unwrap_or_default()
     }
 }
 
