@@ -213,7 +213,12 @@ impl Airframe {
     /// rank). So a preset costs no eigen-decomposition and has no panic path (docs/embedded.md).
     fn from_preset(r: &[Rotor]) -> Self {
         let n = r.len().min(MAX_ROTORS);
-        let mut slots = [Self::rotor(0.0, 0.0, 1, IRIS_C_T, IRIS_C_Q); MAX_ROTORS];
+        // Unused slots hold the first rotor, as in `new`.
+        let first = r
+            .first()
+            .copied()
+            .unwrap_or(Self::rotor(0.0, 0.0, 1, IRIS_C_T, IRIS_C_Q));
+        let mut slots = [first; MAX_ROTORS];
         for (slot, rotor) in slots.iter_mut().zip(r) {
             *slot = *rotor;
         }
