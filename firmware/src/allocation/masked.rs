@@ -18,7 +18,7 @@
 use super::PseudoInverse;
 use crate::airframe::{Effectiveness, MAX_ROTORS};
 use crate::Real;
-use nalgebra::{Matrix3, Matrix4, SMatrix, SymmetricEigen, Vector4};
+use nalgebra::{Matrix3, Matrix4, SMatrix, Vector4};
 
 /// Relative eigenvalue below which a direction counts as lost.
 const RANK_TOL: Real = 1e-12;
@@ -59,13 +59,91 @@ fn eigen_full_rank(eigenvalues: &[Real]) -> bool {
 }
 
 fn full_rank4(m: &Matrix4<Real>) -> bool {
-    m.iter().all(|v| v.is_finite())
-        && eigen_full_rank(SymmetricEigen::new(*m).eigenvalues.as_slice())
+    m.iter().all(|v| v.is_finite()) && eigen_full_rank(&symmetric_eigenvalues(*m))
 }
 
 fn full_rank3(m: &Matrix3<Real>) -> bool {
-    m.iter().all(|v| v.is_finite())
-        && eigen_full_rank(SymmetricEigen::new(*m).eigenvalues.as_slice())
+    m.iter().all(|v| v.is_finite()) && eigen_full_rank(&symmetric_eigenvalues(*m))
+}
+
+/// Eigenvalues of the symmetric matrix `m` (finite entries), by cyclic Jacobi rotations (Golub &
+/// Van Loan, Matrix Computations, 8.5): at most 32 sweeps, stopping when the off-diagonal part is
+/// below the scalar's epsilon times the norm. Used instead of nalgebra's `SymmetricEigen`, whose
+/// `unwrap`s keep panic paths in the embedded build (docs/embedded.md); the values agree within
+/// rounding.
+fn symmetric_eigenvalues<const N: usize>(mut m: SMatrix<Real, N, N>) -> [Real; N] {
+    let scale = m.norm_squared();
+    for _ in 0..32 {
+        let mut off = 0.0;
+        for p in 0..N {
+            for q in p + 1..N {
+                off += m[(p, q)] * m[(p, q)];
+            }
+        }
+        if !(off > Real::EPSILON * Real::EPSILON * scale) {
+            break;
+        }
+        for p in 0..N {
+            for q in p + 1..N {
+                let apq = m[(p, q)];
+                if apq == 0.0 {
+                    continue;
+                }
+                // The rotation (c, s) that zeroes m[(p, q)].
+                let theta = (m[(q, q)] - m[(p, p)]) / (2.0 * apq);
+                let t = theta.signum() / (theta.abs() + crate::fastmath::sqrt(theta * theta + 1.0));
+                let c = 1.0 / crate::fastmath::sqrt(t * t + 1.0);
+                let s = t * c;
+                for k in 0..N {
+                    let (mkp, mkq) = (m[(k, p)], m[(k, q)]);
+                    m[(k, p)] = c * mkp - s * mkq;
+                    m[(k, q)] = s * mkp + c * mkq;
+                }
+                for k in 0..N {
+                    let (mpk, mqk) = (m[(p, k)], m[(q, k)]);
+                    m[(p, k)] = c * mpk - s * mqk;
+                    m[(q, k)] = s * mpk + c * mqk;
+                }
+            }
+        }
+    }
+    core::array::from_fn(|i| m[(i, i)])
+}
+
+#[cfg(test)]
+mod eigen_tests {
+    use super::*;
+
+    /// Jacobi eigenvalues match nalgebra's SymmetricEigen (sorted) within rounding.
+    #[test]
+    fn jacobi_eigenvalues_match_nalgebra() {
+        let a = Matrix4::new(
+            4.0, 1.0, -2.0, 0.5, 1.0, 3.0, 0.0, -1.0, -2.0, 0.0, 5.0, 2.0, 0.5, -1.0, 2.0, 1.0,
+        );
+        let m = a * a.transpose();
+        let mut ours = symmetric_eigenvalues(m);
+        let mut theirs: [Real; 4] = nalgebra::SymmetricEigen::new(m).eigenvalues.into();
+        ours.sort_by(|x, y| x.total_cmp(y));
+        theirs.sort_by(|x, y| x.total_cmp(y));
+        for (o, t) in ours.iter().zip(theirs) {
+            assert!(
+                (o - t).abs() <= 4096.0 * Real::EPSILON * theirs[3],
+                "{ours:?} vs {theirs:?}"
+            );
+        }
+        // Rank 3: one eigenvalue at rounding level.
+        let g =
+            nalgebra::Matrix3x4::new(1.0, 2.0, 3.0, 4.0, 0.5, 1.0, 1.5, 2.0, 1.0, 0.0, 1.0, 0.0);
+        let gg3 = g.transpose() * g; // 4x4 of rank 2
+                                     // RANK_TOL (1e-12) is below f32 rounding: only the f64 core can see this rank loss.
+        #[cfg(not(octolink_f32))]
+        assert!(!full_rank4(&gg3));
+        let _ = gg3;
+        assert!(full_rank4(&m));
+        assert!(full_rank3(&Matrix3::new(
+            2.0, 0.1, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0, 0.5
+        )));
+    }
 }
 
 /// Entries below this fraction of their column's largest are rounding, set to exactly 0.
