@@ -192,9 +192,34 @@ fn block_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
     });
 }
 
+/// Paint the free stack again (from its bottom up to 256 bytes below the current stack pointer),
+/// so that [`stack_used_b`] then measures what runs after this call.
+#[inline(never)]
+fn repaint_stack() {
+    let sp = cortex_m::register::msp::read() as usize;
+    let mut p = core::ptr::addr_of!(_stack_end) as usize;
+    while p + 256 < sp {
+        // SAFETY: below the stack pointer by more than this frame: unused stack, owned by us.
+        unsafe { core::ptr::write_volatile(p as *mut u32, PAINT) };
+        p += 4;
+    }
+}
+
 /// The core's vehicle, in a static (docs/embedded.md, "Static placement"): `.bss`, written in
 /// place by `Vehicle::new` at start-up.
 static mut VEHICLE: MaybeUninit<Vehicle> = MaybeUninit::uninit();
+
+/// Build the vehicle for `model` into [`VEHICLE`] (out of line: its temporaries leave the stack
+/// when it returns).
+#[inline(never)]
+fn init_vehicle(model: &firmware::vehicle::VehicleModel) -> &'static mut Vehicle {
+    // SAFETY: single-threaded, no interrupt touches VEHICLE, and the caller drops the previous
+    // reference before calling again; `write` drops nothing (Vehicle has no Drop).
+    #[allow(static_mut_refs)]
+    unsafe {
+        VEHICLE.write(Vehicle::new(*model, flight::flight_params()))
+    }
+}
 
 #[entry]
 fn main() -> ! {
@@ -210,40 +235,57 @@ fn main() -> ! {
     l.send(&mut console);
     primitive_costs(&mut counter, &mut console);
 
-    let mut ok = true;
+    // `flights`: both airframes flew the script; `targets`: issue 14's budgets held.
+    let (mut flights, mut targets) = (true, true);
+    // Stack peaks: start-up (Vehicle::new included) and the control loop alone.
+    let (mut init_stack_b, mut loop_stack_b) = (0u32, 0u32);
     for (name, model) in crate::airframes() {
         let Some(model) = model else {
             l.str(name).str(": airframe does not build");
             l.send(&mut console);
-            ok = false;
+            flights = false;
             continue;
         };
-        // SAFETY: single-threaded, no interrupt touches VEHICLE, and this is the only reference;
-        // `write` drops nothing (Vehicle has no Drop), so rewriting it for the next airframe is fine.
-        #[allow(static_mut_refs)]
-        let vehicle = unsafe { VEHICLE.write(Vehicle::new(model, flight::flight_params())) };
+        let vehicle = init_vehicle(&model);
+        init_stack_b = init_stack_b.max(stack_used_b());
+        repaint_stack();
         let report = flight::fly(vehicle, &model, &mut counter);
-        ok &= flight::print_report::<SysTickCounter>(name, &report, &mut console);
-        ok &= report.flight_ok();
+        loop_stack_b = loop_stack_b.max(stack_used_b());
+        repaint_stack();
+        targets &= flight::print_report::<SysTickCounter>(name, &report, &mut console);
+        flights &= report.flight_ok();
     }
-    let stack_b = stack_used_b();
-    l.str("stack used: ")
-        .num(u64::from(stack_b))
-        .str(" bytes (budget ")
+    l.str("stack used by the control loop (steps, requests, model, counting): ")
+        .num(u64::from(loop_stack_b))
+        .str(" bytes, budget ")
         .num(u64::from(STACK_BUDGET_B))
-        .str(")");
+        .str(if loop_stack_b <= STACK_BUDGET_B {
+            " met"
+        } else {
+            " EXCEEDED"
+        });
+    l.send(&mut console);
+    l.str("stack used at start-up (Vehicle::new into the static): ")
+        .num(u64::from(init_stack_b))
+        .str(" bytes, budget ")
+        .num(u64::from(STACK_BUDGET_B))
+        .str(if init_stack_b <= STACK_BUDGET_B {
+            " met"
+        } else {
+            " EXCEEDED"
+        });
     l.send(&mut console);
     l.str("size_of::<Vehicle>(): ")
         .num(size_of::<Vehicle>() as u64)
         .str(" bytes (static, .bss)");
     l.send(&mut console);
-    ok &= stack_b <= STACK_BUDGET_B;
-    l.str(if ok {
-        "embedded_flight: PASS"
-    } else {
-        "embedded_flight: FAIL"
-    });
+    targets &= loop_stack_b <= STACK_BUDGET_B && init_stack_b <= STACK_BUDGET_B;
+    l.str("embedded_flight: flights ")
+        .str(if flights { "PASS" } else { "FAIL" })
+        .str(", targets ")
+        .str(if targets { "MET" } else { "NOT MET" });
     l.send(&mut console);
+    let ok = flights && targets;
     cortex_m_semihosting::debug::exit(if ok {
         cortex_m_semihosting::debug::EXIT_SUCCESS
     } else {

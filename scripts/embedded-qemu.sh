@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The f32 core on a Cortex-M4F: builds firmware/examples/embedded_flight for thumbv7em-none-eabihf
+# and runs it on QEMU mps2-an386 (runner in .cargo/config.toml), after the same flight on the host.
+# Prints the figures of docs/embedded.md. Exit status:
+#   non-zero if a flight fails (host or board) or the board run crashes;
+#   with OCTOLINK_EMBEDDED_TARGETS=enforce, also if issue 14's budgets are not met (step <= 5,000
+#   instructions in flight, stack <= 8 KiB) or a panic path survives (the link-time check).
+# Usage: scripts/embedded-qemu.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if ! command -v qemu-system-arm >/dev/null; then
+  apt-get install -y qemu-system-arm >/dev/null
+fi
+rustup target add thumbv7em-none-eabihf >/dev/null
+
+echo "-- host: the example's flight in f32"
+cargo run --quiet --release -p firmware-f32 --example embedded_flight
+
+echo "-- QEMU mps2-an386 (Cortex-M4F), -icount shift=0"
+log="$(mktemp)"
+trap 'rm -f "$log"' EXIT
+set +e
+OCTOLINK_PANIC_REPORT=1 timeout 300 cargo run --quiet --release -p firmware-f32 \
+  --target thumbv7em-none-eabihf --example embedded_flight | tee "$log"
+set -e
+grep -q "^embedded_flight: flights PASS" "$log" || { echo "embedded flight FAILED"; exit 1; }
+
+elf="${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf/release/examples/embedded_flight"
+echo "-- sections of $elf (text+rodata = flash, data+bss = static RAM)"
+readelf -SW "$elf" | grep -E " \.(vector_table|text|rodata|data|bss|uninit) "
+
+if [ "${OCTOLINK_EMBEDDED_TARGETS:-}" = "enforce" ]; then
+  grep -q "targets MET" "$log" || { echo "issue 14's budgets NOT MET"; exit 1; }
+  echo "-- link-time check: no panic path may survive"
+  cargo build --quiet --release -p firmware-f32 --target thumbv7em-none-eabihf --example embedded_flight
+fi
+echo "embedded example: flights pass"
