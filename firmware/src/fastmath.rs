@@ -77,8 +77,10 @@ pub fn sqrt_f32(x: f32) -> f32 {
 /// (sin x, cos x) in f32 arithmetic: x reduced by k pi/2 (Cody-Waite, three parts of pi/2, exact
 /// for |k| < 2^16), then Cephes' minimax polynomials of sinf/cosf on [-pi/4, pi/4]. Absolute
 /// error <= 2.5e-7 for |x| <= 8192 rad; larger |x| go to libm; NaN or inf give NaN.
+// Cephes' published coefficients, kept as printed (f32 rounds them).
+#[allow(clippy::excessive_precision)]
 pub fn sin_cos_f32(x: f32) -> (f32, f32) {
-    if !(x.abs() <= 8192.0) {
+    if x.is_nan() || x.abs() > 8192.0 {
         if x.is_finite() {
             return nalgebra::ComplexField::sin_cos(x);
         }

@@ -80,7 +80,7 @@ fn symmetric_eigenvalues<const N: usize>(mut m: SMatrix<Real, N, N>) -> [Real; N
                 off += m[(p, q)] * m[(p, q)];
             }
         }
-        if !(off > Real::EPSILON * Real::EPSILON * scale) {
+        if off.is_nan() || off <= Real::EPSILON * Real::EPSILON * scale {
             break;
         }
         for p in 0..N {
