@@ -115,42 +115,6 @@ fn symmetric_eigenvalues<const N: usize>(mut m: SMatrix<Real, N, N>) -> [Real; N
     core::array::from_fn(|i| m[(i, i)])
 }
 
-#[cfg(test)]
-mod eigen_tests {
-    use super::*;
-
-    /// Jacobi eigenvalues match nalgebra's SymmetricEigen (sorted) within rounding.
-    #[test]
-    fn jacobi_eigenvalues_match_nalgebra() {
-        let a = Matrix4::new(
-            4.0, 1.0, -2.0, 0.5, 1.0, 3.0, 0.0, -1.0, -2.0, 0.0, 5.0, 2.0, 0.5, -1.0, 2.0, 1.0,
-        );
-        let m = a * a.transpose();
-        let mut ours = symmetric_eigenvalues(m);
-        let mut theirs: [Real; 4] = nalgebra::SymmetricEigen::new(m).eigenvalues.into();
-        ours.sort_by(|x, y| x.total_cmp(y));
-        theirs.sort_by(|x, y| x.total_cmp(y));
-        for (o, t) in ours.iter().zip(theirs) {
-            assert!(
-                (o - t).abs() <= 4096.0 * Real::EPSILON * theirs[3],
-                "{ours:?} vs {theirs:?}"
-            );
-        }
-        // Rank 3: one eigenvalue at rounding level.
-        let g =
-            nalgebra::Matrix3x4::new(1.0, 2.0, 3.0, 4.0, 0.5, 1.0, 1.5, 2.0, 1.0, 0.0, 1.0, 0.0);
-        let gg3 = g.transpose() * g; // 4x4 of rank 2
-                                     // RANK_TOL (1e-12) is below f32 rounding: only the f64 core can see this rank loss.
-        #[cfg(not(octolink_f32))]
-        assert!(!full_rank4(&gg3));
-        let _ = gg3;
-        assert!(full_rank4(&m));
-        assert!(full_rank3(&Matrix3::new(
-            2.0, 0.1, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0, 0.5
-        )));
-    }
-}
-
 /// Entries below this fraction of their column's largest are rounding, set to exactly 0.
 const CLEAN_REL: Real = 1e-10;
 
@@ -267,4 +231,37 @@ pub(super) fn masked_pseudo_inverse(g: &Effectiveness, mask: u16, rotor_count: u
         }
     }
     one(PseudoInverse::zeros(), Authority::None)
+}
+
+#[cfg(test)]
+mod eigen_tests {
+    use super::*;
+
+    /// Jacobi eigenvalues match nalgebra's SymmetricEigen (sorted) within rounding.
+    #[test]
+    fn jacobi_eigenvalues_match_nalgebra() {
+        let a = Matrix4::new(
+            4.0, 1.0, -2.0, 0.5, 1.0, 3.0, 0.0, -1.0, -2.0, 0.0, 5.0, 2.0, 0.5, -1.0, 2.0, 1.0,
+        );
+        let m = a * a.transpose();
+        let mut ours = symmetric_eigenvalues(m);
+        let mut theirs: [Real; 4] = nalgebra::SymmetricEigen::new(m).eigenvalues.into();
+        ours.sort_by(|x, y| x.total_cmp(y));
+        theirs.sort_by(|x, y| x.total_cmp(y));
+        for (o, t) in ours.iter().zip(theirs) {
+            assert!(
+                (o - t).abs() <= 4096.0 * Real::EPSILON * theirs[3],
+                "{ours:?} vs {theirs:?}"
+            );
+        }
+        // Rank 3: one eigenvalue at rounding level.
+        let g =
+            nalgebra::Matrix3x4::new(1.0, 2.0, 3.0, 4.0, 0.5, 1.0, 1.5, 2.0, 1.0, 0.0, 1.0, 0.0);
+        let gg3 = g.transpose() * g; // 4x4 of rank 2
+        assert!(!full_rank4(&gg3));
+        assert!(full_rank4(&m));
+        assert!(full_rank3(&Matrix3::new(
+            2.0, 0.1, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0, 0.5
+        )));
+    }
 }
