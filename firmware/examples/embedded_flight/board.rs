@@ -291,9 +291,8 @@ fn main() -> ! {
     } else {
         cortex_m_semihosting::debug::EXIT_FAILURE
     });
-    loop {
-        cortex_m::asm::udf();
-    }
+    // Not reached (QEMU stops at the exit call); a board without a debugger halts here.
+    cortex_m::asm::udf()
 }
 
 /// Reports the panic and fails, in builds with `OCTOLINK_PANIC_REPORT=1` (to find a panic path).
@@ -305,9 +304,8 @@ fn panic(info: &core::panic::PanicInfo) -> ! {
         let _ = writeln!(out, "PANIC: {info}");
     }
     cortex_m_semihosting::debug::exit(cortex_m_semihosting::debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::udf();
-    }
+    // Not reached (QEMU stops at the exit call); a board without a debugger halts here.
+    cortex_m::asm::udf()
 }
 
 /// The link-time "no panic paths" check: this handler calls a function that exists nowhere, so
