@@ -3,6 +3,11 @@
 //! `#[path] mod` per file of `../tests/*.rs`, which `tests/shared.rs` includes: every firmware
 //! integration test also runs against the f32 core, a new test file included without an edit here
 //! (docs/scalar.md).
+//!
+//! On a bare-metal target it also sets up the link of the embedded example
+//! (`../examples/embedded_flight/`, docs/embedded.md): `memory.x` (QEMU mps2-an386) on the
+//! linker's search path, cortex-m-rt's `link.x` as the script. `OCTOLINK_PANIC_REPORT=1` makes
+//! the example print a panic instead of failing the link on a panic path (to find the path).
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -10,6 +15,7 @@ fn main() {
     println!("cargo::rustc-check-cfg=cfg(octolink_f32)");
     println!("cargo::rustc-cfg=octolink_f32");
     println!("cargo::rerun-if-changed=build.rs");
+    embedded_example_link();
     let manifest = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
     let tests = Path::new(&manifest).join("../tests");
     println!("cargo::rerun-if-changed={}", tests.display());
@@ -36,4 +42,25 @@ fn main() {
     let dest =
         Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("shared_tests.rs");
     std::fs::write(dest, out).expect("write shared_tests.rs");
+}
+
+/// Link setup of the embedded example (module documentation); nothing on the host.
+fn embedded_example_link() {
+    const MEMORY_X: &str = "../examples/embedded_flight/memory.x";
+    println!("cargo::rerun-if-changed={MEMORY_X}");
+    println!("cargo::rerun-if-env-changed=OCTOLINK_PANIC_REPORT");
+    println!("cargo::rustc-check-cfg=cfg(octolink_panic_report)");
+    if std::env::var_os("OCTOLINK_PANIC_REPORT").is_some_and(|v| v == "1") {
+        println!("cargo::rustc-cfg=octolink_panic_report");
+    }
+    if std::env::var("TARGET")
+        .unwrap_or_default()
+        .starts_with("thumb")
+    {
+        let out = std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR");
+        let out = Path::new(&out);
+        std::fs::copy(MEMORY_X, out.join("memory.x")).expect("the example's memory.x is readable");
+        println!("cargo::rustc-link-search={}", out.display());
+        println!("cargo::rustc-link-arg-examples=-Tlink.x");
+    }
 }

@@ -9,7 +9,8 @@
 //! estimator in flight) and `docs/failure-detection.md`.
 //!
 //! Files: this one (the object, its accessors and requests), `step` (one control step),
-//! `config` (parameters -> control stack), `failures` (failure detector -> actions).
+//! `config` (parameters -> control stack), `failures` (failure detector -> actions), `probe`
+//! (stage markers for profiling a step on a board).
 //!
 //! `Vehicle::step(now, state, sensors)` is what a flight controller's main loop calls at its control
 //! rate. The caller (SITL or a real board's glue) passes time, the state estimate and a few sensor
@@ -36,6 +37,7 @@ use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
 
 mod config;
 mod failures;
+pub mod probe;
 mod step;
 
 pub use config::COMP_RAMP_S;
@@ -112,8 +114,12 @@ pub const VEHICLE_MAX_ESTIMATOR_ORDER: usize = 8;
 
 impl Vehicle {
     /// Flight software for `model` with parameters `params`.
+    ///
+    /// Built as one aggregate with no later moves, so that the optimiser writes it straight into
+    /// its destination: a board can put it in a `static` (docs/embedded.md, "Static placement";
+    /// `firmware/examples/embedded_flight/board.rs` writes it into a `static` cell at start-up).
     pub fn new(model: VehicleModel, params: Params) -> Self {
-        let control = ControlStack::without_estimator(
+        let mut control = ControlStack::without_estimator(
             config::controller_kind(&params),
             Self::controller_params(
                 &model,
@@ -121,7 +127,9 @@ impl Vehicle {
                 crate::allocation::all_rotors_mask(model.airframe.rotor_count()),
             ),
         );
-        let mut v = Self {
+        // A fresh stack has no compensation to ramp out: the estimator OCT_EST_* asks for, now.
+        config::sync_estimator(&mut control, &params, config::DEFAULT_DT_S);
+        Self {
             allocator: Allocator::new(&model.airframe),
             model,
             params,
@@ -138,9 +146,7 @@ impl Vehicle {
             last_step_s: None,
             dt_s: config::DEFAULT_DT_S,
             estimation: Estimation::new(),
-        };
-        v.sync_estimator();
-        v
+        }
     }
 
     /// Power cycle: a new commander (disarmed, Hold, no flight termination, no home), every rotor

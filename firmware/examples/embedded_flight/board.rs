@@ -1,0 +1,322 @@
+//! The board side: SysTick as an instruction counter, semihosting output and exit, the stack
+//! measurement, and the panic handler that makes a surviving panic path a link error.
+
+use crate::flight::{self, Console, Counter, Line};
+use core::mem::{size_of, MaybeUninit};
+use cortex_m::peripheral::{syst::SystClkSource, SYST};
+use cortex_m_rt::entry;
+use firmware::vehicle::Vehicle;
+
+/// Stack budget, bytes (issue 14: <= 8 KiB).
+const STACK_BUDGET_B: u32 = 8 * 1024;
+/// What cortex-m-rt's `paint-stack` writes over the whole stack at reset.
+const PAINT: u32 = 0xCCCC_CCCC;
+
+/// SysTick counting down from 2^24 - 1 at the core clock, extended to 32 bits in software.
+/// Under `-icount shift=0` QEMU advances the clock by 1 ns per instruction, so one count is a
+/// fixed number of instructions: 40 on mps2-an386 (25 MHz SysTick clock), calibrated at start
+/// against 20 000 `nop`s and printed. Counts are returned in instructions (resolution 40).
+struct SysTickCounter {
+    last: u32,
+    total: u32,
+    instr_per_count: u32,
+}
+
+impl SysTickCounter {
+    fn start(mut syst: SYST) -> Self {
+        syst.set_clock_source(SystClkSource::Core);
+        syst.set_reload(0x00FF_FFFF);
+        syst.clear_current();
+        syst.enable_counter();
+        let mut c = Self {
+            last: SYST::get_current(),
+            total: 0,
+            instr_per_count: 1,
+        };
+        let c0 = c.now();
+        // SAFETY: `nop` has no effect.
+        unsafe { core::arch::asm!(".rept 20000", "nop", ".endr", options(nomem, nostack)) };
+        let counts = c.now().wrapping_sub(c0);
+        c.instr_per_count = (CALIBRATION_NOPS + counts / 2)
+            .checked_div(counts)
+            .unwrap_or(1)
+            .max(1);
+        c
+    }
+}
+
+/// Length of the calibration run, instructions.
+const CALIBRATION_NOPS: u32 = 20_000;
+
+impl Counter for SysTickCounter {
+    const REAL: bool = true;
+    #[inline(always)]
+    fn now(&mut self) -> u32 {
+        let v = SYST::get_current();
+        self.total = self.total.wrapping_add(
+            (self.last.wrapping_sub(v) & 0x00FF_FFFF).wrapping_mul(self.instr_per_count),
+        );
+        self.last = v;
+        self.total
+    }
+}
+
+struct Semihosting(Option<cortex_m_semihosting::hio::HostStream>);
+
+impl Console for Semihosting {
+    fn write(&mut self, bytes: &[u8]) {
+        if let Some(out) = self.0.as_mut() {
+            let _ = out.write_all(bytes);
+        }
+    }
+}
+
+extern "C" {
+    static _stack_start: u32;
+    static _stack_end: u32;
+}
+
+/// Bytes of stack used so far: from the top down to the lowest word that is no longer painted.
+fn stack_used_b() -> u32 {
+    let top = core::ptr::addr_of!(_stack_start) as usize;
+    let mut p = core::ptr::addr_of!(_stack_end) as usize;
+    // SAFETY: [_stack_end, _stack_start) is the stack, RAM owned by this program; reading it
+    // with volatile loads races with nothing (single thread, no interrupts enabled).
+    while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == PAINT {
+        p += 4;
+    }
+    (top - p) as u32
+}
+
+/// Instructions of one call of the maths primitives the core uses (libm's and
+/// `firmware::fastmath`'s), on an argument the optimiser cannot see.
+fn primitive_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
+    use core::hint::black_box;
+    use firmware::fastmath;
+    use nalgebra::{ComplexField, RealField};
+    let x = black_box(0.7f32);
+    let mut l = Line::new();
+    let mut cost = |name: &str, f: &dyn Fn(f32) -> f32| {
+        // Averaged over 25 calls: the counter's resolution is 40 instructions.
+        let c0 = counter.now();
+        for _ in 0..25 {
+            black_box(f(black_box(x)));
+        }
+        let n = counter.now().wrapping_sub(c0) / 25;
+        l.str("  ").str(name).str(" ").num(u64::from(n));
+        l.send(console);
+    };
+    cost("libm sqrtf", &|v| ComplexField::sqrt(v));
+    cost("fastmath::sqrt_f32", &fastmath::sqrt_f32);
+    cost("libm sinf", &|v| ComplexField::sin(v));
+    cost("libm cosf", &|v| ComplexField::cos(v));
+    cost("libm tanf", &|v| ComplexField::tan(v));
+    cost("libm atan2f", &|v| RealField::atan2(v, 0.3));
+    cost("libm asinf", &|v| ComplexField::asin(v));
+    cost("fastmath::sin_cos_f32", &|v| {
+        let (s, c) = fastmath::sin_cos_f32(v);
+        s + c
+    });
+    block_costs(counter, console);
+}
+
+/// Instructions of the core's building blocks on a tilted, turning quad-x (one call each,
+/// averaged over 25 calls), to see where a step goes.
+fn block_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
+    use core::hint::black_box;
+    use firmware::allocation::Allocator;
+    use firmware::control::estimator::{EstimatorParams, MomentumEstimator, MomentumMeasurement};
+    use firmware::control::geometric::{GeometricController, GeometricGains, GeometricParams};
+    use firmware::state::{VehicleState, Wrench};
+    use firmware::trajectory::FlatOutput;
+    use firmware::{so3, Vec3};
+    let [(_, Some(model)), _] = crate::airframes() else {
+        return;
+    };
+    let mut s = VehicleState::at_rest(Vec3::new(0.1, -0.2, -2.5));
+    s.rot_frd_to_ned = so3::rot_from_euler_zyx(0.12, -0.08, 0.4);
+    s.rate_frd_rad_s = Vec3::new(0.05, -0.02, 0.1);
+    s.vel_ned_m_s = Vec3::new(0.2, 0.0, -0.1);
+    let s = black_box(s);
+    let alloc = Allocator::new(&model.airframe);
+    let hover = Wrench {
+        thrust_n: 14.7,
+        torque_frd_nm: Vec3::new(0.01, -0.02, 0.005),
+    };
+    let omega = alloc.allocate(&hover).omega_rad_s;
+    let mut est = MomentumEstimator::<8>::new(EstimatorParams {
+        mass_kg: model.mass_kg,
+        inertia_frd_kgm2: model.inertia_frd_kgm2,
+        order: 1,
+        pole_rad_s: 10.0,
+        dt_s: 1e-3,
+    })
+    .ok();
+    let geo = GeometricController::new(GeometricParams {
+        mass_kg: model.mass_kg,
+        inertia_frd_kgm2: model.inertia_frd_kgm2,
+        gains: GeometricGains::seed(),
+        max_tilt_rad: Some(0.6),
+    });
+    let reference = FlatOutput::hover(Vec3::new(0.0, 0.0, -2.5), 0.3);
+    let mut l = Line::new();
+    let mut cost = |name: &str, f: &mut dyn FnMut()| {
+        let c0 = counter.now();
+        for _ in 0..25 {
+            f();
+        }
+        let n = counter.now().wrapping_sub(c0) / 25;
+        l.str("  ").str(name).str(" ").num(u64::from(n));
+        l.send(console);
+    };
+    cost("so3::euler_zyx", &mut || {
+        black_box(so3::euler_zyx(&black_box(s).rot_frd_to_ned));
+    });
+    cost("MomentumMeasurement::from_state", &mut || {
+        let _ = black_box(MomentumMeasurement::from_state(&black_box(s)));
+    });
+    let meas = MomentumMeasurement::from_state(&s).ok();
+    cost("MomentumEstimator::update (order 1)", &mut || {
+        if let (Some(e), Some(m)) = (est.as_mut(), meas.as_ref()) {
+            let _ = black_box(e.update(black_box(m), &hover));
+        }
+    });
+    cost("Allocator::wrench_of", &mut || {
+        black_box(alloc.wrench_of(&black_box(omega)));
+    });
+    cost("Allocator::allocate", &mut || {
+        black_box(alloc.allocate(&black_box(hover)));
+    });
+    cost("GeometricController::update", &mut || {
+        black_box(geo.update(&black_box(s), &reference, &Vec3::zeros(), &Vec3::zeros()));
+    });
+}
+
+/// Paint the free stack again (from its bottom up to 256 bytes below the current stack pointer),
+/// so that [`stack_used_b`] then measures what runs after this call.
+#[inline(never)]
+fn repaint_stack() {
+    let sp = cortex_m::register::msp::read() as usize;
+    let mut p = core::ptr::addr_of!(_stack_end) as usize;
+    while p + 256 < sp {
+        // SAFETY: below the stack pointer by more than this frame: unused stack, owned by us.
+        unsafe { core::ptr::write_volatile(p as *mut u32, PAINT) };
+        p += 4;
+    }
+}
+
+/// The core's vehicle, in a static (docs/embedded.md, "Static placement"): `.bss`, written in
+/// place by `Vehicle::new` at start-up.
+static mut VEHICLE: MaybeUninit<Vehicle> = MaybeUninit::uninit();
+
+/// Build the vehicle for `model` into [`VEHICLE`] (out of line: its temporaries leave the stack
+/// when it returns).
+#[inline(never)]
+fn init_vehicle(model: &firmware::vehicle::VehicleModel) -> &'static mut Vehicle {
+    // SAFETY: single-threaded, no interrupt touches VEHICLE, and the caller drops the previous
+    // reference before calling again; `write` drops nothing (Vehicle has no Drop).
+    #[allow(static_mut_refs)]
+    unsafe {
+        VEHICLE.write(Vehicle::new(*model, flight::flight_params()))
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    // SAFETY: the only use of the core peripherals in this program.
+    let cp = unsafe { cortex_m::Peripherals::steal() };
+    let mut counter = SysTickCounter::start(cp.SYST);
+    let mut console = Semihosting(cortex_m_semihosting::hio::hstdout().ok());
+    let mut l = Line::new();
+
+    l.str("SysTick: ")
+        .num(u64::from(counter.instr_per_count))
+        .str(" instructions per count (20000 nop), figures below in instructions");
+    l.send(&mut console);
+    primitive_costs(&mut counter, &mut console);
+
+    // `flights`: both airframes flew the script; `targets`: issue 14's budgets held.
+    let (mut flights, mut targets) = (true, true);
+    // Stack peaks: start-up (Vehicle::new included) and the control loop alone.
+    let (mut init_stack_b, mut loop_stack_b) = (0u32, 0u32);
+    for (name, model) in crate::airframes() {
+        let Some(model) = model else {
+            l.str(name).str(": airframe does not build");
+            l.send(&mut console);
+            flights = false;
+            continue;
+        };
+        let vehicle = init_vehicle(&model);
+        init_stack_b = init_stack_b.max(stack_used_b());
+        repaint_stack();
+        let report = flight::fly(vehicle, &model, &mut counter);
+        loop_stack_b = loop_stack_b.max(stack_used_b());
+        repaint_stack();
+        targets &= flight::print_report::<SysTickCounter>(name, &report, &mut console);
+        flights &= report.flight_ok();
+    }
+    l.str("stack used by the control loop (steps, requests, model, counting): ")
+        .num(u64::from(loop_stack_b))
+        .str(" bytes, budget ")
+        .num(u64::from(STACK_BUDGET_B))
+        .str(if loop_stack_b <= STACK_BUDGET_B {
+            " met"
+        } else {
+            " EXCEEDED"
+        });
+    l.send(&mut console);
+    l.str("stack used at start-up (Vehicle::new into the static): ")
+        .num(u64::from(init_stack_b))
+        .str(" bytes, budget ")
+        .num(u64::from(STACK_BUDGET_B))
+        .str(if init_stack_b <= STACK_BUDGET_B {
+            " met"
+        } else {
+            " EXCEEDED"
+        });
+    l.send(&mut console);
+    l.str("size_of::<Vehicle>(): ")
+        .num(size_of::<Vehicle>() as u64)
+        .str(" bytes (static, .bss)");
+    l.send(&mut console);
+    targets &= loop_stack_b <= STACK_BUDGET_B && init_stack_b <= STACK_BUDGET_B;
+    l.str("embedded_flight: flights ")
+        .str(if flights { "PASS" } else { "FAIL" })
+        .str(", targets ")
+        .str(if targets { "MET" } else { "NOT MET" });
+    l.send(&mut console);
+    let ok = flights && targets;
+    cortex_m_semihosting::debug::exit(if ok {
+        cortex_m_semihosting::debug::EXIT_SUCCESS
+    } else {
+        cortex_m_semihosting::debug::EXIT_FAILURE
+    });
+    // Not reached (QEMU stops at the exit call); a board without a debugger halts here.
+    cortex_m::asm::udf()
+}
+
+/// Reports the panic and fails, in builds with `OCTOLINK_PANIC_REPORT=1` (to find a panic path).
+#[cfg(octolink_panic_report)]
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo) -> ! {
+    use core::fmt::Write;
+    if let Ok(mut out) = cortex_m_semihosting::hio::hstdout() {
+        let _ = writeln!(out, "PANIC: {info}");
+    }
+    cortex_m_semihosting::debug::exit(cortex_m_semihosting::debug::EXIT_FAILURE);
+    // Not reached (QEMU stops at the exit call); a board without a debugger halts here.
+    cortex_m::asm::udf()
+}
+
+/// The link-time "no panic paths" check: this handler calls a function that exists nowhere, so
+/// the example links only when the optimiser removed every call to the panic machinery.
+#[cfg(not(octolink_panic_report))]
+#[panic_handler]
+fn panic(_info: &core::panic::PanicInfo) -> ! {
+    extern "Rust" {
+        #[link_name = "\n\nerror: a panic path survives in the embedded build (see docs/embedded.md: rebuild with OCTOLINK_PANIC_REPORT=1 to find it)\n\n"]
+        fn panic_path_survives() -> !;
+    }
+    // SAFETY: never runs: the symbol is undefined on purpose, so a reachable call fails the link.
+    unsafe { panic_path_survives() }
+}
