@@ -2,8 +2,10 @@
 //!
 //! Owns the 6-DOF plant (rigid body, rotors with motor lag, ground contact, disturbances: wind
 //! through body drag, seeded gust, payload, external wrench; true rotor failures; the preset
-//! vehicles), the environment (per-rotor ground and ceiling effect) and the battery. May use `firmware` only; never MAVLink,
+//! vehicles), the environment (per-rotor ground and ceiling effect), the battery and the sensor
+//! models (IMU, baro, mag, GPS, rangefinder; seeded, with injected sensor failures). May use `firmware` only; never MAVLink,
 //! clocks, sockets or files. Units SI, world frame NED, body frame FRD.
 pub mod battery;
 pub mod environment;
 pub mod plant;
+pub mod sensors;
