@@ -7,6 +7,7 @@
 
 use crate::mavlink::geo::GeoOrigin;
 use crate::physics::battery::Battery;
+use firmware::sensors::SensorFrame;
 use firmware::state::VehicleState;
 use firmware::vehicle::{Sensors, Vehicle};
 
@@ -49,8 +50,15 @@ impl LinkCtx<'_> {
 pub struct Snapshot<'a> {
     /// Simulation time since boot, s.
     pub now_s: f64,
-    /// True state (SITL reports ground truth as the estimate).
+    /// The flight software's state estimate (`Vehicle::estimate`: the EKF's with EKF2_EN = 1,
+    /// else the true state it was given): what the position and attitude messages report.
     pub state: &'a VehicleState,
+    /// Ground truth (local NED about the origin, FRD body), for HIL_STATE_QUATERNION.
+    pub truth: VehicleState,
+    /// The last sample of each sensor model (`physics::sensors`), for the sensor messages.
+    pub raw: SensorFrame,
+    /// Time since the last GPS sample, s (None: none yet).
+    pub gps_age_s: Option<f64>,
     /// Acceleration, NED, m/s^2 (for HIL_STATE_QUATERNION).
     pub accel_ned_m_s2: [f64; 3],
     /// The flight software.
@@ -86,10 +94,15 @@ pub struct SnapExtra {
     pub ftp: bool,
     /// Last rotor speed commands, rad/s (see [`Snapshot::omega_cmd_rad_s`]).
     pub omega_cmd_rad_s: [f64; firmware::airframe::MAX_ROTORS],
+    /// The last sample of each sensor (see [`Snapshot::raw`]).
+    pub raw: SensorFrame,
+    /// Simulation time of the last GPS sample, s (None: none yet).
+    pub gps_last_s: Option<f64>,
 }
 
 impl SnapExtra {
-    /// A telemetry snapshot at `now_s` (s since boot).
+    /// A telemetry snapshot at `now_s` (s since boot) of the true state `state`; the messages
+    /// report the vehicle's estimate.
     pub fn snapshot<'b>(
         &'b self,
         now_s: f64,
@@ -98,7 +111,10 @@ impl SnapExtra {
     ) -> Snapshot<'b> {
         Snapshot {
             now_s,
-            state,
+            state: vehicle.estimate(),
+            truth: *state,
+            raw: self.raw,
+            gps_age_s: self.gps_last_s.map(|t| (now_s - t).max(0.0)),
             accel_ned_m_s2: self.accel_ned_m_s2,
             vehicle,
             battery: &self.battery,

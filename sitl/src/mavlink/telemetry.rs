@@ -1,6 +1,8 @@
 //! Telemetry: builds the MAVLink messages a PX4 autopilot streams, from the simulated vehicle, and
 //! schedules them at PX4's per-link default rates ([`sets`]; changeable with SET_MESSAGE_INTERVAL).
-//! The IMU, odometry, outputs, time and estimator messages are built in [`extra`].
+//! Positions, attitude and odometry report the flight software's estimate (`Snapshot::state`);
+//! the sensor messages, ESTIMATOR_STATUS and the ground truth (HIL_STATE_QUATERNION) are built in
+//! [`sensors`]; odometry, outputs and time in [`extra`].
 //! One [`Scheduler`] serves one link (PX4 runs one `Mavlink` instance, with its own streams, per
 //! link): the bridge keeps one per endpoint. HEARTBEAT's interval cannot be changed (PX4's
 //! `MavlinkReceiver::set_message_interval` refuses it), so no peer can make the vehicle go silent.
@@ -21,6 +23,7 @@ use num_traits::FromPrimitive;
 pub use sets::LinkMode;
 
 pub mod extra;
+pub mod sensors;
 pub mod sets;
 
 /// Octolink's version in AUTOPILOT_VERSION (major.minor.patch, reported as PX4-style 1.15.0 so that
@@ -152,6 +155,9 @@ fn debug_vect(now_s: f64, name: &str, v: [f64; 3]) -> MavMessage {
 
 /// Build message `id` for the current snapshot; `None` if Octolink does not produce it.
 pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
+    if let Some(m) = sensors::build(id, s) {
+        return Some(m);
+    }
     let c = s.vehicle.commander();
     let st = s.state;
     let rpy = euler_zyx(&st.rot_frd_to_ned);
@@ -193,33 +199,6 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 onboard_control_sensors_enabled_extended: MavSysStatusSensorExtended::empty(),
                 onboard_control_sensors_health_extended: MavSysStatusSensorExtended::empty(),
                 ..Default::default()
-            })
-        }
-        GPS_RAW_INT_DATA::ID => {
-            let (lat, lon, alt) = geodetic(s);
-            let v = st.vel_ned_m_s;
-            let gs = (v.x * v.x + v.y * v.y).sqrt();
-            MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
-                time_usec: us(s.now_s),
-                lat,
-                lon,
-                alt,
-                eph: 70,
-                epv: 100,
-                vel: (gs * 100.0) as u16,
-                cog: if gs > 0.1 {
-                    heading_cdeg(v.y.atan2(v.x))
-                } else {
-                    0
-                },
-                fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
-                satellites_visible: 12,
-                alt_ellipsoid: alt,
-                h_acc: 500,
-                v_acc: 800,
-                vel_acc: 200,
-                hdg_acc: 0,
-                yaw: 0,
             })
         }
         ATTITUDE_DATA::ID => MavMessage::ATTITUDE(ATTITUDE_DATA {
@@ -280,31 +259,6 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 climb: -v.z as f32,
                 heading: (rpy.z.to_degrees().rem_euclid(360.0)) as i16,
                 throttle: (thrust * 100.0).round() as u16,
-            })
-        }
-        HIL_STATE_QUATERNION_DATA::ID => {
-            let (lat, lon, alt) = geodetic(s);
-            let a = s.accel_ned_m_s2;
-            // Specific force in body axes, milli-g.
-            let g = nalgebra::Vector3::new(a[0], a[1], a[2] - firmware::GRAVITY_M_S2);
-            let f = st.rot_frd_to_ned.transpose() * g / firmware::GRAVITY_M_S2 * 1000.0;
-            MavMessage::HIL_STATE_QUATERNION(HIL_STATE_QUATERNION_DATA {
-                time_usec: us(s.now_s),
-                attitude_quaternion: quat(st),
-                rollspeed: w.x as f32,
-                pitchspeed: w.y as f32,
-                yawspeed: w.z as f32,
-                lat,
-                lon,
-                alt,
-                vx: cm_s(st.vel_ned_m_s.x),
-                vy: cm_s(st.vel_ned_m_s.y),
-                vz: cm_s(st.vel_ned_m_s.z),
-                ind_airspeed: 0,
-                true_airspeed: 0,
-                xacc: f.x.round() as i16,
-                yacc: f.y.round() as i16,
-                zacc: f.z.round() as i16,
             })
         }
         ALTITUDE_DATA::ID => {

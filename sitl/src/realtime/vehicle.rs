@@ -4,11 +4,13 @@
 //! [`super::run`] (or a test) decides where they come from and go.
 //!
 //! Each tick: hand the inbound messages to the bridge (each under the panic boundary
-//! [`guard::contain`]: one whose handling panics is counted and dropped), step the flight
-//! software on the true state (ESC telemetry: the plant's true rotor speeds), forward its events
+//! [`guard::contain`]: one whose handling panics is counted and dropped), sample the sensor
+//! models (`sensing`: `Sensors.raw`), step the flight software (on the true state with
+//! EKF2_EN = 0, on its estimate from the samples with 1; ESC telemetry: the plant's true rotor
+//! speeds), forward its events
 //! as STATUSTEXT, step the mission protocol, step the plant with the rotor commands, drain the
 //! battery, queue the telemetry that is due. Changed SITL parameters (SIM_*) and injected motor
-//! failures reach the plant before the flight software steps; an accepted reboot or shutdown
+//! and sensor failures reach the plant and the sensors before the flight software steps; an accepted reboot or shutdown
 //! (`power`) right after the messages. May use every lower wing.
 
 use super::error::SitlError;
@@ -21,8 +23,10 @@ use crate::mavlink::guard;
 use crate::mavlink::wire::{Inbound, Outbound};
 use crate::physics::battery::Battery;
 use crate::physics::plant::{Disturbance, Plant};
+use crate::physics::sensors::SensorSuite;
 use firmware::commander::Severity;
 use firmware::params::{ParamType, Params};
+use firmware::sensors::SensorFrame;
 use firmware::state::VehicleState;
 use firmware::vehicle::{Sensors, Vehicle, VehicleOutput};
 use firmware::{Vec3, GRAVITY_M_S2};
@@ -56,6 +60,10 @@ pub struct SimVehicle {
     last_output: Option<VehicleOutput>,
     /// Shut down by MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN (see `power`).
     powered_off: bool,
+    /// The sensor models (see `sensing`).
+    sensors: SensorSuite,
+    /// Simulation time of the last GPS sample delivered, s.
+    gps_last_s: Option<f64>,
 }
 
 impl SimVehicle {
@@ -67,6 +75,11 @@ impl SimVehicle {
         let start = VehicleState::at_rest(Vec3::new(0.0, 0.0, -gear_height_m));
         let plant =
             Plant::new(d.plant.clone(), start).map_err(|e| SitlError::Plant(e.to_string()))?;
+        let sensors = SensorSuite::new(&sensing::sensor_config(
+            &SimParams::default(),
+            spec.system_id,
+            &origin,
+        ));
         let mut vparams = d.tune(spec.params);
         vparams
             .set("MAV_SYS_ID", f64::from(spec.system_id), ParamType::I32)
@@ -87,6 +100,8 @@ impl SimVehicle {
             accepted_sim: SimParams::default(),
             last_output: None,
             powered_off: false,
+            sensors,
+            gps_last_s: None,
         })
     }
 
@@ -160,6 +175,7 @@ impl SimVehicle {
         }
     }
 
+    /// What the flight software reads besides the raw samples (those are added for its step).
     fn sensors(&self) -> Sensors {
         let st = self.estimate();
         Sensors {
@@ -182,6 +198,8 @@ impl SimVehicle {
             system_id: self.bridge.system_id,
             accel_ned_m_s2: [a.x, a.y, a.z],
             ftp: self.bridge.ftp.available(),
+            raw: *self.sensors.last(),
+            gps_last_s: self.gps_last_s,
             omega_cmd_rad_s: self
                 .last_output
                 .as_ref()
@@ -225,7 +243,11 @@ impl SimVehicle {
             state
         };
         self.apply_world();
-        let sensors = self.sensors();
+        let raw: SensorFrame = self.sense(now_s);
+        let sensors = Sensors {
+            raw,
+            ..self.sensors()
+        };
         let out = self.vehicle.step(now_s, &state, &sensors);
         while let Some(ev) = self.vehicle.pop_event() {
             if let Some(text) = ev.text() {
@@ -273,6 +295,7 @@ impl SimVehicle {
                 }
             }
             self.applied.0 = self.bridge.sim_params.generation();
+            self.apply_sensor_params();
         }
         if failures.generation() != self.applied.1 {
             self.applied.1 = failures.generation();
@@ -282,6 +305,7 @@ impl SimVehicle {
                     self.plant.set_rotor_fault(i, *f).ok();
                 }
             }
+            self.sensors.set_faults(failures.sensors);
         }
     }
 
@@ -315,5 +339,8 @@ fn drained(b: Battery) -> Battery {
 }
 
 mod power;
+mod sensing;
+
+pub use sensing::sensor_config;
 #[cfg(test)]
 mod tests;

@@ -13,14 +13,18 @@
 //!   can end it; telemetry still goes out.
 //! - `SYSTEM_RC_SIGNAL` OFF: MANUAL_CONTROL is dropped (the manual-control-loss failsafe fires
 //!   after `COM_RC_LOSS_T`).
-//! - sensor units (0..=8): DENIED with a STATUSTEXT (the SITL has no sensor models: the flight
-//!   software sees the true state); SERVO and AVOIDANCE, and types a unit does not simulate
-//!   (GARBAGE, WRONG, ...): UNSUPPORTED, as PX4 answers them.
+//! - `SENSOR_GYRO`, `SENSOR_ACCEL`, `SENSOR_MAG`, `SENSOR_BARO`, `SENSOR_GPS`,
+//!   `SENSOR_DISTANCE_SENSOR` (instance 0 or 1: there is one of each): OK, OFF, STUCK, GARBAGE,
+//!   WRONG, SLOW, applied by the sensor models at the next tick
+//!   ([`crate::physics::sensors::faults`]); the flight software sees only what the sensors then
+//!   deliver. DELAYED and INTERMITTENT: UNSUPPORTED. Optical flow, VIO and airspeed (not
+//!   simulated): UNSUPPORTED with a STATUSTEXT.
+//! - SERVO and AVOIDANCE, and types a unit does not simulate: UNSUPPORTED, as PX4 answers them.
 //! - anything else (NaN or non-integral p1..p3, an unknown unit or type, an instance out of range):
 //!   DENIED and nothing changes.
 //!
-//! May use the bridge, the context, px4 encodings, [`crate::physics::plant::RotorFault`] and
-//! `firmware`.
+//! May use the bridge, the context, px4 encodings, [`crate::physics::plant::RotorFault`], the
+//! sensor fault types and `firmware`.
 
 use super::commands::Command;
 use super::Bridge;
@@ -28,14 +32,15 @@ use crate::mavlink::context::LinkCtx;
 use crate::mavlink::px4::{failure_type as ty, failure_unit as unit};
 use crate::mavlink::wire::{InMsg, Inbound};
 use crate::physics::plant::RotorFault;
+use crate::physics::sensors::faults::{SensorFault, SensorFaults, SensorUnit};
 use ::mavlink::dialects::common::{MavCmd, MavMessage, MavResult};
 use firmware::airframe::MAX_ROTORS;
 use firmware::commander::Request;
 
 /// STATUSTEXT of an INJECT_FAILURE refused because `SYS_FAILURE_EN` is 0.
 pub const DISABLED_TEXT: &str = "Failure injection disabled: SYS_FAILURE_EN is 0";
-/// STATUSTEXT of an INJECT_FAILURE for a sensor unit.
-pub const SENSOR_TEXT: &str = "Failure injection: sensors not simulated";
+/// STATUSTEXT of an INJECT_FAILURE for a sensor unit that is not simulated.
+pub const SENSOR_TEXT: &str = "Failure injection: sensor not simulated";
 
 /// What has been injected and not restored.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,6 +53,8 @@ pub struct InjectedFailures {
     pub mavlink_signal_off: bool,
     /// MANUAL_CONTROL is dropped.
     pub rc_signal_off: bool,
+    /// Per sensor unit, what its model should deliver.
+    pub sensors: SensorFaults,
     /// Inbound messages dropped by the two signal failures.
     pub dropped: u64,
     generation: u64,
@@ -60,6 +67,7 @@ impl Default for InjectedFailures {
             battery_off: false,
             mavlink_signal_off: false,
             rc_signal_off: false,
+            sensors: SensorFaults::default(),
             dropped: 0,
             generation: 0,
         }
@@ -67,7 +75,8 @@ impl Default for InjectedFailures {
 }
 
 impl InjectedFailures {
-    /// Moves on every accepted injection: the loop re-applies the motor faults when it does.
+    /// Moves on every accepted injection: the loop re-applies the motor and sensor faults when it
+    /// does.
     pub fn generation(&self) -> u64 {
         self.generation
     }
@@ -127,8 +136,24 @@ impl Bridge {
         let mut next = self.failures;
         let r = match u {
             0..=unit::SENSOR_LAST => {
-                self.warn(SENSOR_TEXT);
-                return DENIED;
+                let Some(su) = SensorUnit::from_failure_unit(u) else {
+                    self.warn(SENSOR_TEXT);
+                    return MavResult::MAV_RESULT_UNSUPPORTED;
+                };
+                if instance > 1 {
+                    return DENIED;
+                }
+                let fault = match t {
+                    ty::OK => SensorFault::Ok,
+                    ty::OFF => SensorFault::Off,
+                    ty::STUCK => SensorFault::Stuck,
+                    ty::GARBAGE => SensorFault::Garbage,
+                    ty::WRONG => SensorFault::Wrong,
+                    ty::SLOW => SensorFault::Slow,
+                    _ => return self.unsupported("sensors", t),
+                };
+                next.sensors.set(su, fault);
+                ACCEPTED
             }
             unit::SYSTEM_MOTOR => {
                 let n = ctx.vehicle.model().airframe.rotor_count();

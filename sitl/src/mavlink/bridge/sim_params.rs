@@ -1,4 +1,5 @@
-//! The SITL's own parameters: the simulated world (wind, payload, external wrench) and whether
+//! The SITL's own parameters: the simulated world (wind, payload, external wrench), the sensor
+//! models (`SIM_SENS_MODEL`, `SIM_GPS_USED`, `SIM_BARO_OFF_P`, `SIM_MAG_OFFSET_*`) and whether
 //! failures may be injected (`SYS_FAILURE_EN`). The flight software does not know them (a real
 //! vehicle has no `SIM_WIND_N`); the parameter protocol serves them after the firmware's table.
 //!
@@ -79,15 +80,38 @@ pub enum SimParamId {
     ExtTz,
     /// SYS_FAILURE_EN.
     FailureEn,
+    /// SIM_SENS_MODEL.
+    SensModel,
+    /// SIM_GPS_USED.
+    GpsUsed,
+    /// SIM_BARO_OFF_P.
+    BaroOffP,
+    /// SIM_MAG_OFFSET_X.
+    MagOffsetX,
+    /// SIM_MAG_OFFSET_Y.
+    MagOffsetY,
+    /// SIM_MAG_OFFSET_Z.
+    MagOffsetZ,
 }
 
 /// Number of SITL parameters.
-pub const SIM_PARAM_COUNT: usize = 12;
+pub const SIM_PARAM_COUNT: usize = 18;
 /// `param_count` of the whole list (firmware, then SITL).
 pub const TOTAL_PARAM_COUNT: usize = PARAM_COUNT + SIM_PARAM_COUNT;
 
-/// The SITL's table, in index order (all defaults 0: no wind, no payload, no wrench, failure
-/// injection disabled as in PX4).
+/// Largest |SIM_BARO_OFF_P|, Pa (about +-80 m of altitude).
+pub const MAX_BARO_OFF_PA: f64 = 1000.0;
+/// Largest |SIM_MAG_OFFSET_*|, gauss (PX4's bound).
+pub const MAX_MAG_OFFSET_GAUSS: f64 = 2.0;
+
+/// [`def`] with a default other than 0.
+const fn def_d(d: ParamDef, default: f64) -> ParamDef {
+    ParamDef { default, ..d }
+}
+
+/// The SITL's table, in index order (defaults 0: no wind, no payload, no wrench, failure
+/// injection disabled as in PX4, no sensor offsets; PX4-like sensor noise and PX4's 10 GPS
+/// satellites).
 pub static SIM_PARAM_DEFS: [ParamDef; SIM_PARAM_COUNT] = [
     def("SIM_WIND_N", ParamType::F32, "m/s", -MAX_WIND_M_S, MAX_WIND_M_S,
         "SITL: mean wind towards north (NED x), m/s; drag acts on the body's velocity relative to it."),
@@ -113,6 +137,18 @@ pub static SIM_PARAM_DEFS: [ParamDef; SIM_PARAM_COUNT] = [
         "SITL: constant external torque about body z (FRD, down), N m."),
     def("SYS_FAILURE_EN", ParamType::I32, "", 0.0, 1.0,
         "Failure injection (MAV_CMD_INJECT_FAILURE): 0 disabled (DENIED), 1 enabled. As PX4."),
+    def_d(def("SIM_SENS_MODEL", ParamType::I32, "", 0.0, 1.0,
+        "SITL: sensor models, 0 ideal (the true state, no noise), 1 PX4-like noise, bias and GPS latency (docs/estimation.md)."), 1.0),
+    def_d(def("SIM_GPS_USED", ParamType::I32, "", 0.0, 50.0,
+        "SITL: satellites the simulated GPS reports (PX4's SIM_GPS_USED; EKF2_REQ_NSATS refuses too few)."), 10.0),
+    def("SIM_BARO_OFF_P", ParamType::F32, "Pa", -MAX_BARO_OFF_PA, MAX_BARO_OFF_PA,
+        "SITL: barometer pressure offset, Pa (PX4's SIM_BARO_OFF_P; +12 Pa reads about 1 m lower)."),
+    def("SIM_MAG_OFFSET_X", ParamType::F32, "gauss", -MAX_MAG_OFFSET_GAUSS, MAX_MAG_OFFSET_GAUSS,
+        "SITL: magnetometer hard-iron offset, body x (FRD), gauss (PX4's SIM_MAG_OFFSET_X)."),
+    def("SIM_MAG_OFFSET_Y", ParamType::F32, "gauss", -MAX_MAG_OFFSET_GAUSS, MAX_MAG_OFFSET_GAUSS,
+        "SITL: magnetometer hard-iron offset, body y (FRD), gauss."),
+    def("SIM_MAG_OFFSET_Z", ParamType::F32, "gauss", -MAX_MAG_OFFSET_GAUSS, MAX_MAG_OFFSET_GAUSS,
+        "SITL: magnetometer hard-iron offset, body z (FRD), gauss."),
 ];
 
 /// Current values of the SITL parameters.
@@ -124,8 +160,12 @@ pub struct SimParams {
 
 impl Default for SimParams {
     fn default() -> Self {
+        let mut values = [0.0; SIM_PARAM_COUNT];
+        for (v, d) in values.iter_mut().zip(SIM_PARAM_DEFS.iter()) {
+            *v = d.default;
+        }
         Self {
-            values: [0.0; SIM_PARAM_COUNT],
+            values,
             generation: 0,
         }
     }
@@ -217,6 +257,31 @@ impl SimParams {
     pub fn failure_injection_enabled(&self) -> bool {
         self.get_id(SimParamId::FailureEn) >= 1.0
     }
+
+    /// `SIM_SENS_MODEL` = 1: PX4-like sensor noise (else ideal sensors).
+    pub fn noisy_sensors(&self) -> bool {
+        self.get_id(SimParamId::SensModel) >= 1.0
+    }
+
+    /// `SIM_GPS_USED`: satellites reported.
+    pub fn gps_satellites(&self) -> u8 {
+        self.get_id(SimParamId::GpsUsed) as u8
+    }
+
+    /// `SIM_BARO_OFF_P`, Pa.
+    pub fn baro_offset_pa(&self) -> f64 {
+        self.get_id(SimParamId::BaroOffP)
+    }
+
+    /// `SIM_MAG_OFFSET_X/Y/Z`: hard-iron offset, body FRD, gauss.
+    pub fn mag_offset_frd_gauss(&self) -> [f64; 3] {
+        use SimParamId as P;
+        [
+            self.get_id(P::MagOffsetX),
+            self.get_id(P::MagOffsetY),
+            self.get_id(P::MagOffsetZ),
+        ]
+    }
 }
 
 #[cfg(test)]
@@ -245,6 +310,12 @@ mod tests {
             SimParamId::ExtTy,
             SimParamId::ExtTz,
             SimParamId::FailureEn,
+            SimParamId::SensModel,
+            SimParamId::GpsUsed,
+            SimParamId::BaroOffP,
+            SimParamId::MagOffsetX,
+            SimParamId::MagOffsetY,
+            SimParamId::MagOffsetZ,
         ]
         .into_iter()
         .enumerate()

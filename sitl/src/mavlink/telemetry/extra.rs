@@ -1,12 +1,6 @@
-//! The messages MAVSDK Telemetry and ROS users read beyond the core set: HIGHRES_IMU, SCALED_IMU,
-//! RAW_IMU, ODOMETRY, SYSTEM_TIME, SERVO_OUTPUT_RAW, ACTUATOR_OUTPUT_STATUS, ESTIMATOR_STATUS,
-//! GPS_GLOBAL_ORIGIN and PROTOCOL_VERSION.
-//!
-//! The IMU is ideal (no noise, bias or delay) until sensor models exist: specific force is the
-//! plant's acceleration minus gravity in body FRD axes, rates are the true body rates, the
-//! magnetometer is a fixed earth field ([`EARTH_FIELD_NED_GAUSS`]) rotated into FRD, pressure is
-//! the ISA standard atmosphere at the true altitude AMSL. RAW_IMU carries the SCALED_IMU values
-//! (an ideal sensor with unit scale). Motor outputs are PWM µs, 1000 + 1000 · ω/ω_max while armed,
+//! The messages MAVSDK Telemetry and ROS users read beyond the core set: ODOMETRY (the estimate),
+//! SYSTEM_TIME, SERVO_OUTPUT_RAW, ACTUATOR_OUTPUT_STATUS, GPS_GLOBAL_ORIGIN and PROTOCOL_VERSION
+//! (the IMU, pressure, GPS and estimator messages are in [`super::sensors`]). Motor outputs are PWM µs, 1000 + 1000 · ω/ω_max while armed,
 //! [`PWM_DISARMED_US`] when disarmed, as PX4's PWM_MAIN_DISn default.
 //!
 //! May use `context` (the [`Snapshot`]) and `firmware`.
@@ -17,11 +11,7 @@
 use crate::mavlink::context::Snapshot;
 use ::mavlink::dialects::common::*;
 use ::mavlink::MessageData;
-use firmware::GRAVITY_M_S2;
-use nalgebra::Vector3;
 
-/// Earth magnetic field used by the ideal magnetometer, NED, gauss (about Zurich, PX4's SITL home).
-pub const EARTH_FIELD_NED_GAUSS: [f64; 3] = [0.21, 0.01, 0.43];
 /// PWM sent for a motor while disarmed, µs (PX4's PWM_MAIN_DISn default).
 pub const PWM_DISARMED_US: u16 = 900;
 /// MAVLink protocol version served in PROTOCOL_VERSION (2.0 = 200; 1.0 = 100 is the minimum).
@@ -33,28 +23,6 @@ fn ms(now_s: f64) -> u32 {
 
 fn us(now_s: f64) -> u64 {
     (now_s * 1e6) as u64
-}
-
-/// Specific force (what an ideal accelerometer measures), body FRD, m/s^2: -9.81 on z at rest.
-pub fn specific_force_frd_m_s2(s: &Snapshot) -> Vector3<f64> {
-    let a = s.accel_ned_m_s2;
-    let f_ned = Vector3::new(a[0], a[1], a[2] - GRAVITY_M_S2);
-    s.state.rot_frd_to_ned.transpose() * f_ned
-}
-
-/// Ideal magnetometer, body FRD, gauss.
-pub fn mag_frd_gauss(s: &Snapshot) -> Vector3<f64> {
-    let m = EARTH_FIELD_NED_GAUSS;
-    s.state.rot_frd_to_ned.transpose() * Vector3::new(m[0], m[1], m[2])
-}
-
-/// ISA static pressure at altitude `alt_amsl_m` (m), hPa (troposphere formula).
-pub fn isa_pressure_hpa(alt_amsl_m: f64) -> f64 {
-    1013.25 * (1.0 - 2.255_77e-5 * alt_amsl_m).max(0.0).powf(5.255_88)
-}
-
-fn sat_i16(v: f64) -> i16 {
-    v.round().clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16
 }
 
 /// Motor outputs, PWM µs, motor order; 0 beyond the rotor count.
@@ -80,63 +48,6 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
     let st = s.state;
     let w = st.rate_frd_rad_s;
     Some(match id {
-        HIGHRES_IMU_DATA::ID => {
-            let f = specific_force_frd_m_s2(s);
-            let m = mag_frd_gauss(s);
-            let alt = s.origin.alt_amsl_m - st.pos_ned_m.z;
-            MavMessage::HIGHRES_IMU(HIGHRES_IMU_DATA {
-                time_usec: us(s.now_s),
-                xacc: f.x as f32,
-                yacc: f.y as f32,
-                zacc: f.z as f32,
-                xgyro: w.x as f32,
-                ygyro: w.y as f32,
-                zgyro: w.z as f32,
-                xmag: m.x as f32,
-                ymag: m.y as f32,
-                zmag: m.z as f32,
-                abs_pressure: isa_pressure_hpa(alt) as f32,
-                diff_pressure: 0.0,
-                pressure_alt: alt as f32,
-                temperature: 25.0,
-                // All 13 fields (acc, gyro, mag, abs/diff pressure, pressure alt, temperature).
-                fields_updated: HighresImuUpdatedFlags::from_bits_truncate(0x1fff),
-                id: 0,
-            })
-        }
-        SCALED_IMU_DATA::ID => {
-            let (acc, gyro, mag) = scaled(s);
-            MavMessage::SCALED_IMU(SCALED_IMU_DATA {
-                time_boot_ms: ms(s.now_s),
-                xacc: acc[0],
-                yacc: acc[1],
-                zacc: acc[2],
-                xgyro: gyro[0],
-                ygyro: gyro[1],
-                zgyro: gyro[2],
-                xmag: mag[0],
-                ymag: mag[1],
-                zmag: mag[2],
-                temperature: 2500,
-            })
-        }
-        RAW_IMU_DATA::ID => {
-            let (acc, gyro, mag) = scaled(s);
-            MavMessage::RAW_IMU(RAW_IMU_DATA {
-                time_usec: us(s.now_s),
-                xacc: acc[0],
-                yacc: acc[1],
-                zacc: acc[2],
-                xgyro: gyro[0],
-                ygyro: gyro[1],
-                zgyro: gyro[2],
-                xmag: mag[0],
-                ymag: mag[1],
-                zmag: mag[2],
-                id: 0,
-                temperature: 2500,
-            })
-        }
         ODOMETRY_DATA::ID => {
             // As PX4's ODOMETRY stream: pose in LOCAL_NED, velocity in BODY_FRD.
             let v_frd = st.rot_frd_to_ned.transpose() * st.vel_ned_m_s;
@@ -217,21 +128,6 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
                 actuator,
             })
         }
-        ESTIMATOR_STATUS_DATA::ID => MavMessage::ESTIMATOR_STATUS(ESTIMATOR_STATUS_DATA {
-            time_usec: us(s.now_s),
-            vel_ratio: 0.0,
-            pos_horiz_ratio: 0.0,
-            pos_vert_ratio: 0.0,
-            mag_ratio: 0.0,
-            hagl_ratio: 0.0,
-            tas_ratio: 0.0,
-            // As GPS_RAW_INT's h_acc / v_acc.
-            pos_horiz_accuracy: 0.5,
-            pos_vert_accuracy: 0.8,
-            // Attitude, horizontal and vertical velocity, relative and absolute horizontal
-            // position, absolute vertical position, predicted relative and absolute position.
-            flags: EstimatorStatusFlags::from_bits_truncate(0x33f),
-        }),
         GPS_GLOBAL_ORIGIN_DATA::ID => MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
             latitude: (s.origin.lat_deg * 1e7).round() as i32,
             longitude: (s.origin.lon_deg * 1e7).round() as i32,
@@ -247,16 +143,4 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
         }),
         _ => return None,
     })
-}
-
-/// SCALED_IMU units: acceleration mG, rates mrad/s, field mgauss (FRD).
-fn scaled(s: &Snapshot) -> ([i16; 3], [i16; 3], [i16; 3]) {
-    let f = specific_force_frd_m_s2(s) / GRAVITY_M_S2 * 1000.0;
-    let w = s.state.rate_frd_rad_s * 1000.0;
-    let m = mag_frd_gauss(s) * 1000.0;
-    (
-        [sat_i16(f.x), sat_i16(f.y), sat_i16(f.z)],
-        [sat_i16(w.x), sat_i16(w.y), sat_i16(w.z)],
-        [sat_i16(m.x), sat_i16(m.y), sat_i16(m.z)],
-    )
 }

@@ -94,8 +94,9 @@ pub const ONBOARD: [(u32, f64); 24] = [
 ];
 
 /// Every message a link can stream (SET_MESSAGE_INTERVAL accepts these): both default sets plus
-/// the ones off by default (SCALED_IMU, RAW_IMU, ACTUATOR_OUTPUT_STATUS, FLIGHT_INFORMATION).
-pub const STREAMABLE: [u32; 28] = [
+/// the ones off by default (SCALED_IMU, RAW_IMU, SCALED_PRESSURE, ACTUATOR_OUTPUT_STATUS,
+/// FLIGHT_INFORMATION).
+pub const STREAMABLE: [u32; 29] = [
     ORBIT_EXECUTION_STATUS_DATA::ID,
     HEARTBEAT_DATA::ID,
     SYS_STATUS_DATA::ID,
@@ -114,6 +115,7 @@ pub const STREAMABLE: [u32; 28] = [
     HIGHRES_IMU_DATA::ID,
     SCALED_IMU_DATA::ID,
     RAW_IMU_DATA::ID,
+    SCALED_PRESSURE_DATA::ID,
     ODOMETRY_DATA::ID,
     SYSTEM_TIME_DATA::ID,
     SERVO_OUTPUT_RAW_DATA::ID,

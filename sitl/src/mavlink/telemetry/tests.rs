@@ -28,6 +28,8 @@ fn extra() -> SnapExtra {
         accel_ned_m_s2: [0.0; 3],
         ftp: false,
         omega_cmd_rad_s: [0.0; firmware::airframe::MAX_ROTORS],
+        raw: Default::default(),
+        gps_last_s: None,
     }
 }
 
@@ -162,11 +164,73 @@ fn heartbeat_interval_cannot_be_changed_or_stopped() {
     assert!(streamable(ATTITUDE_DATA::ID) && !streamable(AUTOPILOT_VERSION_DATA::ID));
 }
 
+/// The samples of ideal sensors at `st` (at rest, no contact acceleration), as of `t_s`.
+fn ideal_samples(st: &VehicleState, t_s: f64) -> firmware::sensors::SensorFrame {
+    use crate::physics::sensors::{SensorConfig, SensorSuite, Truth};
+    let mut suite = SensorSuite::new(&SensorConfig::ideal());
+    let truth = Truth {
+        state: *st,
+        accel_ned_m_s2: Vec3::zeros(),
+        gravity_m_s2: firmware::GRAVITY_M_S2,
+        gear_height_m: Some(0.0),
+    };
+    suite.step(t_s, &truth);
+    *suite.last()
+}
+
+#[test]
+fn sensor_messages_report_the_samples_and_gps_times_out() {
+    let v = vehicle();
+    let mut st = VehicleState::at_rest(Vec3::new(10.0, 0.0, -5.0));
+    let mut e = extra();
+    e.raw = ideal_samples(&st, 2.0);
+    e.gps_last_s = Some(2.0);
+    // The truth moves on; the sensor messages report the last samples.
+    st.pos_ned_m.z = -50.0;
+    let snap = e.snapshot(2.5, &st, &v);
+    match build(GPS_RAW_INT_DATA::ID, &snap) {
+        Some(MavMessage::GPS_RAW_INT(m)) => {
+            assert_eq!(m.fix_type, GpsFixType::GPS_FIX_TYPE_3D_FIX);
+            assert_eq!((m.satellites_visible, m.alt), (10, 493_000));
+            assert!(m.lat > 473_977_420, "{}", m.lat);
+        }
+        other => panic!("{other:?}"),
+    }
+    match build(SCALED_PRESSURE_DATA::ID, &snap) {
+        // ISA at 493 m AMSL.
+        Some(MavMessage::SCALED_PRESSURE(m)) => assert!((m.press_abs - 955.41).abs() < 0.05),
+        other => panic!("{other:?}"),
+    }
+    // HIL_STATE_QUATERNION is the truth: 538 m AMSL.
+    match build(HIL_STATE_QUATERNION_DATA::ID, &snap) {
+        Some(MavMessage::HIL_STATE_QUATERNION(m)) => assert_eq!(m.alt, 538_000),
+        other => panic!("{other:?}"),
+    }
+    // ESTIMATOR_STATUS: the vehicle's (ideal while EKF2_EN = 0).
+    match build(ESTIMATOR_STATUS_DATA::ID, &snap) {
+        Some(MavMessage::ESTIMATOR_STATUS(m)) => {
+            assert_eq!(m.vel_ratio, 0.0);
+            assert!(m.flags.contains(EstimatorStatusFlags::ESTIMATOR_ATTITUDE));
+        }
+        other => panic!("{other:?}"),
+    }
+    // No GPS sample for more than a second: no fix, no satellites.
+    let snap = e.snapshot(3.5, &st, &v);
+    match build(GPS_RAW_INT_DATA::ID, &snap) {
+        Some(MavMessage::GPS_RAW_INT(m)) => {
+            assert_eq!(m.fix_type, GpsFixType::GPS_FIX_TYPE_NO_FIX);
+            assert_eq!((m.satellites_visible, m.lat, m.eph), (0, 0, u16::MAX));
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
 #[test]
 fn ideal_imu_odometry_and_outputs_at_rest() {
     let v = vehicle();
     let st = VehicleState::at_rest(Vec3::zeros());
-    let e = extra();
+    let mut e = extra();
+    e.raw = ideal_samples(&st, 2.0);
     let snap = e.snapshot(2.0, &st, &v);
     match build(HIGHRES_IMU_DATA::ID, &snap) {
         Some(MavMessage::HIGHRES_IMU(m)) => {

@@ -10,6 +10,7 @@
 //! May use `firmware` math types and [`super::noise`].
 
 use super::noise::{Drift, Noise, Schedule};
+use firmware::sensors::GpsSample;
 use firmware::state::VehicleState;
 use firmware::Vec3;
 
@@ -78,25 +79,6 @@ impl GpsParams {
     }
 }
 
-/// One GPS fix, NED relative to home.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct GpsReading {
-    /// Position relative to home, NED, m.
-    pub pos_ned_m: Vec3,
-    /// Velocity, NED, m/s.
-    pub vel_ned_m_s: Vec3,
-    /// Horizontal / vertical accuracy, m.
-    pub eph_m: f64,
-    /// See `eph_m`.
-    pub epv_m: f64,
-    /// GPS_FIX_TYPE.
-    pub fix_type: u8,
-    /// Satellites used.
-    pub satellites: u8,
-    /// Time since the measurement was valid, s, >= 0.
-    pub age_s: f64,
-}
-
 /// The GPS model.
 #[derive(Clone, Debug)]
 pub struct Gps {
@@ -106,7 +88,7 @@ pub struct Gps {
     pub schedule: Schedule,
     noise: Noise,
     /// (taken at, s; reading) in flight, oldest first; `len` used.
-    line: [(f64, GpsReading); DELAY_SLOTS],
+    line: [(f64, GpsSample); DELAY_SLOTS],
     len: usize,
 }
 
@@ -118,7 +100,7 @@ impl Gps {
             wander: Drift::default(),
             schedule: Schedule::new(p.rate_hz),
             noise,
-            line: [(0.0, GpsReading::default()); DELAY_SLOTS],
+            line: [(0.0, GpsSample::default()); DELAY_SLOTS],
             len: 0,
         }
     }
@@ -134,7 +116,7 @@ impl Gps {
         let rw = Vec3::new(p.bias_sigma_h_m, p.bias_sigma_h_m, p.bias_sigma_v_m)
             * ((1.0 - a2).max(0.0) / h_s).sqrt();
         self.wander.step(&mut self.noise, h_s, &rw, tau);
-        let r = GpsReading {
+        let r = GpsSample {
             pos_ned_m: s.pos_ned_m + self.wander.value + self.noise.vec3(&sigma_p),
             vel_ned_m_s: s.vel_ned_m_s + self.noise.vec3(&Vec3::repeat(p.vel_noise_m_s)),
             eph_m: p.eph_m,
@@ -153,7 +135,7 @@ impl Gps {
 
     /// The newest measurement whose latency has passed at `now_s` (older released ones are
     /// dropped: a receiver sends only its latest), with its age.
-    pub fn release(&mut self, now_s: f64) -> Option<GpsReading> {
+    pub fn release(&mut self, now_s: f64) -> Option<GpsSample> {
         let ready = self.line[..self.len]
             .iter()
             .take_while(|(t, _)| now_s + 1e-9 >= t + self.p.latency_s)

@@ -9,6 +9,7 @@
 //! May use `firmware` math types and [`super::noise`].
 
 use super::noise::{Drift, Noise, Schedule};
+use firmware::sensors::ImuSample;
 use firmware::state::VehicleState;
 use firmware::Vec3;
 
@@ -57,18 +58,19 @@ pub struct ImuParams {
 }
 
 impl ImuParams {
-    /// No noise, no bias, no scale error, 250 Hz.
+    /// No noise, no bias, no scale error, 1 kHz (every control step of the SITL; a slower tick
+    /// gets one sample per tick).
     pub fn ideal() -> Self {
         Self {
             gyro: InertialParams::ideal(GYRO_RANGE_RAD_S),
             accel: InertialParams::ideal(ACCEL_RANGE_M_S2),
-            rate_hz: 250.0,
+            rate_hz: 1000.0,
         }
     }
 
     /// PX4-like: the densities of PX4's Gazebo-classic IMU plugin (gyro 1.8665e-4 rad/s/sqrt(Hz),
     /// bias walk 3.8785e-5; accel 1.86e-3 m/s^2/sqrt(Hz), bias walk 6e-3), turn-on biases
-    /// 0.5 deg/s and 0.1 m/s^2, scale errors 0.2 %, 250 Hz.
+    /// 0.5 deg/s and 0.1 m/s^2, scale errors 0.2 %, 1 kHz.
     pub fn px4_default() -> Self {
         Self {
             gyro: InertialParams {
@@ -85,20 +87,9 @@ impl ImuParams {
                 scale_error_sigma: 0.002,
                 range: ACCEL_RANGE_M_S2,
             },
-            rate_hz: 250.0,
+            rate_hz: 1000.0,
         }
     }
-}
-
-/// One IMU sample: interval, angular rate and specific force, body FRD.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ImuReading {
-    /// Time since the previous sample, s, > 0.
-    pub dt_s: f64,
-    /// Angular rate, body FRD, rad/s.
-    pub gyro_frd_rad_s: Vec3,
-    /// Specific force, body FRD, m/s^2.
-    pub accel_frd_m_s2: Vec3,
 }
 
 /// State of one inertial sensor.
@@ -164,9 +155,9 @@ impl Imu {
         accel_ned_m_s2: &Vec3,
         g_m_s2: f64,
         h_s: f64,
-    ) -> ImuReading {
+    ) -> ImuSample {
         let f_frd = s.rot_frd_to_ned.transpose() * (accel_ned_m_s2 - Vec3::new(0.0, 0.0, g_m_s2));
-        ImuReading {
+        ImuSample {
             dt_s: h_s,
             gyro_frd_rad_s: self.gyro.measure(&mut self.noise, &s.rate_frd_rad_s, h_s),
             accel_frd_m_s2: self.accel.measure(&mut self.noise, &f_frd, h_s),

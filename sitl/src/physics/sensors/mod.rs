@@ -3,7 +3,8 @@
 //! injected sensor failures ([`faults`]).
 //!
 //! [`SensorSuite::step`] is called once per tick with the true state ([`Truth`]) and returns the
-//! samples that are due ([`Readings`]: `None` = no new sample); the flight software gets them as
+//! samples that are due (a `firmware::sensors::SensorFrame`: `None` = no new sample; the reference field
+//! `mag_ref_ned_gauss` comes with every GPS sample, as PX4 looks up its WMM at the GPS position); the flight software gets them as
 //! `Sensors.raw`. Every model draws from its own ChaCha8 stream of [`SensorConfig::seed`]
 //! ([`noise`]), so the same seed and the same tick times give bit-identical samples, and an ideal
 //! sensor (all noise 0) draws nothing. [`SensorConfig::ideal`] (no noise, bias, offset or
@@ -24,10 +25,11 @@ mod tests;
 
 use baro::{Baro, BaroParams};
 use faults::{garbage, garbage_vec3, wrong_offset, SensorFault, SensorFaults, SensorUnit};
+use firmware::sensors::{BaroSample, GpsSample, ImuSample, MagSample, RangeSample, SensorFrame};
 use firmware::state::VehicleState;
 use firmware::Vec3;
-use gps::{Gps, GpsParams, GpsReading};
-use imu::{Imu, ImuParams, ImuReading};
+use gps::{Gps, GpsParams};
+use imu::{Imu, ImuParams};
 use mag::{Mag, MagParams};
 use noise::Noise;
 use range::{Range, RangeParams};
@@ -128,21 +130,6 @@ pub struct Truth {
     pub gear_height_m: Option<f64>,
 }
 
-/// The samples of one tick; `None` = no new sample.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Readings {
-    /// IMU.
-    pub imu: Option<ImuReading>,
-    /// Barometric altitude above home, up, m.
-    pub baro_alt_m: Option<f64>,
-    /// Magnetic field, body FRD, gauss.
-    pub mag_frd_gauss: Option<Vec3>,
-    /// GPS fix.
-    pub gps: Option<GpsReading>,
-    /// Rangefinder distance along body z, m.
-    pub range_m: Option<f64>,
-}
-
 /// The sensor models of one vehicle, their injected faults and their last delivered samples.
 #[derive(Clone, Debug)]
 pub struct SensorSuite {
@@ -156,7 +143,7 @@ pub struct SensorSuite {
     garbage: Noise,
     garbage_count: u64,
     /// The last sample each sensor delivered (held for STUCK and for telemetry).
-    last: Readings,
+    last: SensorFrame,
 }
 
 impl SensorSuite {
@@ -178,7 +165,7 @@ impl SensorSuite {
             faults: SensorFaults::default(),
             garbage: Noise::new(s, 6),
             garbage_count: 0,
-            last: Readings::default(),
+            last: SensorFrame::default(),
         }
     }
 
@@ -211,31 +198,41 @@ impl SensorSuite {
     }
 
     /// The last sample each sensor delivered (any age).
-    pub fn last(&self) -> &Readings {
+    pub fn last(&self) -> &SensorFrame {
         &self.last
     }
 
     /// The samples due at `now_s` (s, increasing) of the truth `t`, with the injected faults.
-    pub fn step(&mut self, now_s: f64, t: &Truth) -> Readings {
+    pub fn step(&mut self, now_s: f64, t: &Truth) -> SensorFrame {
         let f = self.faults;
-        let mut out = Readings {
+        let mut out = SensorFrame {
             imu: self.step_imu(now_s, t),
-            ..Readings::default()
+            ..SensorFrame::default()
         };
         if let Some(h) = self.baro.schedule.due(now_s, f.baro.rate_factor()) {
             let alt = -t.state.pos_ned_m.z;
             let y = self.baro.measure(alt, t.gear_height_m, h);
-            out.baro_alt_m = self.scalar(SensorUnit::Baro, y, self.last.baro_alt_m, 1e4);
+            let last = self.last.baro.map(|b| b.alt_m);
+            out.baro = self
+                .scalar(SensorUnit::Baro, y, last, 1e4)
+                .map(|alt_m| BaroSample { alt_m });
         }
         if let Some(_h) = self.mag.schedule.due(now_s, f.mag.rate_factor()) {
             let y = self.mag.measure(&t.state.rot_frd_to_ned);
-            out.mag_frd_gauss = self.vector(SensorUnit::Mag, y, self.last.mag_frd_gauss, 2.0);
+            let last = self.last.mag.map(|m| m.field_frd_gauss);
+            out.mag = self
+                .vector(SensorUnit::Mag, y, last, 2.0)
+                .map(|field_frd_gauss| MagSample { field_frd_gauss });
         }
         out.gps = self.step_gps(now_s, t);
+        out.mag_ref_ned_gauss = out.gps.map(|_| self.mag.field_ned_gauss());
         if let Some(r) = self.range.as_mut() {
             if let Some(_h) = r.schedule.due(now_s, f.range.rate_factor()) {
                 if let Some(y) = r.measure(t.gear_height_m, &t.state.rot_frd_to_ned) {
-                    out.range_m = self.scalar(SensorUnit::Range, y, self.last.range_m, 100.0);
+                    let last = self.last.range.map(|r| r.dist_m);
+                    out.range = self
+                        .scalar(SensorUnit::Range, y, last, 100.0)
+                        .map(|dist_m| RangeSample { dist_m });
                 }
             }
         }
@@ -243,7 +240,7 @@ impl SensorSuite {
         out
     }
 
-    fn step_imu(&mut self, now_s: f64, t: &Truth) -> Option<ImuReading> {
+    fn step_imu(&mut self, now_s: f64, t: &Truth) -> Option<ImuSample> {
         let f = self.faults;
         let slow = f.gyro.rate_factor().min(f.accel.rate_factor());
         let h = self.imu.schedule.due(now_s, slow)?;
@@ -266,7 +263,7 @@ impl SensorSuite {
         Some(y)
     }
 
-    fn step_gps(&mut self, now_s: f64, t: &Truth) -> Option<GpsReading> {
+    fn step_gps(&mut self, now_s: f64, t: &Truth) -> Option<GpsSample> {
         let f = self.faults.gps;
         if let Some(h) = self.gps.schedule.due(now_s, f.rate_factor()) {
             if f != SensorFault::Off {
@@ -277,7 +274,7 @@ impl SensorSuite {
         match f {
             SensorFault::Stuck => {
                 if let Some(l) = self.last.gps {
-                    r = GpsReading {
+                    r = GpsSample {
                         age_s: r.age_s,
                         ..l
                     };
@@ -336,12 +333,13 @@ impl SensorSuite {
         self.garbage_count
     }
 
-    fn remember(&mut self, r: &Readings) {
+    fn remember(&mut self, r: &SensorFrame) {
         let l = &mut self.last;
         l.imu = r.imu.or(l.imu);
-        l.baro_alt_m = r.baro_alt_m.or(l.baro_alt_m);
-        l.mag_frd_gauss = r.mag_frd_gauss.or(l.mag_frd_gauss);
+        l.baro = r.baro.or(l.baro);
+        l.mag = r.mag.or(l.mag);
         l.gps = r.gps.or(l.gps);
-        l.range_m = r.range_m.or(l.range_m);
+        l.range = r.range.or(l.range);
+        l.mag_ref_ned_gauss = r.mag_ref_ned_gauss.or(l.mag_ref_ned_gauss);
     }
 }

@@ -17,7 +17,7 @@ fn truth_at(pos: Vec3) -> Truth {
 }
 
 /// Runs `n` ticks of 1 ms and collects every reading.
-fn run(suite: &mut SensorSuite, t: &Truth, n: usize) -> Vec<Readings> {
+fn run(suite: &mut SensorSuite, t: &Truth, n: usize) -> Vec<SensorFrame> {
     (1..=n).map(|k| suite.step(k as f64 * 1e-3, t)).collect()
 }
 
@@ -27,13 +27,13 @@ fn ideal_sensors_read_the_truth() {
     let mut s = SensorSuite::new(&SensorConfig::ideal());
     let r = run(&mut s, &t, 1000);
     let imu: Vec<_> = r.iter().filter_map(|x| x.imu).collect();
-    assert_eq!(imu.len(), 250);
+    assert_eq!(imu.len(), 1000);
     for i in &imu {
         assert_eq!(i.gyro_frd_rad_s, t.state.rate_frd_rad_s);
         assert!((i.accel_frd_m_s2 - Vec3::new(0.0, 0.0, -GRAVITY_M_S2)).norm() < 1e-12);
-        assert!((i.dt_s - 0.004).abs() < 1e-9);
+        assert!((i.dt_s - 0.001).abs() < 1e-9);
     }
-    let baro: Vec<_> = r.iter().filter_map(|x| x.baro_alt_m).collect();
+    let baro: Vec<_> = r.iter().filter_map(|x| x.baro.map(|b| b.alt_m)).collect();
     assert_eq!(baro.len(), 50);
     assert!(baro.iter().all(|b| (b - 10.0).abs() < 1e-12));
     let gps: Vec<_> = r.iter().filter_map(|x| x.gps).collect();
@@ -44,7 +44,10 @@ fn ideal_sensors_read_the_truth() {
         assert_eq!(g.age_s, 0.0);
         assert_eq!((g.fix_type, g.satellites), (gps::FIX_3D, 10));
     }
-    let mag: Vec<_> = r.iter().filter_map(|x| x.mag_frd_gauss).collect();
+    let mag: Vec<_> = r
+        .iter()
+        .filter_map(|x| x.mag.map(|m| m.field_frd_gauss))
+        .collect();
     assert_eq!(mag.len(), 50);
     assert!(mag.iter().all(|m| *m == s.mag_field_ned_gauss()));
 }
@@ -88,9 +91,9 @@ fn white_noise_has_the_configured_sigma() {
         .map(|i| i.gyro_frd_rad_s.x - 0.1)
         .collect();
     let sd = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
-    let expected = 1e-3 * 250f64.sqrt();
+    let expected = 1e-3 * 1000f64.sqrt();
     assert!((sd(&gx) / expected - 1.0).abs() < 0.05, "{}", sd(&gx));
-    let b: Vec<f64> = r.iter().filter_map(|x| x.baro_alt_m).collect();
+    let b: Vec<f64> = r.iter().filter_map(|x| x.baro.map(|b| b.alt_m)).collect();
     assert!((sd(&b) / 0.1 - 1.0).abs() < 0.1, "{}", sd(&b));
 }
 
@@ -160,12 +163,15 @@ fn faults_off_stuck_garbage_wrong_slow_and_ok() {
     assert!(r.iter().all(|x| x.gps.is_none()));
     assert!(r
         .iter()
-        .filter_map(|x| x.baro_alt_m)
+        .filter_map(|x| x.baro.map(|b| b.alt_m))
         .all(|b| (b - 30.0).abs() < 1e-9));
-    let mags: Vec<_> = r.iter().filter_map(|x| x.mag_frd_gauss).collect();
+    let mags: Vec<_> = r
+        .iter()
+        .filter_map(|x| x.mag.map(|m| m.field_frd_gauss))
+        .collect();
     assert!(mags.iter().any(|m| m.x.is_nan()));
     assert!(mags.iter().any(|m| m.x.is_finite() && m.x != mags[0].x));
-    assert_eq!(r.iter().filter(|x| x.imu.is_some()).count(), 125);
+    assert_eq!(r.iter().filter(|x| x.imu.is_some()).count(), 500);
     // STUCK: the truth moves, the baro does not; OK restores it.
     f = SensorFaults::default();
     f.baro = SensorFault::Stuck;
@@ -178,15 +184,18 @@ fn faults_off_stuck_garbage_wrong_slow_and_ok() {
     assert!(r.iter().all(|x| x.imu.is_none()));
     assert!(r
         .iter()
-        .filter_map(|x| x.baro_alt_m)
+        .filter_map(|x| x.baro.map(|b| b.alt_m))
         .all(|b| (b - 30.0).abs() < 1e-9));
     s.set_faults(SensorFaults::default());
     let r: Vec<_> = (1401..=1600)
         .map(|k| s.step(k as f64 * 1e-3, &moved))
         .collect();
-    assert!(r.iter().filter_map(|x| x.baro_alt_m).all(|b| b == 20.0));
+    assert!(r
+        .iter()
+        .filter_map(|x| x.baro.map(|b| b.alt_m))
+        .all(|b| b == 20.0));
     assert!(r.iter().filter_map(|x| x.gps).count() >= 1);
-    assert_eq!(r.iter().filter(|x| x.imu.is_some()).count(), 50);
+    assert_eq!(r.iter().filter(|x| x.imu.is_some()).count(), 200);
 }
 
 #[test]
@@ -198,9 +207,9 @@ fn rangefinder_reads_the_slant_distance_within_its_bounds() {
     });
     let mut s = SensorSuite::new(&cfg);
     let t = truth_at(Vec3::new(0.0, 0.0, -4.0));
-    let d = s.step(0.0, &t).range_m.unwrap();
+    let d = s.step(0.0, &t).range.map(|r| r.dist_m).unwrap();
     assert!((d - 4.0).abs() < 1e-12);
     let mut far = truth_at(Vec3::new(0.0, 0.0, -150.0));
     far.gear_height_m = Some(150.0);
-    assert_eq!(s.step(1.0, &far).range_m, None);
+    assert_eq!(s.step(1.0, &far).range.map(|r| r.dist_m), None);
 }

@@ -92,11 +92,38 @@ fn bad_unit_instance_type_or_nan_is_denied_and_changes_nothing() {
         assert_eq!(inject(&mut r, u, t, i), DENIED, "{u} {t} {i}");
         assert_eq!(r.bridge.failures, before, "{u} {t} {i}");
     }
-    // Sensor units: DENIED with the reason.
-    let out = r.command(INJECT, [4.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
-    assert_eq!(acks(&out), vec![(420, DENIED)]);
+    // A second GPS does not exist: DENIED.
+    assert_eq!(inject(&mut r, 4.0, 1.0, 2.0), DENIED);
+    assert_eq!(r.bridge.failures, before);
+    // Sensor units that are not simulated (optical flow): UNSUPPORTED with the reason.
+    let out = r.command(INJECT, [5.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0);
+    assert_eq!(acks(&out), vec![(420, UNSUPPORTED)]);
     assert!(texts(&out).iter().any(|(_, t)| t == SENSOR_TEXT));
     assert_eq!(r.bridge.failures, before);
+}
+
+#[test]
+fn sensor_units_take_every_simulated_failure_type() {
+    use crate::physics::sensors::faults::SensorFault as F;
+    let mut r = enabled();
+    for (u, t, want) in [
+        (4.0, 1.0, F::Off),
+        (3.0, 2.0, F::Stuck),
+        (2.0, 3.0, F::Garbage),
+        (1.0, 4.0, F::Wrong),
+        (0.0, 5.0, F::Slow),
+        (7.0, 1.0, F::Off),
+    ] {
+        assert_eq!(inject(&mut r, u, t, 0.0), ACCEPTED, "{u} {t}");
+        let unit = crate::physics::sensors::faults::SensorUnit::from_failure_unit(u as u8).unwrap();
+        assert_eq!(r.bridge.failures.sensors.get(unit), want);
+    }
+    // DELAYED is not simulated; OK restores.
+    let before = r.bridge.failures;
+    assert_eq!(inject(&mut r, 4.0, 6.0, 0.0), UNSUPPORTED);
+    assert_eq!(r.bridge.failures, before);
+    assert_eq!(inject(&mut r, 4.0, 0.0, 1.0), ACCEPTED);
+    assert_eq!(r.bridge.failures.sensors.gps, F::Ok);
 }
 
 fn heartbeat() -> InMsg {
