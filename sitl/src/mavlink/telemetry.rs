@@ -176,11 +176,17 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
             // gyro 1, accel 2, mag 4, abs pressure 8, GPS 32, motor outputs 0x8000,
             // AHRS 0x200000, battery 0x2000000, pre-arm check 0x10000000.
             let sensors = 0x1 | 0x2 | 0x4 | 0x8 | 0x20 | 0x8000 | 0x20_0000 | 0x200_0000;
-            let prearm_ok = !c.armed() && c.landed() && s.battery.remaining() > 0.0;
+            // Health: mag, baro and GPS as the estimator fuses them; pre-arm also waits for it
+            // to converge ("ekf2 not ready"), as PX4's health report does.
+            let e = s.vehicle.estimator_status();
+            let unhealthy = (if e.mag_ok { 0 } else { 0x4 })
+                | (if e.baro_ok { 0 } else { 0x8 })
+                | (if e.gps_ok { 0 } else { 0x20 });
+            let prearm_ok = !c.armed() && c.landed() && s.battery.remaining() > 0.0 && e.converged;
             let health = if prearm_ok || c.armed() {
-                sensors | 0x1000_0000
+                (sensors & !unhealthy) | 0x1000_0000
             } else {
-                sensors
+                sensors & !unhealthy
             };
             MavMessage::SYS_STATUS(SYS_STATUS_DATA {
                 onboard_control_sensors_present: MavSysStatusSensor::from_bits_truncate(
