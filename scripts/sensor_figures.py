@@ -41,7 +41,7 @@ def rpy_of_quat(q) -> tuple[float, float, float]:
     return roll, pitch, yaw
 
 
-def start(tmp: Path, speed: float = 1.0):
+def start(tmp: Path, speed: float = 2.0):
     s = Sitl(tmp, speed_factor=speed).start()
     c = MavClient(s.api_pymavlink, name="fig")
     c.wait_heartbeat()
@@ -59,8 +59,7 @@ def arm_when_ready(c: MavClient, timeout_s: float = 60.0) -> float:
 
 
 def takeoff(c: MavClient, alt_m: float = 10.0) -> None:
-    c.conn.mav.param_set_send(1, 1, b"MIS_TAKEOFF_ALT", alt_m, mav.MAV_PARAM_TYPE_REAL32)
-    c.pump(0.3)
+    c.param_set("MIS_TAKEOFF_ALT", alt_m)
     c.takeoff()
     c.wait_until(lambda: -c.local_position().z > alt_m - 0.5, 30.0, "takeoff")
     c.pump(3.0)
@@ -68,6 +67,7 @@ def takeoff(c: MavClient, alt_m: float = 10.0) -> None:
 
 def hover(tmp: Path) -> None:
     s, c = start(tmp)
+    c.param_set("EKF2_EN", 1, mav.MAV_PARAM_TYPE_INT32)
     boot = time.monotonic()
     t_arm = arm_when_ready(c)
     print(f"first accepted arm {t_arm:.1f} s after the first try ({time.monotonic() - boot:.1f} s after heartbeat)")
@@ -100,7 +100,8 @@ def hover(tmp: Path) -> None:
 
 def gps_off(tmp: Path) -> None:
     s, c = start(tmp)
-    c.conn.mav.param_set_send(1, 1, b"SYS_FAILURE_EN", 1, mav.MAV_PARAM_TYPE_INT32)
+    c.param_set("SYS_FAILURE_EN", 1, mav.MAV_PARAM_TYPE_INT32)
+    c.param_set("EKF2_EN", 1, mav.MAV_PARAM_TYPE_INT32)
     arm_when_ready(c)
     takeoff(c)
     h = c.recv("HIL_STATE_QUATERNION", 2.0)
@@ -110,7 +111,14 @@ def gps_off(tmp: Path) -> None:
     print("INJECT_FAILURE GPS OFF:", ack.result)
     c.wait_mode("LAND", timeout=30.0)
     t_land = time.monotonic() - t0
-    c.wait_until(lambda: not c.armed(), 90.0, "landed and disarmed")
+    try:
+        c.wait_until(lambda: not c.armed(), 60.0, "landed and disarmed")
+    except AssertionError:
+        h = c.recv("HIL_STATE_QUATERNION", 2.0)
+        lp = c.local_position()
+        print("not disarmed: truth", truth_ned(h), "estimate", (lp.x, lp.y, lp.z, lp.vz),
+              "landed_state", c.landed_state(), "texts", c.statustexts[-5:])
+        raise
     t_down = time.monotonic() - t0
     n, e, _ = truth_ned(c.recv("HIL_STATE_QUATERNION", 2.0))
     dist = math.hypot(n - lost_at[0], e - lost_at[1])
