@@ -70,7 +70,7 @@ def hover(tmp: Path) -> None:
     c.param_set("EKF2_EN", 1, mav.MAV_PARAM_TYPE_INT32)
     boot = time.monotonic()
     t_arm = arm_when_ready(c)
-    print(f"first accepted arm {t_arm:.1f} s after the first try ({time.monotonic() - boot:.1f} s after heartbeat)")
+    print(f"first accepted arm {t_arm * 2:.1f} s (simulated, speed 2) after the first try")
     print("refusals:", sorted(set(t for t in c.statustexts if "ekf" in t.lower() or "Preflight" in t)))
     takeoff(c)
     eh, ev, ea, ax = [], [], [], []
@@ -91,7 +91,7 @@ def hover(tmp: Path) -> None:
     c.hooks.append(hook)
     c.pump(30.0)
     rms = lambda v: math.sqrt(sum(v) / len(v))  # noqa: E731
-    print(f"hover 30 s, {len(eh)} samples: horizontal RMS {rms(eh):.3f} m, vertical RMS {rms(ev):.3f} m, "
+    print(f"hover 60 s (simulated), {len(eh)} samples: horizontal RMS {rms(eh):.3f} m, vertical RMS {rms(ev):.3f} m, "
           f"attitude RMS {math.degrees(rms(ea)):.3f} deg (roll, pitch, yaw "
           f"{', '.join(f'{math.degrees(rms([a[i] for a in ax])):.3f}' for i in range(3))} deg)")
     c.close()
@@ -107,10 +107,11 @@ def gps_off(tmp: Path) -> None:
     h = c.recv("HIL_STATE_QUATERNION", 2.0)
     lost_at = truth_ned(h)
     ack = c.command_long(mav.MAV_CMD_INJECT_FAILURE, 4, 1, 0)
-    t0 = time.monotonic()
+    sim = lambda: c.recv("HIL_STATE_QUATERNION", 2.0).time_usec / 1e6  # noqa: E731
+    t0 = sim()
     print("INJECT_FAILURE GPS OFF:", ack.result)
     c.wait_mode("LAND", timeout=30.0)
-    t_land = time.monotonic() - t0
+    t_land = sim() - t0
     try:
         c.wait_until(lambda: not c.armed(), 60.0, "landed and disarmed")
     except AssertionError:
@@ -119,10 +120,10 @@ def gps_off(tmp: Path) -> None:
         print("not disarmed: truth", truth_ned(h), "estimate", (lp.x, lp.y, lp.z, lp.vz),
               "landed_state", c.landed_state(), "texts", c.statustexts[-5:])
         raise
-    t_down = time.monotonic() - t0
+    t_down = sim() - t0
     n, e, _ = truth_ned(c.recv("HIL_STATE_QUATERNION", 2.0))
     dist = math.hypot(n - lost_at[0], e - lost_at[1])
-    print(f"GPS OFF: Land after {t_land:.2f} s, disarmed after {t_down:.1f} s, landed {dist:.2f} m from the loss point")
+    print(f"GPS OFF (simulated time): Land after {t_land:.2f} s, disarmed after {t_down:.1f} s, landed {dist:.2f} m from the loss point")
     print("texts:", c.statustexts[-6:])
     c.close()
     s.stop()

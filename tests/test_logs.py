@@ -40,6 +40,8 @@ PX4_TOPICS = {
     "vehicle_attitude_setpoint", "vehicle_angular_velocity", "vehicle_rates_setpoint",
     "trajectory_setpoint", "actuator_motors", "actuator_outputs", "battery_status",
     "vehicle_land_detected", "failsafe_flags",
+    # Issue 18: the sensor models' samples and the estimator's health.
+    "sensor_combined", "vehicle_gps_position", "estimator_status", "estimator_innovations",
 }
 OWN_TOPICS = {"external_wrench_estimate", "ground_effect", "allocation"}
 
@@ -98,6 +100,18 @@ def test_sitl_ulog_matches_telemetry_and_tlog_reads_back(sitl_factory, client_fa
     params = ulog.initial_parameters
     assert params["MIS_TAKEOFF_ALT"] == pytest.approx(2.5) and params["SDLOG_MODE"] == 0
     assert params["OCT_LOG_RATE"] == pytest.approx(1000.0)
+
+    # Sensors: the IMU reads about -g on z at rest before takeoff (PX4-like noise); the GPS has
+    # a 3D fix with SIM_GPS_USED's 10 satellites near home.
+    sc = ulog.get_dataset("sensor_combined").data
+    assert -10.5 < sc["accelerometer_m_s2[2]"][5] < -9.0, sc["accelerometer_m_s2[2]"][:10]
+    assert sc["gyro_integral_dt"][5] == 1000
+    gps = ulog.get_dataset("vehicle_gps_position").data
+    assert gps["fix_type"][-1] == 3 and gps["satellites_used"][-1] == 10
+    assert abs(gps["latitude_deg"][-1] - 47.397742) < 1e-3
+    es = ulog.get_dataset("estimator_status").data
+    assert all(math.isfinite(v) for v in es["pos_horiz_accuracy"])
+    assert "baro_vpos" in ulog.get_dataset("estimator_innovations").data
 
     # Position: every LOCAL_POSITION_NED of a tick the ULog sampled (same ms) matches.
     lp = ulog.get_dataset("vehicle_local_position").data

@@ -13,6 +13,7 @@ pub mod run;
 pub mod spec;
 pub mod stats;
 pub mod storage;
+pub mod ulog_estimation;
 pub mod ulog_topics;
 pub mod vehicle;
 

@@ -220,6 +220,9 @@ impl VehicleStorage {
             for (topic, rec) in ulog_topics::fast(sim, ts) {
                 w.data(topic, rec);
             }
+            for (topic, rec) in super::ulog_estimation::estimation(sim, ts) {
+                w.data(topic, rec);
+            }
         }
         if now_s + 1e-7 >= self.next_slow_s {
             self.next_slow_s = (self.next_slow_s + 1.0 / SLOW_RATE_HZ).max(now_s);

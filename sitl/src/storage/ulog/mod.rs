@@ -14,6 +14,7 @@
 
 pub mod format;
 pub mod topics;
+pub mod topics_estimation;
 
 use super::writer::{FileWriter, WriterStats};
 use firmware::params::{ParamType, Params};

@@ -6,6 +6,10 @@
 //! w-x-y-z body FRD -> NED. [`Rec`] builds one sample; [`Topic::size`] checks it.
 //! May use `firmware` (flight modes) and the standard library.
 
+pub use super::topics_estimation::{
+    ESTIMATOR_INNOVATIONS, ESTIMATOR_STATUS, SENSOR_COMBINED, VEHICLE_GPS_POSITION,
+};
+
 /// One topic: name and fields `(type, name)` (ULog types: `uint8_t` .. `double`, `bool`,
 /// `char`; arrays as `float[3]`).
 #[derive(Debug)]
@@ -342,7 +346,7 @@ pub static ALLOCATION: Topic = Topic {
 };
 
 /// Every topic, in msg_id order of the files written.
-pub static ALL: [&Topic; 16] = [
+pub static ALL: [&Topic; 20] = [
     &VEHICLE_STATUS,
     &VEHICLE_LOCAL_POSITION,
     &VEHICLE_GLOBAL_POSITION,
@@ -359,6 +363,10 @@ pub static ALL: [&Topic; 16] = [
     &EXTERNAL_WRENCH_ESTIMATE,
     &GROUND_EFFECT,
     &ALLOCATION,
+    &SENSOR_COMBINED,
+    &VEHICLE_GPS_POSITION,
+    &ESTIMATOR_STATUS,
+    &ESTIMATOR_INNOVATIONS,
 ];
 
 /// PX4 `vehicle_status.nav_state` numbers (NAVIGATION_STATE_*).
