@@ -151,12 +151,13 @@ fn faults_off_stuck_garbage_wrong_slow_and_ok() {
     let t = truth_at(Vec3::new(0.0, 0.0, -10.0));
     let mut s = SensorSuite::new(&SensorConfig::ideal());
     run(&mut s, &t, 200);
-    let mut f = SensorFaults::default();
-    f.gps = SensorFault::Off;
-    f.baro = SensorFault::Wrong;
-    f.mag = SensorFault::Garbage;
-    f.accel = SensorFault::Slow;
-    s.set_faults(f);
+    s.set_faults(SensorFaults {
+        gps: SensorFault::Off,
+        baro: SensorFault::Wrong,
+        mag: SensorFault::Garbage,
+        accel: SensorFault::Slow,
+        ..SensorFaults::default()
+    });
     let r = (201..=1200)
         .map(|k| s.step(k as f64 * 1e-3, &t))
         .collect::<Vec<_>>();
@@ -173,10 +174,11 @@ fn faults_off_stuck_garbage_wrong_slow_and_ok() {
     assert!(mags.iter().any(|m| m.x.is_finite() && m.x != mags[0].x));
     assert_eq!(r.iter().filter(|x| x.imu.is_some()).count(), 500);
     // STUCK: the truth moves, the baro does not; OK restores it.
-    f = SensorFaults::default();
-    f.baro = SensorFault::Stuck;
-    f.gyro = SensorFault::Off;
-    s.set_faults(f);
+    s.set_faults(SensorFaults {
+        baro: SensorFault::Stuck,
+        gyro: SensorFault::Off,
+        ..SensorFaults::default()
+    });
     let moved = truth_at(Vec3::new(0.0, 0.0, -20.0));
     let r: Vec<_> = (1201..=1400)
         .map(|k| s.step(k as f64 * 1e-3, &moved))

@@ -234,3 +234,31 @@ fn sim_parameters_and_injected_failures_reach_the_plant_and_the_battery_reading(
     assert_eq!(w.plant().disturbance().payload_kg, 0.0);
     assert_eq!(w.bridge().sim_params.payload_kg(), 0.0, "put back");
 }
+
+/// A vehicle on its EKF (EKF2_EN 1) with the default PX4-like sensor noise, ticked `n` ms
+/// without messages; its estimate and estimator status.
+fn ekf_run(
+    n: usize,
+) -> (
+    firmware::state::VehicleState,
+    firmware::estimation::EstimatorStatus,
+) {
+    let mut s = spec();
+    s.params.set("EKF2_EN", 1.0, ParamType::I32).unwrap();
+    let mut v = SimVehicle::new(&s, GeoOrigin::PX4_DEFAULT).unwrap();
+    for k in 1..=n {
+        v.tick(k as f64 * DT_S, DT_S, std::iter::empty());
+    }
+    (*v.vehicle().estimate(), *v.vehicle().estimator_status())
+}
+
+#[test]
+fn same_seed_gives_bit_identical_estimator_output_with_sensors_on() {
+    let (a, sa) = ekf_run(3000);
+    let (b, sb) = ekf_run(3000);
+    assert_eq!(a, b);
+    assert_eq!(sa, sb);
+    // The sensors are noisy and the estimate is not the truth (z = 0 at rest), but close.
+    assert_ne!(a.pos_ned_m.z, 0.0);
+    assert!(a.pos_ned_m.norm() < 1.0, "{}", a.pos_ned_m);
+}
