@@ -47,12 +47,14 @@ def test_failure_injection_refusals_and_the_quad_rotor_failure(sitl_factory, cli
     first = c.param_read("MIS_TAKEOFF_ALT")
     count = first.param_count
     names = {}
-    for n in ("SIM_WIND_N", "SIM_PAYLOAD_KG", "SIM_EXT_TZ", "SYS_FAILURE_EN"):
+    for n in ("SIM_WIND_N", "SIM_PAYLOAD_KG", "SIM_EXT_TZ", "SYS_FAILURE_EN", "SIM_MAG_OFFSET_Z"):
         v = c.param_read(n)
         assert v.param_count == count and v.param_index < count, (n, v.param_index, count)
         names[n] = v.param_index
         assert c.param_read_index(v.param_index).param_id == n
-    assert names["SIM_WIND_N"] == count - 12 and names["SYS_FAILURE_EN"] == count - 1, names
+    # 18 SITL parameters: the 12 of the world and SYS_FAILURE_EN, then the 6 of the sensor models.
+    assert names["SIM_WIND_N"] == count - 18 and names["SYS_FAILURE_EN"] == count - 7, names
+    assert names["SIM_MAG_OFFSET_Z"] == count - 1, names
     assert c.param_value("SYS_FAILURE_EN") == 0 and c.param_value("SIM_PAYLOAD_KG") == 0.0
 
     # Bad values refused, nothing changed.
@@ -83,7 +85,7 @@ def test_failure_injection_refusals_and_the_quad_rotor_failure(sitl_factory, cli
     lp0 = c.local_position()
     n0 = len(c.statustexts)
     for p in ((50, OFF, 1), (MOTOR, OFF, 5), (MOTOR, OFF, math.nan), (math.nan, OFF, 1), (MOTOR, math.nan, 1),
-              (MOTOR, 9, 1), (4, OFF, 0)):
+              (MOTOR, 9, 1), (4, OFF, 2)):  # (4, OFF, 2): a second GPS (issue 18: GPS OFF works)
         ack = c.command_long(INJECT, *p)
         assert ack.result == mav.MAV_RESULT_DENIED, (p, ack)
     c.pump(2.0 / SPEED)
