@@ -196,3 +196,119 @@ fn gps_loss_in_position_mode_follows_com_posctl_navl() {
         }
     }
 }
+
+#[test]
+fn baro_loss_in_flight_holds_altitude_on_gps_height() {
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 6, &[]);
+    e.takeoff();
+    e.sim.baro_on = false;
+    let mut worst: Real = 0.0;
+    for _ in 0..20_000 {
+        e.step();
+        worst = worst.max((e.f.alt_m() - 5.0).abs());
+    }
+    assert!(!e.f.v.estimator_status().baro_ok);
+    assert_eq!(
+        e.f.v.commander().mode(),
+        FlightMode::Hold,
+        "no failsafe: the height has a source"
+    );
+    println!("baro lost in Hold: worst altitude error {worst:.3} m over 20 s");
+    assert!(worst < 0.5, "altitude error {worst} m");
+}
+
+#[test]
+fn gps_loss_mid_mission_lands() {
+    use common::mission_sim::wp;
+    use firmware::mission::{MissionItem, MissionPlan};
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 8, &[]);
+    e.takeoff();
+    let mut plan = MissionPlan::new();
+    for i in [wp(20.0, 0.0, 5.0), wp(20.0, 20.0, 5.0), wp(0.0, 0.0, 5.0)] {
+        plan.push(MissionItem::parse(&i).unwrap(), true).unwrap();
+    }
+    e.f.v.mission_mut().replace(&plan, 1);
+    e.f.request(Request::SetMode(FlightMode::Mission))
+        .expect("Mission mode");
+    e.run(6.0);
+    e.sim.gps_on = false;
+    let lost_at = e.f.s.pos_ned_m;
+    let t = e
+        .run_until(15.0, |f| f.v.commander().mode() == FlightMode::Land)
+        .expect("Land after the GPS loss");
+    let fs_at = e.f.s.pos_ned_m;
+    e.run_until(40.0, |f| !f.v.commander().armed())
+        .expect("lands and disarms");
+    let from_loss = (e.f.s.pos_ned_m - lost_at).xy().norm();
+    let from_fs = (e.f.s.pos_ned_m - fs_at).xy().norm();
+    println!(
+        "GPS lost mid-mission: Land after {t:.2} s; landed {from_loss:.2} m from the loss point, {from_fs:.2} m from where Land started"
+    );
+    assert!((4.5..=7.0).contains(&t), "failsafe after {t} s");
+    assert!(from_fs < 5.0, "landed {from_fs} m from where Land started");
+}
+
+/// Seed Ex. 4 on the estimate: the momentum-based wrench estimator (OCT_EST_EN) fed by the EKF's
+/// velocities and rates, against the same flight on the true state. Mean and spread of the
+/// force estimate over 10 s of a hover pushed by a constant 0.6 N north, -0.4 N east.
+#[test]
+fn momentum_estimator_on_the_ekf_estimate() {
+    let mut out = Vec::new();
+    for ekf in [0.0, 1.0] {
+        let mut e = EkfFlight::new(
+            SensorConfig::noisy(),
+            12,
+            &[(ParamId::OctEstEn, 1.0), (ParamId::Ekf2En, ekf)],
+        );
+        e.takeoff();
+        e.f.force_ned_n = Vec3::new(0.6, -0.4, 0.0);
+        e.run(10.0);
+        let (mut sum, mut sq) = (Vec3::zeros(), Vec3::zeros());
+        let n = 10_000;
+        for _ in 0..n {
+            e.step();
+            let fz = e.f.v.wrench_estimate().unwrap().force_ned_n;
+            sum += fz;
+            sq += fz.component_mul(&fz);
+        }
+        let mean = sum / n as Real;
+        let sd = (sq / n as Real - mean.component_mul(&mean)).map(|v| v.max(0.0).sqrt());
+        println!(
+            "EKF2_EN {ekf}: force estimate mean ({:.3}, {:.3}, {:.3}) N, sd ({:.3}, {:.3}, {:.3}) N",
+            mean.x, mean.y, mean.z, sd.x, sd.y, sd.z
+        );
+        out.push((mean, sd));
+    }
+    let (truth_mean, _) = out[0];
+    let (ekf_mean, ekf_sd) = out[1];
+    assert!((truth_mean - Vec3::new(0.6, -0.4, 0.0)).xy().norm() < 0.05);
+    assert!(
+        (ekf_mean - Vec3::new(0.6, -0.4, 0.0)).xy().norm() < 0.15,
+        "EKF-fed mean {ekf_mean:?}"
+    );
+    assert!(ekf_sd.amax() < 0.2, "EKF-fed spread {ekf_sd:?}");
+}
+
+#[test]
+fn estimator_failures_block_only_the_modes_that_need_a_position() {
+    // No magnetometer: no heading reference. Stabilized (manual attitude) arms anyway, as PX4.
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 13, &[]);
+    e.sim.mag_on = false;
+    e.manual = true;
+    e.run(1.0);
+    e.f.request(Request::SetMode(FlightMode::Stabilized))
+        .expect("mode change disarmed");
+    e.f.request(Request::Arm { force: false })
+        .expect("Stabilized arms without a heading");
+    e.f.request(Request::Disarm { force: false }).unwrap();
+    // Before tilt alignment even Stabilized is refused: "ekf2 missing data".
+    let mut e = EkfFlight::new(SensorConfig::noisy(), 14, &[]);
+    e.manual = true;
+    e.step();
+    e.f.request(Request::SetMode(FlightMode::Stabilized))
+        .unwrap();
+    assert_eq!(
+        e.f.request(Request::Arm { force: false }),
+        Err(Refusal::ArmEstimator(EstimatorFail::MissingData))
+    );
+}
