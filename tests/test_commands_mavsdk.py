@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from conftest import HOME, PX4_MODE
+from conftest import HOME, PX4_MODE, mav
 from missionlib import ned_to_geodetic, wait_for
 
 mavsdk = pytest.importorskip("mavsdk")
@@ -107,6 +107,10 @@ def test_mavsdk_action_terminate(sitl_factory, client_factory):
         action.arm()
         action.takeoff()
         wait_for(lambda: tel.position().relative_altitude_m > 5.0, 25.0, "climbing past 5 m")
+        # The fall from 5-6 m lasts about 1.1 s simulated and exceeds 4 m/s for only ~0.7 s of it:
+        # the GCS link's 1 Hz LOCAL_POSITION_NED missed it in about one run in three. 50 Hz here.
+        ack = obs.command_long(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 20_000)
+        assert ack.result == mav.MAV_RESULT_ACCEPTED, ack
         action.terminate()
         # Motors off: the vehicle falls freely (no thrust), faster than any controlled descent.
         vz = obs.wait_until(lambda: (lambda v: v if v > 4.0 else None)(obs.fresh("LOCAL_POSITION_NED").vz),
