@@ -9,7 +9,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if ! command -v qemu-system-arm >/dev/null; then
-  apt-get install -y qemu-system-arm >/dev/null
+  # Debian's package; refresh the package lists only if the first try cannot find it.
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get install -y --no-install-recommends qemu-system-arm >/dev/null ||
+    { apt-get update >/dev/null && apt-get install -y --no-install-recommends qemu-system-arm >/dev/null; }
 fi
 rustup target add thumbv7em-none-eabihf >/dev/null
 
