@@ -15,6 +15,21 @@
 
 use crate::Real;
 
+/// `x` limited to `[lo, hi]`: `lo` below, `hi` above, `x` otherwise (NaN stays NaN), the same
+/// result as `Real::clamp` for `lo <= hi`, without its assertion (a panic path with formatting in
+/// the embedded build, docs/embedded.md). For `lo > hi` or a NaN bound (where `clamp` panics)
+/// the result is `lo` or `hi`, never a panic. Any unit; the bounds carry the unit of `x`.
+#[inline]
+pub fn clamp(x: Real, lo: Real, hi: Real) -> Real {
+    if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
+    }
+}
+
 /// Square root of `x` (`x` >= 0; NaN below 0 or for NaN). f32 core: [`sqrt_f32`]; f64 core:
 /// libm `sqrt`.
 #[inline]
@@ -170,5 +185,30 @@ mod tests {
         let (s, c) = sin_cos_f32(1e6);
         assert!((s as f64 - 1e6f64.sin()).abs() < 1e-6 && (c as f64 - 1e6f64.cos()).abs() < 1e-6);
         assert!(sin_cos_f32(f32::NAN).0.is_nan() && sin_cos_f32(f32::INFINITY).1.is_nan());
+    }
+
+    #[test]
+    fn clamp_is_real_clamp_without_the_panic() {
+        let xs = [
+            -3.0,
+            -1.0,
+            -0.5,
+            0.0,
+            0.5,
+            1.0,
+            3.0,
+            Real::INFINITY,
+            -Real::INFINITY,
+        ];
+        for &x in &xs {
+            for &(lo, hi) in &[(-1.0, 1.0), (0.0, 0.0), (-2.0, -1.0)] {
+                assert_eq!(clamp(x, lo, hi), x.clamp(lo, hi), "x {x} in [{lo}, {hi}]");
+            }
+        }
+        assert!(clamp(Real::NAN, -1.0, 1.0).is_nan());
+        // Where Real::clamp panics: a bound, never a panic.
+        assert_eq!(clamp(0.0, 1.0, -1.0), 1.0);
+        assert_eq!(clamp(5.0, 1.0, -1.0), -1.0);
+        assert_eq!(clamp(0.0, Real::NAN, 1.0), 0.0);
     }
 }

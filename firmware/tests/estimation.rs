@@ -75,8 +75,7 @@ fn ekf_params(cfg: &SensorConfig) -> Params {
     // Filter noise = simulated noise (a consistent filter), with PX4's floors where zero.
     // PX4 convention: the noise of the rate averaged over the 10 ms update (10 samples).
     let rate_hz: Real = 10.0;
-    #[allow(clippy::unnecessary_cast)] // Real is f32 in the f32 build
-    let set = |p: &mut Params, id, v: Real| p.set_id(id, v as f64).unwrap();
+    let set = |p: &mut Params, id, v: Real| p.set_id(id, v).unwrap();
     set(
         &mut p,
         ParamId::Ekf2GyrNoise,

@@ -20,7 +20,7 @@ struct EkfFlight {
 }
 
 impl EkfFlight {
-    fn new(cfg: SensorConfig, seed: u64, extra: &[(ParamId, f64)]) -> Self {
+    fn new(cfg: SensorConfig, seed: u64, extra: &[(ParamId, Real)]) -> Self {
         let mut pairs = vec![(ParamId::Ekf2En, 1.0)];
         pairs.extend_from_slice(extra);
         Self {

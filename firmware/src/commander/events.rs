@@ -197,19 +197,23 @@ impl EventQueue {
     }
     pub(super) fn push(&mut self, e: Event) {
         if self.len == EVENT_QUEUE_LEN {
-            self.buf[self.head] = None;
+            if let Some(slot) = self.buf.get_mut(self.head) {
+                *slot = None;
+            }
             self.head = (self.head + 1) % EVENT_QUEUE_LEN;
             self.len -= 1;
             self.dropped = self.dropped.saturating_add(1);
         }
-        self.buf[(self.head + self.len) % EVENT_QUEUE_LEN] = Some(e);
+        if let Some(slot) = self.buf.get_mut((self.head + self.len) % EVENT_QUEUE_LEN) {
+            *slot = Some(e);
+        }
         self.len += 1;
     }
     pub(super) fn pop(&mut self) -> Option<Event> {
         if self.len == 0 {
             return None;
         }
-        let e = self.buf[self.head].take();
+        let e = self.buf.get_mut(self.head).and_then(Option::take);
         self.head = (self.head + 1) % EVENT_QUEUE_LEN;
         self.len -= 1;
         e

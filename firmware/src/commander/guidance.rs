@@ -5,6 +5,7 @@ use super::inputs::{AttitudeSetpoint, Context, LocalSetpoint, ManualInput, Offbo
 use super::modes::{FlightMode, RtlPhase};
 use super::shaper::{clamp_norm, wrap_yaw_or_zero, xy, Limits, Shaper, XyCmd, YawCmd, ZCmd};
 use super::{AutoGoal, Commander, Vec2};
+use crate::fastmath::clamp;
 use crate::so3;
 use crate::trajectory::FlatOutput;
 use crate::{Real, Vec3, GRAVITY_M_S2};
@@ -262,7 +263,7 @@ impl Commander {
             }
             (None, Some(r)) => {
                 self.offboard_yaw = wrap_yaw_or_zero(so3::yaw_of(&ctx.state.rot_frd_to_ned));
-                YawCmd::Rate(r.clamp(-lim.yaw_rate, lim.yaw_rate))
+                YawCmd::Rate(clamp(r, -lim.yaw_rate, lim.yaw_rate))
             }
             (None, None) => YawCmd::Goal(self.offboard_yaw),
         };
@@ -279,13 +280,17 @@ impl Commander {
         let (up, down) = (p.mpc_z_vel_max_up_m_s(), p.mpc_z_vel_max_dn_m_s());
         let z_cmd = match (l.pos_ned_m, l.vel_ned_m_s, l.acc_ned_m_s2) {
             (Some(pos), _, _) => ZCmd::Goal { z: pos.z, up, down },
-            (None, Some(v), _) => ZCmd::Velocity(v.z.clamp(-up, down)),
+            (None, Some(v), _) => ZCmd::Velocity(clamp(v.z, -up, down)),
             (None, None, Some(a)) => {
                 let vz = self
                     .shaper
                     .as_ref()
                     .map_or(ctx.state.vel_ned_m_s.z, |s| s.vel.z);
-                ZCmd::Velocity((vz + a.z.clamp(-lim.acc_up, lim.acc_down) * dt).clamp(-up, down))
+                ZCmd::Velocity(clamp(
+                    vz + clamp(a.z, -lim.acc_up, lim.acc_down) * dt,
+                    -up,
+                    down,
+                ))
             }
             (None, None, None) => ZCmd::Velocity(0.0),
         };

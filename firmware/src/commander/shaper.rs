@@ -7,6 +7,7 @@
 
 use super::inputs::vec_finite;
 use super::Vec2;
+use crate::fastmath::clamp;
 use crate::params::Params;
 use crate::so3;
 use crate::state::VehicleState;
@@ -200,7 +201,7 @@ impl Shaper {
             }
             ZCmd::Velocity(v) => (v, true),
         };
-        let dvz = (v_des - vz).clamp(-lim.acc_up * dt, lim.acc_down * dt);
+        let dvz = clamp(v_des - vz, -lim.acc_up * dt, lim.acc_down * dt);
         let mut vz1 = vz + dvz;
         let mut z1 = z + vz1 * dt;
         if let ZCmd::Goal { z: goal, .. } = z_cmd {
@@ -210,13 +211,19 @@ impl Shaper {
             }
         }
         if leash {
-            z1 = z1.clamp(veh.pos_ned_m.z - k.leash_z_m, veh.pos_ned_m.z + k.leash_z_m);
+            z1 = clamp(
+                z1,
+                veh.pos_ned_m.z - k.leash_z_m,
+                veh.pos_ned_m.z + k.leash_z_m,
+            );
         }
         // Yaw.
         let rate = match yaw_cmd {
-            YawCmd::Goal(g) => {
-                (k.yaw_1_s * wrap_yaw_or_zero(g - self.yaw)).clamp(-lim.yaw_rate, lim.yaw_rate)
-            }
+            YawCmd::Goal(g) => clamp(
+                k.yaw_1_s * wrap_yaw_or_zero(g - self.yaw),
+                -lim.yaw_rate,
+                lim.yaw_rate,
+            ),
             YawCmd::Rate(r) => r,
         };
         self.yaw = wrap_yaw_or_zero(self.yaw + rate * dt);

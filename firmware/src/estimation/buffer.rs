@@ -39,11 +39,13 @@ impl DelayBuffer {
     /// Record the state at filter time `t_s`.
     pub fn push(&mut self, t_s: Real, pos_ned_m: &Vec3, vel_ned_m_s: &Vec3) {
         self.head = (self.head + 1) % DELAY_BUFFER_LEN;
-        self.entries[self.head] = Entry {
-            t_s,
-            pos_ned_m: *pos_ned_m,
-            vel_ned_m_s: *vel_ned_m_s,
-        };
+        if let Some(slot) = self.entries.get_mut(self.head) {
+            *slot = Entry {
+                t_s,
+                pos_ned_m: *pos_ned_m,
+                vel_ned_m_s: *vel_ned_m_s,
+            };
+        }
         self.len = (self.len + 1).min(DELAY_BUFFER_LEN);
     }
 
@@ -62,10 +64,11 @@ impl DelayBuffer {
         if self.len == 0 {
             return None;
         }
-        let mut best = self.entries[self.head];
+        let mut best = *self.entries.get(self.head)?;
         for k in 0..self.len {
             let i = (self.head + DELAY_BUFFER_LEN - k) % DELAY_BUFFER_LEN;
-            best = self.entries[i];
+            let Some(e) = self.entries.get(i) else { break };
+            best = *e;
             if best.t_s <= t_s + 1e-6 {
                 break;
             }

@@ -320,7 +320,7 @@ impl Geofence {
 
     /// The zones, in upload order.
     pub fn zones(&self) -> &[Zone] {
-        &self.zones[..self.n_zones]
+        self.zones.get(..self.n_zones).unwrap_or(&[])
     }
 
     /// The vertices of a polygon zone (empty for a circle), north-east, m.
@@ -328,7 +328,9 @@ impl Geofence {
         match z.shape {
             Shape::Polygon { start, len } => {
                 let s = usize::from(start);
-                &self.vertices[s..s + usize::from(len)]
+                self.vertices
+                    .get(s..s.saturating_add(usize::from(len)))
+                    .unwrap_or(&[])
             }
             Shape::Circle(_) => &[],
         }

@@ -35,8 +35,7 @@ pub fn contains(v: &[Vec2], p: &Vec2) -> bool {
         return false;
     }
     let mut inside = false;
-    for i in 0..n {
-        let (a, b) = (&v[i], &v[(i + 1) % n]);
+    for (a, b) in edges(v) {
         if dist_to_segment_m(p, a, b) <= ON_EDGE_TOL_M {
             return true;
         }
@@ -75,13 +74,13 @@ pub fn segments_intersect(p1: &Vec2, p2: &Vec2, q1: &Vec2, q2: &Vec2) -> bool {
 
 /// Twice the signed area (shoelace), m^2: > 0 counter-clockwise in (north, east).
 pub fn twice_area_m2(v: &[Vec2]) -> Real {
-    let n = v.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (&v[i], &v[(i + 1) % n]);
-            a.x * b.y - b.x * a.y
-        })
-        .sum()
+    edges(v).map(|(a, b)| a.x * b.y - b.x * a.y).sum()
+}
+
+/// The closed polygon's edges in order: (v[0], v[1]), .., (v[n-1], v[0]); no indexing, so no
+/// bounds check survives in the embedded build.
+fn edges(v: &[Vec2]) -> impl Iterator<Item = (&Vec2, &Vec2)> + Clone {
+    v.iter().zip(v.iter().cycle().skip(1))
 }
 
 /// A simple polygon: at least 3 vertices, no zero-length edge, no zero area, and no two edges
@@ -92,14 +91,11 @@ pub fn is_simple(v: &[Vec2]) -> bool {
     if n < 3 || twice_area_m2(v).abs() <= ON_EDGE_TOL_M {
         return false;
     }
-    let edge = |i: usize| (&v[i], &v[(i + 1) % n]);
-    for i in 0..n {
-        let (a, b) = edge(i);
+    for (i, (a, b)) in edges(v).enumerate() {
         if (b - a).norm() <= ON_EDGE_TOL_M {
             return false;
         }
-        for j in (i + 1)..n {
-            let (c, d) = edge(j);
+        for (j, (c, d)) in edges(v).enumerate().skip(i + 1) {
             let adjacent = j == i + 1 || (i == 0 && j == n - 1);
             if adjacent {
                 // Adjacent edges share one vertex; they must not fold back onto each other.

@@ -51,14 +51,17 @@ impl RallyPoints {
         if !ne_m[0].is_finite() || !ne_m[1].is_finite() {
             return Err(RallyError::InvalidPosition);
         }
-        self.points_ne_m[self.len] = Vec2::new(ne_m[0], ne_m[1]);
+        let Some(slot) = self.points_ne_m.get_mut(self.len) else {
+            return Err(RallyError::NoSpace);
+        };
+        *slot = Vec2::new(ne_m[0], ne_m[1]);
         self.len += 1;
         Ok(())
     }
 
     /// The points, north-east, m.
     pub fn points_ne_m(&self) -> &[Vec2] {
-        &self.points_ne_m[..self.len]
+        self.points_ne_m.get(..self.len).unwrap_or(&[])
     }
 
     /// Set the link's CRC of the uploaded items (MISSION_CURRENT rally_points_id).

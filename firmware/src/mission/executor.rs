@@ -142,7 +142,7 @@ impl Mission {
         if self.ev_len == 0 {
             return None;
         }
-        let e = self.events[self.ev_head].take();
+        let e = self.events.get_mut(self.ev_head).and_then(Option::take);
         self.ev_head = (self.ev_head + 1) % MISSION_EVENT_QUEUE_LEN;
         self.ev_len -= 1;
         e
@@ -150,11 +150,18 @@ impl Mission {
 
     pub(super) fn push_event(&mut self, e: MissionEvent) {
         if self.ev_len == MISSION_EVENT_QUEUE_LEN {
-            self.events[self.ev_head] = None;
+            if let Some(slot) = self.events.get_mut(self.ev_head) {
+                *slot = None;
+            }
             self.ev_head = (self.ev_head + 1) % MISSION_EVENT_QUEUE_LEN;
             self.ev_len -= 1;
         }
-        self.events[(self.ev_head + self.ev_len) % MISSION_EVENT_QUEUE_LEN] = Some(e);
+        if let Some(slot) = self
+            .events
+            .get_mut((self.ev_head + self.ev_len) % MISSION_EVENT_QUEUE_LEN)
+        {
+            *slot = Some(e);
+        }
         self.ev_len += 1;
     }
 
@@ -339,9 +346,12 @@ impl Mission {
             }
             MissionItem::Jump { target, repeat } => {
                 let k = self.current;
-                let go = repeat.is_none_or(|r| self.jumps_done[k] < r);
+                let done_k = self.jumps_done.get(k).copied().unwrap_or(u16::MAX);
+                let go = repeat.is_none_or(|r| done_k < r);
                 if go {
-                    self.jumps_done[k] = self.jumps_done[k].saturating_add(1);
+                    if let Some(d) = self.jumps_done.get_mut(k) {
+                        *d = d.saturating_add(1);
+                    }
                     self.current = usize::from(target);
                     self.push_event(MissionEvent::Current(target));
                     self.start_item(now_s, commander, ctx);

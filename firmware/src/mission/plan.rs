@@ -54,28 +54,28 @@ impl MissionPlan {
 
     /// Append an item; [`ItemError::NoSpace`] when full.
     pub fn push(&mut self, item: MissionItem, autocontinue: bool) -> Result<(), ItemError> {
-        if self.len >= MISSION_CAPACITY {
+        let Some(slot) = self.items.get_mut(self.len) else {
             return Err(ItemError::NoSpace);
-        }
-        self.items[self.len] = Entry { item, autocontinue };
+        };
+        *slot = Entry { item, autocontinue };
         self.len += 1;
         Ok(())
     }
 
     /// Item `seq`.
     pub fn get(&self, seq: usize) -> Option<&MissionItem> {
-        (seq < self.len).then(|| &self.items[seq].item)
+        self.items.get(..self.len)?.get(seq).map(|e| &e.item)
     }
 
     /// Autocontinue flag of item `seq`.
     pub fn autocontinue(&self, seq: usize) -> bool {
-        seq < self.len && self.items[seq].autocontinue
+        seq < self.len && self.items.get(seq).is_some_and(|e| e.autocontinue)
     }
 
     /// Whole-mission checks: every DO_JUMP targets an existing item other than itself
     /// (MAV_MISSION_INVALID_PARAM1 otherwise). Returns the first bad item's index.
     pub fn validate(&self) -> Result<(), (u16, ItemError)> {
-        for (k, e) in self.items[..self.len].iter().enumerate() {
+        for (k, e) in self.items.iter().take(self.len).enumerate() {
             if let MissionItem::Jump { target, .. } = e.item {
                 let t = usize::from(target);
                 if t >= self.len || t == k {

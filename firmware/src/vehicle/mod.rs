@@ -27,8 +27,8 @@ use crate::commander::{
     Commander, Context, Event, FailureDetector, ManualInput, OffboardSetpoint, Refusal, Request,
 };
 use crate::control::{ControlStack, ControllerParams};
-use crate::geofence::{Geofence, RallyPoints};
 use crate::estimation::{Estimation, EstimatorStatus};
+use crate::geofence::{Geofence, RallyPoints};
 use crate::mission::Mission;
 use crate::params::{ParamError, ParamType, ParamValue, Params};
 use crate::state::{VehicleState, Wrench};
