@@ -2,9 +2,10 @@
 # The f32 core on a Cortex-M4F: builds firmware/examples/embedded_flight for thumbv7em-none-eabihf
 # and runs it on QEMU mps2-an386 (runner in .cargo/config.toml), after the same flight on the host.
 # Prints the figures of docs/embedded.md. Exit status:
-#   non-zero if a flight fails (host or board) or the board run crashes;
+#   non-zero if a flight fails (host or board), the board run crashes, or a panic path survives
+#   in the embedded build (the link-time check, always on);
 #   with OCTOLINK_EMBEDDED_TARGETS=enforce, also if issue 14's budgets are not met (step <= 5,000
-#   instructions in flight, stack <= 8 KiB) or a panic path survives (the link-time check).
+#   instructions in flight, stack <= 8 KiB): not met yet, see docs/embedded.md.
 # Usage: scripts/embedded-qemu.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,9 +30,11 @@ elf="${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf/release/examples/embedded
 echo "-- sections of $elf (text+rodata = flash, data+bss = static RAM)"
 readelf -SW "$elf" | grep -E " \.(vector_table|text|rodata|data|bss|uninit) "
 
+echo "-- link-time check: no panic path may survive (the default panic handler is an undefined symbol)"
+cargo build --quiet --release -p firmware-f32 --target thumbv7em-none-eabihf --example embedded_flight \
+  || { echo "a panic path survives in the embedded build (docs/embedded.md)"; exit 1; }
+
 if [ "${OCTOLINK_EMBEDDED_TARGETS:-}" = "enforce" ]; then
   grep -q "targets MET" "$log" || { echo "issue 14's budgets NOT MET"; exit 1; }
-  echo "-- link-time check: no panic path may survive"
-  cargo build --quiet --release -p firmware-f32 --target thumbv7em-none-eabihf --example embedded_flight
 fi
-echo "embedded example: flights pass"
+echo "embedded example: flights pass, no panic path"
