@@ -26,7 +26,7 @@
 
 use super::{Sensors, Vehicle};
 use crate::allocation::{Allocator, Authority};
-use crate::commander::{Context, Event, FailureDetectorInput};
+use crate::commander::{Event, FailureDetectorInput};
 use crate::state::VehicleState;
 use crate::trajectory::FlatOutput;
 use crate::Real;
@@ -82,14 +82,15 @@ pub fn heading_limited(reference: &FlatOutput, state: &VehicleState) -> FlatOutp
 }
 
 impl Vehicle {
+    /// Rotor and attitude failure detection for this step; an attitude failure's action is
+    /// returned for the caller to apply with the step's context.
     pub(super) fn detect_failures(
         &mut self,
         now_s: Real,
         state: &VehicleState,
         sensors: &Sensors,
         attitude_controlled: bool,
-        ctx: &Context,
-    ) {
+    ) -> Option<FailureAction> {
         let armed = self.commander.armed();
         let input = FailureDetectorInput {
             now_s,
@@ -135,10 +136,22 @@ impl Vehicle {
                 .armed_since_s()
                 .is_some_and(|t| now_s - t < self.params.com_spoolup_time_s());
             if spooling_up {
-                self.commander.disarm_by_failure(ctx);
+                return Some(FailureAction::Disarm);
             } else if self.params.flight_termination_allowed() {
-                self.commander.terminate_by_failure(ctx);
+                return Some(FailureAction::Terminate);
             }
         }
+        None
     }
+}
+
+/// What an attitude failure asks of the commander; the caller applies it with the step's
+/// context (`Commander::{disarm_by_failure, terminate_by_failure}`), so that the context need
+/// not borrow the vehicle during the detection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum FailureAction {
+    /// Attitude failure during the spool-up: disarm.
+    Disarm,
+    /// Attitude failure in flight with flight termination allowed: terminate.
+    Terminate,
 }

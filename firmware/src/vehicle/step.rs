@@ -1,6 +1,7 @@
 //! One control step of the [`Vehicle`]: commander -> estimator sample -> failure detector ->
 //! wrench -> allocation.
 
+use super::failures::FailureAction;
 use super::probe::{NoProbe, Stage, StageProbe};
 use super::{context, Sensors, Vehicle, VehicleOutput, IDLE_SPEED_FRACTION};
 use crate::airframe::MAX_ROTORS;
@@ -53,31 +54,47 @@ impl Vehicle {
         let estimate = *self.estimation.estimate();
         let state = &estimate;
         let mission_valid = self.mission.is_valid() && self.mission_fence_violation().is_none();
-        // A snapshot: the context borrows it while the failure actions change the vehicle.
-        let params = self.params;
-        let mut ctx = context(
-            &params,
-            &self.model,
-            self.last_thrust_n,
-            state,
-            sensors,
-            mission_valid,
-            &self.estimation,
-        );
-        ctx.geofence = self.geofence_status(state);
-        ctx.rally = self.rally;
+        let geofence = self.geofence_status(state);
+        // The context borrows the parameters in place (no per-step copy of `Params`); it is
+        // built again, identically, where a failure action needs it after `&mut self` calls.
+        // Field by field, so that it borrows only `params`, `model` and `estimation`.
+        macro_rules! ctx_of {
+            ($v:expr) => {{
+                let mut ctx = context(
+                    &$v.params,
+                    &$v.model,
+                    $v.last_thrust_n,
+                    state,
+                    sensors,
+                    mission_valid,
+                    &$v.estimation,
+                );
+                ctx.geofence = geofence;
+                ctx.rally = $v.rally;
+                ctx
+            }};
+        }
         if self.commander.is_terminated() {
             return self.motors_off();
         }
-        self.mission.update(now_s, &mut self.commander, &ctx);
-        let dt_s = self.commander.update_state(now_s, &ctx);
-        probe.enter(Some(Stage::Reference));
-        let guidance = self.commander.update_guidance(now_s, dt_s, &ctx);
+        let guidance = {
+            let ctx = ctx_of!(self);
+            self.mission.update(now_s, &mut self.commander, &ctx);
+            let dt_s = self.commander.update_state(now_s, &ctx);
+            probe.enter(Some(Stage::Reference));
+            self.commander.update_guidance(now_s, dt_s, &ctx)
+        };
         probe.enter(Some(Stage::Estimator));
         self.estimator_sample(state, sensors);
         probe.enter(Some(Stage::Commander));
         let attitude_controlled = !matches!(guidance, Guidance::Idle | Guidance::SpoolIdle);
-        self.detect_failures(now_s, state, sensors, attitude_controlled, &ctx);
+        if let Some(action) = self.detect_failures(now_s, state, sensors, attitude_controlled) {
+            let ctx = ctx_of!(self);
+            match action {
+                FailureAction::Disarm => self.commander.disarm_by_failure(&ctx),
+                FailureAction::Terminate => self.commander.terminate_by_failure(&ctx),
+            }
+        }
         if self.commander.is_terminated() || !self.commander.armed() {
             return self.motors_off();
         }
