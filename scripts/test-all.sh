@@ -37,9 +37,9 @@ cargo test --workspace --release
 step "release binary for the SITL tests"
 cargo build --release -p sitl --bin octolink
 
-step "pytest: real pymavlink and mavsdk against the SITL over UDP"
+step "pytest: real pymavlink and mavsdk against the SITL over UDP (two workers, ephemeral ports: docs/testing.md)"
 if compgen -G "tests/test_*.py" >/dev/null; then
-  OCTOLINK_BIN="${CARGO_TARGET_DIR:-$PWD/target}/release/octolink" timeout 1500 .venv/bin/python -m pytest -q tests/
+  OCTOLINK_BIN="${CARGO_TARGET_DIR:-$PWD/target}/release/octolink" timeout 1500 .venv/bin/python -m pytest -q -n 2 tests/
 else
   echo "no pytest files yet"
 fi
