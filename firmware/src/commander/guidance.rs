@@ -294,9 +294,16 @@ impl Commander {
 
     pub(super) fn landing_track(&mut self, lim: &Limits, dt: Real, ctx: &Context) -> Guidance {
         let p = ctx.params;
-        let xy_cmd = XyCmd::Goal {
-            xy: self.land_xy,
-            speed: p.mpc_xy_cruise_m_s().min(p.mpc_xy_vel_max_m_s()),
+        // Without a valid horizontal position (GPS lost, EKF2_NOAID_TOUT elapsed) no horizontal
+        // feedback and no horizontal acceleration: a level descent, as PX4's FlightTaskDescend.
+        // Chasing the dead-reckoned drift slid the vehicle along the ground (issue 18).
+        let xy_cmd = if ctx.position_valid {
+            XyCmd::Goal {
+                xy: self.land_xy,
+                speed: p.mpc_xy_cruise_m_s().min(p.mpc_xy_vel_max_m_s()),
+            }
+        } else {
+            XyCmd::Free(Vec2::zeros())
         };
         let vz = self.landing_speed(ctx);
         self.track(

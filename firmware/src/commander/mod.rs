@@ -396,7 +396,13 @@ impl Commander {
         let landed = self.land.update(
             now_s,
             &LandDetectorInput {
-                vel_ned_m_s: s.vel_ned_m_s,
+                // PX4 MulticopterLandDetector: no horizontal-movement test without a valid
+                // horizontal velocity (v_xy_valid false after a GPS loss).
+                vel_ned_m_s: if ctx.position_valid {
+                    s.vel_ned_m_s
+                } else {
+                    Vec3::new(0.0, 0.0, s.vel_ned_m_s.z)
+                },
                 alt_above_ground_m: ctx.sensors.alt_above_ground_m,
                 thrust_to_weight: ctx.thrust_to_weight,
             },

@@ -30,7 +30,24 @@ fn stale(t: Option<Real>, now: Real, age: Real) -> bool {
 impl Ekf {
     /// Gate and fuse one height measurement (`baro`: the barometer, else the GPS down position);
     /// resets after a rejection longer than RESET_TIMEOUT_S.
-    pub(super) fn fuse_height(&mut self, m: Scalar, baro: bool, p: &Params) {
+    pub(super) fn fuse_height(&mut self, mut m: Scalar, baro: bool, p: &Params) {
+        let other_fresh = if baro {
+            !stale(self.aid.gps_hgt_s, self.t_s, HGT_FRESH_S)
+        } else {
+            !stale(self.aid.baro_s, self.t_s, HGT_FRESH_S)
+        };
+        // The baro as the only height source after the GPS stopped: its offset is not observable (alt = -p_d + b has
+        // one equation for two unknowns), so it is frozen and the baro corrects the height only
+        // (PX4 EKF2 runs its baro bias estimator only while another source is the reference).
+        // Left free it absorbed the height error after a GPS loss: on the ground the estimate
+        // stayed ~2 m off and the land detector never fired (issue 18).
+        let gps_gone = self.aid.gps_started
+            && stale(self.aid.gps_vel_s, self.t_s, HGT_FRESH_S)
+            && stale(self.aid.gps_hgt_s, self.t_s, HGT_FRESH_S);
+        let baro_alone = baro && gps_gone;
+        if baro_alone {
+            m.h[I_BB] = 0.0;
+        }
         let gate_sd = if baro {
             p.ekf2_baro_gate()
         } else {
@@ -46,11 +63,6 @@ impl Ekf {
             self.aid.gps_hgt_s
         };
         let reference = (p.ekf2_hgt_ref() == 0) == baro;
-        let other_fresh = if baro {
-            !stale(self.aid.gps_hgt_s, self.t_s, HGT_FRESH_S)
-        } else {
-            !stale(self.aid.baro_s, self.t_s, HGT_FRESH_S)
-        };
         if baro {
             self.innov.baro_hgt_m = m.innov;
             self.innov.baro_hgt_var = s;
@@ -78,7 +90,14 @@ impl Ekf {
         } else if stale(last, self.t_s, RESET_TIMEOUT_S) {
             // Rejected (or not used) too long: align the source with the estimate (baro: its
             // offset) or, for the reference GPS height, the estimate with the source.
-            if baro {
+            if baro_alone {
+                // The only height source: the height follows it (PX4 resetHeightToBaro).
+                let dz = -m.innov;
+                self.x.pos_ned_m.z += dz;
+                self.buffer.shift(&Vec3::new(0.0, 0.0, dz), &Vec3::zeros());
+                self.reset_cov(I_P + 2, 1, m.var);
+                self.aid.baro_s = Some(self.t_s);
+            } else if baro {
                 self.x.baro_offset_m += m.innov;
                 self.reset_cov(I_BB, 1, m.var);
                 self.aid.baro_s = Some(self.t_s);
