@@ -93,6 +93,8 @@ impl Rig {
                 accel_ned_m_s2: [0.0; 3],
                 ftp: false,
                 omega_cmd_rad_s: [0.0; firmware::airframe::MAX_ROTORS],
+                raw: firmware::sensors::SensorFrame::default(),
+                gps_last_s: None,
             },
             now_s: 1.0,
             seq: 0,
