@@ -77,7 +77,8 @@ class Sitl:
         self.gcs_remote: int | None = None
         self.args = [
             OCTOLINK_BIN, "sitl", "--speed-factor", str(speed_factor),
-            "--api-port", "0", "--gcs-port", "0",
+            # A --swarm endpoint replaces both links (the CLI refuses port flags beside it).
+            *([] if "--swarm" in [str(a) for a in args] else ["--api-port", "0", "--gcs-port", "0"]),
             # Each SITL keeps its parameters, ULogs and tlogs in the test's tmp dir, never in the
             # shared ./octolink-data (a parameter one test sets must not leak into the next).
             "--data-dir", str(Path(log_dir) / f"data-{name}"),

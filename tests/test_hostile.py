@@ -241,6 +241,48 @@ def test_hostile_link_while_hovering(sitl_factory, client_factory):
     api = client_factory(sitl.api_pymavlink, name="api")
     api.wait_heartbeat()
     api.target_system = 1
+    attack_while_hovering(sitl, api, [sitl.api_port, sitl.gcs_port], t_start)
+
+
+SWARM_N = 4
+
+
+@pytest.mark.timeout(150)
+def test_hostile_swarm_while_hovering(sitl_factory, client_factory):
+    """The same four phases against one `--swarm` endpoint of four vehicles (sysids 1..4), whose
+    router decodes, caps and routes every datagram for all of them: vehicle 1 hovers through it
+    as above, and vehicles 2..4, which nobody legitimate addressed, stay alive and disarmed
+    (the strangers' targeted frames go to sysid 200, which no vehicle has)."""
+    t_start = time.monotonic()
+    sitl = sitl_factory("--vehicles", SWARM_N, "--swarm", "udp:127.0.0.1:0", "--stats")
+    port = sitl.api_port
+    assert [v.sysid for v in sitl.vehicles] == list(range(1, SWARM_N + 1))
+    assert all(v.api_port == port for v in sitl.vehicles)
+    api = client_factory(f"udpout:127.0.0.1:{port}", name="api")
+    api.target_system = 1
+    api.wait_heartbeat()
+    # The swarm endpoint is a GCS-type link (PX4's "Normal" set: LOCAL_POSITION_NED at 1 Hz):
+    # ask vehicle 1 for the API link's rates the checks below count on.
+    for msg_id, hz in ((32, 30.0), (30, 50.0)):  # LOCAL_POSITION_NED, ATTITUDE
+        ack = api.command_long(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
+        assert ack.result == mav.MAV_RESULT_ACCEPTED, ack
+    attack_while_hovering(sitl, api, [port], t_start)
+    others = client_factory(f"udpout:127.0.0.1:{port}", name="others")
+    beats: dict[int, object] = {}
+    deadline = time.monotonic() + 10.0
+    while len(beats) < SWARM_N - 1 and time.monotonic() < deadline:
+        others.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        m = others.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
+        if m is not None and m.get_srcComponent() == 1 and 2 <= m.get_srcSystem() <= SWARM_N:
+            beats[m.get_srcSystem()] = m
+    assert sorted(beats) == list(range(2, SWARM_N + 1)), f"heartbeats after the attack from {sorted(beats)}"
+    armed = [k for k, m in beats.items() if m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED]
+    assert not armed, f"vehicles {armed} armed, nobody legitimate asked them"
+
+
+def attack_while_hovering(sitl, api, ports: list[int], t_start: float) -> None:
+    """Arm and hover `api`'s vehicle at HOVER_ALT_M, run the four phases against `ports`, and
+    assert the vehicle flew through them undisturbed (module doc)."""
     api.arm_and_takeoff(expect_alt=HOVER_ALT_M)
     # HEARTBEAT's 1 Hz cannot be changed (FAILED, as PX4): a stall shows as a HEARTBEAT more than
     # 0.5 s late (gap > 1.5 s), and as a gap over 0.5 s in the 50 Hz ATTITUDE stream.
@@ -252,7 +294,6 @@ def test_hostile_link_while_hovering(sitl_factory, client_factory):
     assert abs(-ref[2] - HOVER_ALT_M) < 0.2, ref
     rss_before = rss_kb(sitl.proc.pid)
 
-    ports = [sitl.api_port, sitl.gcs_port]
     ctx = mp.get_context("fork")
     watch = Watch(api, ref)
     hb_from = len(api.heartbeats)
@@ -293,7 +334,7 @@ def test_hostile_link_while_hovering(sitl_factory, client_factory):
         f"test {elapsed:.1f} s"
     )
     assert sitl.proc.poll() is None, "SITL exited"
-    assert counts["crash_param_set"] == 40
+    assert counts["crash_param_set"] == 20 * len(ports)
     assert counts["random_messages"] >= 20_000, counts
     assert counts["junk_flood"] >= 20_000, counts
     assert counts["port_churn"] == 2000, counts

@@ -197,7 +197,8 @@ class OctolinkSitl:
         """Start the binary in `workdir` (created; must not be shared with another launch) and
         return once its ready file is there and `params` (name -> value, every vehicle) are
         confirmed. ``--gcs-port 0 --api-port 0 --data-dir workdir/data --ready-file
-        workdir/ready.json`` are added unless `extra_args` gives those flags itself.
+        workdir/ready.json`` are added unless `extra_args` gives those flags itself (the port
+        flags never beside ``--swarm``, whose one endpoint serves every vehicle).
         Raises :class:`StartError` (process gone or no ready file within `ready_timeout_s`,
         wall-clock) or :class:`ParamSetError`; the process is stopped before either is raised."""
         workdir = Path(workdir)
@@ -217,7 +218,10 @@ class OctolinkSitl:
             ("--data-dir", workdir / "data"),
             ("--ready-file", workdir / "ready.json"),
         ]
+        swarm = _has_flag(extra, "--swarm")  # one endpoint for every vehicle: no per-link ports
         for flag, value in ours:
+            if swarm and flag in ("--gcs-port", "--api-port"):
+                continue
             if value is not None and not _has_flag(extra, flag):
                 args += [flag, str(value)]
         args += extra

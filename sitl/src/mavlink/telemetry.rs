@@ -348,6 +348,14 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
     })
 }
 
+/// The stream phase of the vehicle with MAVLink system id `system_id` (0..1): 0 for system 1,
+/// so a single vehicle streams exactly as before, then the fractional parts of multiples of the
+/// golden ratio, which spread any number of vehicles evenly over each stream's interval.
+pub fn stream_phase(system_id: u8) -> f64 {
+    const GOLDEN_FRACTION: f64 = 0.618_033_988_749_894_8;
+    (f64::from(system_id.saturating_sub(1)) * GOLDEN_FRACTION).fract()
+}
+
 /// One link's streams: per message its interval (s; `None` = off) and next due time (s).
 #[derive(Clone, Debug)]
 pub struct Scheduler {
@@ -363,15 +371,29 @@ impl Default for Scheduler {
 }
 
 impl Scheduler {
-    /// A link in `mode`, every message at its default ([`LinkMode::defaults`]; others off).
+    /// A link in `mode`, every message at its default ([`LinkMode::defaults`]; others off), each
+    /// first due at once (t = 0 s).
     pub fn new(mode: LinkMode) -> Self {
+        Self::with_phase(mode, 0.0)
+    }
+
+    /// [`Scheduler::new`] with every stream's first send `phase` (0..1, a fraction of its own
+    /// interval; clamped) after t = 0 s. Vehicles of one process get different phases
+    /// ([`stream_phase`]), so their 1 Hz, 5 Hz... messages do not all fall due on the same tick,
+    /// as the streams of PX4 instances started at different times do not.
+    pub fn with_phase(mode: LinkMode, phase: f64) -> Self {
+        let phase = if phase.is_finite() {
+            phase.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let mut s = Self {
             mode,
             streams: Vec::with_capacity(sets::STREAMABLE.len()),
         };
         for id in sets::STREAMABLE {
             let iv = s.default_interval_s(id);
-            s.streams.push((id, iv, 0.0));
+            s.streams.push((id, iv, iv.map_or(0.0, |iv| phase * iv)));
         }
         s
     }

@@ -15,15 +15,15 @@
 //! counted there) and SETUP_SIGNING is handled here, where the key lives. This module knows
 //! MAVLink framing only; what messages mean is in `bridge`. May use [`crate::mavlink::wire`] (the
 //! message types it carries), [`crate::mavlink::signing`], [`crate::mavlink::guard`] (the panic
-//! boundary each datagram's decode runs under) and the `mavlink` crate.
+//! boundary each datagram's decode runs under, in [`intake`], the one intake of every link) and
+//! the `mavlink` crate.
 
-use crate::mavlink::guard;
 use crate::mavlink::signing::LinkSigning;
-use crate::mavlink::wire::{Dest, InMsg, Inbound, Outbound};
+use crate::mavlink::wire::{Dest, Inbound, Outbound};
 use crate::storage::tlog::Tlog;
-use ::mavlink::dialects::common::MavMessage;
 use ::mavlink::MavHeader;
 pub use framing::{decode_datagram, decode_datagram_signed, decode_datagram_tapped, encode};
+use intake::Intake;
 use peers::PeerTable;
 use queues::{BoundedQueue, OutQueues, Overflow, INBOUND_CAPACITY};
 use std::net::SocketAddr;
@@ -34,6 +34,7 @@ use tokio::net::UdpSocket;
 use tokio::sync::Notify;
 
 pub mod framing;
+mod intake;
 pub mod limits;
 pub mod peers;
 pub mod queues;
@@ -76,9 +77,23 @@ impl LinkHandle {
         self.inbound.pop()
     }
 
-    /// Queue `o` for sending (replies lane or telemetry lane); never blocks.
+    /// Queue `o` for sending (replies lane or telemetry lane) and wake the link thread; never
+    /// blocks.
     pub fn send(&self, o: Outbound) {
+        self.queue(o);
+        self.flush();
+    }
+
+    /// Queue `o` without waking the link thread: a tick queues all its messages, then calls
+    /// [`LinkHandle::flush`] once, so the thread sends them together (one datagram per peer on
+    /// the swarm, where up to [`swarm::MAX_DATAGRAM_BYTES`] of frames are packed) instead of
+    /// racing the tick message by message. Never blocks.
+    pub fn queue(&self, o: Outbound) {
         self.outbound.push(o);
+    }
+
+    /// Wake the link thread to send what [`LinkHandle::queue`] queued.
+    pub fn flush(&self) {
         self.wake.notify_one();
     }
 
@@ -202,67 +217,34 @@ impl Link {
         self.start.elapsed().as_secs_f64()
     }
 
-    /// One datagram from `peer` on endpoint `i`: decode, cap, filter, admit, rate-limit, queue.
+    /// One datagram from `peer` on endpoint `i`: the shared intake (decode, cap, filter, admit),
+    /// then rate-limit and queue each frame.
     fn receive(&self, i: usize, peer: SocketAddr, datagram: &[u8]) {
-        let stats = &self.stats;
-        stats.datagrams_rx.fetch_add(1, Ordering::Relaxed);
-        let Some((mut frames, errors)) = guard::contain("datagram decode", || {
-            let mut log = |f: &[u8]| {
-                if let Some(t) = &self.tlog {
-                    t.frame(f);
-                }
-            };
-            decode_datagram_tapped(datagram, Some(&self.signing), &mut log)
-        }) else {
-            stats.decode_panics.fetch_add(1, Ordering::Relaxed);
-            stats.malformed.fetch_add(1, Ordering::Relaxed);
-            return;
+        let intake = Intake {
+            stats: &self.stats,
+            signing: Some(&self.signing),
+            tlog: self.tlog.as_deref(),
+            what: "datagram decode",
+            peers: &self.peers,
+            endpoint: i,
         };
-        stats.malformed.fetch_add(errors, Ordering::Relaxed);
-        let excess = limits::cap_frames(&mut frames);
-        stats.frames_capped.fetch_add(excess, Ordering::Relaxed);
-        let before = frames.len();
-        frames.retain(|(_, m)| {
-            m.target_system()
-                .is_none_or(|t| t == 0 || t == self.system_id)
-        });
-        stats
-            .foreign
-            .fetch_add((before - frames.len()) as u64, Ordering::Relaxed);
-        if frames.is_empty() {
-            return;
-        }
-        let heartbeat = frames
-            .iter()
-            .any(|(_, m)| matches!(m, InMsg::Msg(MavMessage::HEARTBEAT(_))));
         let now_s = self.now_s();
-        let Ok(mut tables) = self.peers.lock() else {
-            return;
-        };
-        let Some(p) = tables
-            .get_mut(i)
-            .and_then(|t| t.admit(peer, now_s, heartbeat))
-        else {
-            stats
-                .refused_frames
-                .fetch_add(frames.len() as u64, Ordering::Relaxed);
-            return;
-        };
-        for (header, msg) in frames {
-            if !p.bucket.allow(now_s) {
-                stats.rate_limited.fetch_add(1, Ordering::Relaxed);
-                continue;
+        let serves = |t: u8| t == self.system_id;
+        intake.take(peer, now_s, datagram, serves, |bucket, header, msg| {
+            if !bucket.allow(now_s) {
+                self.stats.rate_limited.fetch_add(1, Ordering::Relaxed);
+                return;
             }
             // SETUP_SIGNING is the link's business: the key lives here.
             self.signing.observe(&msg, self.system_id);
-            stats.frames_rx.fetch_add(1, Ordering::Relaxed);
+            self.stats.frames_rx.fetch_add(1, Ordering::Relaxed);
             self.inbound.push(Inbound {
                 endpoint: i,
                 peer,
                 header,
                 msg,
             });
-        }
+        });
     }
 
     /// Where `dest` reaches now: (endpoint, address) pairs of live peers.

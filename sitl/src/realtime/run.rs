@@ -133,7 +133,7 @@ impl LinkedVehicle {
 
     /// One tick of `dt_s` ending at `now_s` (s): at most [`MAX_INBOUND_PER_TICK`] inbound
     /// messages (fewer while the link's replies lane is filling, see [`tick_budget`]), the
-    /// vehicle step, then everything queued to the link.
+    /// vehicle step, then everything queued to the link (sent at [`LinkedVehicle::flush_link`]).
     pub fn tick(&mut self, now_s: f64, dt_s: f64) {
         let link = &self.link;
         let (inbound, params) = tick_budget(link.reply_room());
@@ -148,8 +148,14 @@ impl LinkedVehicle {
             .after_tick(&self.sim, now_s, &self.sent, save_now);
         for o in self.sent.drain(..) {
             // Bounded lanes: telemetry drops its oldest, replies count an overflow.
-            self.link.send(o);
+            self.link.queue(o);
         }
+    }
+
+    /// Wake the link thread for what the last [`LinkedVehicle::tick`] queued (the loop calls it
+    /// once every vehicle has ticked).
+    pub fn flush_link(&self) {
+        self.link.flush();
     }
 
     /// The vehicle's data directory side (parameters, ULogs).
@@ -249,6 +255,9 @@ pub fn run_sitl(opts: &SitlOptions) -> Result<LoopStats, SitlError> {
         let now_s = k as f64 * dt;
         for v in vehicles.iter_mut() {
             v.tick(now_s, dt);
+        }
+        for v in &vehicles {
+            v.flush_link();
         }
         if k == 1 {
             if let Some(path) = &opts.ready_file {

@@ -10,7 +10,7 @@
 
 use super::Bridge;
 use crate::mavlink::context::LinkCtx;
-use crate::mavlink::telemetry::{self, Scheduler};
+use crate::mavlink::telemetry;
 use crate::mavlink::wire::{Inbound, AUTOPILOT_COMPONENT_ID};
 use ::mavlink::dialects::common::{MavCmd, MavResult, HEARTBEAT_DATA, HOME_POSITION_DATA};
 use ::mavlink::MessageData;
@@ -123,9 +123,8 @@ impl Bridge {
         self.executed.clear();
         self.gcs_heartbeat_s = None;
         self.failures = super::failure::InjectedFailures::default();
-        for s in &mut self.schedulers {
-            *s = Scheduler::default();
-        }
+        // Every link back to its own default set (the GCS link "Normal", not "Onboard").
+        self.schedulers = super::default_schedulers(self.system_id, self.schedulers.len());
         self.power_request = None;
     }
 }

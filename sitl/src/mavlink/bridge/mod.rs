@@ -153,6 +153,15 @@ pub struct Bridge {
     calibration: Option<calibration::CalRun>,
 }
 
+/// The schedulers of `links` endpoints of vehicle `system_id` at PX4's defaults: link 0 (GCS) "Normal",
+/// the others "Onboard", phased by system id ([`telemetry::stream_phase`]).
+fn default_schedulers(system_id: u8, links: usize) -> Vec<Scheduler> {
+    let phase = telemetry::stream_phase(system_id);
+    (0..links)
+        .map(|l| Scheduler::with_phase(telemetry::LinkMode::of_endpoint(l), phase))
+        .collect()
+}
+
 impl Bridge {
     /// A bridge for `system_id` with local origin `origin`, scheduling [`DEFAULT_LINKS`] links.
     pub fn new(system_id: u8, origin: GeoOrigin) -> Self {
@@ -165,9 +174,7 @@ impl Bridge {
         Self {
             system_id,
             origin,
-            schedulers: (0..links)
-                .map(|l| Scheduler::new(telemetry::LinkMode::of_endpoint(l)))
-                .collect(),
+            schedulers: default_schedulers(system_id, links),
             armed_by: None,
             gcs_heartbeat_s: None,
             setpoints_ignored: 0,

@@ -283,3 +283,61 @@ fn ideal_imu_odometry_and_outputs_at_rest() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn vehicles_of_one_process_spread_their_streams_over_each_interval() {
+    // Vehicle 1 keeps the unphased schedule (every stream due at t = 0).
+    assert_eq!(super::stream_phase(1), 0.0);
+    let phases: Vec<f64> = (1..=254).map(super::stream_phase).collect();
+    assert!(phases.iter().all(|p| (0.0..1.0).contains(p)));
+    // 200 vehicles at 1 kHz: a 1 Hz stream (HEARTBEAT) falls due for at most 2 of them in any
+    // one tick, where unphased all 200 fell due together.
+    let mut per_tick = std::collections::HashMap::new();
+    for sysid in 1..=200u8 {
+        let mut s = Scheduler::with_phase(LinkMode::Onboard, super::stream_phase(sysid));
+        let mut due = Vec::new();
+        for k in 0..1000u32 {
+            due.clear();
+            s.due(f64::from(k) * 1e-3, &mut due);
+            if due.contains(&HEARTBEAT_DATA::ID) {
+                *per_tick.entry(k).or_insert(0u32) += 1;
+            }
+        }
+    }
+    assert_eq!(
+        per_tick.values().sum::<u32>(),
+        200,
+        "each vehicle beat once in 1 s"
+    );
+    assert!(
+        per_tick.values().all(|n| *n <= 2),
+        "{:?}",
+        per_tick.values().max()
+    );
+    // A phase outside 0..1 (or NaN) is clamped, never a stream that never starts.
+    let mut s = Scheduler::with_phase(LinkMode::Onboard, f64::NAN);
+    let mut due = Vec::new();
+    s.due(0.0, &mut due);
+    assert!(due.contains(&HEARTBEAT_DATA::ID));
+    let mut s = Scheduler::with_phase(LinkMode::Onboard, 7.0);
+    due.clear();
+    s.due(1.0, &mut due);
+    assert!(
+        due.contains(&HEARTBEAT_DATA::ID),
+        "phase 7 clamps to 1: due at 1 s"
+    );
+}
+
+#[test]
+fn a_reboot_restores_each_links_own_stream_set() {
+    let mut b = crate::mavlink::bridge::Bridge::new(3, crate::mavlink::geo::GeoOrigin::PX4_DEFAULT);
+    assert!(b.schedulers[0].set_interval(ATTITUDE_DATA::ID, -1.0, 1.0));
+    b.power_cycle();
+    // The GCS link goes back to "Normal" (it once came back "Onboard"), the API link to "Onboard".
+    assert_eq!(b.schedulers[0].mode(), LinkMode::Normal);
+    assert_eq!(
+        b.schedulers[0].interval_s(ATTITUDE_DATA::ID),
+        Some(1.0 / 15.0)
+    );
+    assert_eq!(b.schedulers[1].mode(), LinkMode::Onboard);
+}

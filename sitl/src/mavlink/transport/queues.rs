@@ -15,7 +15,7 @@
 use crate::mavlink::wire::{Dest, OutMsg, Outbound};
 use ::mavlink::dialects::common::MavMessage;
 use std::collections::VecDeque;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// Inbound frames queued for the loop at most (the loop takes 256 per 1 ms tick).
@@ -51,6 +51,9 @@ pub struct QueueSnapshot {
 #[derive(Debug)]
 pub struct BoundedQueue<T> {
     items: Mutex<VecDeque<T>>,
+    /// `items.len()` as of the last push or pop, so that polling an empty queue takes no lock
+    /// (the consumer of every queue here is woken, or polls again, after each push).
+    depth: AtomicUsize,
     capacity: usize,
     overflow: Overflow,
     high_water: AtomicU64,
@@ -63,6 +66,7 @@ impl<T> BoundedQueue<T> {
         let capacity = capacity.max(1);
         Self {
             items: Mutex::new(VecDeque::with_capacity(capacity)),
+            depth: AtomicUsize::new(0),
             capacity,
             overflow,
             high_water: AtomicU64::new(0),
@@ -87,13 +91,36 @@ impl<T> BoundedQueue<T> {
             }
         }
         q.push_back(item);
+        self.depth.store(q.len(), Ordering::Release);
         self.high_water.fetch_max(q.len() as u64, Ordering::Relaxed);
         kept
     }
 
-    /// The oldest item, if any.
+    /// The oldest item, if any. An item a concurrent push is still adding may be missed: it is
+    /// there for the next call.
     pub fn pop(&self) -> Option<T> {
-        self.items.lock().ok()?.pop_front()
+        if self.depth.load(Ordering::Acquire) == 0 {
+            return None;
+        }
+        let mut q = self.items.lock().ok()?;
+        let item = q.pop_front();
+        self.depth.store(q.len(), Ordering::Release);
+        item
+    }
+
+    /// Move every queued item, oldest first, to the end of `into` (one lock); returns how many.
+    /// As [`BoundedQueue::pop`], an item still being pushed is left for the next call.
+    pub fn drain_into(&self, into: &mut Vec<T>) -> usize {
+        if self.depth.load(Ordering::Acquire) == 0 {
+            return 0;
+        }
+        let Ok(mut q) = self.items.lock() else {
+            return 0;
+        };
+        let n = q.len();
+        into.extend(q.drain(..));
+        self.depth.store(0, Ordering::Release);
+        n
     }
 
     /// Items queued now.
@@ -179,6 +206,12 @@ impl OutQueues {
     /// The next message to send: replies first.
     pub fn pop(&self) -> Option<Outbound> {
         self.replies.pop().or_else(|| self.telemetry.pop())
+    }
+
+    /// Every queued message to the end of `into`: the replies, then the telemetry (what
+    /// [`OutQueues::pop`] would give one by one now). Returns how many.
+    pub fn drain_into(&self, into: &mut Vec<Outbound>) -> usize {
+        self.replies.drain_into(into) + self.telemetry.drain_into(into)
     }
 }
 
@@ -275,5 +308,30 @@ mod tests {
             MavMessage::ATTITUDE(ATTITUDE_DATA::default())
         )));
         assert!(!is_reply(&attitude(0)));
+    }
+
+    #[test]
+    fn drain_takes_replies_then_telemetry_in_order_and_leaves_the_queues_empty() {
+        let q = OutQueues::default();
+        assert!(q.pop().is_none());
+        let mut got = Vec::new();
+        assert_eq!(q.drain_into(&mut got), 0);
+        for t in 0..5 {
+            q.push(attitude(t));
+        }
+        q.push(statustext(MavSeverity::MAV_SEVERITY_INFO, "hi"));
+        assert_eq!(q.drain_into(&mut got), 6);
+        assert!(matches!(got[0].msg, OutMsg::Msg(MavMessage::STATUSTEXT(_))));
+        assert_eq!(
+            got[1..].iter().map(time_of).collect::<Vec<_>>(),
+            [0, 1, 2, 3, 4]
+        );
+        assert_eq!((q.replies.len(), q.telemetry.len()), (0, 0));
+        assert!(q.pop().is_none(), "the empty fast path sees the drain");
+        q.push(attitude(9));
+        assert_eq!(q.pop().map(|o| time_of(&o)), Some(9));
+        assert!(q.pop().is_none());
+        // The high-water mark and drops survive a drain.
+        assert_eq!(q.telemetry.snapshot().high_water, 5);
     }
 }

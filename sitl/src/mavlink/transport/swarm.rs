@@ -18,16 +18,14 @@
 //!
 //! May use the transport's framing, peers, limits, queues and stats, the guard and the tlog.
 
-use super::framing::{decode_datagram_tapped, encode};
-use super::limits;
+use super::framing::encode;
+use super::intake::Intake;
 use super::peers::PeerTable;
 use super::queues::{BoundedQueue, OutQueues, Overflow, INBOUND_CAPACITY};
 use super::{LinkHandle, LinkStats};
-use crate::mavlink::guard;
 use crate::mavlink::signing::LinkSigning;
 use crate::mavlink::wire::{Dest, InMsg, Inbound};
 use crate::storage::tlog::Tlog;
-use ::mavlink::dialects::common::MavMessage;
 use ::mavlink::MavHeader;
 use std::net::SocketAddr;
 use std::sync::atomic::Ordering;
@@ -54,7 +52,9 @@ struct Member {
     stats: Arc<LinkStats>,
 }
 
-struct SwarmLink {
+/// The routing half of the swarm endpoint, with no socket: [`SwarmRouter::receive`] takes the
+/// datagrams a socket (or a fuzz target) hands it and routes their frames to the vehicles' queues.
+pub struct SwarmRouter {
     members: Vec<Member>,
     /// Member index by system id.
     by_sysid: Vec<Option<usize>>,
@@ -73,21 +73,7 @@ pub fn spawn_swarm(
     system_ids: &[u8],
     tlog: Option<Arc<Tlog>>,
 ) -> std::io::Result<Swarm> {
-    let invalid = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, m);
-    if system_ids.is_empty() || system_ids.len() > MAX_SWARM_VEHICLES {
-        return Err(invalid(format!(
-            "a swarm serves 1..={MAX_SWARM_VEHICLES} vehicles, got {}",
-            system_ids.len()
-        )));
-    }
-    let mut by_sysid = vec![None; 256];
-    for (k, &id) in system_ids.iter().enumerate() {
-        let slot = by_sysid.get_mut(usize::from(id));
-        match slot {
-            Some(s @ None) if id != 0 => *s = Some(k),
-            _ => return Err(invalid(format!("system id {id} is 0 or given twice"))),
-        }
-    }
+    SwarmRouter::check_ids(system_ids)?;
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
@@ -99,51 +85,7 @@ pub fn spawn_swarm(
     })?;
     std_sock.set_nonblocking(true)?;
     let local_addr = std_sock.local_addr()?;
-    let stats = Arc::new(LinkStats::default());
-    let peers = Arc::new(Mutex::new(vec![
-        PeerTable::empty().with_bucket_scale(system_ids.len() as f64)
-    ]));
-    let wake = Arc::new(Notify::new());
-    let members: Vec<Member> = system_ids
-        .iter()
-        .map(|&system_id| Member {
-            system_id,
-            inbound: Arc::new(BoundedQueue::new(INBOUND_CAPACITY, Overflow::DropNewest)),
-            outbound: Arc::new(OutQueues::default()),
-            stats: Arc::new(LinkStats::default()),
-        })
-        .collect();
-    let handles = members
-        .iter()
-        .enumerate()
-        .map(|(k, m)| LinkHandle {
-            inbound: m.inbound.clone(),
-            outbound: m.outbound.clone(),
-            wake: wake.clone(),
-            // The shared table and datagram counters are reported once, by the first vehicle.
-            peers: if k == 0 {
-                peers.clone()
-            } else {
-                Arc::new(Mutex::new(Vec::new()))
-            },
-            stats: if k == 0 {
-                stats.clone()
-            } else {
-                m.stats.clone()
-            },
-            local_addrs: vec![local_addr],
-            signing: Arc::new(LinkSigning::disabled()),
-        })
-        .collect();
-    let link = SwarmLink {
-        members,
-        by_sysid,
-        peers,
-        stats,
-        wake,
-        start: Instant::now(),
-        tlog,
-    };
+    let (link, handles) = SwarmRouter::new(system_ids, local_addr, tlog)?;
     std::thread::Builder::new()
         .name("mavlink-swarm".into())
         .spawn(move || {
@@ -160,7 +102,82 @@ pub fn spawn_swarm(
     })
 }
 
-impl SwarmLink {
+impl SwarmRouter {
+    fn check_ids(system_ids: &[u8]) -> std::io::Result<Vec<Option<usize>>> {
+        let invalid = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, m);
+        if system_ids.is_empty() || system_ids.len() > MAX_SWARM_VEHICLES {
+            return Err(invalid(format!(
+                "a swarm serves 1..={MAX_SWARM_VEHICLES} vehicles, got {}",
+                system_ids.len()
+            )));
+        }
+        let mut by_sysid = vec![None; 256];
+        for (k, &id) in system_ids.iter().enumerate() {
+            match by_sysid.get_mut(usize::from(id)) {
+                Some(s @ None) if id != 0 => *s = Some(k),
+                _ => return Err(invalid(format!("system id {id} is 0 or given twice"))),
+            }
+        }
+        Ok(by_sysid)
+    }
+
+    /// A router for vehicles `system_ids` (distinct, 1..=254) behind the endpoint bound at
+    /// `local_addr`, and one [`LinkHandle`] per vehicle in the order of `system_ids`. Refuses an
+    /// empty list, more than [`MAX_SWARM_VEHICLES`], a 0 or a repeated id.
+    pub fn new(
+        system_ids: &[u8],
+        local_addr: SocketAddr,
+        tlog: Option<Arc<Tlog>>,
+    ) -> std::io::Result<(Self, Vec<LinkHandle>)> {
+        let by_sysid = Self::check_ids(system_ids)?;
+        let stats = Arc::new(LinkStats::default());
+        let peers = Arc::new(Mutex::new(vec![
+            PeerTable::empty().with_bucket_scale(system_ids.len() as f64)
+        ]));
+        let wake = Arc::new(Notify::new());
+        let members: Vec<Member> = system_ids
+            .iter()
+            .map(|&system_id| Member {
+                system_id,
+                inbound: Arc::new(BoundedQueue::new(INBOUND_CAPACITY, Overflow::DropNewest)),
+                outbound: Arc::new(OutQueues::default()),
+                stats: Arc::new(LinkStats::default()),
+            })
+            .collect();
+        let handles = members
+            .iter()
+            .enumerate()
+            .map(|(k, m)| LinkHandle {
+                inbound: m.inbound.clone(),
+                outbound: m.outbound.clone(),
+                wake: wake.clone(),
+                // The shared table and datagram counters are reported once, by the first vehicle.
+                peers: if k == 0 {
+                    peers.clone()
+                } else {
+                    Arc::new(Mutex::new(Vec::new()))
+                },
+                stats: if k == 0 {
+                    stats.clone()
+                } else {
+                    m.stats.clone()
+                },
+                local_addrs: vec![local_addr],
+                signing: Arc::new(LinkSigning::disabled()),
+            })
+            .collect();
+        let router = Self {
+            members,
+            by_sysid,
+            peers,
+            stats,
+            wake,
+            start: Instant::now(),
+            tlog,
+        };
+        Ok((router, handles))
+    }
+
     fn now_s(&self) -> f64 {
         self.start.elapsed().as_secs_f64()
     }
@@ -174,57 +191,21 @@ impl SwarmLink {
         }
     }
 
-    /// One datagram from `peer`: decode, cap, route by target system, admit, rate-limit, queue.
-    fn receive(&self, peer: SocketAddr, datagram: &[u8]) {
-        let stats = &self.stats;
-        stats.datagrams_rx.fetch_add(1, Ordering::Relaxed);
-        let Some((mut frames, errors)) = guard::contain("swarm datagram decode", || {
-            let mut log = |f: &[u8]| {
-                if let Some(t) = &self.tlog {
-                    t.frame(f);
-                }
-            };
-            decode_datagram_tapped(datagram, None, &mut log)
-        }) else {
-            stats.decode_panics.fetch_add(1, Ordering::Relaxed);
-            stats.malformed.fetch_add(1, Ordering::Relaxed);
-            return;
+    /// One datagram from `peer`: the shared intake (decode, cap, drop targets no vehicle has,
+    /// admit), then route each frame by target system, spending the peer's tokens.
+    pub fn receive(&self, peer: SocketAddr, datagram: &[u8]) {
+        let intake = Intake {
+            stats: &self.stats,
+            signing: None,
+            tlog: self.tlog.as_deref(),
+            what: "swarm datagram decode",
+            peers: &self.peers,
+            endpoint: 0,
         };
-        stats.malformed.fetch_add(errors, Ordering::Relaxed);
-        let excess = limits::cap_frames(&mut frames);
-        stats.frames_capped.fetch_add(excess, Ordering::Relaxed);
-        let before = frames.len();
-        frames.retain(|(_, m)| match m.target_system() {
-            None | Some(0) => true,
-            Some(t) => self
-                .by_sysid
-                .get(usize::from(t))
-                .is_some_and(Option::is_some),
-        });
-        stats
-            .foreign
-            .fetch_add((before - frames.len()) as u64, Ordering::Relaxed);
-        if frames.is_empty() {
-            return;
-        }
-        let heartbeat = frames
-            .iter()
-            .any(|(_, m)| matches!(m, InMsg::Msg(MavMessage::HEARTBEAT(_))));
         let now_s = self.now_s();
-        let Ok(mut tables) = self.peers.lock() else {
-            return;
-        };
-        let Some(p) = tables
-            .get_mut(0)
-            .and_then(|t| t.admit(peer, now_s, heartbeat))
-        else {
-            stats
-                .refused_frames
-                .fetch_add(frames.len() as u64, Ordering::Relaxed);
-            return;
-        };
-        for (header, msg) in frames {
-            let target = msg.target_system().filter(|&t| t != 0);
+        let member_of = |t: u8| self.by_sysid.get(usize::from(t)).copied().flatten();
+        let serves = |t: u8| member_of(t).is_some();
+        intake.take(peer, now_s, datagram, serves, |bucket, header, msg| {
             let deliver = |k: usize, msg: InMsg| {
                 if let Some(m) = self.members.get(k) {
                     self.member_stats(k)
@@ -240,22 +221,22 @@ impl SwarmLink {
             };
             // One token per vehicle reached: a broadcast costs N, so a peer's budget (N times a
             // single link's) is the same per vehicle whatever it addresses.
-            match target.and_then(|t| self.by_sysid.get(usize::from(t)).copied().flatten()) {
-                Some(k) if p.bucket.allow(now_s) => deliver(k, msg),
+            match msg.target_system().filter(|&t| t != 0).and_then(member_of) {
+                Some(k) if bucket.allow(now_s) => deliver(k, msg),
                 Some(_) => {
-                    stats.rate_limited.fetch_add(1, Ordering::Relaxed);
+                    self.stats.rate_limited.fetch_add(1, Ordering::Relaxed);
                 }
                 None => {
                     for k in 0..self.members.len() {
-                        if !p.bucket.allow(now_s) {
-                            stats.rate_limited.fetch_add(1, Ordering::Relaxed);
+                        if !bucket.allow(now_s) {
+                            self.stats.rate_limited.fetch_add(1, Ordering::Relaxed);
                             break;
                         }
                         deliver(k, msg.clone());
                     }
                 }
             }
-        }
+        });
     }
 
     /// The live peers `dest` reaches now (the swarm has one endpoint, 0).
@@ -276,7 +257,7 @@ impl SwarmLink {
     }
 }
 
-async fn run_swarm(sock: Arc<UdpSocket>, link: Arc<SwarmLink>) {
+async fn run_swarm(sock: Arc<UdpSocket>, link: Arc<SwarmRouter>) {
     {
         let (sock, link) = (sock.clone(), link.clone());
         tokio::spawn(async move {
@@ -293,41 +274,41 @@ async fn run_swarm(sock: Arc<UdpSocket>, link: Arc<SwarmLink>) {
     let mut seq = vec![0u8; link.members.len()];
     let mut targets = Vec::new();
     let mut batches = Batches::default();
+    let mut pending = Vec::new();
     loop {
-        let mut sent_any = true;
-        while sent_any {
-            sent_any = false;
-            for (k, m) in link.members.iter().enumerate() {
-                while let Some(out) = m.outbound.pop() {
-                    sent_any = true;
-                    let s = seq.get_mut(k).map_or(0, |s| {
-                        let v = *s;
-                        *s = v.wrapping_add(1);
-                        v
-                    });
-                    let header = MavHeader {
-                        system_id: u32::from(m.system_id),
-                        component_id: out.component_id,
-                        sequence: s,
-                    };
-                    let bytes = encode(header, &out.msg);
-                    if let Some(t) = &link.tlog {
-                        t.frame(&bytes);
-                    }
-                    link.targets(out.dest, &mut targets);
-                    for addr in &targets {
-                        if let Some(full) = batches.add(*addr, &bytes) {
-                            let _ = sock.send_to(&full, *addr).await;
-                        }
-                    }
-                    link.member_stats(k)
-                        .frames_tx
-                        .fetch_add(targets.len() as u64, Ordering::Relaxed);
+        // One pass per wake: the loop queues every vehicle's tick, then wakes this thread once
+        // (`LinkHandle::flush`); what is queued during the pass has woken it again.
+        for (k, m) in link.members.iter().enumerate() {
+            pending.clear();
+            m.outbound.drain_into(&mut pending);
+            for out in pending.drain(..) {
+                let s = seq.get_mut(k).map_or(0, |s| {
+                    let v = *s;
+                    *s = v.wrapping_add(1);
+                    v
+                });
+                let header = MavHeader {
+                    system_id: u32::from(m.system_id),
+                    component_id: out.component_id,
+                    sequence: s,
+                };
+                let bytes = encode(header, &out.msg);
+                if let Some(t) = &link.tlog {
+                    t.frame(&bytes);
                 }
+                link.targets(out.dest, &mut targets);
+                for addr in &targets {
+                    if let Some(full) = batches.add(*addr, &bytes) {
+                        let _ = sock.send_to(&full, *addr).await;
+                    }
+                }
+                link.member_stats(k)
+                    .frames_tx
+                    .fetch_add(targets.len() as u64, Ordering::Relaxed);
             }
-            for (addr, datagram) in batches.drain() {
-                let _ = sock.send_to(&datagram, addr).await;
-            }
+        }
+        for (addr, datagram) in batches.drain() {
+            let _ = sock.send_to(&datagram, addr).await;
         }
         link.wake.notified().await;
     }

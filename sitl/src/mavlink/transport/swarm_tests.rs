@@ -113,7 +113,7 @@ fn a_broadcast_flood_costs_a_token_per_vehicle_reached() {
     let client = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     // 4 x 500 tokens of burst: 2000 deliveries, i.e. 500 broadcast frames, then drops.
     let one = frame(255, &param_read(0));
-    let packed = one.repeat(super::limits::MAX_FRAMES_PER_DATAGRAM);
+    let packed = one.repeat(crate::mavlink::transport::limits::MAX_FRAMES_PER_DATAGRAM);
     for _ in 0..40 {
         client.send_to(&packed, sw.local_addr).unwrap();
     }

@@ -381,8 +381,17 @@ impl Plant {
 
     /// Total thrust gains (user gain times ground/ceiling effect) at the rigid state `x`.
     fn gains_at(&self, x: &Rigid) -> [f64; MAX_ROTORS] {
+        self.gains_for(x, None)
+    }
+
+    /// [`Plant::gains_at`] for rotor speeds `omega`: when every rotor is stopped the proximity
+    /// factors multiply zero thrust, so they are not computed (the user gains, also positive,
+    /// give the same products, signed zeros included). A vehicle resting disarmed on the ground
+    /// pays nothing for its ground effect.
+    fn gains_for(&self, x: &Rigid, omega: Option<&[f64; MAX_ROTORS]>) -> [f64; MAX_ROTORS] {
         let env = &self.params.environment;
-        if !env.rotor_effects_active() {
+        let stopped = omega.is_some_and(|w| w.iter().all(|w| *w == 0.0));
+        if stopped || !env.rotor_effects_active() {
             return self.thrust_gains;
         }
         let r = UnitQuaternion::new_normalize(x.att)
@@ -399,7 +408,10 @@ impl Plant {
     /// Actuator wrench at the rigid state `x` with the current actuation and rotor speeds.
     fn actuator_wrench(&self, x: &Rigid) -> Wrench {
         match self.actuation {
-            Actuation::Rotors => self.wrench_with_gains(&self.omega_rad_s, &self.gains_at(x)),
+            Actuation::Rotors => {
+                let w = &self.omega_rad_s;
+                self.wrench_with_gains(w, &self.gains_for(x, Some(w)))
+            }
             Actuation::Direct(w) => w,
         }
     }
@@ -407,7 +419,7 @@ impl Plant {
     /// Actuator wrench of RK4 stage `k` (0 start, 1 middle, 2 end) at the stage state `x`.
     fn stage_wrench(&self, x: &Rigid, input: &StageInput, k: usize) -> Wrench {
         match input {
-            StageInput::Speeds(w) => self.wrench_with_gains(&w[k], &self.gains_at(x)),
+            StageInput::Speeds(w) => self.wrench_with_gains(&w[k], &self.gains_for(x, Some(&w[k]))),
             StageInput::Wrench(w) => *w,
         }
     }
