@@ -20,15 +20,13 @@
 use super::convert::{item_crc, to_input, RawItem, Xy};
 use super::rally::push_rally;
 use super::{
-    ack, ack_accepted, ack_error, send, warn, MissionLink, Partner, MAX_RETRIES, RETRY_S,
+    ack, ack_accepted, ack_error, request, warn, MissionLink, Partner, MAX_RETRIES, RETRY_S,
     TYPE_FENCE, TYPE_MISSION, TYPE_RALLY,
 };
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::geo::GeoOrigin;
 use crate::mavlink::wire::{Outbound, UndecodedItem};
-use ::mavlink::dialects::common::{
-    MavMessage, MavMissionResult, MavMissionType, MISSION_ACK_DATA, MISSION_REQUEST_INT_DATA,
-};
+use ::mavlink::dialects::common::{MavMessage, MavMissionResult, MISSION_ACK_DATA};
 use firmware::geofence::{
     cmd, FenceItem, GeofenceBuilder, RallyPoints, FENCE_CAPACITY, RALLY_CAPACITY,
 };
@@ -110,20 +108,6 @@ pub fn fence_item(raw: &RawItem, xy: Xy, origin: &GeoOrigin) -> Result<FenceItem
         param1: f64::from(raw.params[0]),
         ne_m,
     })
-}
-
-fn request(out: &mut Vec<Outbound>, to: &Partner, mission_type: u8, seq: u16) {
-    send(
-        out,
-        to.dest(),
-        MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-            seq,
-            target_system: to.sysid,
-            target_component: to.compid,
-            mission_type: MavMissionType::from_u8(mission_type)
-                .unwrap_or(MavMissionType::MAV_MISSION_TYPE_FENCE),
-        }),
-    );
 }
 
 /// PX4's navigator message when the mission has an item the fence does not allow (the mission
@@ -275,7 +259,7 @@ impl MissionLink {
             last_sent_s: ctx.now_s,
             retries: 0,
         });
-        request(out, from, mission_type, 0);
+        request(out, from, mission_type, 0, true);
     }
 
     fn geo_fail(&mut self, seq: u16, e: ItemError, out: &mut Vec<Outbound>, why: &str) {
@@ -317,7 +301,7 @@ impl MissionLink {
         if seq != up.next {
             if seq < up.next {
                 up.last_sent_s = ctx.now_s;
-                request(out, &up.partner, up.mission_type, up.next);
+                request(out, &up.partner, up.mission_type, up.next, true);
             }
             return;
         }
@@ -338,7 +322,7 @@ impl MissionLink {
         up.retries = 0;
         up.last_sent_s = ctx.now_s;
         if up.next < up.count {
-            request(out, &up.partner, up.mission_type, up.next);
+            request(out, &up.partner, up.mission_type, up.next, true);
             return;
         }
         let Some(up) = self.geo.upload.take() else {
@@ -419,7 +403,7 @@ impl MissionLink {
         if up.retries < MAX_RETRIES {
             up.retries += 1;
             up.last_sent_s = now_s;
-            request(out, &up.partner, up.mission_type, up.next);
+            request(out, &up.partner, up.mission_type, up.next, true);
             return;
         }
         if let Some(up) = self.geo.upload.take() {

@@ -236,8 +236,12 @@ fn ack_accepted(out: &mut Vec<Outbound>, to: &Partner, mission_type: u8, opaque_
 }
 
 /// Ask `to` for item `seq` of a mission upload: MISSION_REQUEST_INT (`int`) or MISSION_REQUEST.
-fn request(out: &mut Vec<Outbound>, to: &Partner, seq: u16, int: bool) {
-    let mission_type = MavMissionType::MAV_MISSION_TYPE_MISSION;
+/// MISSION_REQUEST_INT (`int`) or MISSION_REQUEST for item `seq` of list `mission_type` (MAVLink
+/// MAV_MISSION_TYPE: 0 mission, 1 fence, 2 rally; an unknown value asks for the mission) to
+/// `to`: the one item request of every upload.
+fn request(out: &mut Vec<Outbound>, to: &Partner, mission_type: u8, seq: u16, int: bool) {
+    let mission_type =
+        MavMissionType::from_u8(mission_type).unwrap_or(MavMissionType::MAV_MISSION_TYPE_MISSION);
     let (target_system, target_component) = (to.sysid, to.compid);
     let msg = if int {
         MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {

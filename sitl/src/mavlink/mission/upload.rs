@@ -99,7 +99,7 @@ impl MissionLink {
             int: !self.float_clients.contains(from),
         });
         let int = !self.float_clients.contains(from);
-        request(out, from, 0, int);
+        request(out, from, TYPE_MISSION, 0, int);
     }
 
     pub(super) fn fail_upload(&mut self, seq: u16, e: ItemError, out: &mut Vec<Outbound>) {
@@ -144,7 +144,7 @@ impl MissionLink {
                 // A repeat: the client did not see our request for `next`.
                 let next = up.next;
                 up.last_sent_s = ctx.now_s;
-                request(out, &up.partner, next, up.int);
+                request(out, &up.partner, TYPE_MISSION, next, up.int);
             }
             // Ahead of sequence: ignored; the retry timer asks for the right one again.
             return;
@@ -176,7 +176,7 @@ impl MissionLink {
         up.last_sent_s = ctx.now_s;
         if up.next < up.count {
             let next = up.next;
-            request(out, &up.partner, next, up.int);
+            request(out, &up.partner, TYPE_MISSION, next, up.int);
             return;
         }
         // Complete: whole-mission checks, then swap.
@@ -248,7 +248,7 @@ impl MissionLink {
                 // PX4: the client does not support this request kind; ask with the other.
                 up.int = !up.int;
                 let (p, n, int) = (up.partner, up.next, up.int);
-                request(out, &p, n, int);
+                request(out, &p, TYPE_MISSION, n, int);
                 return;
             }
         }
@@ -276,7 +276,7 @@ impl MissionLink {
                         up.int = !up.int;
                     }
                     let (p, n) = (up.partner, up.next);
-                    request(out, &p, n, up.int);
+                    request(out, &p, TYPE_MISSION, n, up.int);
                 } else {
                     give_up = true;
                 }
