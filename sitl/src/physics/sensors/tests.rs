@@ -28,8 +28,13 @@ fn ideal_sensors_read_the_truth() {
     let r = run(&mut s, &t, 1000);
     let imu: Vec<_> = r.iter().filter_map(|x| x.imu).collect();
     assert_eq!(imu.len(), 1000);
+    // The first sample is instantaneous; the others the mean over the interval of a truth that
+    // does not turn (the attitude is held) or accelerate (the velocity is held).
+    assert_eq!(imu[0].gyro_frd_rad_s, t.state.rate_frd_rad_s);
+    for i in &imu[1..] {
+        assert_eq!(i.gyro_frd_rad_s, Vec3::zeros());
+    }
     for i in &imu {
-        assert_eq!(i.gyro_frd_rad_s, t.state.rate_frd_rad_s);
         assert!((i.accel_frd_m_s2 - Vec3::new(0.0, 0.0, -GRAVITY_M_S2)).norm() < 1e-12);
         assert!((i.dt_s - 0.001).abs() < 1e-9);
     }
@@ -88,7 +93,8 @@ fn white_noise_has_the_configured_sigma() {
     let gx: Vec<f64> = r
         .iter()
         .filter_map(|x| x.imu)
-        .map(|i| i.gyro_frd_rad_s.x - 0.1)
+        .skip(1) // the instantaneous first sample reads the truth's rate
+        .map(|i| i.gyro_frd_rad_s.x)
         .collect();
     let sd = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
     let expected = 1e-3 * 1000f64.sqrt();
@@ -214,4 +220,126 @@ fn rangefinder_reads_the_slant_distance_within_its_bounds() {
     let mut far = truth_at(Vec3::new(0.0, 0.0, -150.0));
     far.gear_height_m = Some(150.0);
     assert_eq!(s.step(1.0, &far).range.map(|r| r.dist_m), None);
+}
+
+/// The truth of a body spinning at the constant body rate `w` (FRD, rad/s) with the constant
+/// world acceleration `a` (NED, m/s^2) at time `t_s`: R(t) = Exp(w t), v(t) = a t.
+fn spinning(w: &Vec3, a: &Vec3, t_s: f64) -> Truth {
+    let mut state = VehicleState::at_rest(Vec3::zeros());
+    state.rot_frd_to_ned = nalgebra::Rotation3::from_scaled_axis(w * t_s).into_inner();
+    state.rate_frd_rad_s = *w;
+    state.vel_ned_m_s = a * t_s;
+    Truth {
+        state,
+        accel_ned_m_s2: *a,
+        gravity_m_s2: GRAVITY_M_S2,
+        gear_height_m: None,
+    }
+}
+
+#[test]
+fn imu_reads_the_mean_over_the_interval_of_a_smooth_motion() {
+    let (w, a) = (Vec3::new(0.3, -0.5, 1.2), Vec3::new(1.0, -2.0, 0.5));
+    let mut s = SensorSuite::new(&SensorConfig::ideal());
+    for k in 1..=500 {
+        let t0 = (k - 1) as f64 * 1e-3;
+        let i = s
+            .step(k as f64 * 1e-3, &spinning(&w, &a, k as f64 * 1e-3))
+            .imu
+            .unwrap();
+        let r0 = if k == 1 {
+            spinning(&w, &a, 1e-3)
+        } else {
+            spinning(&w, &a, t0)
+        };
+        let f = r0.state.rot_frd_to_ned.transpose() * (a - Vec3::new(0.0, 0.0, GRAVITY_M_S2));
+        assert!(
+            (i.gyro_frd_rad_s - w).norm() < 1e-9,
+            "{k}: {}",
+            i.gyro_frd_rad_s
+        );
+        assert!(
+            (i.accel_frd_m_s2 - f).norm() < 1e-9,
+            "{k}: {}",
+            i.accel_frd_m_s2
+        );
+    }
+}
+
+#[test]
+fn imu_sees_a_velocity_step_and_a_turn_that_come_without_acceleration_or_rate() {
+    // What the plant's ground contact does in one projection step: a touchdown removes the
+    // velocity and the gear levels a tilted vehicle, with zero acceleration and rate reported.
+    let mut s = SensorSuite::new(&SensorConfig::ideal());
+    let mut t = truth_at(Vec3::zeros());
+    t.state.vel_ned_m_s = Vec3::new(5.0, 2.0, 1.0);
+    t.state.rate_frd_rad_s = Vec3::zeros();
+    let roll = 0.02; // 20 rad/s over the 1 ms step, within the gyro range
+    t.state.rot_frd_to_ned = nalgebra::Rotation3::from_euler_angles(roll, 0.0, 0.0).into_inner();
+    let r0 = t.state.rot_frd_to_ned;
+    s.step(0.001, &t);
+    t.state.vel_ned_m_s = Vec3::zeros();
+    t.state.rot_frd_to_ned = Mat3::identity();
+    let i = s.step(0.002, &t).imu.unwrap();
+    let f_ned = Vec3::new(-5.0, -2.0, -1.0) / 0.001 - Vec3::new(0.0, 0.0, GRAVITY_M_S2);
+    let f =
+        (r0.transpose() * f_ned).map(|v| v.clamp(-imu::ACCEL_RANGE_M_S2, imu::ACCEL_RANGE_M_S2));
+    assert!((i.accel_frd_m_s2 - f).norm() < 1e-9, "{}", i.accel_frd_m_s2);
+    assert!((i.gyro_frd_rad_s - Vec3::new(-roll / 0.001, 0.0, 0.0)).norm() < 1e-9);
+}
+
+#[test]
+fn strapdown_of_the_ideal_imu_follows_a_vehicle_landing_and_stopping_on_its_gear() {
+    // The ground wander of issue 18: a vehicle tilted 10 deg, moving 5 m/s, dropping onto the
+    // ground, where the contact projection stops it and levels it. Integrating the ideal IMU
+    // (the estimator's strapdown, firmware/src/estimation/predict.rs) must give the truth back.
+    use crate::physics::plant::{Plant, PlantParams};
+    use firmware::airframe::{Airframe, MAX_ROTORS};
+    let mut params = PlantParams::new(
+        Airframe::quad_x(),
+        1.5,
+        Mat3::from_diagonal(&Vec3::new(0.029, 0.029, 0.055)),
+    );
+    params.environment = crate::physics::environment::Environment::ground();
+    params.landing_gear_height_m = 0.1;
+    let gear = params.landing_gear_height_m;
+    let mut start = VehicleState::at_rest(Vec3::new(0.0, 0.0, -gear - 0.3));
+    start.vel_ned_m_s = Vec3::new(5.0, 2.0, 0.5);
+    start.rot_frd_to_ned = nalgebra::Rotation3::from_euler_angles(0.17, -0.1, 0.4).into_inner();
+    let mut plant = Plant::new(params, start).unwrap();
+    let g = plant.params().gravity_m_s2;
+    let mut s = SensorSuite::new(&SensorConfig::ideal());
+    let (mut v, mut r) = (start.vel_ned_m_s, start.rot_frd_to_ned);
+    let mut touched = false;
+    for k in 1..=3000 {
+        let truth = Truth {
+            state: plant.state(),
+            accel_ned_m_s2: plant.accel_ned_m_s2(),
+            gravity_m_s2: plant.params().gravity_m_s2,
+            gear_height_m: plant.gear_height_m(),
+        };
+        let i = s.step(k as f64 * 1e-3, &truth).imu.unwrap();
+        if k > 1 {
+            v += (r * i.accel_frd_m_s2 + Vec3::new(0.0, 0.0, g)) * i.dt_s;
+            r *= nalgebra::Rotation3::from_scaled_axis(i.gyro_frd_rad_s * i.dt_s).into_inner();
+        }
+        touched |= plant.on_ground();
+        plant.step(&[0.0; MAX_ROTORS], 1e-3);
+    }
+    let end = plant.state();
+    assert!(
+        touched && end.vel_ned_m_s.norm() < 1e-6,
+        "{}",
+        end.vel_ned_m_s
+    );
+    assert!((end.rot_frd_to_ned.m33 - 1.0).abs() < 1e-3, "levelled");
+    // Before the fix (instantaneous samples): the strapdown kept ~5 m/s and the tilt.
+    assert!(
+        (v - end.vel_ned_m_s).norm() < 1e-6,
+        "strapdown velocity {v}"
+    );
+    assert!(
+        (r - end.rot_frd_to_ned).norm() < 1e-6,
+        "strapdown attitude {r}"
+    );
 }
