@@ -428,3 +428,36 @@ fn same_seed_gives_bit_identical_output() {
     assert_eq!(run(42), run(42));
     assert_ne!(run(42), run(43));
 }
+
+#[test]
+fn landing_far_from_the_held_position_rests_instead_of_wandering() {
+    // Issue 18's ground wander: the GPS is lost, the vehicle flies on 60 m in the constant
+    // position mode (10 m fake-position noise in the air), stops at touchdown and rests. On the
+    // ground the fake position's noise is 0.5 m: without a gate it dragged the estimate back
+    // towards the point held in the air; gated (3 sd) and reset after 0.4 s of rejection (PX4
+    // fake_pos_control.cpp), the estimate rests where it is.
+    let mut r = Run::new(SensorConfig::noisy(), 11);
+    let mut go = |r: &mut Run, seconds: Real, acc: Vec3, landed: bool| {
+        let mut worst: Real = 0.0;
+        for _ in 0..(seconds / DT).round() as usize {
+            r.truth.step(Vec3::zeros(), acc);
+            let frame = r.sim.frame(r.truth.t, &r.truth.s, &acc, DT);
+            r.est.step(&r.truth.s, &frame, &r.params, landed);
+            r.truth.advance();
+            worst = worst.max(r.est.estimate().vel_ned_m_s.xy().norm());
+        }
+        worst
+    };
+    go(&mut r, 15.0, Vec3::zeros(), false);
+    assert!(r.est.position_valid());
+    r.sim.gps_on = false;
+    go(&mut r, 5.0, Vec3::new(1.0, 0.0, 0.0), false);
+    go(&mut r, 10.0, Vec3::zeros(), false);
+    assert!(r.est.status().flags & flags::CONST_POS_MODE != 0);
+    go(&mut r, 0.2, Vec3::new(-25.0, 0.0, 0.0), false);
+    assert!(r.truth.s.vel_ned_m_s.norm() < 1e-6);
+    go(&mut r, 3.0, Vec3::zeros(), true);
+    let worst = go(&mut r, 5.0, Vec3::zeros(), true);
+    println!("resting after the touchdown: estimated horizontal speed at most {worst:.3} m/s");
+    assert!(worst < 0.3, "estimate wanders on the ground at {worst} m/s");
+}

@@ -104,6 +104,8 @@ pub(super) struct Aiding {
     pub const_pos_ned_m: Vec3,
     /// Last fake-position fusion time.
     pub const_pos_s: Real,
+    /// Last time a fake position passed its gate (or the mode was reset).
+    pub const_pos_pass_s: Real,
 }
 
 /// The filter.
@@ -261,6 +263,7 @@ impl Ekf {
         self.acc_dv_ned = Vec3::zeros();
         self.aid.const_pos = true;
         self.aid.const_pos_ned_m = self.x.pos_ned_m;
+        self.aid.const_pos_pass_s = self.t_s;
         self.buffer
             .push(self.t_s, &self.x.pos_ned_m, &self.x.vel_ned_m_s);
     }

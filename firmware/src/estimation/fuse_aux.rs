@@ -8,9 +8,21 @@
 //!   declination); H = d psi / d dtheta for ZYX yaw = atan2(R10, R00) under a global rotation.
 //! - Rangefinder: h = dist R22 (height above the flat ground at home), fused when R22 > 0.7.
 //! - Constant position: without horizontal aiding for EKF2_NOAID_TOUT, a fake position (the
-//!   held one) at 10 Hz, 0.5 m on the ground, 10 m in the air (PX4 EKF2_NOAID_NOISE).
+//!   held one) at 10 Hz, 0.5 m on the ground, 10 m in the air (PX4 EKF2_NOAID_NOISE), gated at
+//!   3 sd; at its start, and when rejected for 0.4 s, the held position becomes the estimate and
+//!   the horizontal velocity is reset to zero (PX4 `fake_pos_control.cpp`, resetFakePosFusion).
+//!   Without the gate a vehicle that coasted 25 m in the air (10 m noise) and then touched down
+//!   (0.5 m) was dragged back towards the held point: the ground wander of issue 18.
 
 use super::ekf::{Ekf, I_BB, I_P, I_TH, NOAID_TIMEOUT_S, RESET_TIMEOUT_S};
+
+/// Innovation gate of the fake position, sd (PX4 fuseFakePosition).
+const CONST_POS_GATE_SD: Real = 3.0;
+/// Rejected this long, the constant-position mode restarts where the estimate is, s (PX4).
+const CONST_POS_RESET_S: Real = 0.4;
+/// Horizontal velocity variance after a constant-position reset to zero velocity, (m/s)^2
+/// (PX4 resetHorizontalVelocityToZero).
+const CONST_POS_VEL_VAR: Real = 25.0;
 use super::fuse::{gate, Scalar};
 use crate::params::Params;
 use crate::sensors::{BaroSample, MagSample, RangeSample};
@@ -226,25 +238,43 @@ impl Ekf {
             self.aid.const_pos = false;
             return;
         }
-        if !self.aid.const_pos {
-            self.aid.const_pos = true;
-            self.aid.const_pos_ned_m = self.x.pos_ned_m;
-        }
-        if self.t_s - self.aid.const_pos_s < 0.1 {
-            return;
-        }
-        self.aid.const_pos_s = self.t_s;
         let sd: Real = if landed || !self.aid.gps_started {
             0.5
         } else {
             10.0
         };
+        if !self.aid.const_pos {
+            self.aid.const_pos = true;
+            self.reset_const_pos(sd);
+        }
+        if self.t_s - self.aid.const_pos_s < 0.1 {
+            return;
+        }
+        self.aid.const_pos_s = self.t_s;
         let d = self.aid.const_pos_ned_m - self.x.pos_ned_m;
         let ms = [
             Scalar::direct(I_P, 1.0, d.x, sd * sd),
             Scalar::direct(I_P + 1, 1.0, d.y, sd * sd),
         ];
-        self.fuse_all(&ms);
+        let ratio = ms
+            .iter()
+            .map(|m| gate(self, m, CONST_POS_GATE_SD).1)
+            .fold(0.0, Real::max);
+        if ratio <= 1.0 {
+            self.fuse_all(&ms);
+            self.aid.const_pos_pass_s = self.t_s;
+        } else if self.t_s - self.aid.const_pos_pass_s > CONST_POS_RESET_S {
+            self.reset_const_pos(sd);
+        }
+    }
+
+    /// Hold the current horizontal position with the variance `sd`^2 (m^2) and reset the
+    /// horizontal velocity to zero (PX4 resetFakePosFusion).
+    fn reset_const_pos(&mut self, sd: Real) {
+        self.aid.const_pos_ned_m = self.x.pos_ned_m;
+        let (pos, vel) = (self.x.pos_ned_m, Vec3::new(0.0, 0.0, self.x.vel_ned_m_s.z));
+        self.reset_horizontal(pos, vel, sd * sd, CONST_POS_VEL_VAR);
+        self.aid.const_pos_pass_s = self.t_s;
     }
 
     /// Seconds since the last horizontal aiding (GPS position) fusion; infinite if never.
