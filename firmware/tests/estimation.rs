@@ -437,7 +437,7 @@ fn landing_far_from_the_held_position_rests_instead_of_wandering() {
     // towards the point held in the air; gated (3 sd) and reset after 0.4 s of rejection (PX4
     // fake_pos_control.cpp), the estimate rests where it is.
     let mut r = Run::new(SensorConfig::noisy(), 11);
-    let mut go = |r: &mut Run, seconds: Real, acc: Vec3, landed: bool| {
+    let go = |r: &mut Run, seconds: Real, acc: Vec3, landed: bool| {
         let mut worst: Real = 0.0;
         for _ in 0..(seconds / DT).round() as usize {
             r.truth.step(Vec3::zeros(), acc);
