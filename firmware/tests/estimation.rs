@@ -455,7 +455,9 @@ fn landing_far_from_the_held_position_rests_instead_of_wandering() {
     go(&mut r, 10.0, Vec3::zeros(), false);
     assert!(r.est.status().flags & flags::CONST_POS_MODE != 0);
     go(&mut r, 0.2, Vec3::new(-25.0, 0.0, 0.0), false);
-    assert!(r.truth.s.vel_ned_m_s.norm() < 1e-6);
+    // Stopped (to round-off: 5 m/s summed in 1 ms steps leaves ~1e-4 m/s in f32); rest exactly.
+    assert!(r.truth.s.vel_ned_m_s.norm() < 1e4 * Real::EPSILON);
+    r.truth.s.vel_ned_m_s = Vec3::zeros();
     go(&mut r, 3.0, Vec3::zeros(), true);
     let worst = go(&mut r, 5.0, Vec3::zeros(), true);
     println!("resting after the touchdown: estimated horizontal speed at most {worst:.3} m/s");
