@@ -310,7 +310,12 @@ impl Commander {
         } else {
             XyCmd::Free(Vec2::zeros())
         };
-        let vz = self.landing_speed(ctx);
+        // FlightTaskDescend descends at MPC_LAND_SPEED from any height (no MPC_LAND_ALT1/2 profile).
+        let vz = if ctx.position_valid {
+            self.landing_speed(ctx)
+        } else {
+            p.mpc_land_speed_m_s()
+        };
         self.track(
             xy_cmd,
             ZCmd::Velocity(vz),
