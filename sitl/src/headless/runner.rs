@@ -10,6 +10,11 @@
 //! `[[disturbance.rotor_failure]]`); [`StabilityMonitor`] counts saturated allocations and stops the run
 //! at the first broken stability bound (`docs/scenarios.md`).
 //!
+//! With `[sensors] ekf = true` ([`Onboard`], submodule `onboard`) the controller flies on the
+//! onboard EKF's estimate of the plant's sensor samples instead of the true state; the recorded
+//! state and tracking errors stay the truth's (what the vehicle did), and `summary.json` gains an
+//! `estimation` block (estimate against truth).
+//!
 //! Each step's [`Tick`] (submodule `tick`) goes to the recorder ([`Recording::On`]): statistics
 //! of every step, the full row only at `output.record_rate_hz` and for the last step; files are
 //! written by the caller after the loop. Other per-step observers hook in where the tick is made.
@@ -23,6 +28,7 @@ use crate::headless::scenario::{
 use crate::headless::stability::{torque_warning, StabilityMonitor};
 use crate::physics::core::CoreAllocator;
 use crate::physics::plant::Plant;
+use firmware::control::stack::ControlOutput;
 use firmware::control::ControllerKind;
 use firmware::so3::{rot_from_axis_angle, rot_from_euler_zyx};
 use firmware::state::{VehicleState, Wrench};
@@ -30,10 +36,12 @@ use firmware::trajectory::{FlatOutput, LineTrajectory, TimeLaw as FwTimeLaw};
 use firmware::Vec3;
 use std::time::Instant;
 
+mod onboard;
 #[cfg(test)]
 mod tests;
 mod tick;
 
+pub use onboard::{Onboard, MAX_PREFLIGHT_S};
 pub use tick::Tick;
 
 /// A run is declared diverged (and stopped) when the position error exceeds this, m.
@@ -45,6 +53,8 @@ pub struct RunResult {
     pub recorder: Recorder,
     /// The statistics written to `summary.json`.
     pub summary: Summary,
+    /// The onboard estimate at every controller step (`[sensors] ekf = true`; empty otherwise).
+    pub estimates: Vec<VehicleState>,
     /// Why the run stopped early: a controller could not go on (the RPY singularity) or a
     /// stability bound was broken (`summary.unstable_reason`); `summary.stable` is then false.
     pub failure: Option<String>,
@@ -179,6 +189,8 @@ pub fn run_scenario_recording(
     let steps = (sc.duration_s / dt_c).round() as usize;
     let capacity = if record { steps + 1 } else { 0 };
     let mut recorder = Recorder::with_capacity(sc.record_decimation(), capacity, dt_c);
+    // The onboard EKF (`[sensors] ekf = true`), after its pre-flight at the initial pose.
+    let mut onboard = Onboard::new(sc, &plant, dt_c, steps);
     let n = nominal.rotor_count();
     let mut diverged = false;
     // Disturbances and rotor failures due at t; the stability bounds (docs/scenarios.md).
@@ -197,8 +209,10 @@ pub fn run_scenario_recording(
         allocator.set_mask(schedule.known_healthy_mask(t, nominal.rotor_count()));
         let reference_t = reference.sample(t);
         let state = plant.state();
+        // What the controller flies on: the truth, or the onboard estimate.
+        let flown = onboard.as_mut().map(|o| o.step(t, &plant));
         // Borrowed from the result: no copy of the output per step.
-        let result = stack.step(&state, &reference_t);
+        let result = stack.step(flown.as_ref().unwrap_or(&state), &reference_t);
         let out = match &result {
             Ok(out) => out,
             Err(e) => {
@@ -210,6 +224,19 @@ pub fn run_scenario_recording(
                 }
                 break;
             }
+        };
+        // On the estimate, the recorded tracking errors are the truth's: e_p = p - p_d, e_v alike.
+        let out_true;
+        let out = match &flown {
+            Some(e) => {
+                out_true = ControlOutput {
+                    pos_err_ned_m: out.pos_err_ned_m + state.pos_ned_m - e.pos_ned_m,
+                    vel_err_ned_m_s: out.vel_err_ned_m_s + state.vel_ned_m_s - e.vel_ned_m_s,
+                    ..*out
+                };
+                &out_true
+            }
+            None => out,
         };
         let allocation = (!sc.plant.ideal_actuators).then(|| allocator.allocate(&out.wrench));
         let omega_cmd = allocation.as_ref().map(|a| a.omega_rad_s);
@@ -285,11 +312,13 @@ pub fn run_scenario_recording(
         saturated_fraction: monitor.saturated_fraction(),
         true_mass_kg: plant.true_mass_kg(),
         warnings: torque_warning(sc).into_iter().collect(),
+        estimation: onboard.as_ref().map(|o| o.summary(sc)),
     };
     let summary = recorder.summary(&info);
     Ok(RunResult {
         recorder,
         summary,
+        estimates: onboard.map(|o| o.trace().to_vec()).unwrap_or_default(),
         failure: failure.or(unstable_reason),
     })
 }

@@ -22,7 +22,7 @@ pub mod ulog;
 pub use plots::{ENVIRONMENT_PLOT_FILE, PLOT_FILES};
 pub use recorder::{Recorder, HOVER_WINDOW_S};
 pub use row::{norm, EnvSample, Row, StepSample};
-pub use summary::{EnvironmentSummary, RunInfo, Summary, CONTRACT_KEYS};
+pub use summary::{EnvironmentSummary, EstimationSummary, RunInfo, Summary, CONTRACT_KEYS};
 
 use std::fmt;
 use std::path::{Path, PathBuf};

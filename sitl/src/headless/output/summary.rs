@@ -32,6 +32,30 @@ pub struct EnvironmentSummary {
     pub final_on_ground: bool,
 }
 
+/// The onboard estimator of a `[sensors] ekf = true` run (issue 18): its estimate against the
+/// plant's truth over the run (every controller step after the pre-flight).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EstimationSummary {
+    /// `sensors.model`: "ideal" or "px4-default".
+    pub sensor_model: String,
+    /// `sensors.seed`.
+    pub seed: u64,
+    /// Simulated pre-flight at the initial pose before t = 0 (filter alignment, GPS checks), s.
+    pub preflight_s: f64,
+    /// The estimator was ready to arm (converged, no pre-flight failure) when the run started.
+    pub converged_at_start: bool,
+    /// sqrt(mean_t (dp_n^2 + dp_e^2)) of the estimate minus the truth, m.
+    pub rms_horizontal_error_m: f64,
+    /// sqrt(mean_t dp_d^2), m.
+    pub rms_vertical_error_m: f64,
+    /// max_t ||estimate - truth|| of the position, m.
+    pub max_position_error_m: f64,
+    /// sqrt of the sum of the three below, deg.
+    pub rms_attitude_error_deg: f64,
+    /// RMS of the ZYX Euler angle errors (roll, pitch, yaw; yaw wrapped), deg.
+    pub rms_roll_pitch_yaw_error_deg: [f64; 3],
+}
+
 /// What the caller knows that the rows do not: passed to [`Recorder::summary`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RunInfo {
@@ -58,6 +82,8 @@ pub struct RunInfo {
     pub true_mass_kg: f64,
     /// Load-time warnings (e.g. the torque check), printed and kept in `summary.json`.
     pub warnings: Vec<String>,
+    /// The onboard estimator's figures (`[sensors] ekf = true`); `None` otherwise.
+    pub estimation: Option<EstimationSummary>,
 }
 
 /// The `summary.json` keys of the docs/architecture.md contract, in order (never rename or drop one).
@@ -138,6 +164,11 @@ pub struct Summary {
     /// Load-time warnings (the torque check of `crate::headless::stability`); absent when none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
+    /// The onboard estimator against the truth (`[sensors] ekf = true`); absent otherwise. The
+    /// tracking figures above are then the truth's (what the vehicle did), not the controller's
+    /// view through its estimate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimation: Option<EstimationSummary>,
 }
 
 impl Summary {
@@ -199,6 +230,7 @@ impl Recorder {
             saturated_fraction: info.saturated_fraction,
             true_mass_kg: info.true_mass_kg,
             warnings: info.warnings.clone(),
+            estimation: info.estimation.clone(),
         }
     }
 

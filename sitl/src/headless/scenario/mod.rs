@@ -13,7 +13,8 @@
 //!
 //! Extensions over the design sketch (all optional): top-level `name` and `description`, an
 //! `[output]` table with `record_rate_hz`, `plant.drag_area_m2`, and a `[disturbance]` table
-//! ([`disturbance`]: wind, gust, payload, timed wrench, rotor failures).
+//! ([`disturbance`]: wind, gust, payload, timed wrench, rotor failures) and a `[sensors]` table
+//! ([`sensors`]: the sensor models and the onboard EKF in the loop).
 //!
 //! Submodules: [`schema`] (serde structs with defaults), [`validate`] (the checks),
 //! [`error`] (typed errors naming the key), [`airframe_file`] (custom airframe files),
@@ -25,6 +26,7 @@ pub mod convert;
 pub mod disturbance;
 pub mod error;
 pub mod schema;
+pub mod sensors;
 #[cfg(test)]
 mod tests;
 pub mod validate;
@@ -39,6 +41,7 @@ pub use schema::{
     PlantConfig, ScalarKind, Scenario, TimeLaw, TrajectoryConfig, TrajectoryKind, VehicleConfig,
     SEED_INERTIA_KGM2,
 };
+pub use sensors::{SensorModelName, SensorsConfig};
 
 use std::path::{Path, PathBuf};
 

@@ -40,6 +40,8 @@ pub struct Scenario {
     pub output: OutputConfig,
     /// Wind, gust, payload, timed external wrench, rotor failures (extension; default none).
     pub disturbance: super::disturbance::DisturbanceConfig,
+    /// Sensor models and the onboard EKF in the loop (extension, issue 18; default: the true state).
+    pub sensors: super::sensors::SensorsConfig,
     /// Directory relative airframe paths are resolved against (the scenario file's directory);
     /// `None` = the current directory. Not part of the file format.
     #[serde(skip)]
@@ -60,6 +62,7 @@ impl Default for Scenario {
             trajectory: TrajectoryConfig::default(),
             output: OutputConfig::default(),
             disturbance: Default::default(),
+            sensors: Default::default(),
             base_dir: None,
         }
     }

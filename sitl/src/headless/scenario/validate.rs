@@ -225,6 +225,7 @@ impl Scenario {
         }
         self.validate_environment_extras(z0)?;
         self.validate_disturbance()?;
+        self.validate_sensors()?;
 
         let o = &self.output;
         if o.record_rate_hz == 0 || !c.rate_hz.is_multiple_of(o.record_rate_hz) {
