@@ -73,7 +73,7 @@ def hover(tmp: Path) -> None:
     print(f"first accepted arm {t_arm * 2:.1f} s (simulated, speed 2) after the first try")
     print("refusals:", sorted(set(t for t in c.statustexts if "ekf" in t.lower() or "Preflight" in t)))
     takeoff(c)
-    eh, ev, ea, ax = [], [], [], []
+    eh, ev, ea, ax, am = [], [], [], [], []
 
     def hook(m):
         if m.get_type() == "HIL_STATE_QUATERNION":
@@ -87,13 +87,15 @@ def hover(tmp: Path) -> None:
             da = [at.roll - r, at.pitch - p, math.remainder(at.yaw - y, 2 * math.pi)]
             ea.append(sum(x * x for x in da))
             ax.append([x * x for x in da])
+            am.append(da)
 
     c.hooks.append(hook)
     c.pump(30.0)
     rms = lambda v: math.sqrt(sum(v) / len(v))  # noqa: E731
     print(f"hover 60 s (simulated), {len(eh)} samples: horizontal RMS {rms(eh):.3f} m, vertical RMS {rms(ev):.3f} m, "
           f"attitude RMS {math.degrees(rms(ea)):.3f} deg (roll, pitch, yaw "
-          f"{', '.join(f'{math.degrees(rms([a[i] for a in ax])):.3f}' for i in range(3))} deg)")
+          f"{', '.join(f'{math.degrees(rms([a[i] for a in ax])):.3f}' for i in range(3))} deg; "
+          f"mean {', '.join(f'{math.degrees(sum(a[i] for a in am) / len(am)):+.3f}' for i in range(3))} deg)")
     c.close()
     s.stop()
 

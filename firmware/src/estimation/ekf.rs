@@ -132,6 +132,8 @@ pub struct Ekf {
     pub(super) last_imu_s: Option<Real>,
     /// Earth field reference: declination from the board (rad), else EKF2_MAG_DECL.
     pub(super) decl_rad: Option<Real>,
+    /// Earth field from the board, NED, gauss (latched; the 3-axis magnetometer reference).
+    pub(super) mag_ref_ned: Option<Vec3>,
     pub(super) aid: Aiding,
     pub(super) buffer: DelayBuffer,
     pub(super) status: EstimatorStatus,
@@ -165,6 +167,7 @@ impl Ekf {
             last_dt_s: 0.0,
             last_imu_s: None,
             decl_rad: None,
+            mag_ref_ned: None,
             aid: Aiding::default(),
             buffer: DelayBuffer::new(),
             status: EstimatorStatus::default(),
@@ -179,6 +182,7 @@ impl Ekf {
         if let Some(r) = frame.mag_ref_ned_gauss {
             if r.iter().all(|c| c.is_finite()) && r.xy().norm() > 1e-3 {
                 self.decl_rad = Some(RealField::atan2(r.y, r.x));
+                self.mag_ref_ned = Some(r);
             }
         }
         let Some(imu) = self.imu_or_hold(frame.imu) else {
@@ -202,7 +206,7 @@ impl Ekf {
             }
         }
         if let Some(m) = frame.mag {
-            self.fuse_mag(&m, p);
+            self.fuse_mag(&m, p, landed);
         }
         if let Some(g) = frame.gps {
             self.fuse_gps(&g, p);

@@ -42,6 +42,15 @@ impl Ekf {
     /// Fuse the scalars of one sample (already gated by the caller) and inject the correction.
     /// Non-finite innovations or variances are skipped: nothing non-finite enters the state.
     pub(super) fn fuse_all(&mut self, ms: &[Scalar]) {
+        self.fuse_all_tilt(ms, true);
+    }
+
+    /// [`Self::fuse_all`]; with `update_tilt` false the gains of the world north/east angle
+    /// errors are zeroed (PX4 `fuseMag(.., update_tilt = false)`: a magnetometer used for the
+    /// heading only), and P is updated with that gain in Joseph form: the short form P -= K H P
+    /// holds for the optimal gain only, and with the zeroed gains it made the filter diverge
+    /// within seconds of flight here.
+    pub(super) fn fuse_all_tilt(&mut self, ms: &[Scalar], update_tilt: bool) {
         let mut dx = StateVec::zeros();
         for m in ms {
             let ph = self.p * m.h;
@@ -50,14 +59,26 @@ impl Ekf {
             if !(s.is_finite() && s > 0.0 && y.is_finite()) {
                 continue;
             }
-            let k = ph / s;
-            dx += k * y;
-            // P -= K (P H)^T, symmetric form.
-            for i in 0..N_STATES {
-                for j in 0..N_STATES {
-                    self.p[(i, j)] -= k[i] * ph[j];
+            let mut k = ph / s;
+            if update_tilt {
+                // P -= K (P H)^T, symmetric form.
+                for i in 0..N_STATES {
+                    for j in 0..N_STATES {
+                        self.p[(i, j)] -= k[i] * ph[j];
+                    }
+                }
+            } else {
+                k[I_TH] = 0.0;
+                k[I_TH + 1] = 0.0;
+                // Joseph form for a gain that is not the optimal one:
+                // (I - K H) P (I - K H)^T + K r K^T = P - K (PH)^T - (PH) K^T + K S K^T.
+                for i in 0..N_STATES {
+                    for j in 0..N_STATES {
+                        self.p[(i, j)] += -k[i] * ph[j] - ph[i] * k[j] + s * k[i] * k[j];
+                    }
                 }
             }
+            dx += k * y;
         }
         self.condition_covariance();
         self.inject(&dx);

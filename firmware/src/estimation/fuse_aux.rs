@@ -162,14 +162,18 @@ impl Ekf {
         }
     }
 
-    /// One magnetometer sample, fused as a heading.
-    pub(super) fn fuse_mag(&mut self, m: &MagSample, p: &Params) {
+    /// One magnetometer sample, fused as a heading or on three axes (`fuse_mag`, EKF2_MAG_TYPE).
+    pub(super) fn fuse_mag(&mut self, m: &MagSample, p: &Params, landed: bool) {
         if !self.yaw_aligned {
             return;
         }
         let Some(err) = self.mag_heading_error(m, p) else {
             return;
         };
+        if let super::fuse_mag::MagFusion::ThreeAxis { tilt } = self.mag_fusion(p, landed) {
+            self.fuse_mag3(m, err, tilt, p);
+            return;
+        }
         let r = self.rot();
         let d = r[(0, 0)] * r[(0, 0)] + r[(1, 0)] * r[(1, 0)];
         if d < 0.1 {
@@ -191,10 +195,15 @@ impl Ekf {
         if ratio <= 1.0 {
             self.fuse_all(&[ms]);
             self.aid.mag_s = Some(self.t_s);
-        } else if stale(self.aid.mag_s, self.t_s, RESET_TIMEOUT_S) {
+        } else if self.mag_stale() {
             self.reset_yaw(ms.innov, ms.var);
             self.aid.mag_s = Some(self.t_s);
         }
+    }
+
+    /// The magnetometer has not been fused for RESET_TIMEOUT_S (a rejection long enough to reset).
+    pub(super) fn mag_stale(&self) -> bool {
+        stale(self.aid.mag_s, self.t_s, RESET_TIMEOUT_S)
     }
 
     /// One rangefinder sample.

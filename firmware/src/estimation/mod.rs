@@ -19,6 +19,7 @@ mod ekf;
 mod fuse;
 mod fuse_aux;
 mod fuse_gps;
+mod fuse_mag;
 mod predict;
 mod status;
 

@@ -72,6 +72,18 @@ impl Params {
     pub fn ekf2_mag_decl_rad(&self) -> Real {
         self.ekf(ParamId::Ekf2MagDecl) * (crate::so3::PI / 180.0)
     }
+    /// EKF2_MAG_TYPE: 0 automatic (heading on the ground, 3-axis in the air), 1 heading, 2 3-axis.
+    pub fn ekf2_mag_type(&self) -> i32 {
+        self.real_of(ParamId::Ekf2MagType) as i32
+    }
+    /// EKF2_MAG_NOISE, gauss per axis, > 0.
+    pub fn ekf2_mag_noise_gauss(&self) -> Real {
+        self.ekf(ParamId::Ekf2MagNoise)
+    }
+    /// EKF2_MAG_GATE, standard deviations, >= 1.
+    pub fn ekf2_mag_gate(&self) -> Real {
+        self.ekf(ParamId::Ekf2MagGate)
+    }
     /// EKF2_HGT_REF: 0 barometer, 1 GPS.
     pub fn ekf2_hgt_ref(&self) -> i32 {
         self.real_of(ParamId::Ekf2HgtRef) as i32

@@ -217,6 +217,12 @@ param_table! {
         "Gate of the rangefinder innovation consistency check.";
     Ekf2MagDecl = "EKF2_MAG_DECL", F32, "deg", [-180.0, 180.0], 0.0,
         "Magnetic declination, used until the board gives the Earth field (SensorFrame.mag_ref_ned_gauss).";
+    Ekf2MagType = "EKF2_MAG_TYPE", I32, "", [0.0, 2.0], 0.0,
+        "Magnetometer fusion: 0 automatic (heading on the ground, 3-axis in the air), 1 heading only, 2 3-axis always (3-axis needs the board's Earth field).";
+    Ekf2MagNoise = "EKF2_MAG_NOISE", F32, "gauss", [0.001, 1.0], 0.05,
+        "Magnetometer 3-axis fusion: measurement noise per axis.";
+    Ekf2MagGate = "EKF2_MAG_GATE", F32, "SD", [1.0, 10.0], 3.0,
+        "Gate of the magnetometer 3-axis innovation consistency check.";
     Ekf2HgtRef = "EKF2_HGT_REF", I32, "", [0.0, 1.0], 0.0,
         "Height reference: 0 barometer (GPS height when the baro fails), 1 GPS (baro when the GPS fails).";
     Ekf2ReqEph = "EKF2_REQ_EPH", F32, "m", [2.0, 100.0], 3.0,
