@@ -21,7 +21,7 @@ fn frame(k: usize, mag_roll_deg: Real, mag: Option<Vec3>) -> SensorFrame {
             gyro_frd_rad_s: Vec3::zeros(),
             accel_frd_m_s2: Vec3::new(0.0, 0.0, -GRAVITY_M_S2),
         }),
-        mag: (k % 20 == 0).then(|| MagSample {
+        mag: k.is_multiple_of(20).then(|| MagSample {
             field_frd_gauss: mag.unwrap_or(r.transpose() * B_NED),
         }),
         mag_ref_ned_gauss: Some(B_NED),
@@ -99,8 +99,7 @@ fn a_nan_field_sample_is_rejected_and_the_state_stays_finite() {
     let after = ekf.state();
     assert!(after.rot_frd_to_ned.iter().all(|v| v.is_finite()));
     let d = so3::euler_zyx(&(before.rot_frd_to_ned.transpose() * after.rot_frd_to_ned));
-    assert!(
-        d.norm() < 1e-6,
-        "attitude moved by {d:?} rad on NaN samples"
-    );
+    // Rounding only (the f32 core runs this test too: docs/scalar.md).
+    let tol: Real = 1e-6 + 100.0 * Real::EPSILON;
+    assert!(d.norm() < tol, "attitude moved by {d:?} rad on NaN samples");
 }
