@@ -318,7 +318,7 @@ pub fn run_scenario_recording(
     Ok(RunResult {
         recorder,
         summary,
-        estimates: onboard.map(|o| o.trace().to_vec()).unwrap_or_default(),
+        estimates: onboard.map(Onboard::into_trace).unwrap_or_default(),
         failure: failure.or(unstable_reason),
     })
 }

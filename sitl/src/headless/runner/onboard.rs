@@ -134,6 +134,11 @@ impl Onboard {
         &self.trace
     }
 
+    /// The estimate at every step, taking it out of the run.
+    pub fn into_trace(self) -> Vec<VehicleState> {
+        self.trace
+    }
+
     /// The `summary.json` block.
     pub fn summary(&self, sc: &Scenario) -> EstimationSummary {
         let n = self.n.max(1) as f64;
