@@ -182,7 +182,7 @@ mod tests {
     use super::*;
     use crate::control::position_loop::state_on_reference;
     use crate::trajectory::{LineTrajectory, TimeLaw};
-    use crate::GRAVITY_M_S2;
+    use crate::{Real, GRAVITY_M_S2};
 
     fn params() -> HierarchicalParams {
         let inertia = Vec3::new(1.2416, 1.2416, 2.4832);
@@ -232,11 +232,13 @@ mod tests {
 
     /// On a flat trajectory, a vehicle exactly on the reference with the reference attitude and
     /// rates gets exactly the feed-forward: the tracking errors stay zero (inverse dynamics).
+    ///
+    /// f32 bounds (f64: the old figures): eta from R and back (R entries ~11 eps, atan2 / asin
+    /// within 1 ulp, 1 / cos(theta) ~1.1): ~16 eps, bound 32 eps; eta_dot through Q and Q^-1
+    /// (3 + 4 roundings, cond(Q) ~2) with |eta_dot_d| = 0.81: ~12 eps, bound 32 eps; eta_ddot back
+    /// through M^-1 (cond(M) <= cond(J) cond(Q)^2 ~8) of ~6 roundings of the terms, which scale
+    /// as |eta_ddot_d| + |eta_dot_d|^2: 48 eps of that, bound 64 eps.
     #[test]
-    #[cfg_attr(
-        octolink_f32,
-        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
-    )]
     fn on_reference_the_torque_is_the_inverse_dynamics() {
         let line = LineTrajectory {
             start_ned_m: Vec3::new(0.0, 0.0, 1.0),
@@ -251,9 +253,19 @@ mod tests {
         // The ideal attitude from the open-loop outer loop at the reference.
         let (s, d) = state_on_reference(&c.params.position, &r);
         let out = c.update(&s, &r, &Vec3::zeros(), &Vec3::zeros()).unwrap();
-        assert!(out.eta_err_rad.norm() < 1e-12);
-        assert!(out.eta_dot_err_rad_s.norm() < 1e-9);
-        assert!(out.att_err.norm() < 1e-12);
+        let f32 = Real::EPSILON > 1e-10;
+        let (tol_eta, tol_eta_dot) = if f32 {
+            (32.0 * Real::EPSILON, 32.0 * Real::EPSILON)
+        } else {
+            (1e-12, 1e-9)
+        };
+        assert!(out.eta_err_rad.norm() < tol_eta, "{}", out.eta_err_rad);
+        assert!(
+            out.eta_dot_err_rad_s.norm() < tol_eta_dot,
+            "{}",
+            out.eta_dot_err_rad_s
+        );
+        assert!(out.att_err.norm() < tol_eta, "{}", out.att_err);
         // The torque makes eta_ddot = eta_ddot_d through the RPY model.
         let j = c.params.inertia_frd_kgm2;
         let eta = d.eta_rad;
@@ -261,7 +273,14 @@ mod tests {
         let cc = coriolis_matrix(&eta, &d.eta_dot_rad_s, &j);
         let eta_ddot = m.try_inverse().unwrap()
             * (q_matrix(&eta).transpose() * out.wrench.torque_frd_nm - cc * d.eta_dot_rad_s);
-        assert!((eta_ddot - out.attitude_desired.eta_ddot_rad_s2).norm() < 1e-9);
+        let tol_eta_ddot = if f32 {
+            let scale = d.eta_ddot_rad_s2.norm() + d.eta_dot_rad_s.norm_squared();
+            64.0 * Real::EPSILON * scale
+        } else {
+            1e-9
+        };
+        let e = (eta_ddot - out.attitude_desired.eta_ddot_rad_s2).norm();
+        assert!(e < tol_eta_ddot, "{e}");
     }
 
     #[test]

@@ -168,11 +168,11 @@ mod tests {
 
     /// On the reference (errors zero) the passivity law is the inverse dynamics, like the
     /// hierarchical one: M eta_ddot_d + C eta_dot_d = Q^T tau_b.
+    ///
+    /// f32 bound (1e-9 in f64 as before): each side is ~12 (left) to ~20 (right: the law's M, C,
+    /// Q^-T) roundings of terms no larger than the side, times cond(Q) ~1.5: ~30 eps of
+    /// |lhs| + |rhs|, bound 32 eps of that.
     #[test]
-    #[cfg_attr(
-        octolink_f32,
-        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
-    )]
     fn on_reference_the_torque_is_the_inverse_dynamics() {
         let line = LineTrajectory {
             start_ned_m: Vec3::new(0.0, 0.0, 1.0),
@@ -190,7 +190,12 @@ mod tests {
         let lhs = inertia_matrix(&d.eta_rad, &j) * d.eta_ddot_rad_s2
             + coriolis_matrix(&d.eta_rad, &d.eta_dot_rad_s, &j) * d.eta_dot_rad_s;
         let rhs = q_matrix(&d.eta_rad).transpose() * out.wrench.torque_frd_nm;
-        assert!((lhs - rhs).norm() < 1e-9, "{lhs} vs {rhs}");
+        let tol = if Real::EPSILON > 1e-10 {
+            32.0 * Real::EPSILON * (lhs.norm() + rhs.norm())
+        } else {
+            1e-9
+        };
+        assert!((lhs - rhs).norm() < tol, "{lhs} vs {rhs}");
     }
 
     #[test]

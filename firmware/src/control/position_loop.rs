@@ -234,12 +234,18 @@ mod tests {
     use crate::so3::rot_from_euler_zyx;
 
     /// The flat-output relations invert R(eta) e3, and their derivatives match finite
-    /// differences.
+    /// differences of the angles (the thrust direction's derivatives are analytic).
+    ///
+    /// f32 bounds (f64: the old figures): R from the angles and the normalised `a`, ~16 eps,
+    /// bound 32 eps. A central difference of an angle over 2h with h = 2^-7 (exact; the step
+    /// that balances the two terms below): an angle from `atan2_d2` is rounded to ~8 eps and its
+    /// first derivative to ~16 eps (the chain of `b`, `d`, `sqrt_d2`), so the rounding terms are
+    /// 8 eps / h and 16 eps / h; the truncation terms are h^2 / 6 times the third (fourth)
+    /// derivative of the angle: the difference of phi'' gives |phi'''| = 0.19 and
+    /// |theta'''| = 4e-3 at t, taken as <= 0.5 (fourth: <= 1) on [t - 2h, t + 2h]. Doubled:
+    /// 2 (8 eps / h + 0.5 h^2 / 6) = 2.5e-4 and 2 (16 eps / h + h^2 / 6) = 4.9e-4 (rounding
+    /// dominates; measured 1.5e-6 and 5.3e-6).
     #[test]
-    #[cfg_attr(
-        octolink_f32,
-        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
-    )]
     fn roll_pitch_relations_and_derivatives() {
         let a = |t: Real| {
             Vec3::new(
@@ -248,28 +254,56 @@ mod tests {
                 9.81 + 0.5 * t,
             )
         };
+        let a1 = |t: Real| {
+            Vec3::new(
+                2.0 * ComplexField::cos(t),
+                1.05 * ComplexField::sin(0.7 * t),
+                0.5,
+            )
+        };
+        let a2 = |t: Real| {
+            Vec3::new(
+                -2.0 * ComplexField::sin(t),
+                0.735 * ComplexField::cos(0.7 * t),
+                0.0,
+            )
+        };
         let yaw = |t: Real| 0.3 + 0.4 * t + 0.1 * t * t;
         let t = 0.8;
-        let h = 1e-4;
+        let f32 = Real::EPSILON > 1e-10;
+        let h: Real = if f32 { 1.0 / 128.0 } else { 1e-4 };
+        let eps = Real::EPSILON;
+        let (tol_z, tol_d1, tol_d2) = if f32 {
+            (
+                32.0 * eps,
+                2.0 * (8.0 * eps / h + 0.5 * h * h / 6.0),
+                2.0 * (16.0 * eps / h + h * h / 6.0),
+            )
+        } else {
+            (1e-12, 1e-6, 1e-5)
+        };
         let eval = |t: Real| {
-            let a1 = (a(t + h) - a(t - h)) / (2.0 * h);
-            let a2 = (a(t + h) - a(t) * 2.0 + a(t - h)) / (h * h);
-            roll_pitch_from_thrust_direction([a(t), a1, a2], [yaw(t), 0.4 + 0.2 * t, 0.2])
+            roll_pitch_from_thrust_direction([a(t), a1(t), a2(t)], [yaw(t), 0.4 + 0.2 * t, 0.2])
         };
         let (phi, theta) = eval(t);
         let r = rot_from_euler_zyx(phi[0], theta[0], yaw(t));
         let z = r * Vec3::z();
         assert!(
-            (z - a(t).normalize()).norm() < 1e-12,
+            (z - a(t).normalize()).norm() < tol_z,
             "{z} vs {}",
             a(t).normalize()
         );
         let (pp, tp) = eval(t + h);
         let (pm, tm) = eval(t - h);
-        assert!((phi[1] - (pp[0] - pm[0]) / (2.0 * h)).abs() < 1e-6);
-        assert!((theta[1] - (tp[0] - tm[0]) / (2.0 * h)).abs() < 1e-6);
-        assert!((phi[2] - (pp[1] - pm[1]) / (2.0 * h)).abs() < 1e-5);
-        assert!((theta[2] - (tp[1] - tm[1]) / (2.0 * h)).abs() < 1e-5);
+        let fd = |p: Real, m: Real| (p - m) / (2.0 * h);
+        let e = [
+            (phi[1] - fd(pp[0], pm[0])).abs(),
+            (theta[1] - fd(tp[0], tm[0])).abs(),
+            (phi[2] - fd(pp[1], pm[1])).abs(),
+            (theta[2] - fd(tp[1], tm[1])).abs(),
+        ];
+        assert!(e[0] < tol_d1 && e[1] < tol_d1, "{e:?}");
+        assert!(e[2] < tol_d2 && e[3] < tol_d2, "{e:?}");
     }
 
     #[test]

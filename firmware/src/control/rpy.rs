@@ -190,47 +190,82 @@ mod tests {
         Mat3::new(1.2, 0.05, -0.02, 0.05, 1.3, 0.03, -0.02, 0.03, 2.4)
     }
 
+    /// True in the f32 core (`Real::EPSILON` = 1.2e-7), false in the f64 one (2.2e-16).
+    const F32: bool = Real::EPSILON > 1e-10;
+
+    /// Step of the central differences below: 1e-6 in f64 (as before); in f32 the step that
+    /// balances the rounding term `K_r eps / h` against the truncation term `K_t h^2` of the
+    /// error bounds below (h = (K_r eps / (2 K_t))^(1/3) with K_r / K_t ~ 10: 2^-7 = 7.8e-3, a
+    /// power of two so `h` itself and `2 h` are exact).
+    const H: Real = if F32 { 1.0 / 128.0 } else { 1e-6 };
+
+    /// Bound on a central difference `(f(x + h v) - f(x - h v)) / 2h` of a matrix function whose
+    /// entries are rounded to `k_r eps` (absolute) and whose third derivative along `v` is at
+    /// most `k_t` (Frobenius, over the 9 entries): `k_r eps / h + k_t h^2 / 6`, doubled.
+    fn fd_bound(k_r: Real, k_t: Real) -> Real {
+        2.0 * (k_r * Real::EPSILON / H + k_t * H * H / 6.0)
+    }
+
     /// R(eta(t)) differentiated numerically gives R S(Q eta_dot): Q really maps eta_dot to w_b.
+    ///
+    /// f32 bounds ([`fd_bound`]): an entry of R is at most 2 products of 3 sines / cosines
+    /// (each within 1 ulp) and a sum, about 11 eps; the difference of two over 2h is 11 eps / h
+    /// an entry, 33 eps / h over the 9 (Frobenius); its third derivative along eta_dot is at
+    /// most 2 (|eta_dot|_1)^3 = 4.4 an entry, 13.2 over the 9. Q: at most 2 factors, 3 eps an
+    /// entry (9 eps / h) and 3 (|eta_dot|_1)^3 = 6.6. The inverse map: Q^-1 (cond ~2) of a rate
+    /// rounded to ~7 eps: 14 eps |eta_dot|, below 32 eps.
     #[test]
-    #[cfg_attr(
-        octolink_f32,
-        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
-    )]
     fn q_maps_angle_rates_to_body_rates() {
         let eta = Vec3::new(0.3, -0.5, 1.2);
         let eta_dot = Vec3::new(0.7, -0.2, 0.4);
-        let h = 1e-6;
+        let h = H;
+        let (tol_w, tol_back, tol_qd) = if F32 {
+            (
+                fd_bound(33.0, 13.2),
+                32.0 * Real::EPSILON,
+                fd_bound(9.0, 6.6),
+            )
+        } else {
+            (1e-8, 1e-12, 1e-8)
+        };
         let r = |e: Vec3| rot_from_euler_zyx(e.x, e.y, e.z);
         let rdot = (r(eta + eta_dot * h) - r(eta - eta_dot * h)) / (2.0 * h);
         let w_fd = crate::so3::vee(&(r(eta).transpose() * rdot));
         let w = q_matrix(&eta) * eta_dot;
-        assert!((w - w_fd).norm() < 1e-8, "{w} vs {w_fd}");
+        assert!((w - w_fd).norm() < tol_w, "{w} vs {w_fd}");
         let back = eta_dot_from_body_rate(&eta, &w).unwrap();
-        assert!((back - eta_dot).norm() < 1e-12);
+        let e = (back - eta_dot).norm();
+        assert!(e < tol_back, "{e}");
         // Q_dot is the derivative of Q.
         let qd_fd = (q_matrix(&(eta + eta_dot * h)) - q_matrix(&(eta - eta_dot * h))) / (2.0 * h);
-        assert!((q_dot_matrix(&eta, &eta_dot) - qd_fd).norm() < 1e-8);
+        let e = (q_dot_matrix(&eta, &eta_dot) - qd_fd).norm();
+        assert!(e < tol_qd, "{e}");
     }
 
     /// M_dot = C + C^T (so M_dot - 2C is skew), and M eta_ddot + C eta_dot = Q^T tau reproduces
     /// Euler's equations I w_dot + w x I w = tau.
+    ///
+    /// f32 bounds: an entry of M = Q^T J Q is rounded to about 10 eps |J|_F = 27 eps (3 eps an
+    /// entry of Q, two 3-term products); 27 eps / h an entry of the difference, 81 eps / h over
+    /// the 9; entries are products of up to 4 sines / cosines times J, third derivative at most
+    /// |J|_F (|eta_dot|_1)^3 = 2.9 * 4.9 an entry, 43 over the 9. Euler's identity has no
+    /// difference: about 16 roundings of the terms, each below |lhs| + |Q^T tau|: 32 eps of that.
     #[test]
-    #[cfg_attr(
-        octolink_f32,
-        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
-    )]
     fn coriolis_is_consistent_with_euler_equations() {
         let j = inertia();
         let eta = Vec3::new(-0.4, 0.6, 2.0);
         let eta_dot = Vec3::new(0.3, 0.9, -0.5);
-        let h = 1e-6;
+        let h = H;
+        let tol_fd = if F32 { fd_bound(81.0, 43.0) } else { 1e-7 };
         let m_dot = (inertia_matrix(&(eta + eta_dot * h), &j)
             - inertia_matrix(&(eta - eta_dot * h), &j))
             / (2.0 * h);
         let c = coriolis_matrix(&eta, &eta_dot, &j);
-        assert!((m_dot - c - c.transpose()).norm() < 1e-7);
+        let e = (m_dot - c - c.transpose()).norm();
+        assert!(e < tol_fd, "{e}");
         let s = m_dot - c * 2.0;
-        assert!((s + s.transpose()).norm() < 1e-7);
+        let e = (s + s.transpose()).norm();
+        assert!(e < tol_fd, "{e}");
         // Euler: pick eta_ddot, get w_dot = Q eta_ddot + Q_dot eta_dot, tau = I w_dot + w x I w.
         let eta_ddot = Vec3::new(1.0, -2.0, 0.5);
         let q = q_matrix(&eta);
@@ -238,20 +273,26 @@ mod tests {
         let w_dot = q * eta_ddot + q_dot_matrix(&eta, &eta_dot) * eta_dot;
         let tau = j * w_dot + w.cross(&(j * w));
         let lhs = inertia_matrix(&eta, &j) * eta_ddot + c * eta_dot;
-        assert!((lhs - q.transpose() * tau).norm() < 1e-12);
+        let rhs = q.transpose() * tau;
+        let tol = if F32 {
+            32.0 * Real::EPSILON * (lhs.norm() + rhs.norm())
+        } else {
+            1e-12
+        };
+        assert!((lhs - rhs).norm() < tol, "{lhs} vs {rhs}");
     }
 
+    /// f32 bound: Q^T tau and Q^-T g (cond(Q) ~1.3 at these angles), about 11 roundings of
+    /// values up to |tau_b| = 0.37: 5 eps, below 16 eps.
     #[test]
-    #[cfg_attr(
-        octolink_f32,
-        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
-    )]
     fn generalized_and_body_torques_are_inverse() {
         let eta = Vec3::new(0.2, -0.3, 0.1);
         let tau_b = Vec3::new(0.1, -0.2, 0.3);
         let g = generalized_from_body_torque(&eta, &tau_b);
         let back = body_torque_from_generalized(&eta, &g).unwrap();
-        assert!((back - tau_b).norm() < 1e-14);
+        let tol = if F32 { 16.0 * Real::EPSILON } else { 1e-14 };
+        let e = (back - tau_b).norm();
+        assert!(e < tol, "{e}");
     }
 
     /// At theta = +-pi/2 (and within MIN_COS_PITCH of it) everything that needs Q^-1 is an error,

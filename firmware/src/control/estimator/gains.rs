@@ -39,13 +39,20 @@ pub(super) mod tests {
 
     /// The closed form k_i = p i / (r - i + 1) is the seed's MATLAB recursion applied to the
     /// coefficients of (s + p)^r, and satisfies prod_{i=j+1}^r k_i = c_j (eq. 30).
+    ///
+    /// Relative bound in f32 (1e-12 in f64 as before): `c_j` is `binom` (2 roundings a factor,
+    /// at most r factors) times `libm_pow` (r - 1 roundings): 3r eps. The recursion's running
+    /// product is c_(j-1) again after each step (2 roundings), so k(j) = c_j / c_(j-1) carries
+    /// 3r + 3r + 4 eps and the closed form 2 eps: (6r + 6) eps. The product of r - j gains:
+    /// 2 (r - j) + (r - j) eps, against c_j's 3r eps: also within (6r + 6) eps.
     #[test]
-    #[cfg_attr(
-        octolink_f32,
-        ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
-    )]
     fn gains_match_the_seed_recursion() {
         for r in 1..=12usize {
+            let tol_rel = if Real::EPSILON > 1e-10 {
+                (6 * r + 6) as Real * Real::EPSILON
+            } else {
+                1e-12
+            };
             for p in [1.0, 50.0, 500.0] {
                 // c_j = binom(r, j) p^(r-j); MATLAB order: c_{r-1}, ..., c_0.
                 let c: std::vec::Vec<Real> = (0..r)
@@ -58,7 +65,7 @@ pub(super) mod tests {
                 gains_all_poles_at(p, &mut k);
                 for i in 0..r {
                     assert!(
-                        (k[i] - k_seed[i]).abs() <= 1e-12 * k[i].abs(),
+                        (k[i] - k_seed[i]).abs() <= tol_rel * k[i].abs(),
                         "r={r} p={p} i={i}: {} vs {}",
                         k[i],
                         k_seed[i]
@@ -67,7 +74,10 @@ pub(super) mod tests {
                 for j in 0..r {
                     let prod: Real = k[j..].iter().product();
                     let cj = binom(r as u64, j as u64) * libm_pow(p, (r - j) as i32);
-                    assert!((prod - cj).abs() <= 1e-12 * cj, "r={r} j={j}");
+                    assert!(
+                        (prod - cj).abs() <= tol_rel * cj,
+                        "r={r} j={j}: {prod} vs {cj}"
+                    );
                 }
             }
         }

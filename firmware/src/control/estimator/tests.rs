@@ -17,6 +17,23 @@ fn params(order: usize, pole: Real) -> EstimatorParams {
 
 extern crate std;
 
+/// Rounding bound of the step response after `steps` samples, relative to the step (f32; the
+/// f64 figures are the old ones). The estimator integrates momentum increments
+/// q(k) - q(k-1) = f T_s (seed eq. 36), each from a momentum |q| <= |f| t_max rounded to 2 eps
+/// (the test plant's `v +=` and `m v`): an error of 2 eps |f| t_max / (|f| T_s) = 2 eps `steps`
+/// relative to the step, a force error the observer follows with DC gain 1. Doubled for the
+/// estimator's own roundings (r stages, each below the plant's): 4 eps `steps`; a ratio of two
+/// components doubles that, and the reference `binomial_cdf_at_least` (k + 2r roundings of terms
+/// summing to at most 1) adds (steps + 2r) eps: within 8 eps `steps` (1.9e-3 for 2000 samples;
+/// the Binomial-Poisson gap the test checks is 1.3e-3 to 1.3e-2).
+fn response_tol(steps: usize, f64_tol: Real) -> Real {
+    if Real::EPSILON > 1e-10 {
+        8.0 * steps as Real * Real::EPSILON
+    } else {
+        f64_tol
+    }
+}
+
 /// A point mass hovering with a constant external force, integrated exactly as the estimator
 /// discretises (Euler): the estimate is exactly the discrete step response
 /// P(Binomial(k, p T_s) >= r), and within O(p T_s) of the continuous P(Poisson(p t) >= r) of
@@ -40,8 +57,10 @@ fn step_response(order: usize, pole: Real, steps: usize) -> std::vec::Vec<Real> 
         let w = est.update(&m, &hover).unwrap();
         out.push(w.force_ned_n.x / f.x);
         // Ratios of the other components must be the same response.
-        assert!((w.force_ned_n.y / f.y - w.force_ned_n.x / f.x).abs() < 1e-9);
-        assert!((w.torque_rpy_nm.z / tau_e.z - w.force_ned_n.x / f.x).abs() < 1e-6);
+        let e = (w.force_ned_n.y / f.y - w.force_ned_n.x / f.x).abs();
+        assert!(e < response_tol(steps, 1e-9), "{e}");
+        let e = (w.torque_rpy_nm.z / tau_e.z - w.force_ned_n.x / f.x).abs();
+        assert!(e < response_tol(steps, 1e-6), "{e}");
         // Exact Euler step of the true dynamics (no rotation needed: yaw only).
         v += f / prm.mass_kg * prm.dt_s;
         let mm = inertia_matrix(&eta, &prm.inertia_frd_kgm2);
@@ -75,22 +94,16 @@ fn poisson_at_least(x: Real, r: usize) -> Real {
 }
 
 #[test]
-#[cfg_attr(
-    octolink_f32,
-    ignore = "f64 figures (1e-7..1e-14, finite differences); the f32 core: docs/scalar.md"
-)]
 fn step_response_matches_p_over_s_plus_p_to_the_r() {
     for (r, p) in [(1usize, 50.0), (3, 50.0), (1, 5.0), (3, 5.0)] {
         let y = step_response(r, p, 2000);
+        let tol = response_tol(2000, 1e-9);
         let ts = 1e-3;
         let mut worst_cont: Real = 0.0;
         for (n, yk) in y.iter().enumerate() {
             // Sample n holds the estimate after n recursion steps: n = 0 is the first call.
             let disc = binomial_cdf_at_least(n, p * ts, r);
-            assert!(
-                (yk - disc).abs() < 1e-9,
-                "r={r} p={p} n={n}: {yk} vs {disc}"
-            );
+            assert!((yk - disc).abs() < tol, "r={r} p={p} n={n}: {yk} vs {disc}");
             worst_cont = worst_cont.max((yk - poisson_at_least(p * n as Real * ts, r)).abs());
         }
         // |Binomial - Poisson| <= a bound of order p T_s.
