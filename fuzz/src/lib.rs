@@ -24,6 +24,7 @@ use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::transport::decode_datagram;
 use sitl::mavlink::wire::Inbound;
 use sitl::physics::battery::Battery;
+use sitl::physics::core::CoreVehicle;
 use std::sync::OnceLock;
 
 /// Every message id of the common dialect the `mavlink` crate knows, ascending.
@@ -61,7 +62,7 @@ pub fn frame(v1: bool, seq: u8, sys: u8, comp: u8, id: u32, payload: &[u8]) -> V
 /// A bridge and a vehicle, on the ground at the origin or in the air.
 pub struct Rig {
     bridge: Bridge,
-    vehicle: Vehicle,
+    vehicle: CoreVehicle,
     extra: SnapExtra,
     now_s: f64,
     seq: u8,
@@ -84,7 +85,7 @@ impl Rig {
         };
         Self {
             bridge: Bridge::new(1, origin),
-            vehicle: Vehicle::new(model, Params::new()),
+            vehicle: CoreVehicle::F64(Vehicle::new(model, Params::new())),
             extra: SnapExtra {
                 battery: Battery::default(),
                 origin,

@@ -31,7 +31,7 @@ use sitl::headless::scenario::Scenario;
 use sitl::mavlink::geo::GeoOrigin;
 use sitl::mavlink::signing::store::load_key_file;
 use sitl::realtime::cli::{
-    parse_home, parse_port, parse_speed_factor, parse_swarm, parse_vehicles,
+    parse_core, parse_home, parse_port, parse_speed_factor, parse_swarm, parse_vehicles,
 };
 use sitl::realtime::spec::VehicleDescription;
 use studies::{cmd_airframe, cmd_bench, cmd_compare, cmd_sweep};
@@ -174,6 +174,10 @@ struct SitlArgs {
     #[arg(long, value_name = "udp:HOST:PORT", value_parser = parse_swarm,
           conflicts_with_all = ["gcs_port", "api_port", "gcs_remote", "api_remote", "signing_key"])]
     swarm: Option<std::net::SocketAddr>,
+    /// Controller core: f64 (default) or f32, the same flight software built with single-precision
+    /// arithmetic, as a Cortex-M4F flies it (docs/scalar.md).
+    #[arg(long, default_value = "f64", value_parser = parse_core)]
+    core: sitl::physics::core::Scalar,
 }
 
 impl Default for SitlArgs {
@@ -197,6 +201,7 @@ impl Default for SitlArgs {
             no_tlog: false,
             ready_file: None,
             swarm: None,
+            core: sitl::physics::core::Scalar::F64,
         }
     }
 }
@@ -276,6 +281,7 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         tlog: !args.no_tlog,
         ready_file: args.ready_file.clone(),
         swarm: args.swarm,
+        core: args.core,
     };
     match sitl::realtime::run_sitl(&opts) {
         Ok(_) => ExitCode::SUCCESS,

@@ -7,16 +7,17 @@
 
 use crate::mavlink::geo::GeoOrigin;
 use crate::physics::battery::Battery;
+use crate::physics::core::CoreVehicle;
 use firmware::sensors::SensorFrame;
 use firmware::state::VehicleState;
-use firmware::vehicle::{Sensors, Vehicle};
+use firmware::vehicle::Sensors;
 
 /// Everything the bridge and the mission protocol act on while handling one message.
 pub struct LinkCtx<'a> {
     /// Simulation time since boot, s.
     pub now_s: f64,
     /// The flight software (requests, parameters, mission).
-    pub vehicle: &'a mut Vehicle,
+    pub vehicle: &'a mut CoreVehicle,
     /// The state the flight software sees (local NED about the origin, m, m/s; FRD body).
     pub state: &'a VehicleState,
     /// Its sensors at this instant.
@@ -52,7 +53,7 @@ pub struct Snapshot<'a> {
     pub now_s: f64,
     /// The flight software's state estimate (`Vehicle::estimate`: the EKF's with EKF2_EN = 1,
     /// else the true state it was given): what the position and attitude messages report.
-    pub state: &'a VehicleState,
+    pub state: VehicleState,
     /// Ground truth (local NED about the origin, FRD body), for HIL_STATE_QUATERNION.
     pub truth: VehicleState,
     /// The last sample of each sensor model (`physics::sensors`), for the sensor messages.
@@ -62,7 +63,7 @@ pub struct Snapshot<'a> {
     /// Acceleration, NED, m/s^2 (for HIL_STATE_QUATERNION).
     pub accel_ned_m_s2: [f64; 3],
     /// The flight software.
-    pub vehicle: &'a Vehicle,
+    pub vehicle: &'a CoreVehicle,
     /// Battery.
     pub battery: &'a Battery,
     /// Geodetic origin of the local frame (NED origin on the ground at home).
@@ -107,7 +108,7 @@ impl SnapExtra {
         &'b self,
         now_s: f64,
         state: &'b VehicleState,
-        vehicle: &'b Vehicle,
+        vehicle: &'b CoreVehicle,
     ) -> Snapshot<'b> {
         Snapshot {
             now_s,

@@ -159,7 +159,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
         return Some(m);
     }
     let c = s.vehicle.commander();
-    let st = s.state;
+    let st = &s.state;
     let rpy = euler_zyx(&st.rot_frd_to_ned);
     let w = st.rate_frd_rad_s;
     Some(match id {
@@ -190,7 +190,7 @@ pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
             } else {
                 sensors & !unhealthy
             };
-            if s.vehicle.geofence_status(s.state).breached {
+            if s.vehicle.geofence_status(&s.state).breached {
                 health &= !0x10_0000;
             }
             MavMessage::SYS_STATUS(SYS_STATUS_DATA {

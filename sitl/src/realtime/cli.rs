@@ -1,7 +1,19 @@
 //! The value parsers of `octolink sitl`'s options (`--home`, `--speed-factor`), for clap: errors
-//! are strings because clap prints them. May use the MAVLink wing's geodesy only.
+//! are strings because clap prints them. May use the MAVLink wing's geodesy and the core's
+//! [`Scalar`] only.
 
 use crate::mavlink::geo::GeoOrigin;
+use crate::physics::core::Scalar;
+
+/// `--core f64|f32`: which controller core flies (docs/scalar.md).
+pub fn parse_core(s: &str) -> Result<Scalar, String> {
+    Scalar::from_name(s).ok_or_else(|| {
+        format!(
+            "must be one of {} (the scalar of the controller core), got {s:?}",
+            Scalar::NAMES.join(", ")
+        )
+    })
+}
 
 /// `--home LAT,LON,ALT` (deg, deg, m AMSL). Errors are strings because clap's value parser
 /// prints them.

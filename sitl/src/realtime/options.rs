@@ -7,6 +7,7 @@ use super::ports::{PortPlan, PortRequest};
 use super::ready;
 use super::spec::VehicleDescription;
 use crate::mavlink::geo::GeoOrigin;
+use crate::physics::core::Scalar;
 use firmware::params::Params;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -56,6 +57,8 @@ pub struct SitlOptions {
     /// Serve every vehicle on this one UDP address instead of per-vehicle links
     /// ([`crate::mavlink::transport::swarm`]).
     pub swarm: Option<SocketAddr>,
+    /// Which controller core flies every vehicle (`--core f64|f32`, docs/scalar.md).
+    pub core: Scalar,
 }
 
 impl SitlOptions {

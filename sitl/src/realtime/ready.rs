@@ -69,6 +69,8 @@ pub struct ReadyInfo {
     pub speed_factor: f64,
     /// Physics and control rate, Hz.
     pub rate_hz: f64,
+    /// The controller core that flies: "f64" or "f32" (`--core`, docs/scalar.md).
+    pub core: &'static str,
 }
 
 /// The address a client on this machine sends to for a socket bound at `bound`.
@@ -163,6 +165,7 @@ mod tests {
             swarm: None,
             speed_factor: 1.0,
             rate_hz: 1000.0,
+            core: "f32",
         };
         let path = dir.path().join("ready.json");
         std::fs::write(&path, "stale").unwrap();
@@ -171,7 +174,14 @@ mod tests {
         info.write(&path).unwrap();
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-        for key in ["pid", "vehicles", "swarm", "speed_factor", "rate_hz"] {
+        for key in [
+            "pid",
+            "vehicles",
+            "swarm",
+            "speed_factor",
+            "rate_hz",
+            "core",
+        ] {
             assert!(v.get(key).is_some(), "{key}");
         }
         assert!(!dir.path().join("ready.json.tmp").exists());

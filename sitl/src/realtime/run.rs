@@ -73,6 +73,7 @@ impl LinkedVehicle {
             vehicle: opts.vehicle.clone(),
             system_id,
             params: load_params(&data, &opts.params),
+            core: opts.core,
         };
         let mut sim = SimVehicle::new(&spec, origin)?;
         sim.bridge_mut().param_store = Some(ParamStore::new(data.params_path()));
@@ -342,6 +343,7 @@ fn ready_info(
 ) -> ReadyInfo {
     ReadyInfo {
         pid: std::process::id(),
+        core: opts.core.name(),
         vehicles: vehicles
             .iter()
             .zip(opts.instance..)

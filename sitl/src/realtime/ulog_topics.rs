@@ -157,7 +157,7 @@ fn quat_of(rot: firmware::Mat3) -> [f64; 4] {
 /// ground effect, wrench estimate.
 pub fn fast(sim: &SimVehicle, ts_us: u64) -> Vec<(&'static Topic, Rec)> {
     // The flight software's estimate, as the telemetry reports it (the truth with EKF2_EN 0).
-    let st = *sim.vehicle().estimate();
+    let st = sim.vehicle().estimate();
     let v = sim.vehicle();
     let origin = sim.bridge().origin;
     let (p, vel) = (st.pos_ned_m, st.vel_ned_m_s);

@@ -22,13 +22,14 @@ use crate::mavlink::geo::GeoOrigin;
 use crate::mavlink::guard;
 use crate::mavlink::wire::{Inbound, Outbound};
 use crate::physics::battery::Battery;
+use crate::physics::core::{CoreVehicle, Scalar};
 use crate::physics::plant::{Disturbance, Plant};
 use crate::physics::sensors::SensorSuite;
 use firmware::commander::Severity;
 use firmware::params::{ParamType, Params};
 use firmware::sensors::SensorFrame;
 use firmware::state::VehicleState;
-use firmware::vehicle::{Sensors, Vehicle, VehicleOutput};
+use firmware::vehicle::{Sensors, VehicleOutput};
 use firmware::{Vec3, GRAVITY_M_S2};
 
 /// What one simulated vehicle is.
@@ -41,12 +42,14 @@ pub struct VehicleSpec {
     /// Parameters to start with (OCT_K* still at their defaults are scaled to the vehicle, see
     /// [`VehicleDescription::tune`]).
     pub params: Params,
+    /// Which controller core flies (docs/scalar.md).
+    pub core: Scalar,
 }
 
 /// One simulated vehicle with its flight software and bridge (no link).
 pub struct SimVehicle {
     plant: Plant,
-    vehicle: Vehicle,
+    vehicle: CoreVehicle,
     battery: Battery,
     bridge: Bridge,
     mav_type: u8,
@@ -89,7 +92,12 @@ impl SimVehicle {
             .ok();
         Ok(Self {
             plant,
-            vehicle: Vehicle::new(d.model, vparams),
+            vehicle: CoreVehicle::new(spec.core, d.model, vparams).map_err(|e| {
+                SitlError::Usage(format!(
+                    "--core {}: the airframe is refused by that core ({e:?})",
+                    spec.core
+                ))
+            })?,
             battery: Battery::default(),
             bridge: Bridge::new(spec.system_id, origin),
             mav_type: d.mav_type(),
@@ -118,7 +126,7 @@ impl SimVehicle {
     }
 
     /// The flight software.
-    pub fn vehicle(&self) -> &Vehicle {
+    pub fn vehicle(&self) -> &CoreVehicle {
         &self.vehicle
     }
 
@@ -148,7 +156,7 @@ impl SimVehicle {
     }
 
     /// The flight software, to load or reset its parameters (the data directory's file).
-    pub fn vehicle_mut(&mut self) -> &mut Vehicle {
+    pub fn vehicle_mut(&mut self) -> &mut CoreVehicle {
         &mut self.vehicle
     }
 

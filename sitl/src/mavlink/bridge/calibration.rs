@@ -20,9 +20,9 @@ use super::params::param_value;
 use super::Bridge;
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::wire::{self, Dest, Inbound, Outbound, AUTOPILOT_COMPONENT_ID};
+use crate::physics::core::CoreVehicle;
 use ::mavlink::dialects::common::{MavCmd, MavMessage, MavResult, MavSeverity, COMMAND_ACK_DATA};
 use firmware::params::{ParamType, Params};
-use firmware::vehicle::Vehicle;
 
 /// Interval of the IN_PROGRESS acknowledgements, s.
 pub const PROGRESS_ACK_S: f64 = 0.25;
@@ -262,7 +262,7 @@ impl Bridge {
 
     /// Once per tick after the vehicle stepped, at `now_s`: the calibration's texts, progress
     /// ACKs, and at the end its parameters and final ACK.
-    pub(super) fn calibration_tick(&mut self, now_s: f64, v: &mut Vehicle) {
+    pub(super) fn calibration_tick(&mut self, now_s: f64, v: &mut CoreVehicle) {
         let Some(mut run) = self.calibration.take() else {
             return;
         };

@@ -336,7 +336,7 @@ impl Bridge {
 
     /// Mission progress (MISSION_CURRENT, MISSION_ITEM_REACHED) and mission-transfer timeouts;
     /// once per tick after the vehicle stepped, at `now_s` (s since boot).
-    pub fn mission_tick(&mut self, now_s: f64, v: &mut firmware::vehicle::Vehicle) {
+    pub fn mission_tick(&mut self, now_s: f64, v: &mut crate::physics::core::CoreVehicle) {
         self.mission.tick(now_s, v, &mut self.out);
         self.calibration_tick(now_s, v);
     }

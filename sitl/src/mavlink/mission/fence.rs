@@ -26,6 +26,7 @@ use super::{
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::geo::GeoOrigin;
 use crate::mavlink::wire::{Outbound, UndecodedItem};
+use crate::physics::core::CoreVehicle;
 use ::mavlink::dialects::common::{
     MavMessage, MavMissionResult, MavMissionType, MISSION_ACK_DATA, MISSION_REQUEST_INT_DATA,
 };
@@ -33,7 +34,6 @@ use firmware::geofence::{
     cmd, FenceItem, GeofenceBuilder, RallyPoints, FENCE_CAPACITY, RALLY_CAPACITY,
 };
 use firmware::mission::ItemError;
-use firmware::vehicle::Vehicle;
 use num_traits::FromPrimitive;
 
 /// What an upload builds.
@@ -128,7 +128,7 @@ fn request(out: &mut Vec<Outbound>, to: &Partner, mission_type: u8, seq: u16) {
 
 /// PX4's navigator message when the mission has an item the fence does not allow (the mission
 /// is then not valid: Mission mode and arming in it are refused).
-pub(super) fn warn_fence_violation(v: &mut Vehicle, out: &mut Vec<Outbound>) {
+pub(super) fn warn_fence_violation(v: &mut CoreVehicle, out: &mut Vec<Outbound>) {
     if let Some(k) = v.mission_fence_violation() {
         warn(out, &format!("Geofence violation for waypoint {}", k + 1));
     }
@@ -196,7 +196,7 @@ impl MissionLink {
     }
 
     /// Clear the fence or rally list (`TYPE_FENCE`, `TYPE_RALLY`); false while its upload runs.
-    pub(super) fn geo_clear(&mut self, mission_type: u8, v: &mut Vehicle) -> bool {
+    pub(super) fn geo_clear(&mut self, mission_type: u8, v: &mut CoreVehicle) -> bool {
         if self
             .geo
             .upload
@@ -207,10 +207,11 @@ impl MissionLink {
         }
         if mission_type == TYPE_FENCE {
             self.geo.fence.clear();
-            v.set_geofence(firmware::geofence::Geofence::new());
+            // An empty fence / rally list: neither core refuses it.
+            let _ = v.set_geofence(firmware::geofence::Geofence::new());
         } else {
             self.geo.rally.clear();
-            v.set_rally(RallyPoints::new());
+            let _ = v.set_rally(RallyPoints::new());
         }
         self.geo.last = None;
         true
@@ -345,24 +346,29 @@ impl MissionLink {
             return;
         };
         let id = crc_of(&up.items);
-        match up.building {
-            Building::Fence(b) => match b.finish(id) {
-                Ok(fence) => {
-                    ctx.vehicle.set_geofence(fence);
-                    self.geo.fence = up.items;
-                    warn_fence_violation(ctx.vehicle, out);
-                }
-                Err(e) => {
-                    self.geo.uploads_failed += 1;
-                    warn(out, &format!("Geofence refused: {}", e.reason()));
-                    ack_error(out, &up.partner, up.mission_type, e.item_error());
-                    return;
-                }
-            },
-            Building::Rally(r) => {
-                ctx.vehicle.set_rally(r.with_opaque_id(id));
-                self.geo.rally = up.items;
-            }
+        // The f32 core may refuse what the f64 builder accepted (a polygon only just simple,
+        // rounded): the upload then fails as a refused fence does and nothing changes.
+        let stored = match up.building {
+            Building::Fence(b) => b
+                .finish(id)
+                .and_then(|fence| ctx.vehicle.set_geofence(fence))
+                .map_err(|e| (e.item_error(), e.reason())),
+            Building::Rally(r) => ctx
+                .vehicle
+                .set_rally(r.with_opaque_id(id))
+                .map_err(|_| (ItemError::InvalidParam(5), "rally point out of range")),
+        };
+        if let Err((e, why)) = stored {
+            self.geo.uploads_failed += 1;
+            warn(out, &format!("{} refused: {why}", name(up.mission_type)));
+            ack_error(out, &up.partner, up.mission_type, e);
+            return;
+        }
+        if up.mission_type == TYPE_FENCE {
+            self.geo.fence = up.items;
+            warn_fence_violation(ctx.vehicle, out);
+        } else {
+            self.geo.rally = up.items;
         }
         self.geo.last = Some((up.partner, up.mission_type, up.count, id));
         self.geo.uploads_accepted += 1;

@@ -57,6 +57,7 @@ pub mod upload;
 use crate::mavlink::context::LinkCtx;
 use crate::mavlink::px4;
 use crate::mavlink::wire::{self, Dest, Inbound, Outbound};
+use crate::physics::core::CoreVehicle;
 use ::mavlink::dialects::common::{
     MavMessage, MavMissionResult, MavMissionType, MavSeverity, CAMERA_TRIGGER_DATA,
     MISSION_ACK_DATA, MISSION_CURRENT_DATA, MISSION_ITEM_REACHED_DATA, MISSION_REQUEST_DATA,
@@ -65,7 +66,6 @@ use ::mavlink::dialects::common::{
 use convert::{item_crc, RawItem};
 use firmware::commander::FlightMode;
 use firmware::mission::{ItemError, MissionEvent, MissionPlan};
-use firmware::vehicle::Vehicle;
 use num_traits::FromPrimitive;
 use std::net::SocketAddr;
 
@@ -170,7 +170,7 @@ fn mav_type(t: u8) -> MavMissionType {
 }
 
 /// MISSION_CURRENT for the vehicle's mission (PX4: total UINT16_MAX without a mission).
-pub fn mission_current(v: &Vehicle) -> MavMessage {
+pub fn mission_current(v: &CoreVehicle) -> MavMessage {
     let m = v.mission();
     MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
         seq: m.current_seq(),
@@ -338,7 +338,7 @@ impl MissionLink {
         &mut self,
         from: &Partner,
         mission_type: u8,
-        v: &mut Vehicle,
+        v: &mut CoreVehicle,
         out: &mut Vec<Outbound>,
     ) {
         if mission_type == TYPE_MISSION || mission_type == TYPE_ALL {
@@ -371,7 +371,7 @@ impl MissionLink {
 
     /// Once per tick after the vehicle stepped, at `now_s` (s since boot): progress messages and
     /// transfer timeouts.
-    pub fn tick(&mut self, now_s: f64, v: &mut Vehicle, out: &mut Vec<Outbound>) {
+    pub fn tick(&mut self, now_s: f64, v: &mut CoreVehicle, out: &mut Vec<Outbound>) {
         let mut send_current = false;
         while let Some(e) = v.mission_mut().pop_event() {
             match e {

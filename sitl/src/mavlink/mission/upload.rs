@@ -185,10 +185,17 @@ impl MissionLink {
             return;
         }
         let Some(up) = self.upload.take() else { return };
-        self.stored = up.items;
+        let previous = core::mem::replace(&mut self.stored, up.items);
         let opaque_id = self.opaque_id();
         let v = &mut *ctx.vehicle;
-        v.mission_mut().replace(&up.plan, opaque_id);
+        if let Err(e) = v.mission_mut().replace(&up.plan, opaque_id) {
+            // Only the f32 core can refuse (in practice never: same capacity); nothing changes.
+            self.stored = previous;
+            self.uploads_failed += 1;
+            warn(out, &format!("Mission refused: {}", e.reason()));
+            ack_error(out, &up.partner, TYPE_MISSION, e);
+            return;
+        }
         super::fence::warn_fence_violation(v, out);
         if let Some(k) = self
             .stored

@@ -45,7 +45,7 @@ pub fn motor_pwm_us(s: &Snapshot) -> [u16; 16] {
 
 /// Build one of this module's messages; `None` for other ids.
 pub fn build(id: u32, s: &Snapshot) -> Option<MavMessage> {
-    let st = s.state;
+    let st = &s.state;
     let w = st.rate_frd_rad_s;
     Some(match id {
         ODOMETRY_DATA::ID => {

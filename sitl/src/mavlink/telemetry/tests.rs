@@ -4,19 +4,20 @@ use super::*;
 use crate::mavlink::context::SnapExtra;
 use crate::mavlink::geo::GeoOrigin;
 use crate::physics::battery::Battery;
+use crate::physics::core::CoreVehicle;
 use firmware::airframe::Airframe;
 use firmware::params::Params;
 use firmware::state::VehicleState;
 use firmware::vehicle::{Sensors, Vehicle, VehicleModel};
 use firmware::{Mat3, Vec3};
 
-fn vehicle() -> Vehicle {
+fn vehicle() -> CoreVehicle {
     let model = VehicleModel {
         airframe: Airframe::quad_x(),
         mass_kg: 1.5,
         inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.03, 0.03, 0.05)),
     };
-    Vehicle::new(model, Params::new())
+    CoreVehicle::F64(Vehicle::new(model, Params::new()))
 }
 
 fn extra() -> SnapExtra {

@@ -149,6 +149,33 @@ macro_rules! enum_both_ways {
 #[allow(unused_imports)]
 pub(super) use enum_both_ways;
 
+/// Enums whose variants carry values, variant by variant: `Unit`, `Tuple(a, b)` or
+/// `Struct { f, g }` (the names in the pattern bind the fields, each converted with its own
+/// `ToF32` / `ToF64`).
+macro_rules! enum_fields_both_ways {
+    ($($seg:ident)::+ { $($v:ident $(($($t:ident),+))? $({ $($f:ident),+ })?),* $(,)? }) => {
+        impl ToF32 for firmware::$($seg)::+ {
+            type Out = firmware_f32::$($seg)::+;
+            fn to_f32(&self) -> Self::Out {
+                match self {
+                    $(Self::$v $(($($t),+))? $({ $($f),+ })? =>
+                        Self::Out::$v $(($($t.to_f32()),+))? $({ $($f: $f.to_f32()),+ })?),*
+                }
+            }
+        }
+        impl ToF64 for firmware_f32::$($seg)::+ {
+            type Out = firmware::$($seg)::+;
+            fn to_f64(&self) -> Self::Out {
+                match self {
+                    $(Self::$v $(($($t),+))? $({ $($f),+ })? =>
+                        Self::Out::$v $(($($t.to_f64()),+))? $({ $($f: $f.to_f64()),+ })?),*
+                }
+            }
+        }
+    };
+}
+pub(super) use enum_fields_both_ways;
+
 both_ways!(state::VehicleState {
     pos_ned_m,
     vel_ned_m_s,

@@ -9,18 +9,22 @@
 //!   is exact;
 //! - `stack`: [`CoreStack`] and [`CoreAllocator`], the control stack and allocator of the headless
 //!   runner;
-//! - `vehicle`: [`CoreVehicle`], the flight software of the real-time SITL.
+//! - `vehicle`: [`CoreVehicle`], the flight software of the real-time SITL (`convert_vehicle`:
+//!   the conversions of its inputs and outputs; `views`: its commander and mission executor).
 //!
 //! The f64 arm of every enum calls the f64 core directly (no conversion, the same code as before).
 //! May use `firmware` and `firmware_f32` only.
 
 mod convert;
+mod convert_vehicle;
 mod stack;
-// mod vehicle;
+mod vehicle;
+mod views;
 
 pub use convert::{ToF32, ToF64};
 pub use stack::{CoreAllocator, CoreStack};
-// pub use vehicle::CoreVehicle;
+pub use vehicle::{CoreVehicle, F32Vehicle};
+pub use views::{CommanderRef, MissionMut, MissionRef};
 
 /// Which controller core flies: the scalar type of its arithmetic.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]

@@ -15,6 +15,7 @@ fn spec() -> VehicleSpec {
         vehicle: VehicleDescription::from_airframe("quad-x").unwrap(),
         system_id: 1,
         params: Params::new(),
+        core: Scalar::F64,
     }
 }
 
@@ -64,7 +65,19 @@ fn sys_id_parameter_follows_the_spec() {
 
 #[test]
 fn arm_and_takeoff_through_the_bridge_climb_to_mis_takeoff_alt() {
-    let mut v = SimVehicle::new(&spec(), GeoOrigin::PX4_DEFAULT).unwrap();
+    arm_and_takeoff_on(Scalar::F64);
+}
+
+/// The same flight on the f32 core (`--core f32`): the bridge, the commander and the controller
+/// of the single-precision core fly the f64 plant to the same altitude and hold it.
+#[test]
+fn the_f32_core_arms_takes_off_and_holds_through_the_bridge() {
+    arm_and_takeoff_on(Scalar::F32);
+}
+
+fn arm_and_takeoff_on(core: Scalar) {
+    let mut v = SimVehicle::new(&VehicleSpec { core, ..spec() }, GeoOrigin::PX4_DEFAULT).unwrap();
+    assert_eq!(v.vehicle().scalar(), core);
     let target = v.vehicle().params().mis_takeoff_alt_m();
     assert!(target > 1.0);
     let mut acks = Vec::new();
@@ -249,7 +262,7 @@ fn ekf_run(
     for k in 1..=n {
         v.tick(k as f64 * DT_S, DT_S, std::iter::empty());
     }
-    (*v.vehicle().estimate(), *v.vehicle().estimator_status())
+    (v.vehicle().estimate(), v.vehicle().estimator_status())
 }
 
 #[test]

@@ -18,6 +18,7 @@ use super::*;
 use crate::mavlink::context::SnapExtra;
 use crate::mavlink::wire::OutMsg;
 use crate::physics::battery::Battery;
+use crate::physics::core::CoreVehicle;
 use ::mavlink::dialects::common::PARAM_VALUE_DATA;
 use ::mavlink::dialects::common::{MavCmd, COMMAND_LONG_DATA, HEARTBEAT_DATA};
 use ::mavlink::MavHeader;
@@ -47,7 +48,7 @@ const UNSUPPORTED: u8 = MavResult::MAV_RESULT_UNSUPPORTED as u8;
 /// A bridge, a vehicle at rest on the ground at the origin, and its inputs.
 pub(super) struct Rig {
     pub bridge: Bridge,
-    pub vehicle: Vehicle,
+    pub vehicle: CoreVehicle,
     pub state: VehicleState,
     pub sensors: Sensors,
     pub extra: SnapExtra,
@@ -66,7 +67,7 @@ impl Rig {
         };
         Self {
             bridge: Bridge::new(1, origin),
-            vehicle: Vehicle::new(model, Params::new()),
+            vehicle: CoreVehicle::F64(Vehicle::new(model, Params::new())),
             state: VehicleState::at_rest(Vec3::zeros()),
             sensors: Sensors {
                 alt_above_ground_m: Some(0.0),
