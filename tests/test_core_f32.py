@@ -1,7 +1,7 @@
 """`octolink sitl --core f32`: the same flight software built with single-precision arithmetic (what
 a Cortex-M4F flies, docs/scalar.md) flies the real-time SITL over MAVLink. pymavlink arms, takes off,
 holds, lands, reads and sets parameters (exact at f32, INT32 too) and flies a mission on the f32
-core; the hold is flown on both cores with the same commands, and their hold errors are printed
+core; both flights are flown on both cores with the same commands, and their figures are printed
 next to each other (docs/scalar.md). A bad --core value exits 2 before anything is bound."""
 
 import math
@@ -86,8 +86,9 @@ def test_takeoff_hold_land_and_params(octolink_sitl, client_factory, core):
     assert math.hypot(lp.x - lp0.x, lp.y - lp0.y) < 0.5, "landed away from the hold point"
 
 
-def test_mission_on_the_f32_core(octolink_sitl, client_factory):
-    _, c = _start(octolink_sitl, "f32", client_factory)
+@pytest.mark.parametrize("core", ["f32", "f64"])
+def test_mission(octolink_sitl, client_factory, core):
+    _, c = _start(octolink_sitl, core, client_factory)
     wps = [(8.0, 0.0, 5.0), (8.0, 6.0, 6.0)]
     items = [waypoint(n, e, a, hold_s=0.5) for n, e, a in wps] + [rtl_item()]
     res = upload(c, items)
@@ -115,7 +116,7 @@ def test_mission_on_the_f32_core(octolink_sitl, client_factory):
         d = math.hypot(pos[0] - n, pos[1] - e)
         assert d <= 2.0, f"waypoint {k} reached {d:.2f} m away (NAV_ACC_RAD 2 m)"
     lp = c.fresh("LOCAL_POSITION_NED", 2.0)
-    print(f"core f32 mission: reached at {[round(math.hypot(p[0] - n, p[1] - e), 2) for (_, p), (n, e, _) in zip(reached, wps)]} m, "
+    print(f"core {core} mission: reached at {[round(math.hypot(p[0] - n, p[1] - e), 2) for (_, p), (n, e, _) in zip(reached, wps)]} m, "
           f"landed {math.hypot(lp.x, lp.y):.3f} m from home")
     assert math.hypot(lp.x, lp.y) < 1.0, f"landed {math.hypot(lp.x, lp.y):.2f} m from home"
     mc = c.fresh("MISSION_CURRENT", 3.0)

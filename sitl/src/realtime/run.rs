@@ -401,10 +401,11 @@ fn stop_on_signal() -> Arc<AtomicBool> {
 
 fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle], swarm: Option<SocketAddr>) {
     println!(
-        "Octolink SITL: {} vehicle(s), {} Hz, speed factor {}",
+        "Octolink SITL: {} vehicle(s), {} Hz, speed factor {}, {} controller core",
         vehicles.len(),
         opts.rate_hz,
-        opts.speed_factor
+        opts.speed_factor,
+        opts.core
     );
     if let Some(a) = swarm {
         let (_, m, p) = ready::urls(a);
