@@ -75,9 +75,10 @@ write("decode_datagram", "param-set-crash-v2", raw_frame(23, BAD_PARAM_SET))
 write("decode_datagram", "two-frames", frame(arm) + frame(unknown_cmd, v1=True))
 write("decode_datagram", "garbage-around", b"\x01\x02garbage\xfd\x09" + frame(takeoff) + b"\xfe\x00")
 
-write("bridge", "arm-takeoff", record(hb) + record(arm, 0x1A) + record(takeoff, 0x1F) + record(setpoint, 0x3F))
-write("bridge", "params", record(req_list) + record(param) + record(bad_param) + record(bad_param, 0x80))
-write("bridge", "misc", record(timesync) + record(req_msg) + record(unknown_cmd) + record(manual, 0x11))
+for target in ("bridge", "bridge_f32"):  # the same records for the f32 core's bridge
+    write(target, "arm-takeoff", record(hb) + record(arm, 0x1A) + record(takeoff, 0x1F) + record(setpoint, 0x3F))
+    write(target, "params", record(req_list) + record(param) + record(bad_param) + record(bad_param, 0x80))
+    write(target, "misc", record(timesync) + record(req_msg) + record(unknown_cmd) + record(manual, 0x11))
 
 items = [m.MAVLink_mission_item_int_message(1, 1, i, 6, 16, 0, 1, 0, 0, 0, 0, 473977420 + i * 100, 85455940, 10, 0) for i in range(3)]
 write("mission", "upload",

@@ -11,7 +11,7 @@ secs="${1:-30}"
 shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(decode_datagram bridge mission scenario airframe_file ftp)
+  targets=(decode_datagram bridge bridge_f32 mission scenario airframe_file ftp)
 fi
 rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked

@@ -14,7 +14,7 @@
 use firmware::airframe::Airframe;
 use firmware::params::Params;
 use firmware::state::VehicleState;
-use firmware::vehicle::{Sensors, Vehicle, VehicleModel};
+use firmware::vehicle::{Sensors, VehicleModel};
 use firmware::{Mat3, Vec3};
 use mavlink::dialects::common::MavMessage;
 use mavlink::{MavHeader, Message};
@@ -25,6 +25,7 @@ use sitl::mavlink::transport::decode_datagram;
 use sitl::mavlink::wire::Inbound;
 use sitl::physics::battery::Battery;
 use sitl::physics::core::CoreVehicle;
+pub use sitl::physics::core::Scalar;
 use std::sync::OnceLock;
 
 /// Every message id of the common dialect the `mavlink` crate knows, ascending.
@@ -77,15 +78,27 @@ impl Default for Rig {
 impl Rig {
     /// The rig the bridge's unit tests use: quad X, 1.5 kg, system id 1.
     pub fn new() -> Self {
-        let origin = GeoOrigin::PX4_DEFAULT;
-        let model = VehicleModel {
+        Self::with_core(Scalar::F64)
+    }
+
+    /// The quad X model of [`Rig::new`].
+    fn model() -> VehicleModel {
+        VehicleModel {
             airframe: Airframe::quad_x(),
             mass_kg: 1.5,
             inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.029125, 0.029125, 0.055225)),
-        };
+        }
+    }
+
+    /// The same rig flying the controller core `core` (`octolink sitl --core`, docs/scalar.md).
+    pub fn with_core(core: Scalar) -> Self {
+        let origin = GeoOrigin::PX4_DEFAULT;
+        // Harness set-up, not fuzzed input: the quad X is full rank in both cores.
+        let vehicle = CoreVehicle::new(core, Self::model(), Params::new())
+            .expect("the quad X airframe is accepted by both cores");
         Self {
             bridge: Bridge::new(1, origin),
-            vehicle: CoreVehicle::F64(Vehicle::new(model, Params::new())),
+            vehicle,
             extra: SnapExtra {
                 battery: Battery::default(),
                 origin,
