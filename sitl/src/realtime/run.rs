@@ -73,6 +73,7 @@ impl LinkedVehicle {
             vehicle: opts.vehicle.clone(),
             system_id,
             params: load_params(&data, &opts.params),
+            core: opts.core,
         };
         let mut sim = SimVehicle::new(&spec, origin)?;
         sim.bridge_mut().param_store = Some(ParamStore::new(data.params_path()));
@@ -351,6 +352,7 @@ fn ready_info(
 ) -> ReadyInfo {
     ReadyInfo {
         pid: std::process::id(),
+        core: opts.core.name(),
         vehicles: vehicles
             .iter()
             .zip(opts.instance..)
@@ -408,10 +410,11 @@ fn stop_on_signal() -> Arc<AtomicBool> {
 
 fn print_banner(opts: &SitlOptions, vehicles: &[LinkedVehicle], swarm: Option<SocketAddr>) {
     println!(
-        "Octolink SITL: {} vehicle(s), {} Hz, speed factor {}",
+        "Octolink SITL: {} vehicle(s), {} Hz, speed factor {}, {} controller core",
         vehicles.len(),
         opts.rate_hz,
-        opts.speed_factor
+        opts.speed_factor,
+        opts.core
     );
     if let Some(a) = swarm {
         let (_, m, p) = ready::urls(a);
