@@ -74,9 +74,21 @@ pub fn euler_zyx(rot: &Mat3) -> Vec3 {
 
 /// R = Rz(yaw) Ry(pitch) Rx(roll) from ZYX Euler angles (rad).
 pub fn rot_from_euler_zyx(roll_rad: Real, pitch_rad: Real, yaw_rad: Real) -> Mat3 {
-    let (sr, cr) = (ComplexField::sin(roll_rad), ComplexField::cos(roll_rad));
-    let (sp, cp) = (ComplexField::sin(pitch_rad), ComplexField::cos(pitch_rad));
-    let (sy, cy) = (ComplexField::sin(yaw_rad), ComplexField::cos(yaw_rad));
+    rot_from_sin_cos_zyx(
+        (ComplexField::sin(roll_rad), ComplexField::cos(roll_rad)),
+        (ComplexField::sin(pitch_rad), ComplexField::cos(pitch_rad)),
+        (ComplexField::sin(yaw_rad), ComplexField::cos(yaw_rad)),
+    )
+}
+
+/// R = Rz(yaw) Ry(pitch) Rx(roll) (FRD -> NED) from the (sin, cos) pair of each ZYX angle
+/// (each value in [-1, 1]): the matrix of [`rot_from_euler_zyx`] for callers that already
+/// hold the sines and cosines ([`crate::control::eta_trig::EtaTrig::rotation`]).
+pub fn rot_from_sin_cos_zyx(
+    (sr, cr): (Real, Real),
+    (sp, cp): (Real, Real),
+    (sy, cy): (Real, Real),
+) -> Mat3 {
     Mat3::new(
         cy * cp,
         cy * sp * sr - sy * cr,
@@ -157,6 +169,16 @@ mod tests {
         let b = Vec3::new(-0.7, 0.1, 0.5);
         assert_eq!(vee(&hat(&a)), a);
         assert!((hat(&a) * b - a.cross(&b)).norm() < TOL_EXACT);
+    }
+
+    #[test]
+    fn eta_trig_rotation_is_the_euler_rotation() {
+        // One matrix formula, reached from the angles and from cached sin/cos pairs.
+        let eta = Vec3::new(0.2, -0.4, 1.1);
+        let r = rot_from_euler_zyx(eta.x, eta.y, eta.z);
+        let trig = crate::control::eta_trig::EtaTrig::of_angles(&eta);
+        assert!((trig.rotation() - r).norm() < TOL);
+        assert!((trig.body_z_ned() - r.column(2)).norm() < TOL);
     }
 
     #[test]

@@ -94,21 +94,12 @@ impl EtaTrig {
         .all(|x| x.is_finite())
     }
 
-    /// R = Rz(psi) Ry(theta) Rx(phi), FRD -> NED (as [`crate::so3::rot_from_euler_zyx`]).
+    /// R = Rz(psi) Ry(theta) Rx(phi), FRD -> NED ([`crate::so3::rot_from_sin_cos_zyx`]).
     pub fn rotation(&self) -> Mat3 {
-        let (sr, cr) = (self.sin_roll, self.cos_roll);
-        let (sp, cp) = (self.sin_pitch, self.cos_pitch);
-        let (sy, cy) = (self.sin_yaw, self.cos_yaw);
-        Mat3::new(
-            cy * cp,
-            cy * sp * sr - sy * cr,
-            cy * sp * cr + sy * sr,
-            sy * cp,
-            sy * sp * sr + cy * cr,
-            sy * sp * cr - cy * sr,
-            -sp,
-            cp * sr,
-            cp * cr,
+        crate::so3::rot_from_sin_cos_zyx(
+            (self.sin_roll, self.cos_roll),
+            (self.sin_pitch, self.cos_pitch),
+            (self.sin_yaw, self.cos_yaw),
         )
     }
 

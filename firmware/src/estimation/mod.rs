@@ -71,6 +71,7 @@ impl Estimation {
     /// One step: run the filter on `raw` (when it has an IMU sample), then take the estimate
     /// from it (EKF2_EN = 1) or from `truth` (EKF2_EN = 0). `landed`: the land detector's view.
     pub fn step(&mut self, truth: &VehicleState, raw: &SensorFrame, p: &Params, landed: bool) {
+        let was_enabled = self.enabled;
         self.enabled = p.ekf2_en();
         if raw.imu.is_some() || self.enabled {
             self.ekf.update(raw, p, landed);
@@ -87,7 +88,11 @@ impl Estimation {
             self.status.converged = self.ekf.tilt_aligned() && self.ekf.yaw_aligned() && valid;
         } else {
             self.estimate = *truth;
-            self.status = EstimatorStatus::ideal();
+            // Written when the filter hands over (or never ran): `status` stays ideal while off,
+            // so the per-step copy of the status (~130 bytes) is skipped (same values).
+            if was_enabled {
+                self.status = EstimatorStatus::ideal();
+            }
         }
         let fused = self.enabled && self.status.gps_ok;
         self.gnss_transition = (fused != self.gps_fused).then_some(fused);

@@ -401,6 +401,13 @@ impl Geofence {
         if !here.x.is_finite() || !here.y.is_finite() {
             return FenceStatus::default();
         }
+        let (hor, ver) = (params.gf_max_hor_dist_m(), params.gf_max_ver_dist_m());
+        let distance_limits = home_ned_m.is_some() && (hor > 0.0 || ver > 0.0);
+        if self.is_empty() && !distance_limits {
+            // No zone (every point allowed) and no distance limit: the verdict below would be
+            // "no breach" for every point, so the stopping point is not formed (same result).
+            return FenceStatus::default();
+        }
         let test = if params.gf_predict() {
             test_point_ne_m(params, &here, &Vec2::new(vel_ned_m_s.x, vel_ned_m_s.y))
         } else {
@@ -409,7 +416,6 @@ impl Geofence {
         let outside_now = !self.allows(&here);
         let mut breached = outside_now || !self.allows(&test);
         if let Some(home) = home_ned_m {
-            let (hor, ver) = (params.gf_max_hor_dist_m(), params.gf_max_ver_dist_m());
             let home_ne = Vec2::new(home.x, home.y);
             let far = |p: &Vec2| hor > 0.0 && (p - home_ne).norm() > hor;
             breached |= far(&here) || far(&test);

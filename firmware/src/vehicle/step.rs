@@ -50,9 +50,15 @@ impl Vehicle {
                 crate::commander::Event::GnssFusionStopped
             });
         }
-        // With EKF2_EN = 1 everything below flies on the estimate (`docs/estimation.md`).
-        let estimate = *self.estimation.estimate();
-        let state = &estimate;
+        // With EKF2_EN = 1 everything below flies on the estimate (`docs/estimation.md`); with
+        // EKF2_EN = 0 the estimate is `state` itself, flown without a copy.
+        let estimate;
+        let state = if self.estimation.enabled() {
+            estimate = *self.estimation.estimate();
+            &estimate
+        } else {
+            state
+        };
         let mission_valid = self.mission.is_valid() && self.mission_fence_violation().is_none();
         let geofence = self.geofence_status(state);
         // The context borrows the parameters in place (no per-step copy of `Params`); it is
