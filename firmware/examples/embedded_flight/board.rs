@@ -130,7 +130,7 @@ fn block_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
     use firmware::state::{VehicleState, Wrench};
     use firmware::trajectory::FlatOutput;
     use firmware::{so3, Vec3};
-    let [(_, Some(model)), _] = crate::airframes() else {
+    let [(_, Some(model), _), ..] = crate::flights() else {
         return;
     };
     let mut s = VehicleState::at_rest(Vec3::new(0.1, -0.2, -2.5));
@@ -212,12 +212,12 @@ static mut VEHICLE: MaybeUninit<Vehicle> = MaybeUninit::uninit();
 /// Build the vehicle for `model` into [`VEHICLE`] (out of line: its temporaries leave the stack
 /// when it returns).
 #[inline(never)]
-fn init_vehicle(model: &firmware::vehicle::VehicleModel) -> &'static mut Vehicle {
+fn init_vehicle(model: &firmware::vehicle::VehicleModel, ekf: bool) -> &'static mut Vehicle {
     // SAFETY: single-threaded, no interrupt touches VEHICLE, and the caller drops the previous
     // reference before calling again; `write` drops nothing (Vehicle has no Drop).
     #[allow(static_mut_refs)]
     unsafe {
-        VEHICLE.write(Vehicle::new(*model, flight::flight_params()))
+        VEHICLE.write(Vehicle::new(*model, flight::flight_params(ekf)))
     }
 }
 
@@ -239,21 +239,21 @@ fn main() -> ! {
     let (mut flights, mut targets) = (true, true);
     // Stack peaks: start-up (Vehicle::new included) and the control loop alone.
     let (mut init_stack_b, mut loop_stack_b) = (0u32, 0u32);
-    for (name, model) in crate::airframes() {
+    for (name, model, ekf) in crate::flights() {
         let Some(model) = model else {
             l.str(name).str(": airframe does not build");
             l.send(&mut console);
             flights = false;
             continue;
         };
-        let vehicle = init_vehicle(&model);
+        let vehicle = init_vehicle(&model, ekf);
         init_stack_b = init_stack_b.max(stack_used_b());
         repaint_stack();
-        let report = flight::fly(vehicle, &model, &mut counter);
+        let report = flight::fly(vehicle, &model, &mut counter, ekf);
         loop_stack_b = loop_stack_b.max(stack_used_b());
         repaint_stack();
-        targets &= flight::print_report::<SysTickCounter>(name, &report, &mut console);
-        flights &= report.flight_ok();
+        targets &= flight::print_report::<SysTickCounter>(name, &report, &mut console, !ekf);
+        flights &= report.passes(ekf);
     }
     l.str("stack used by the control loop (steps, requests, model, counting): ")
         .num(u64::from(loop_stack_b))

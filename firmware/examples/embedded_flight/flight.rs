@@ -8,6 +8,7 @@ use crate::model::Plant;
 use firmware::airframe::MAX_ROTORS;
 use firmware::commander::{FlightMode, Request};
 use firmware::params::{ParamId, Params};
+use firmware::sensors::SensorFrame;
 use firmware::vehicle::probe::{Stage, StageProbe};
 use firmware::vehicle::{Sensors, Vehicle, VehicleModel};
 use firmware::{Real, Vec3};
@@ -37,9 +38,9 @@ pub trait Console {
 #[derive(Clone, Copy, Default)]
 pub struct StageStats {
     /// Sum over the measured steps, per [`Stage::ALL`] index.
-    pub sum: [u64; 5],
+    pub sum: [u64; Stage::COUNT],
     /// Largest single-step count, per stage.
-    pub max: [u32; 5],
+    pub max: [u32; Stage::COUNT],
     /// Sum of whole steps.
     pub step_sum: u64,
     /// Largest whole step.
@@ -49,7 +50,7 @@ pub struct StageStats {
 }
 
 impl StageStats {
-    fn add(&mut self, per_stage: &[u32; 5]) {
+    fn add(&mut self, per_stage: &[u32; Stage::COUNT]) {
         let mut total = 0u32;
         for ((sum, max), &n) in self.sum.iter_mut().zip(self.max.iter_mut()).zip(per_stage) {
             *sum += u64::from(n);
@@ -73,7 +74,7 @@ struct CountingProbe<'a, C: Counter> {
     counter: &'a mut C,
     current: Option<Stage>,
     mark: u32,
-    per_stage: [u32; 5],
+    per_stage: [u32; Stage::COUNT],
 }
 
 impl<C: Counter> StageProbe for CountingProbe<'_, C> {
@@ -108,28 +109,52 @@ impl FlightReport {
     /// The flight did what it should: Hold reached, held 2.5 m +- 0.3 m within 0.5 m of the
     /// hold point, landed and disarmed.
     pub fn flight_ok(&self) -> bool {
+        self.hold_ok() && self.landed_disarmed
+    }
+
+    /// Hold reached, held 2.5 m +- 0.3 m within 0.5 m of the hold point (the check of the EKF
+    /// flight: on the EKF the landing is not detected yet, docs/embedded.md).
+    pub fn hold_ok(&self) -> bool {
         self.took_off
             && self.hold_err_mm <= 500
             && self.hold_alt_mm.0 >= 2_200 // MIS_TAKEOFF_ALT 2.5 m - 0.3 m
             && self.hold_alt_mm.1 <= 2_800
-            && self.landed_disarmed
+    }
+
+    /// The check that fails the example: [`Self::flight_ok`], or [`Self::hold_ok`] on the EKF.
+    pub fn passes(&self, ekf: bool) -> bool {
+        if ekf {
+            self.hold_ok()
+        } else {
+            self.flight_ok()
+        }
     }
 }
 
-/// Default parameters with the momentum estimator on and fed back (OCT_EST_EN, OCT_EST_COMP).
-pub fn flight_params() -> Params {
+/// Default parameters with the momentum estimator on and fed back (OCT_EST_EN, OCT_EST_COMP);
+/// with `ekf`, the onboard EKF too (EKF2_EN = 1: the vehicle flies on its estimate).
+pub fn flight_params(ekf: bool) -> Params {
     let mut p = Params::new();
     // In range by the parameter table; a refusal would show up as a failed hold.
     let _ = p.set_id(ParamId::OctEstEn, 1.0);
     let _ = p.set_id(ParamId::OctEstComp, 1.0);
+    if ekf {
+        let _ = p.set_id(ParamId::Ekf2En, 1.0);
+    }
     p
 }
 
-/// A single flight of `vehicle` (built for `model`) against the model, in a 2 N north wind.
+/// Longest wait for arming to be accepted, steps (30 s: the EKF's GPS checks need 10 s).
+const ARM_WAIT_STEPS: u32 = 30_000;
+
+/// A single flight of `vehicle` (built for `model`) against the model, in a 2 N north wind;
+/// with `ekf`, the board gives the model's ideal sensor samples every step
+/// ([`Plant::sensor_frame`]).
 pub fn fly<C: Counter>(
     vehicle: &mut Vehicle,
     model: &VehicleModel,
     counter: &mut C,
+    ekf: bool,
 ) -> FlightReport {
     let mut plant = Plant::new(model, Vec3::new(2.0, 0.0, 0.0));
     let mut t_s: Real = 0.0;
@@ -146,13 +171,18 @@ pub fn fly<C: Counter>(
             let sensors = Sensors {
                 alt_above_ground_m: Some(plant.alt_m().max(0.0)),
                 rotor_speed_rad_s: Some(plant.omega_rad_s),
+                raw: if ekf {
+                    plant.sensor_frame(DT_S)
+                } else {
+                    SensorFrame::default()
+                },
                 ..Sensors::default()
             };
             let mut probe = CountingProbe {
                 counter: &mut *counter,
                 current: None,
                 mark: 0,
-                per_stage: [0; 5],
+                per_stage: [0; Stage::COUNT],
             };
             let out = vehicle.step_probed(*t_s, &plant.state, &sensors, &mut probe);
             let per_stage = probe.per_stage;
@@ -178,7 +208,16 @@ pub fn fly<C: Counter>(
     for _ in 0..500 {
         tick(vehicle, &mut plant, &mut t_s, &mut report);
     }
-    let armed = request(vehicle, &plant, t_s, Request::Arm { force: false });
+    // Arming is refused until the pre-flight checks pass (with the EKF: aligned, GPS checks).
+    let mut armed = request(vehicle, &plant, t_s, Request::Arm { force: false });
+    let mut waited = 0;
+    while !armed && waited < ARM_WAIT_STEPS {
+        tick(vehicle, &mut plant, &mut t_s, &mut report);
+        waited += 1;
+        if waited % 100 == 0 {
+            armed = request(vehicle, &plant, t_s, Request::Arm { force: false });
+        }
+    }
     let takeoff = request(
         vehicle,
         &plant,
@@ -294,7 +333,15 @@ impl Line {
 
 /// Print the figures of `report` for `name`; whether the budgets hold (always true when the
 /// counter is not real).
-pub fn print_report<C: Counter>(name: &str, r: &FlightReport, console: &mut impl Console) -> bool {
+///
+/// `budget`: the flight is one of issue 14's budget flights (EKF2_EN = 0); otherwise its figures
+/// are printed and no budget applies.
+pub fn print_report<C: Counter>(
+    name: &str,
+    r: &FlightReport,
+    console: &mut impl Console,
+    budget: bool,
+) -> bool {
     let mut l = Line::new();
     l.str(name)
         .str(": took off ")
@@ -337,6 +384,12 @@ pub fn print_report<C: Counter>(name: &str, r: &FlightReport, console: &mut impl
             .str(" / ")
             .num(u64::from(s.step_max));
         l.send(console);
+    }
+    if !budget {
+        l.str(name)
+            .str(": onboard EKF figure (EKF2_EN = 1, ideal samples), no budget");
+        l.send(console);
+        return true;
     }
     let within =
         r.tilted.steps > 0 && r.tilted.mean(r.tilted.step_sum) <= u64::from(STEP_BUDGET_INSTR);

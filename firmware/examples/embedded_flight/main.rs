@@ -1,4 +1,5 @@
-//! Octolink's controller core on a Cortex-M4F (QEMU mps2-an386): flies quad-x and octo-x
+//! Octolink's controller core on a Cortex-M4F (QEMU mps2-an386): flies quad-x and octo-x (and the
+//! quad-x again on the onboard EKF fed the model's ideal samples)
 //! through arm -> takeoff 2.5 m -> hold -> land against a small rigid-body model, prints the
 //! instructions of each stage of a step, the stack used and the sizes, and exits non-zero (through
 //! semihosting) when the flight fails or a budget is exceeded. See docs/embedded.md.
@@ -26,18 +27,17 @@ use firmware::airframe::Airframe;
 use firmware::vehicle::VehicleModel;
 use firmware::{Mat3, Vec3};
 
-/// The two airframes the example flies: PX4's quad-x (the Iris, 1.5 kg) and an octo-x (2.5 kg).
+/// The flights of the example (name, model, EKF2_EN): PX4's quad-x (the Iris, 1.5 kg) and an
+/// octo-x (2.5 kg) on the true state (issue 14's budgets), then the quad-x on the onboard EKF.
 /// `None` for an airframe that fails to build (the example then fails).
-pub fn airframes() -> [(&'static str, Option<VehicleModel>); 2] {
+pub fn flights() -> [(&'static str, Option<VehicleModel>, bool); 3] {
+    let quad = VehicleModel {
+        airframe: Airframe::quad_x(),
+        mass_kg: 1.5,
+        inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.029125, 0.029125, 0.055225)),
+    };
     [
-        (
-            "quad-x",
-            Some(VehicleModel {
-                airframe: Airframe::quad_x(),
-                mass_kg: 1.5,
-                inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.029125, 0.029125, 0.055225)),
-            }),
-        ),
+        ("quad-x", Some(quad), false),
         (
             "octo-x",
             Airframe::preset("octo-x").map(|airframe| VehicleModel {
@@ -45,7 +45,10 @@ pub fn airframes() -> [(&'static str, Option<VehicleModel>); 2] {
                 mass_kg: 2.5,
                 inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.06, 0.06, 0.11)),
             }),
+            false,
         ),
+        // Issue 18: the onboard EKF's cost per tick, fed the model's ideal sensor samples.
+        ("quad-x+ekf2", Some(quad), true),
     ]
 }
 
@@ -67,16 +70,16 @@ fn main() {
         }
     }
     let mut ok = true;
-    for (name, model) in airframes() {
+    for (name, model, ekf) in flights() {
         let Some(model) = model else {
             println!("{name}: airframe does not build");
             ok = false;
             continue;
         };
-        let mut vehicle = firmware::vehicle::Vehicle::new(model, flight::flight_params());
-        let report = flight::fly(&mut vehicle, &model, &mut NoCounter);
-        flight::print_report::<NoCounter>(name, &report, &mut Stdout);
-        ok &= report.flight_ok();
+        let mut vehicle = firmware::vehicle::Vehicle::new(model, flight::flight_params(ekf));
+        let report = flight::fly(&mut vehicle, &model, &mut NoCounter, ekf);
+        flight::print_report::<NoCounter>(name, &report, &mut Stdout, !ekf);
+        ok &= report.passes(ekf);
     }
     std::process::exit(if ok { 0 } else { 1 });
 }

@@ -8,6 +8,7 @@
 
 use firmware::airframe::MAX_ROTORS;
 use firmware::allocation::Allocator;
+use firmware::sensors::{BaroSample, GpsSample, ImuSample, MagSample, SensorFrame};
 use firmware::so3;
 use firmware::state::VehicleState;
 use firmware::vehicle::VehicleModel;
@@ -15,6 +16,8 @@ use firmware::{Real, Vec3, GRAVITY_M_S2};
 
 /// Motor time constant, s.
 const MOTOR_TAU_S: Real = 0.02;
+/// The Earth's field at the model's home, NED, gauss (as `firmware/tests/common/sensor_sim.rs`).
+const MAG_NED_GAUSS: Vec3 = Vec3::new(0.21, 0.018, 0.42);
 
 /// The simulated vehicle.
 pub struct Plant {
@@ -24,6 +27,10 @@ pub struct Plant {
     pub omega_rad_s: [Real; MAX_ROTORS],
     /// Constant external force, N, NED (wind).
     pub wind_ned_n: Vec3,
+    /// Acceleration of the last step, NED, m/s^2 (0 on the ground): the IMU's specific force.
+    accel_ned_m_s2: Vec3,
+    /// Steps taken (the sensor schedule).
+    steps: u32,
     mass_kg: Real,
     /// Diagonal of the inertia, FRD, kg m^2 (the example's airframes are symmetric).
     inertia_diag_kgm2: Vec3,
@@ -39,6 +46,8 @@ impl Plant {
             state: VehicleState::at_rest(Vec3::zeros()),
             omega_rad_s: [0.0; MAX_ROTORS],
             wind_ned_n,
+            accel_ned_m_s2: Vec3::zeros(),
+            steps: 0,
             mass_kg: model.mass_kg,
             inertia_diag_kgm2: Vec3::new(j.m11, j.m22, j.m33),
             rotors: model.airframe.rotor_count(),
@@ -66,6 +75,7 @@ impl Plant {
         let s = &mut self.state;
         let weight = Vec3::z() * (self.mass_kg * GRAVITY_M_S2);
         let f = weight - s.rot_frd_to_ned * Vec3::z() * wrench.thrust_n + self.wind_ned_n;
+        self.accel_ned_m_s2 = f / self.mass_kg;
         s.vel_ned_m_s += f * (dt_s / self.mass_kg);
         s.pos_ned_m += s.vel_ned_m_s * dt_s;
         let om = s.rate_frd_rad_s;
@@ -82,8 +92,50 @@ impl Plant {
             s.pos_ned_m.z = 0.0;
             s.vel_ned_m_s = Vec3::zeros();
             s.rate_frd_rad_s = Vec3::zeros();
+            self.accel_ned_m_s2 = Vec3::zeros();
             let yaw = so3::yaw_of(&s.rot_frd_to_ned);
             s.rot_frd_to_ned = so3::rot_from_euler_zyx(0.0, 0.0, yaw);
         }
+        self.steps = self.steps.wrapping_add(1);
+    }
+
+    /// Ideal (noise-free, bias-free, no latency) sensor samples of the present state for the
+    /// onboard EKF: IMU every step (the last step's acceleration as specific force), baro and
+    /// mag at 50 Hz, GPS at 10 Hz, the schedule of `firmware/tests/common/sensor_sim.rs`.
+    pub fn sensor_frame(&self, dt_s: Real) -> SensorFrame {
+        let s = &self.state;
+        let to_body = s.rot_frd_to_ned.transpose();
+        let k = self.steps;
+        let mut f = SensorFrame {
+            imu: Some(ImuSample {
+                dt_s,
+                gyro_frd_rad_s: s.rate_frd_rad_s,
+                accel_frd_m_s2: to_body * (self.accel_ned_m_s2 - Vec3::z() * GRAVITY_M_S2),
+            }),
+            mag_ref_ned_gauss: Some(MAG_NED_GAUSS),
+            ..SensorFrame::default()
+        };
+        if k % 20 == 0 {
+            f.baro = Some(BaroSample {
+                alt_m: self.alt_m(),
+            });
+        }
+        if k % 20 == 10 {
+            f.mag = Some(MagSample {
+                field_frd_gauss: to_body * MAG_NED_GAUSS,
+            });
+        }
+        if k % 100 == 50 {
+            f.gps = Some(GpsSample {
+                pos_ned_m: s.pos_ned_m,
+                vel_ned_m_s: s.vel_ned_m_s,
+                eph_m: 0.8,
+                epv_m: 1.2,
+                fix_type: 3,
+                satellites: 12,
+                age_s: 0.0,
+            });
+        }
+        f
     }
 }

@@ -22,7 +22,7 @@
 
 use crate::airframe::MAX_ROTORS;
 use crate::params::Params;
-use crate::so3::euler_zyx;
+use crate::fastmath::{sin_cos, sqrt};
 use crate::{Mat3, Real};
 use nalgebra::ComplexField;
 
@@ -93,9 +93,8 @@ impl FailureDetector {
         // Attitude.
         let was = self.attitude_flag;
         if input.attitude_controlled {
-            let eta = euler_zyx(input.rot_frd_to_ned);
-            let roll_bad = ComplexField::abs(eta.x) > p.fd_fail_r_rad();
-            let pitch_bad = ComplexField::abs(eta.y) > p.fd_fail_p_rad();
+            let roll_bad = roll_beyond(input.rot_frd_to_ned, p.fd_fail_r_rad());
+            let pitch_bad = pitch_beyond(input.rot_frd_to_ned, p.fd_fail_p_rad());
             let roll = hysteresis(&mut self.roll_since_s, roll_bad, now, p.fd_fail_r_ttri_s());
             let pitch = hysteresis(
                 &mut self.pitch_since_s,
@@ -140,6 +139,31 @@ impl FailureDetector {
         }
         report
     }
+}
+
+/// |ZYX roll| of `rot` > `limit_rad` (limit in [0, pi]): `|atan2(R32, R33)| > limit` without the
+/// atan2, as `cos(roll) = R33 / hypot(R32, R33) < cos(limit)` (cos decreases on [0, pi]; the
+/// same verdict as [`crate::so3::euler_zyx`]'s roll but within rounding at the limit itself).
+/// Never at a limit >= pi (|roll| <= pi); non-finite entries: false.
+fn roll_beyond(rot: &Mat3, limit_rad: Real) -> bool {
+    if !limit_rad.is_finite() || limit_rad >= core::f64::consts::PI as Real {
+        return false;
+    }
+    let (_, cos_limit) = sin_cos(limit_rad);
+    let h = sqrt(rot.m32 * rot.m32 + rot.m33 * rot.m33);
+    rot.m33 < cos_limit * h
+}
+
+/// |ZYX pitch| of `rot` > `limit_rad` (limit in [0, pi/2]): `|asin(-R31)| > limit` without the
+/// asin, as `|R31| > sin(limit)` (asin increases; [`crate::so3::euler_zyx`] clamps -R31 into
+/// [-1, 1] first). Never at a limit >= pi/2; non-finite entries: false.
+fn pitch_beyond(rot: &Mat3, limit_rad: Real) -> bool {
+    if !limit_rad.is_finite() || limit_rad >= core::f64::consts::FRAC_PI_2 as Real {
+        return false;
+    }
+    let (sin_limit, _) = sin_cos(limit_rad);
+    // |R31| > 1 (clamped to 1 by `euler_zyx`: pitch pi/2) is beyond too; NaN compares false.
+    ComplexField::abs(rot.m31) > sin_limit
 }
 
 /// Rising-edge hysteresis: true once `bad` has held for `time_s` (`since` keeps the start).
@@ -210,6 +234,37 @@ mod tests {
             fd.update(&input(0.31, &pitched, &cmd, None), &p)
                 .attitude_failure
         );
+    }
+
+    #[test]
+    fn attitude_limits_give_the_euler_angle_verdict() {
+        // The trigonometry-free comparisons against |roll|, |pitch| of `euler_zyx` over a grid
+        // of attitudes and the whole FD_FAIL_* range (60..180 deg), away from the limit itself.
+        let mut checked = 0;
+        for i in -36..=36 {
+            for j in -18..=18 {
+                let (roll, pitch) = (i as Real * 0.0873, j as Real * 0.0872);
+                let rot = rot_from_euler_zyx(roll, pitch, 0.7);
+                let eta = crate::so3::euler_zyx(&rot);
+                for deg in [0.0, 30.0, 60.0, 75.0, 89.0, 90.0, 120.0, 179.0, 180.0] {
+                    let limit = (deg as Real).to_radians();
+                    let (r, q) = (ComplexField::abs(eta.x), ComplexField::abs(eta.y));
+                    if ComplexField::abs(r - limit) > 1e-4 {
+                        assert_eq!(roll_beyond(&rot, limit), r > limit, "{eta} {deg}");
+                        checked += 1;
+                    }
+                    if ComplexField::abs(q - limit) > 1e-4 {
+                        assert_eq!(pitch_beyond(&rot, limit), q > limit, "{eta} {deg}");
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked > 40_000, "{checked}");
+        let mut nan = Mat3::identity();
+        nan.m31 = Real::NAN;
+        nan.m33 = Real::NAN;
+        assert!(!roll_beyond(&nan, 1.0) && !pitch_beyond(&nan, 1.0));
     }
 
     #[test]

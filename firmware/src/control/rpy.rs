@@ -106,12 +106,17 @@ pub fn q_inverse(eta_rad: &Vec3) -> Result<Mat3, RpyError> {
     Ok(EtaTrig::of_angles(eta_rad).q_inverse_unchecked())
 }
 
-/// [`q_inverse`] from the sines and cosines of eta (pitch `pitch_rad`, for the error).
-pub fn q_inverse_trig(trig: &EtaTrig, pitch_rad: Real) -> Result<Mat3, RpyError> {
-    if !trig.is_finite() || !pitch_rad.is_finite() {
+/// [`q_inverse`] from the sines and cosines of eta (the pitch of the error, atan2(sin, cos), is
+/// formed only at the singularity).
+pub fn q_inverse_trig(trig: &EtaTrig) -> Result<Mat3, RpyError> {
+    if !trig.is_finite() {
         return Err(RpyError::NonFinite);
     }
-    check_cos_pitch(trig.cos_pitch, pitch_rad)?;
+    if ComplexField::abs(trig.cos_pitch) < MIN_COS_PITCH {
+        return Err(RpyError::Singular {
+            pitch_rad: trig.pitch_rad(),
+        });
+    }
     Ok(trig.q_inverse_unchecked())
 }
 
@@ -167,17 +172,26 @@ impl RpyState {
         if !state.rot_frd_to_ned.iter().all(|x| x.is_finite()) {
             return Err(RpyError::NonFinite);
         }
-        let trig = EtaTrig::of_rotation(&state.rot_frd_to_ned);
-        let eta = trig.angles(&state.rot_frd_to_ned);
-        if !finite3(&state.rate_frd_rad_s) {
-            return Err(RpyError::NonFinite);
-        }
-        let eta_dot = q_inverse_trig(&trig, eta.y)? * state.rate_frd_rad_s;
+        let (trig, eta_dot) = Self::trig_and_rates(state)?;
         Ok(Self {
-            eta_rad: eta,
+            eta_rad: trig.angles(&state.rot_frd_to_ned),
             eta_dot_rad_s: eta_dot,
             trig,
         })
+    }
+
+    /// The sines and cosines of eta and eta_dot (rad/s) of `state`, without the angles
+    /// themselves (no atan2: what the momentum estimator needs); the errors of
+    /// [`Self::from_state`].
+    pub fn trig_and_rates(state: &VehicleState) -> Result<(EtaTrig, Vec3), RpyError> {
+        if !state.rot_frd_to_ned.iter().all(|x| x.is_finite()) {
+            return Err(RpyError::NonFinite);
+        }
+        let trig = EtaTrig::of_rotation(&state.rot_frd_to_ned);
+        if !finite3(&state.rate_frd_rad_s) {
+            return Err(RpyError::NonFinite);
+        }
+        Ok((trig, q_inverse_trig(&trig)? * state.rate_frd_rad_s))
     }
 }
 

@@ -6,7 +6,8 @@
 //! example (`firmware/examples/embedded_flight/`, docs/embedded.md) counts SysTick between the
 //! marks. [`Vehicle::step`](super::Vehicle::step) passes [`NoProbe`], which compiles to nothing.
 
-/// A stage of one control step, in the order [`Vehicle::step`](super::Vehicle::step) runs them.
+/// A stage of one control step, in the order [`Vehicle::step`](super::Vehicle::step) runs them
+/// (but [`Stage::Ekf`], which runs first).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
     /// Mission executor, commander state machine (home, land detector, failsafes) and the
@@ -20,19 +21,27 @@ pub enum Stage {
     Controller,
     /// Control allocation: rotor speeds for the wrench.
     Allocation,
+    /// The onboard state estimator (`crate::estimation`, EKF2_EN; the filter runs whenever the
+    /// board gives IMU samples). It runs first in the step; listed last so that the indices of
+    /// the other stages stay as they were.
+    Ekf,
 }
 
 impl Stage {
-    /// Every stage, in step order.
-    pub const ALL: [Stage; 5] = [
+    /// Every stage, in step order (but [`Stage::Ekf`]).
+    pub const ALL: [Stage; 6] = [
         Stage::Commander,
         Stage::Reference,
         Stage::Estimator,
         Stage::Controller,
         Stage::Allocation,
+        Stage::Ekf,
     ];
 
-    /// Index of the stage in [`Stage::ALL`], 0..=4.
+    /// Number of stages.
+    pub const COUNT: usize = Self::ALL.len();
+
+    /// Index of the stage in [`Stage::ALL`], 0..=5.
     pub const fn index(self) -> usize {
         self as usize
     }
@@ -45,6 +54,7 @@ impl Stage {
             Stage::Estimator => "estimator",
             Stage::Controller => "controller",
             Stage::Allocation => "allocation",
+            Stage::Ekf => "ekf",
         }
     }
 }

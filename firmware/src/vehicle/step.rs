@@ -41,8 +41,10 @@ impl Vehicle {
     ) -> VehicleOutput {
         self.measure_period(now_s);
         let landed = !self.in_air();
+        probe.enter(Some(Stage::Ekf));
         self.estimation
             .step(state, &sensors.raw, &self.params, landed);
+        probe.enter(Some(Stage::Commander));
         if let (Some(started), true) = (self.estimation.gnss_transition(), self.commander.armed()) {
             self.commander.report(if started {
                 crate::commander::Event::GnssFusionStarted

@@ -123,12 +123,11 @@ impl core::fmt::Display for EstimatorError {
 pub struct MomentumMeasurement {
     /// Velocity of the centre of mass, world NED, m/s.
     pub vel_ned_m_s: Vec3,
-    /// eta = [roll, pitch, yaw] (ZYX), rad.
-    pub eta_rad: Vec3,
     /// eta_dot, rad/s.
     pub eta_dot_rad_s: Vec3,
-    /// sin and cos of `eta_rad`, formed once per sample; every matrix of the sample (R, Q, M, C)
-    /// is built from them ([`EtaTrig`]).
+    /// sin and cos of eta = [roll, pitch, yaw] (ZYX), formed once per sample; every matrix of the
+    /// sample (R, Q, M, C) is built from them ([`EtaTrig`]), and the angles themselves are not
+    /// needed ([`Self::eta_rad`] forms them on demand).
     pub trig: EtaTrig,
 }
 
@@ -137,10 +136,15 @@ impl MomentumMeasurement {
     pub fn new(vel_ned_m_s: Vec3, eta_rad: Vec3, eta_dot_rad_s: Vec3) -> Self {
         Self {
             vel_ned_m_s,
-            eta_rad,
             eta_dot_rad_s,
             trig: EtaTrig::of_angles(&eta_rad),
         }
+    }
+
+    /// eta = [roll, pitch, yaw] (ZYX), rad, each in (-pi, pi], from [`Self::trig`] (three atan2:
+    /// for logs and tests, not the per-sample path).
+    pub fn eta_rad(&self) -> Vec3 {
+        self.trig.angles_of_pairs()
     }
 
     /// From a vehicle state (eta from R_b, eta_dot = Q^-1 w_b); an error at the RPY singularity
@@ -149,19 +153,17 @@ impl MomentumMeasurement {
         if !state.vel_ned_m_s.iter().all(|x| x.is_finite()) {
             return Err(RpyError::NonFinite);
         }
-        let rpy = RpyState::from_state(state)?;
+        let (trig, eta_dot) = RpyState::trig_and_rates(state)?;
         Ok(Self {
             vel_ned_m_s: state.vel_ned_m_s,
-            eta_rad: rpy.eta_rad,
-            eta_dot_rad_s: rpy.eta_dot_rad_s,
-            trig: rpy.trig,
+            eta_dot_rad_s: eta_dot,
+            trig,
         })
     }
 
     fn is_finite(&self) -> bool {
         self.vel_ned_m_s
             .iter()
-            .chain(self.eta_rad.iter())
             .chain(self.eta_dot_rad_s.iter())
             .all(|x| x.is_finite())
             && self.trig.is_finite()
@@ -197,7 +199,7 @@ impl WrenchEstimate {
         if !self.torque_rpy_nm.iter().all(|x| x.is_finite()) {
             return Err(RpyError::NonFinite);
         }
-        let q_inv = crate::control::rpy::q_inverse_trig(&meas.trig, meas.eta_rad.y)?;
+        let q_inv = crate::control::rpy::q_inverse_trig(&meas.trig)?;
         Ok(q_inv.transpose() * self.torque_rpy_nm)
     }
 

@@ -157,7 +157,7 @@ fn hold_and_non_finite_input() {
     let held = est.estimate();
     assert!((held.force_ned_n.z - 1.0).abs() < 1e-3, "{held:?}");
     let mut bad = m;
-    bad.eta_rad.x = Real::NAN;
+    bad.trig.sin_roll = Real::NAN;
     assert_eq!(est.update(&bad, &hover), Err(RpyError::NonFinite));
     assert_eq!(est.estimate(), held);
     // A jump in momentum across the gap is not taken as an impulse.
