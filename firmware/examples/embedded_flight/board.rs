@@ -238,7 +238,8 @@ fn main() -> ! {
     // `flights`: both airframes flew the script; `targets`: issue 14's budgets held.
     let (mut flights, mut targets) = (true, true);
     // Stack peaks: start-up (Vehicle::new included) and the control loop alone.
-    let (mut init_stack_b, mut loop_stack_b) = (0u32, 0u32);
+    // The loop peak of the EKF flight (EKF2_EN = 1) is kept apart: the budget is of the others.
+    let (mut init_stack_b, mut loop_stack_b, mut ekf_loop_stack_b) = (0u32, 0u32, 0u32);
     for (name, model, ekf) in crate::flights() {
         let Some(model) = model else {
             l.str(name).str(": airframe does not build");
@@ -250,7 +251,12 @@ fn main() -> ! {
         init_stack_b = init_stack_b.max(stack_used_b());
         repaint_stack();
         let report = flight::fly(vehicle, &model, &mut counter, ekf);
-        loop_stack_b = loop_stack_b.max(stack_used_b());
+        let peak = if ekf {
+            &mut ekf_loop_stack_b
+        } else {
+            &mut loop_stack_b
+        };
+        *peak = (*peak).max(stack_used_b());
         repaint_stack();
         targets &= flight::print_report::<SysTickCounter>(name, &report, &mut console, !ekf);
         flights &= report.passes(ekf);
@@ -264,6 +270,10 @@ fn main() -> ! {
         } else {
             " EXCEEDED"
         });
+    l.send(&mut console);
+    l.str("stack used by the control loop on the onboard EKF (EKF2_EN = 1, no budget): ")
+        .num(u64::from(ekf_loop_stack_b))
+        .str(" bytes");
     l.send(&mut console);
     l.str("stack used at start-up (Vehicle::new into the static): ")
         .num(u64::from(init_stack_b))

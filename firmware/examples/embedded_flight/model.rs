@@ -115,7 +115,7 @@ impl Plant {
             mag_ref_ned_gauss: Some(MAG_NED_GAUSS),
             ..SensorFrame::default()
         };
-        if k % 20 == 0 {
+        if k.is_multiple_of(20) {
             f.baro = Some(BaroSample {
                 alt_m: self.alt_m(),
             });

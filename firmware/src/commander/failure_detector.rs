@@ -21,8 +21,8 @@
 //! the flag clears at once when the angle is back.
 
 use crate::airframe::MAX_ROTORS;
-use crate::params::Params;
 use crate::fastmath::{sin_cos, sqrt};
+use crate::params::Params;
 use crate::{Mat3, Real};
 use nalgebra::ComplexField;
 
