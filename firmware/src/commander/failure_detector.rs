@@ -64,6 +64,30 @@ pub struct FailureDetector {
     attitude_flag: bool,
     off_since_s: [Option<Real>; MAX_ROTORS],
     failed_mask: u16,
+    /// cos FD_FAIL_R and sin FD_FAIL_P of the limits they were formed for (formed again only
+    /// when a limit changes); `None` before the first attitude check.
+    limit_trig: Option<LimitTrig>,
+}
+
+/// The limits of the attitude check (rad) with the cosine / sine the comparisons use.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct LimitTrig {
+    roll_limit_rad: Real,
+    cos_roll_limit: Real,
+    pitch_limit_rad: Real,
+    sin_pitch_limit: Real,
+}
+
+impl LimitTrig {
+    /// For `roll_limit_rad`, `pitch_limit_rad` (one `fastmath::sin_cos` each).
+    fn new(roll_limit_rad: Real, pitch_limit_rad: Real) -> Self {
+        Self {
+            roll_limit_rad,
+            cos_roll_limit: sin_cos(roll_limit_rad).1,
+            pitch_limit_rad,
+            sin_pitch_limit: sin_cos(pitch_limit_rad).0,
+        }
+    }
 }
 
 impl FailureDetector {
@@ -93,8 +117,14 @@ impl FailureDetector {
         // Attitude.
         let was = self.attitude_flag;
         if input.attitude_controlled {
-            let roll_bad = roll_beyond(input.rot_frd_to_ned, p.fd_fail_r_rad());
-            let pitch_bad = pitch_beyond(input.rot_frd_to_ned, p.fd_fail_p_rad());
+            let (r_lim, p_lim) = (p.fd_fail_r_rad(), p.fd_fail_p_rad());
+            let trig = match self.limit_trig {
+                Some(t) if t.roll_limit_rad == r_lim && t.pitch_limit_rad == p_lim => t,
+                _ => *self.limit_trig.insert(LimitTrig::new(r_lim, p_lim)),
+            };
+            let rot = input.rot_frd_to_ned;
+            let roll_bad = roll_beyond(rot, trig.roll_limit_rad, trig.cos_roll_limit);
+            let pitch_bad = pitch_beyond(rot, trig.pitch_limit_rad, trig.sin_pitch_limit);
             let roll = hysteresis(&mut self.roll_since_s, roll_bad, now, p.fd_fail_r_ttri_s());
             let pitch = hysteresis(
                 &mut self.pitch_since_s,
@@ -144,24 +174,22 @@ impl FailureDetector {
 /// |ZYX roll| of `rot` > `limit_rad` (limit in [0, pi]): `|atan2(R32, R33)| > limit` without the
 /// atan2, as `cos(roll) = R33 / hypot(R32, R33) < cos(limit)` (cos decreases on [0, pi]; the
 /// same verdict as [`crate::so3::euler_zyx`]'s roll but within rounding at the limit itself).
-/// Never at a limit >= pi (|roll| <= pi); non-finite entries: false.
-fn roll_beyond(rot: &Mat3, limit_rad: Real) -> bool {
+/// Never at a limit >= pi (|roll| <= pi); non-finite entries: false. `cos_limit` = cos(limit).
+fn roll_beyond(rot: &Mat3, limit_rad: Real, cos_limit: Real) -> bool {
     if !limit_rad.is_finite() || limit_rad >= core::f64::consts::PI as Real {
         return false;
     }
-    let (_, cos_limit) = sin_cos(limit_rad);
     let h = sqrt(rot.m32 * rot.m32 + rot.m33 * rot.m33);
     rot.m33 < cos_limit * h
 }
 
 /// |ZYX pitch| of `rot` > `limit_rad` (limit in [0, pi/2]): `|asin(-R31)| > limit` without the
 /// asin, as `|R31| > sin(limit)` (asin increases; [`crate::so3::euler_zyx`] clamps -R31 into
-/// [-1, 1] first). Never at a limit >= pi/2; non-finite entries: false.
-fn pitch_beyond(rot: &Mat3, limit_rad: Real) -> bool {
+/// [-1, 1] first). Never at a limit >= pi/2; non-finite entries: false. `sin_limit` = sin(limit).
+fn pitch_beyond(rot: &Mat3, limit_rad: Real, sin_limit: Real) -> bool {
     if !limit_rad.is_finite() || limit_rad >= core::f64::consts::FRAC_PI_2 as Real {
         return false;
     }
-    let (sin_limit, _) = sin_cos(limit_rad);
     // |R31| > 1 (clamped to 1 by `euler_zyx`: pitch pi/2) is beyond too; NaN compares false.
     ComplexField::abs(rot.m31) > sin_limit
 }
@@ -248,13 +276,22 @@ mod tests {
                 let eta = crate::so3::euler_zyx(&rot);
                 for deg in [0.0, 30.0, 60.0, 75.0, 89.0, 90.0, 120.0, 179.0, 180.0] {
                     let limit = (deg as Real).to_radians();
+                    let t = LimitTrig::new(limit, limit);
                     let (r, q) = (ComplexField::abs(eta.x), ComplexField::abs(eta.y));
                     if ComplexField::abs(r - limit) > 1e-4 {
-                        assert_eq!(roll_beyond(&rot, limit), r > limit, "{eta} {deg}");
+                        assert_eq!(
+                            roll_beyond(&rot, limit, t.cos_roll_limit),
+                            r > limit,
+                            "{eta} {deg}"
+                        );
                         checked += 1;
                     }
                     if ComplexField::abs(q - limit) > 1e-4 {
-                        assert_eq!(pitch_beyond(&rot, limit), q > limit, "{eta} {deg}");
+                        assert_eq!(
+                            pitch_beyond(&rot, limit, t.sin_pitch_limit),
+                            q > limit,
+                            "{eta} {deg}"
+                        );
                         checked += 1;
                     }
                 }
@@ -264,7 +301,30 @@ mod tests {
         let mut nan = Mat3::identity();
         nan.m31 = Real::NAN;
         nan.m33 = Real::NAN;
-        assert!(!roll_beyond(&nan, 1.0) && !pitch_beyond(&nan, 1.0));
+        let t = LimitTrig::new(1.0, 1.0);
+        assert!(!roll_beyond(&nan, 1.0, t.cos_roll_limit));
+        assert!(!pitch_beyond(&nan, 1.0, t.sin_pitch_limit));
+    }
+
+    #[test]
+    fn a_changed_limit_applies_at_the_next_step() {
+        // The cached cos/sin of the limits follow FD_FAIL_R changes.
+        let mut p = Params::new();
+        let mut fd = FailureDetector::new();
+        let cmd = [600.0; MAX_ROTORS];
+        let tilted = rot_from_euler_zyx(70f64.to_radians() as Real, 0.0, 0.0);
+        fd.update(&input(0.0, &tilted, &cmd, None), &p);
+        p.set_id(ParamId::FdFailR, 80.0).unwrap();
+        for k in 1..100 {
+            let r = fd.update(&input(k as Real * 0.01, &tilted, &cmd, None), &p);
+            assert!(!r.attitude_failure, "70 deg is within 80 deg");
+        }
+        p.set_id(ParamId::FdFailR, 60.0).unwrap();
+        fd.update(&input(1.0, &tilted, &cmd, None), &p);
+        assert!(
+            fd.update(&input(1.31, &tilted, &cmd, None), &p)
+                .attitude_failure
+        );
     }
 
     #[test]
