@@ -290,6 +290,14 @@ fn main() -> ! {
         .str(" bytes (static, .bss)");
     l.send(&mut console);
     targets &= loop_stack_b <= STACK_BUDGET_B && init_stack_b <= STACK_BUDGET_B;
+    // The budgets met so far, which CI enforces by default (scripts/embedded-qemu.sh greps this
+    // line; the others are printed and enforced only with OCTOLINK_EMBEDDED_TARGETS=enforce).
+    let enforced = loop_stack_b <= STACK_BUDGET_B;
+    l.str("embedded_flight: enforced budgets (control-loop stack <= ")
+        .num(u64::from(STACK_BUDGET_B))
+        .str(" B) ")
+        .str(if enforced { "PASS" } else { "FAIL" });
+    l.send(&mut console);
     l.str("embedded_flight: flights ")
         .str(if flights { "PASS" } else { "FAIL" })
         .str(", targets ")

@@ -4,10 +4,11 @@
 //! Semi-implicit Euler at the control period, exact rotation update, first-order motor lag, a
 //! constant horizontal wind force (so the vehicle holds position tilted) and a ground plane at
 //! z = 0. Rotor thrust and torque come from the airframe's own effectiveness
-//! ([`Allocator::wrench_of`]), as in `firmware/tests/common/flight.rs`.
+//! ([`wrench_of_speeds`], as `Allocator::wrench_of`), as in `firmware/tests/common/flight.rs`.
 
+use firmware::airframe::Effectiveness;
 use firmware::airframe::MAX_ROTORS;
-use firmware::allocation::Allocator;
+use firmware::allocation::wrench_of_speeds;
 use firmware::sensors::{BaroSample, GpsSample, ImuSample, MagSample, SensorFrame};
 use firmware::so3;
 use firmware::state::VehicleState;
@@ -35,7 +36,9 @@ pub struct Plant {
     /// Diagonal of the inertia, FRD, kg m^2 (the example's airframes are symmetric).
     inertia_diag_kgm2: Vec3,
     rotors: usize,
-    effectiveness: Allocator,
+    /// The airframe's effectiveness G (the plant holds G, not a whole `Allocator`: ~1 kB less
+    /// on the control loop's stack).
+    effectiveness: Effectiveness,
 }
 
 impl Plant {
@@ -51,7 +54,7 @@ impl Plant {
             mass_kg: model.mass_kg,
             inertia_diag_kgm2: Vec3::new(j.m11, j.m22, j.m33),
             rotors: model.airframe.rotor_count(),
-            effectiveness: Allocator::new(&model.airframe),
+            effectiveness: model.airframe.effectiveness(),
         }
     }
 
@@ -71,7 +74,7 @@ impl Plant {
         {
             *w += (cmd - *w) * a;
         }
-        let wrench = self.effectiveness.wrench_of(&self.omega_rad_s);
+        let wrench = wrench_of_speeds(&self.effectiveness, self.rotors, &self.omega_rad_s);
         let s = &mut self.state;
         let weight = Vec3::z() * (self.mass_kg * GRAVITY_M_S2);
         let f = weight - s.rot_frd_to_ned * Vec3::z() * wrench.thrust_n + self.wind_ned_n;

@@ -123,6 +123,26 @@ pub struct Allocator {
     authority: Authority,
 }
 
+/// The wrench (u_T N, tau N m FRD) that rotor speeds `omega_rad_s` (rad/s, motor order) give
+/// through the effectiveness `g` (seed eq. 2): G w^2, the first `rotor_count` slots only. The one
+/// home of [`Allocator::wrench_of`], for callers that hold only G (a plant model).
+pub fn wrench_of_speeds(
+    g: &Effectiveness,
+    rotor_count: usize,
+    omega_rad_s: &[Real; MAX_ROTORS],
+) -> Wrench {
+    let mut u = RotorVec::zeros();
+    for (u_i, w) in u
+        .as_mut_slice()
+        .iter_mut()
+        .zip(omega_rad_s)
+        .take(rotor_count)
+    {
+        *u_i = w * w;
+    }
+    Wrench::from_vector(&(g * u))
+}
+
 /// Mask with a bit for each of the first `n` rotors (all healthy).
 pub fn all_rotors_mask(n: usize) -> u16 {
     if n >= 16 {
@@ -351,16 +371,7 @@ impl Allocator {
     /// What rotor speeds (rad/s, motor order) really give: G w^2. Slots beyond the rotor count
     /// are ignored.
     pub fn wrench_of(&self, omega_rad_s: &[Real; MAX_ROTORS]) -> Wrench {
-        let mut u = RotorVec::zeros();
-        for (u_i, w) in u
-            .as_mut_slice()
-            .iter_mut()
-            .zip(omega_rad_s)
-            .take(self.rotor_count)
-        {
-            *u_i = w * w;
-        }
-        Wrench::from_vector(&(self.g * u))
+        wrench_of_speeds(&self.g, self.rotor_count, omega_rad_s)
     }
 
     /// True if every rotor's u_i is within the box, up to rounding.
