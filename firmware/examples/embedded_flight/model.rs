@@ -76,6 +76,7 @@ impl Plant {
         }
         let wrench = wrench_of_speeds(&self.effectiveness, self.rotors, &self.omega_rad_s);
         let s = &mut self.state;
+        let vel_before_ned_m_s = s.vel_ned_m_s;
         let weight = Vec3::z() * (self.mass_kg * GRAVITY_M_S2);
         let f = weight - s.rot_frd_to_ned * Vec3::z() * wrench.thrust_n + self.wind_ned_n;
         self.accel_ned_m_s2 = f / self.mass_kg;
@@ -95,7 +96,8 @@ impl Plant {
             s.pos_ned_m.z = 0.0;
             s.vel_ned_m_s = Vec3::zeros();
             s.rate_frd_rad_s = Vec3::zeros();
-            self.accel_ned_m_s2 = Vec3::zeros();
+            // The ground's reaction stopped the vehicle within this step: the IMU feels it.
+            self.accel_ned_m_s2 = -vel_before_ned_m_s / dt_s;
             let yaw = so3::yaw_of(&s.rot_frd_to_ned);
             s.rot_frd_to_ned = so3::rot_from_euler_zyx(0.0, 0.0, yaw);
         }
