@@ -428,3 +428,31 @@ fn same_seed_gives_bit_identical_output() {
     assert_eq!(run(42), run(42));
     assert_ne!(run(42), run(43));
 }
+
+/// EKF2_EN 1 -> 0: the status is the ideal one again and the estimate is the true state (the
+/// status is written only at the hand-over, not every step, docs/embedded.md).
+#[test]
+fn switching_the_filter_off_reports_the_ideal_status_again() {
+    use firmware::estimation::EstimatorStatus;
+    let truth = VehicleState::at_rest(Vec3::new(1.0, 2.0, -3.0));
+    let mut est = Estimation::new();
+    let mut on = Params::new();
+    on.set_id(ParamId::Ekf2En, 1.0).unwrap();
+    let off = Params::new();
+    let none = SensorFrame::default();
+    assert_eq!(*est.status(), EstimatorStatus::ideal());
+    for _ in 0..10 {
+        est.step(&truth, &none, &on, true);
+    }
+    assert_ne!(
+        *est.status(),
+        EstimatorStatus::ideal(),
+        "the filter's own status"
+    );
+    for _ in 0..3 {
+        est.step(&truth, &none, &off, true);
+        assert_eq!(*est.status(), EstimatorStatus::ideal());
+        assert_eq!(*est.estimate(), truth);
+        assert!(!est.enabled());
+    }
+}
