@@ -462,6 +462,7 @@ fn landing_far_from_the_held_position_rests_instead_of_wandering() {
     let worst = go(&mut r, 5.0, Vec3::zeros(), true);
     println!("resting after the touchdown: estimated horizontal speed at most {worst:.3} m/s");
     assert!(worst < 0.3, "estimate wanders on the ground at {worst} m/s");
+}
 
 /// EKF2_EN 1 -> 0: the status is the ideal one again and the estimate is the true state (the
 /// status is written only at the hand-over, not every step, docs/embedded.md).
