@@ -83,7 +83,8 @@ impl Ekf {
             self.fuse_all_tilt(&ms, tilt);
             self.aid.mag_s = Some(self.t_s);
         } else if self.mag_stale() {
-            self.reset_yaw(-heading_err, p.ekf2_head_noise_rad().powi(2));
+            let noise_rad = p.ekf2_head_noise_rad();
+            self.reset_yaw(-heading_err, noise_rad * noise_rad);
             self.aid.mag_s = Some(self.t_s);
         }
     }
