@@ -56,6 +56,11 @@ pub struct LinkedVehicle {
     storage: VehicleStorage,
     sent: Vec<crate::mavlink::wire::Outbound>,
     tlog: Option<Arc<Tlog>>,
+    /// On the swarm: queue a tick's messages and wake the link once per tick (it packs them);
+    /// on its own link: wake it per message, so each goes out in the order the tick made it
+    /// (a per-tick wake let replies overtake a backlog of telemetry at speed factor 20: 2 of 50
+    /// MAVSDK mission runs saw a stale position at MISSION_ITEM_REACHED, 0 of 30 per message).
+    batched: bool,
 }
 
 impl LinkedVehicle {
@@ -93,6 +98,7 @@ impl LinkedVehicle {
                     storage,
                     sent: Vec::new(),
                     tlog,
+                    batched: true,
                 });
             }
         };
@@ -124,6 +130,7 @@ impl LinkedVehicle {
             storage,
             sent: Vec::new(),
             tlog,
+            batched: false,
         })
     }
 
@@ -149,7 +156,11 @@ impl LinkedVehicle {
             .after_tick(&self.sim, now_s, &self.sent, save_now);
         for o in self.sent.drain(..) {
             // Bounded lanes: telemetry drops its oldest, replies count an overflow.
-            self.link.queue(o);
+            if self.batched {
+                self.link.queue(o);
+            } else {
+                self.link.send(o);
+            }
         }
     }
 
