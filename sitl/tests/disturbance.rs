@@ -192,25 +192,13 @@ fn bad_disturbance_keys_are_named() {
 
 #[test]
 fn run_with_a_bad_disturbance_exits_2_and_writes_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let scen = dir.path().join("bad.toml");
-    std::fs::write(
-        &scen,
+    let r = common::run_file(
+        "bad.toml",
         "duration_s = 1.0\n[disturbance]\npayload_kg = -5.0\n",
-    )
-    .unwrap();
-    let out_dir = dir.path().join("results");
-    let out = Command::new(env!("CARGO_BIN_EXE_octolink"))
-        .arg("run")
-        .arg(&scen)
-        .arg("--out")
-        .arg(&out_dir)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("disturbance.payload_kg"), "{err}");
-    assert!(!out_dir.exists());
+    );
+    assert_eq!(r.code, Some(2));
+    assert!(r.stderr.contains("disturbance.payload_kg"), "{}", r.stderr);
+    assert!(!r.wrote_out_dir);
 }
 
 #[test]

@@ -7,7 +7,6 @@ mod common;
 use common::{run, scenario};
 use firmware::state::VehicleState;
 use sitl::headless::scenario::{Scenario, SensorModelName};
-use std::process::Command;
 
 /// Seed Ex. 5 with the PX4-like sensors and the EKF, `seed`, cut to `duration_s`.
 fn ex5_ekf(seed: u64, duration_s: f64) -> Scenario {
@@ -149,24 +148,16 @@ fn bad_values_name_the_key() {
 
 #[test]
 fn cli_bad_sensors_value_exits_2_and_writes_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let scen = dir.path().join("bad.toml");
-    std::fs::write(
-        &scen,
+    let r = common::run_file(
+        "bad.toml",
         "duration_s = 1.0\n[sensors]\nmodel = \"perfect\"\nekf = true\n",
-    )
-    .unwrap();
-    let out_dir = dir.path().join("results");
-    let out = Command::new(env!("CARGO_BIN_EXE_octolink"))
-        .arg("run")
-        .arg(&scen)
-        .arg("--out")
-        .arg(&out_dir)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let e = String::from_utf8_lossy(&out.stderr);
-    assert!(e.contains("perfect") && e.contains("bad.toml"), "{e}");
-    assert!(out.stdout.is_empty());
-    assert!(!out_dir.exists());
+    );
+    assert_eq!(r.code, Some(2));
+    assert!(
+        r.stderr.contains("perfect") && r.stderr.contains("bad.toml"),
+        "{}",
+        r.stderr
+    );
+    assert!(r.stdout.is_empty());
+    assert!(!r.wrote_out_dir);
 }
