@@ -275,7 +275,7 @@ fn cmd_sitl(args: &SitlArgs) -> ExitCode {
         api_remote: args.api_remote,
         duration_s: args.duration,
         stats: args.stats,
-        params: firmware::params::Params::new(),
+        params: sitl::storage::params::sitl_defaults(),
         signing_key,
         data_dir: args.data_dir.clone(),
         tlog: !args.no_tlog,

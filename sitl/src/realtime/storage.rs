@@ -9,7 +9,7 @@ use super::ulog_topics::{self, StatusTimes};
 use super::vehicle::SimVehicle;
 use crate::mavlink::wire::{OutMsg, Outbound};
 use crate::storage::datadir::{utc_stamp, DataDir};
-use crate::storage::params::{ParamSaver, ParamStore};
+use crate::storage::params::{sitl_defaults, ParamSaver, ParamStore};
 use crate::storage::ulog::{topics, LogLevel, UlogWriter, SYS_NAME};
 use crate::storage::writer::Prune;
 use ::mavlink::dialects::common::{MavMessage, MavSeverity};
@@ -50,7 +50,7 @@ pub fn load_params(data: &DataDir, defaults: &Params) -> Params {
             if n > 0 {
                 println!("    parameters: {n} loaded from {}", store.path().display());
             }
-            let base = Params::new();
+            let base = sitl_defaults();
             let mut p = *defaults;
             for i in 0..Params::count() {
                 if stored.get(i) != base.get(i) {

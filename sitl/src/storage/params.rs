@@ -17,12 +17,17 @@
 //! whose value the table refuses is skipped with a warning (a file from another version), as PX4's
 //! `param_import` skips what it cannot use.
 //!
+//! "Defaults" here are the realtime SITL's ([`sitl_defaults`]): the firmware table's, with the
+//! SITL's own overrides (as PX4 SITL's startup script sets defaults with `param set-default`);
+//! a file written relative to them keeps a value that equals the firmware table's default but
+//! not the SITL's (a user's EKF2_EN 0) across restarts.
+//!
 //! [`ParamSaver`] saves on a thread of its own: the real-time loop hands it the latest values and
 //! never waits on the disk; saves coalesce (the latest values win). May use `firmware::params`,
 //! the standard library and [`super::atomic`].
 
 use super::atomic::{set_aside, write_atomic};
-use firmware::params::{ParamType, Params};
+use firmware::params::{ParamId, ParamType, Params};
 use std::fmt::Write as _;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -71,9 +76,27 @@ impl std::fmt::Display for ParamFileError {
 
 impl std::error::Error for ParamFileError {}
 
-/// The text of a parameter file for `params`: the values that differ from their defaults.
+/// The realtime SITL's defaults that differ from the firmware table's (the table's stay those of
+/// the headless runs and the firmware tests): (parameter, value in its unit).
+/// - EKF2_EN 1: PX4 flies on EKF2 (its EKF2_EN defaults to 1), so the SITL's vehicle flies, arms and
+///   reports telemetry on its onboard estimate from the sensor models (`docs/estimation.md`).
+pub const SITL_DEFAULT_OVERRIDES: [(ParamId, f64); 1] = [(ParamId::Ekf2En, 1.0)];
+
+/// The realtime SITL's parameter defaults: the firmware table's with [`SITL_DEFAULT_OVERRIDES`].
+/// What a SITL vehicle starts with before its data directory's file is applied, what
+/// MAV_CMD_PREFLIGHT_STORAGE's reset restores, and what the file is written relative to.
+pub fn sitl_defaults() -> Params {
+    let mut p = Params::new();
+    for (id, v) in SITL_DEFAULT_OVERRIDES {
+        // In range by construction (tested).
+        let _ = p.set_id(id, v);
+    }
+    p
+}
+
+/// The text of a parameter file for `params`: the values that differ from [`sitl_defaults`].
 pub fn encode(params: &Params) -> String {
-    let defaults = Params::new();
+    let defaults = sitl_defaults();
     let mut s = String::new();
     s.push_str(MAGIC_LINE);
     s.push('\n');
@@ -187,12 +210,12 @@ impl ParamStore {
         })
     }
 
-    /// Defaults with the stored values applied (PX4 `param_load`: reset, then import). Entries
-    /// the table refuses are skipped and reported on stderr. Returns the values and how many
-    /// entries were applied.
+    /// [`sitl_defaults`] with the stored values applied (PX4 `param_load`: reset, then import).
+    /// Entries the table refuses are skipped and reported on stderr. Returns the values and how
+    /// many entries were applied.
     pub fn load(&self) -> Result<(Params, usize), ParamFileError> {
         let entries = self.read()?;
-        let mut p = Params::new();
+        let mut p = sitl_defaults();
         let mut applied = 0;
         for e in &entries {
             match p.set(&e.name, e.value, e.ty) {
@@ -215,11 +238,11 @@ impl ParamStore {
 }
 
 /// What `octolink params --data-dir` prints for the file at `path`: a `# <file>: k stored
-/// parameter(s)` line, then `NAME VALUE (default D)` per stored parameter. No file: zero stored.
-/// A corrupt file is set aside, as at a SITL start.
+/// parameter(s)` line, then `NAME VALUE (default D)` per stored parameter, D the SITL's default
+/// ([`sitl_defaults`]). No file: zero stored. A corrupt file is set aside, as at a SITL start.
 pub fn listing(path: &Path) -> Result<String, ParamFileError> {
     let entries = ParamStore::new(path.to_path_buf()).read()?;
-    let defaults = Params::new();
+    let defaults = sitl_defaults();
     let mut s = format!(
         "# {}: {} stored parameter(s)\n",
         path.display(),
@@ -347,7 +370,7 @@ mod tests {
     use super::*;
 
     fn changed() -> Params {
-        let mut p = Params::new();
+        let mut p = sitl_defaults();
         p.set("MIS_TAKEOFF_ALT", 12.5, ParamType::F32).unwrap();
         p.set("MPC_LAND_SPEED", 0.9, ParamType::F32).unwrap();
         p.set("COM_DL_LOSS_T", 20.0, ParamType::I32).unwrap();
@@ -365,7 +388,32 @@ mod tests {
         let store = ParamStore::new(dir.path().join("params"));
         store.save(&p).unwrap();
         assert_eq!(store.load().unwrap(), (p, 3));
-        assert_eq!(encode(&Params::new()).lines().count(), 2);
+        assert_eq!(encode(&sitl_defaults()).lines().count(), 2);
+    }
+
+    #[test]
+    fn sitl_overrides_are_in_range_and_a_table_default_that_differs_is_kept() {
+        let d = sitl_defaults();
+        for (id, v) in SITL_DEFAULT_OVERRIDES {
+            assert_eq!(d.get_id(id), v, "{id:?} refused by the table");
+        }
+        assert_eq!(d.get_by_name("EKF2_EN"), Some(1.0));
+        // EKF2_EN 0 is the firmware table's default but not the SITL's: it must be written and
+        // come back (a file relative to the table's defaults would lose it).
+        let mut p = sitl_defaults();
+        p.set("EKF2_EN", 0.0, ParamType::I32).unwrap();
+        assert_eq!(p, {
+            let mut t = Params::new();
+            t.set("EKF2_EN", 0.0, ParamType::I32).unwrap();
+            t
+        });
+        let text = encode(&p);
+        assert!(text.contains("\nEKF2_EN i32 0\n"), "{text}");
+        let dir = tempfile::tempdir().unwrap();
+        let store = ParamStore::new(dir.path().join("params"));
+        store.save(&p).unwrap();
+        assert_eq!(store.load().unwrap(), (p, 1));
+        assert!(listing(store.path()).unwrap().contains("EKF2_EN 0 (default 1)"));
     }
 
     #[test]
@@ -376,7 +424,7 @@ mod tests {
         let module =
             "octolink-params 1\nMIS_TAKEOFF_ALT f32 10\nCOM_DL_LOSS_T i32 20\ncrc16 3b5a\n";
         assert_eq!(decode(module.as_bytes()).unwrap().len(), 2);
-        let mut p = Params::new();
+        let mut p = sitl_defaults();
         p.set("MIS_TAKEOFF_ALT", 7.5, ParamType::F32).unwrap();
         p.set("COM_DL_LOSS_T", 20.0, ParamType::I32).unwrap();
         assert_eq!(encode(&p), doc);
@@ -386,7 +434,7 @@ mod tests {
     fn missing_file_is_defaults() {
         let dir = tempfile::tempdir().unwrap();
         let store = ParamStore::new(dir.path().join("params"));
-        assert_eq!(store.load().unwrap(), (Params::new(), 0));
+        assert_eq!(store.load().unwrap(), (sitl_defaults(), 0));
     }
 
     #[test]
@@ -416,7 +464,7 @@ mod tests {
             let aside: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
             assert_eq!(aside.len(), 1);
             // A second start finds no file: defaults.
-            assert_eq!(store.load().unwrap(), (Params::new(), 0));
+            assert_eq!(store.load().unwrap(), (sitl_defaults(), 0));
         }
     }
 
@@ -439,7 +487,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let store = ParamStore::new(dir.path().join("params"));
         let saver = ParamSaver::spawn(store.clone()).unwrap();
-        let mut p = Params::new();
+        let mut p = sitl_defaults();
         for k in 0..50 {
             p.set("MIS_TAKEOFF_ALT", f64::from(k), ParamType::F32)
                 .unwrap();

@@ -11,6 +11,7 @@
 use super::Bridge;
 use crate::mavlink::context::LinkCtx;
 use ::mavlink::dialects::common::{MavResult, MavSeverity};
+use crate::storage::params::sitl_defaults;
 use firmware::params::{ParamId, Params};
 
 impl Bridge {
@@ -54,7 +55,7 @@ impl Bridge {
                 MavResult::MAV_RESULT_ACCEPTED
             }
             _ => {
-                let mut defaults = Params::new();
+                let mut defaults = sitl_defaults();
                 let _ = defaults.set_id(ParamId::MavSysId, sys_id);
                 apply(ctx, &defaults);
                 self.save_requested = true;

@@ -1,10 +1,10 @@
 //! MAV_CMD_PREFLIGHT_STORAGE through the bridge, with a real parameter file in a temp dir.
 
 use super::{acks, texts, Rig, ACCEPTED, DENIED, FAILED};
-use crate::storage::params::ParamStore;
+use crate::storage::params::{sitl_defaults, ParamStore};
 use ::mavlink::dialects::common::MavCmd;
 use firmware::commander::Request;
-use firmware::params::{ParamType, Params};
+use firmware::params::ParamType;
 
 const CMD: u16 = MavCmd::MAV_CMD_PREFLIGHT_STORAGE as u16;
 
@@ -29,7 +29,7 @@ fn load_reset_save_and_refusals() {
     assert_eq!(storage(&mut r, 0.0), FAILED);
     r.bridge.param_store = Some(store.clone());
 
-    let mut on_disk = Params::new();
+    let mut on_disk = sitl_defaults();
     on_disk.set("MIS_TAKEOFF_ALT", 9.0, ParamType::F32).unwrap();
     on_disk.set("MAV_SYS_ID", 7.0, ParamType::I32).unwrap();
     store.save(&on_disk).unwrap();
@@ -42,6 +42,8 @@ fn load_reset_save_and_refusals() {
     assert_eq!(p.get_by_name("MIS_TAKEOFF_ALT"), Some(9.0));
     assert_eq!(p.get_by_name("MPC_XY_CRUISE"), Some(5.0));
     assert_eq!(p.get_by_name("MAV_SYS_ID"), Some(1.0));
+    // The SITL's defaults, not the firmware table's (the rig's vehicle started on those).
+    assert_eq!(p.get_by_name("EKF2_EN"), Some(1.0));
     assert!(!r.bridge.save_requested);
 
     // Hostile param1: DENIED, no change, no save.
@@ -54,9 +56,9 @@ fn load_reset_save_and_refusals() {
     assert_eq!(storage(&mut r, 1.7), ACCEPTED);
     assert!(std::mem::take(&mut r.bridge.save_requested));
 
-    // Reset: defaults (system id kept), saved by the loop.
+    // Reset: the SITL's defaults (system id kept), saved by the loop.
     assert_eq!(storage(&mut r, 2.0), ACCEPTED);
-    assert_eq!(*r.vehicle.params(), Params::new());
+    assert_eq!(*r.vehicle.params(), sitl_defaults());
     assert!(std::mem::take(&mut r.bridge.save_requested));
 
     // A corrupt file: FAILED, set aside, values unchanged.
