@@ -24,6 +24,8 @@ OFFBOARD = 6 << 16
 LOITER = (4 << 16) | (3 << 24)
 LAND = (4 << 16) | (6 << 24)
 MASK_POSITION = 2552
+# MAV_SYS_STATUS_PREARM_CHECK: set in SYS_STATUS health while the pre-arm checks pass.
+PREARM_CHECK = 0x1000_0000
 RESULTS = {0: "ACCEPTED", 1: "TEMPORARILY_REJECTED", 2: "DENIED", 3: "UNSUPPORTED", 4: "FAILED", 5: "IN_PROGRESS"}
 
 
@@ -112,6 +114,7 @@ def main():
     ap.add_argument("--tol", type=float, default=0.3, help="a corner is reached within this distance, m")
     ap.add_argument("--rate", type=float, default=20.0, help="setpoint rate, Hz")
     ap.add_argument("--leg-timeout", type=float, default=20.0, help="timeout per corner, s")
+    ap.add_argument("--ready-timeout", type=float, default=60.0, help="timeout for the pre-arm checks to pass, s")
     args = ap.parse_args()
     m = mavutil.mavlink
 
@@ -121,6 +124,11 @@ def main():
     v.conn.target_system = v.hb.get_srcSystem()
     log(f"vehicle: system {v.conn.target_system}, autopilot {v.hb.autopilot}")
     v.recv("LOCAL_POSITION_NED", 15, what="a local position")
+    # PX4 (and Octolink, which flies on its EKF by default) passes its pre-arm checks only once the
+    # estimator has converged and the GPS has been good for 10 s after boot.
+    log("waiting for the pre-arm checks (estimator and GPS)")
+    v.recv("SYS_STATUS", args.ready_timeout, cond=lambda s: s.onboard_control_sensors_health & PREARM_CHECK,
+           what="pre-arm checks passing (SYS_STATUS)")
 
     v.conn.mav.param_request_read_send(v.conn.target_system, v.conn.target_component, b"MIS_TAKEOFF_ALT", -1)
     takeoff_alt = v.recv("PARAM_VALUE", 5, cond=lambda p: p.param_id == "MIS_TAKEOFF_ALT").param_value

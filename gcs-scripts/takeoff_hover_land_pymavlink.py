@@ -28,6 +28,10 @@ RESULTS = {0: "ACCEPTED", 1: "TEMPORARILY_REJECTED", 2: "DENIED", 3: "UNSUPPORTE
 LOITER = (4 << 16) | (3 << 24)
 
 
+# MAV_SYS_STATUS_PREARM_CHECK: set in SYS_STATUS health while the pre-arm checks pass.
+PREARM_CHECK = 0x1000_0000
+
+
 class Failure(Exception):
     pass
 
@@ -108,6 +112,7 @@ def main():
     ap.add_argument("--alt", type=float, default=None, help="takeoff altitude above home, m (default: MIS_TAKEOFF_ALT)")
     ap.add_argument("--hover", type=float, default=5.0, help="hover time, s")
     ap.add_argument("--timeout", type=float, default=60.0, help="timeout of the climb and of the landing, s")
+    ap.add_argument("--ready-timeout", type=float, default=60.0, help="timeout for the pre-arm checks to pass, s")
     args = ap.parse_args()
     m = mavutil.mavlink
 
@@ -118,7 +123,11 @@ def main():
     if hb.autopilot != m.MAV_AUTOPILOT_PX4:
         raise Failure(f"not a PX4 autopilot (autopilot={hb.autopilot})")
 
-    log("waiting for a position estimate and home")
+    # PX4 (and Octolink, which flies on its EKF by default) sets home and passes its pre-arm checks
+    # only once the estimator has converged and the GPS has been good for 10 s after boot.
+    log("waiting for the pre-arm checks (estimator and GPS), then home")
+    v.recv("SYS_STATUS", args.ready_timeout, cond=lambda s: s.onboard_control_sensors_health & PREARM_CHECK,
+           what="pre-arm checks passing (SYS_STATUS)")
     v.recv("GLOBAL_POSITION_INT", 15)
     v.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_HOME_POSITION)
     home = v.recv("HOME_POSITION", 10)

@@ -44,6 +44,12 @@ from octolink_testing.pymav import (  # noqa: E402,F401  (re-exported: tests imp
 )
 from octolink_testing.sitl import OctolinkSitl, StartError  # noqa: E402
 
+# The SITL flies on its onboard EKF by default (EKF2_EN 1, as PX4: docs/estimation.md). A test
+# whose subject is not the estimate but a figure finer than the estimate's noise (a hold within
+# 5 cm, a hover disturbed by hostile traffic, the momentum estimator's compensation, the cores
+# compared) flies on the true state with these parameters, and says so.
+TRUE_STATE = {"EKF2_EN": 0}
+
 # Default per-test timeout (pytest-timeout); tests may override with @pytest.mark.timeout(N).
 DEFAULT_TEST_TIMEOUT_S = 150
 
@@ -69,8 +75,10 @@ class Sitl:
     ``gcs_remote``): the plugin then adds --data-dir and --ready-file itself and the ``*_pymavlink``
     strings listen (udpin) on the remote ports as before."""
 
-    def __init__(self, log_dir: Path, name: str = "sitl", args=(), speed_factor: float = 1.0):
+    def __init__(self, log_dir: Path, name: str = "sitl", args=(), speed_factor: float = 1.0,
+                 params: dict[str, float] | None = None):
         self.name = name
+        self.params = params  # set on every vehicle once ready (the plugin's set_params)
         self.workdir = Path(log_dir) / f"octolink-{name}"
         self.api_port = self.gcs_port = 0
         self.api_remote: int | None = None  # a port a udpin client listens on, if a test chose one
@@ -127,7 +135,8 @@ class Sitl:
     def start(self) -> "Sitl":
         try:
             self._sitl = OctolinkSitl.start(self.workdir, binary=self.args[0],
-                                            extra_args=_last_wins(self.args[2:]), name=self.name)
+                                            extra_args=_last_wins(self.args[2:]), name=self.name,
+                                            params=self.params)
         except StartError as e:
             pytest.fail(f"octolink sitl [{self.name}] did not start: {e}", pytrace=False)
         self.proc = self._sitl.proc
@@ -176,11 +185,14 @@ def _last_wins(args: list[str]) -> list[str]:
 
 @pytest.fixture
 def sitl_factory(tmp_path):
-    """Start SITLs: ``sitl_factory(*extra_args, speed_factor=1.0, name="sitl")``."""
+    """Start SITLs: ``sitl_factory(*extra_args, speed_factor=1.0, name="sitl", params=None)``;
+    `params` (name -> value) are set on every vehicle before it returns. The SITL flies on its
+    EKF by default (EKF2_EN 1, as PX4); ``params=TRUE_STATE`` flies on the true state."""
     sitls: list[Sitl] = []
 
-    def make(*args, speed_factor: float = 1.0, name: str | None = None) -> Sitl:
-        s = Sitl(tmp_path, name or f"sitl{len(sitls)}", args, speed_factor)
+    def make(*args, speed_factor: float = 1.0, name: str | None = None,
+             params: dict[str, float] | None = None) -> Sitl:
+        s = Sitl(tmp_path, name or f"sitl{len(sitls)}", args, speed_factor, params)
         sitls.append(s)
         return s.start()
 

@@ -20,7 +20,7 @@ import time
 
 import pytest
 
-from conftest import PX4_MODE, ack_str, mav, mavutil
+from conftest import PX4_MODE, TRUE_STATE, ack_str, mav, mavutil
 
 NAN = math.nan
 ACCEPTED = mav.MAV_RESULT_ACCEPTED
@@ -275,7 +275,9 @@ def flood(ports, stop: threading.Event, counter: list, valid_frame: bytes, rate_
 
 @pytest.mark.timeout(180)
 def test_garbage_flood_while_hovering(sitl_factory, client_factory):
-    sitl = sitl_factory("--stats")  # link counters in the log
+    # Link counters in the log; on the true state: the 0.1 m bound on the hover is below the EKF's
+    # noise, and the subject is what the flood does, not the estimate.
+    sitl = sitl_factory("--stats", params=TRUE_STATE)
     api = client_factory(sitl.api_pymavlink, name="api")
     api.wait_heartbeat()
     gcs = client_factory(sitl.gcs_pymavlink, name="gcs", source_component=190)

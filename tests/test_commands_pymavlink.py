@@ -122,7 +122,10 @@ def test_qgc_takeoff_pause_change_altitude_roi_and_reboot(sitl_factory, client_f
     hb = c.heartbeat()
     assert hb.custom_mode == PX4_MODE["LOITER"] and not c.armed()
     assert abs(c.param_value("MPC_XY_CRUISE") - 4.0) < 1e-6, "parameter lost in the reboot"
-    want(c.command_long(mav.MAV_CMD_GET_HOME_POSITION), ACCEPTED, "GET_HOME_POSITION after reboot")
+    # On the EKF (the default, as PX4) home is set again once the restarted filter has a global
+    # position: GET_HOME_POSITION is DENIED until then (as without a home), then ACCEPTED.
+    c.wait_until(lambda: c.command_long(mav.MAV_CMD_GET_HOME_POSITION).result == ACCEPTED, 30.0,
+                 "GET_HOME_POSITION ACCEPTED after the reboot")
     h = c.recv("HOME_POSITION", 3.0)
     assert abs(h.latitude - round(HOME[0] * 1e7)) <= 20, f"home after reboot not at the spawn point: {h}"
 

@@ -9,7 +9,7 @@ import subprocess
 
 import pytest
 
-from conftest import OCTOLINK_BIN, f32, mav
+from conftest import OCTOLINK_BIN, TRUE_STATE, f32, mav
 from missionlib import (
     MISSION_ACCEPTED,
     STATE_COMPLETE,
@@ -28,8 +28,8 @@ HOLD_S = 5.0
 HOLD_TOL_M = 0.05
 
 
-def _start(octolink_sitl, core: str, client_factory):
-    s = octolink_sitl(speed_factor=SPEED, extra_args=["--core", core])
+def _start(octolink_sitl, core: str, client_factory, params=None):
+    s = octolink_sitl(speed_factor=SPEED, extra_args=["--core", core], params=params)
     assert s.ready.get("core") == core, f"ready file core {s.ready.get('core')!r}"
     c = client_factory(s.pymavlink_url, name=f"api-{core}")
     c.wait_heartbeat()
@@ -39,7 +39,8 @@ def _start(octolink_sitl, core: str, client_factory):
 
 @pytest.mark.parametrize("core", ["f32", "f64"])
 def test_takeoff_hold_land_and_params(octolink_sitl, client_factory, core):
-    _, c = _start(octolink_sitl, core, client_factory)
+    # The cores' hold is compared within HOLD_TOL_M, below the EKF's noise: on the true state.
+    _, c = _start(octolink_sitl, core, client_factory, params=TRUE_STATE)
 
     # PARAM_SET / PARAM_VALUE round trip, exact at f32: FLOAT and an INT32 beyond 2^24 (which an
     # f32 store would round), echoed and read back unchanged.

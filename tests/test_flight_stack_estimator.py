@@ -12,7 +12,7 @@ import math
 import statistics
 import time
 
-from conftest import mav
+from conftest import TRUE_STATE, mav
 
 SPEED = 4.0
 TAKEOFF_ALT_M = 2.5
@@ -73,7 +73,9 @@ def ratio_text(err_off, err_on):
 
 
 def test_payload_hover_error_with_and_without_compensation(sitl_factory, client_factory):
-    s = sitl_factory(speed_factor=SPEED)
+    # On the true state: micrometre errors with the compensation are far below the EKF's noise
+    # (the estimator on the EKF is measured headless, docs/estimation.md).
+    s = sitl_factory(speed_factor=SPEED, params=TRUE_STATE)
     c = client_factory(s.api_pymavlink, name="api")
     c.wait_heartbeat()
     err_off, err_on, mass, f = fly_disturbed(c, "SIM_PAYLOAD_KG", PAYLOAD_KG)
@@ -88,7 +90,9 @@ def test_payload_hover_error_with_and_without_compensation(sitl_factory, client_
 
 
 def test_wind_hover_error_with_and_without_compensation(sitl_factory, client_factory):
-    s = sitl_factory(speed_factor=SPEED)
+    # On the true state: micrometre errors with the compensation are far below the EKF's noise
+    # (the estimator on the EKF is measured headless, docs/estimation.md).
+    s = sitl_factory(speed_factor=SPEED, params=TRUE_STATE)
     c = client_factory(s.api_pymavlink, name="api")
     c.wait_heartbeat()
     err_off, err_on, mass, f = fly_disturbed(c, "SIM_WIND_N", WIND_N_M_S)

@@ -17,7 +17,7 @@
 
 import math
 
-from conftest import int32_to_param_float, mav
+from conftest import TRUE_STATE, int32_to_param_float, mav
 
 SPEED = 3.0
 INJECT = 420  # MAV_CMD_INJECT_FAILURE
@@ -39,7 +39,8 @@ def refused(c, name, value, ptype=9):
 
 
 def test_failure_injection_refusals_and_the_quad_rotor_failure(sitl_factory, client_factory):
-    s = sitl_factory(speed_factor=SPEED)
+    # On the true state: the crash's "on the ground" check reads LOCAL_POSITION_NED to 0.3 m.
+    s = sitl_factory(speed_factor=SPEED, params=TRUE_STATE)
     c = client_factory(s.api_pymavlink, name="api")
     c.wait_heartbeat()
 

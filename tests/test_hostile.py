@@ -28,7 +28,7 @@ import struct
 import time
 
 import pytest
-from conftest import mav, mavutil
+from conftest import TRUE_STATE, mav, mavutil
 
 from pymavlink.dialects.v20 import common as common_v20
 
@@ -237,7 +237,7 @@ def percentile(xs: list[float], q: float) -> float:
 @pytest.mark.timeout(120)
 def test_hostile_link_while_hovering(sitl_factory, client_factory):
     t_start = time.monotonic()
-    sitl = sitl_factory("--stats")
+    sitl = sitl_factory("--stats", params=TRUE_STATE)  # on the true state: see attack_while_hovering
     api = client_factory(sitl.api_pymavlink, name="api")
     api.wait_heartbeat()
     api.target_system = 1
@@ -254,7 +254,7 @@ def test_hostile_swarm_while_hovering(sitl_factory, client_factory):
     as above, and vehicles 2..4, which nobody legitimate addressed, stay alive and disarmed
     (the strangers' targeted frames go to sysid 200, which no vehicle has)."""
     t_start = time.monotonic()
-    sitl = sitl_factory("--vehicles", SWARM_N, "--swarm", "udp:127.0.0.1:0", "--stats")
+    sitl = sitl_factory("--vehicles", SWARM_N, "--swarm", "udp:127.0.0.1:0", "--stats", params=TRUE_STATE)
     port = sitl.api_port
     assert [v.sysid for v in sitl.vehicles] == list(range(1, SWARM_N + 1))
     assert all(v.api_port == port for v in sitl.vehicles)
@@ -282,7 +282,8 @@ def test_hostile_swarm_while_hovering(sitl_factory, client_factory):
 
 def attack_while_hovering(sitl, api, ports: list[int], t_start: float) -> None:
     """Arm and hover `api`'s vehicle at HOVER_ALT_M, run the four phases against `ports`, and
-    assert the vehicle flew through them undisturbed (module doc)."""
+    assert the vehicle flew through them undisturbed (module doc). The callers fly on the true
+    state (TRUE_STATE): "undisturbed" is a drift bound below the EKF's noise."""
     api.arm_and_takeoff(expect_alt=HOVER_ALT_M)
     # HEARTBEAT's 1 Hz cannot be changed (FAILED, as PX4): a stall shows as a HEARTBEAT more than
     # 0.5 s late (gap > 1.5 s), and as a gap over 0.5 s in the 50 Hz ATTITUDE stream.

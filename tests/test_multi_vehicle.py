@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from conftest import HOME, MavClient, Sitl
+from conftest import HOME, TRUE_STATE, MavClient, Sitl
 from missionlib import MavsdkDrone as Drone
 from missionlib import horizontal_distance_m, ned_to_geodetic, wait_for
 
@@ -101,7 +101,8 @@ def test_one_process_per_instance(tmp_path, request):
     request.node._octolink_sitls = sitls
     try:
         for inst in (1, 2):
-            s = Sitl(tmp_path, f"instance{inst}", ["--instance", inst], 1.0)
+            # On the true state: the spawn point is checked to 2 cm, below the EKF's noise.
+            s = Sitl(tmp_path, f"instance{inst}", ["--instance", inst], 1.0, TRUE_STATE)
             sitls.append(s)
             s.start()
         for inst, s in zip((1, 2), sitls):
