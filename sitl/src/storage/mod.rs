@@ -4,6 +4,7 @@
 //!   "set a corrupt file aside" rename (`<name>.corrupt-<unix s>`);
 //! - [`datadir`]: the per-instance data directory layout (`params`, `log/`, `tlog/`, the signing
 //!   record), see `docs/storage.md`;
+//! - [`defaults`]: the realtime SITL's parameter defaults (the table's with its overrides);
 //! - [`params`]: the parameter file (the changed parameters, checksummed text) and its background
 //!   saver, so the real-time loop never waits on a disk;
 //! - [`tlog`]: the QGC/MAVProxy telemetry log (u64 big-endian µs + raw frame), bounded;
@@ -22,6 +23,7 @@
 
 pub mod atomic;
 pub mod datadir;
+pub mod defaults;
 pub mod params;
 pub mod tlog;
 pub mod ulog;

@@ -27,7 +27,8 @@
 //! the standard library and [`super::atomic`].
 
 use super::atomic::{set_aside, write_atomic};
-use firmware::params::{ParamId, ParamType, Params};
+pub use super::defaults::{sitl_defaults, SITL_DEFAULT_OVERRIDES};
+use firmware::params::{ParamType, Params};
 use std::fmt::Write as _;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -75,24 +76,6 @@ impl std::fmt::Display for ParamFileError {
 }
 
 impl std::error::Error for ParamFileError {}
-
-/// The realtime SITL's defaults that differ from the firmware table's (the table's stay those of
-/// the headless runs and the firmware tests): (parameter, value in its unit).
-/// - EKF2_EN 1: PX4 flies on EKF2 (its EKF2_EN defaults to 1), so the SITL's vehicle flies, arms and
-///   reports telemetry on its onboard estimate from the sensor models (`docs/estimation.md`).
-pub const SITL_DEFAULT_OVERRIDES: [(ParamId, f64); 1] = [(ParamId::Ekf2En, 1.0)];
-
-/// The realtime SITL's parameter defaults: the firmware table's with [`SITL_DEFAULT_OVERRIDES`].
-/// What a SITL vehicle starts with before its data directory's file is applied, what
-/// MAV_CMD_PREFLIGHT_STORAGE's reset restores, and what the file is written relative to.
-pub fn sitl_defaults() -> Params {
-    let mut p = Params::new();
-    for (id, v) in SITL_DEFAULT_OVERRIDES {
-        // In range by construction (tested).
-        let _ = p.set_id(id, v);
-    }
-    p
-}
 
 /// The text of a parameter file for `params`: the values that differ from [`sitl_defaults`].
 pub fn encode(params: &Params) -> String {
@@ -413,7 +396,9 @@ mod tests {
         let store = ParamStore::new(dir.path().join("params"));
         store.save(&p).unwrap();
         assert_eq!(store.load().unwrap(), (p, 1));
-        assert!(listing(store.path()).unwrap().contains("EKF2_EN 0 (default 1)"));
+        assert!(listing(store.path())
+            .unwrap()
+            .contains("EKF2_EN 0 (default 1)"));
     }
 
     #[test]

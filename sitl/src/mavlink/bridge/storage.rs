@@ -10,8 +10,8 @@
 
 use super::Bridge;
 use crate::mavlink::context::LinkCtx;
-use ::mavlink::dialects::common::{MavResult, MavSeverity};
 use crate::storage::params::sitl_defaults;
+use ::mavlink::dialects::common::{MavResult, MavSeverity};
 use firmware::params::{ParamId, Params};
 
 impl Bridge {
