@@ -15,7 +15,7 @@ const PAINT: u32 = 0xCCCC_CCCC;
 /// SysTick counting down from 2^24 - 1 at the core clock, extended to 32 bits in software.
 /// Under `-icount shift=0` QEMU advances the clock by 1 ns per instruction, so one count is a
 /// fixed number of instructions: 40 on mps2-an386 (25 MHz SysTick clock), calibrated at start
-/// against 20 000 `nop`s and printed. Counts are returned in instructions (resolution 40).
+/// against a loop of 20 000 instructions and printed. Counts are returned in instructions (resolution 40).
 struct SysTickCounter {
     last: u32,
     total: u32,
@@ -34,8 +34,20 @@ impl SysTickCounter {
             instr_per_count: 1,
         };
         let c0 = c.now();
-        // SAFETY: `nop` has no effect.
-        unsafe { core::arch::asm!(".rept 20000", "nop", ".endr", options(nomem, nostack)) };
+        // A loop of CALIBRATION_NOPS / 2 passes of two instructions (`subs`, `bne`), plus the
+        // `movw`: 20,001 instructions in 8 bytes of flash (20,000 `nop`s in a row took 40 kB).
+        // SAFETY: only the scratch register is written; no memory, no stack.
+        unsafe {
+            core::arch::asm!(
+                "movw {n}, #{passes}",
+                "2:",
+                "subs {n}, {n}, #1",
+                "bne 2b",
+                n = out(reg) _,
+                passes = const CALIBRATION_NOPS / 2,
+                options(nomem, nostack),
+            )
+        };
         let counts = c.now().wrapping_sub(c0);
         c.instr_per_count = (CALIBRATION_NOPS + counts / 2)
             .checked_div(counts)
@@ -45,7 +57,7 @@ impl SysTickCounter {
     }
 }
 
-/// Length of the calibration run, instructions.
+/// Length of the calibration run, instructions (a counted loop, two instructions a pass).
 const CALIBRATION_NOPS: u32 = 20_000;
 
 impl Counter for SysTickCounter {
@@ -231,7 +243,7 @@ fn main() -> ! {
 
     l.str("SysTick: ")
         .num(u64::from(counter.instr_per_count))
-        .str(" instructions per count (20000 nop), figures below in instructions");
+        .str(" instructions per count (a 20000-instruction loop), figures below in instructions");
     l.send(&mut console);
     primitive_costs(&mut counter, &mut console);
 

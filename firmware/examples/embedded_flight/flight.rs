@@ -265,7 +265,9 @@ pub fn fly<C: Counter>(
     report
 }
 
-/// A line of text built without `core::fmt`.
+/// A line of text built without `core::fmt`. Its methods stay out of line (`#[inline(never)]`):
+/// inlined at each of the ~100 places that print, they took ~15 kB of flash at opt-level 3
+/// (docs/embedded.md, "Flash").
 pub struct Line {
     buf: [u8; 160],
     len: usize,
@@ -281,6 +283,7 @@ impl Line {
     }
 
     /// Append `s` (cut at the buffer's end).
+    #[inline(never)]
     pub fn str(&mut self, s: &str) -> &mut Self {
         for &b in s.as_bytes() {
             if let Some(slot) = self.buf.get_mut(self.len) {
@@ -292,6 +295,7 @@ impl Line {
     }
 
     /// Append `n` in decimal.
+    #[inline(never)]
     pub fn num(&mut self, n: u64) -> &mut Self {
         let mut digits = [0u8; 20];
         let mut i = digits.len();
@@ -324,6 +328,7 @@ impl Line {
     }
 
     /// Write the line and a newline to `console`, and empty it.
+    #[inline(never)]
     pub fn send(&mut self, console: &mut impl Console) {
         self.str("\n");
         console.write(self.buf.get(..self.len).unwrap_or(&[]));
@@ -336,6 +341,7 @@ impl Line {
 ///
 /// `budget`: the flight is one of issue 14's budget flights (EKF2_EN = 0); otherwise its figures
 /// are printed and no budget applies.
+#[inline(never)]
 pub fn print_report<C: Counter>(
     name: &str,
     r: &FlightReport,

@@ -180,8 +180,11 @@ pub(super) fn masked_pseudo_inverse(g: &Effectiveness, mask: u16, rotor_count: u
         .map(|inv| {
             let p3: SMatrix<Real, MAX_ROTORS, 3> = g3.transpose() * inv;
             let mut p = PseudoInverse::zeros();
-            for k in 0..3 {
-                p.set_column(k, &(p3.column(k) * d[k]));
+            // Column k scaled by d[k] in place (`column(k) * d[k]` builds an owned copy of a
+            // view through an iterator whose length check survives in the LTO embedded build).
+            p.fixed_columns_mut::<3>(0).copy_from(&p3);
+            for (k, &dk) in d.iter().take(3).enumerate() {
+                p.column_mut(k).scale_mut(dk);
             }
             p
         })

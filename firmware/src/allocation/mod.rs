@@ -85,6 +85,17 @@ pub type PseudoInverse = SMatrix<Real, MAX_ROTORS, 4>;
 /// One value per rotor slot.
 type RotorVec = SVector<Real, MAX_ROTORS>;
 
+/// Column `k` (0..4) of `m`, one entry per rotor. Copied in place: `column(k).into_owned()`
+/// goes through an iterator whose length check survives in the LTO embedded build (a panic path,
+/// docs/embedded.md). A `k` out of range gives zeros (no caller passes one).
+fn rotor_column(m: &PseudoInverse, k: usize) -> RotorVec {
+    let mut v = RotorVec::zeros();
+    if k < m.ncols() {
+        v.copy_from(&m.column(k));
+    }
+    v
+}
+
 /// Tolerance on the box, relative to u_max, for rounding in `G^+ G u`.
 const BOX_TOL_REL: Real = 64.0 * Real::EPSILON;
 
@@ -185,7 +196,7 @@ impl Allocator {
         let all = mask == all_rotors_mask(rotor_count);
         let desat = if all { m.pinv } else { m.desat };
         let yaw_last = !all && authority == Authority::Full;
-        let m_thrust: RotorVec = desat.column(0).into_owned();
+        let m_thrust = rotor_column(&desat, 0);
 
         // Airframe's limit fields are public; sanitise rather than trust them.
         let w_lo = airframe.omega_min_rad_s;
@@ -321,7 +332,7 @@ impl Allocator {
         // 3. Yaw, scaled by beta. Thrust first: the shift closest to zero, between 0 and the
         //    roll/pitch shift, for which some beta in [0, 1] fits (yaw can make room that
         //    roll/pitch alone lacked); then the largest beta at that shift.
-        let yaw_dir: RotorVec = self.desat.column(3).into_owned();
+        let yaw_dir = rotor_column(&self.desat, 3);
         let yaw_of = |trial: &RotorVec| -> RotorVec {
             if self.yaw_last {
                 // Yaw still missing after thrust/roll/pitch (which may have produced some).

@@ -176,7 +176,8 @@ impl Ekf {
             return Some(EstimatorFail::NoHeadingReference);
         }
         let l = &self.preflight_lpf;
-        let over = |k: usize| l[k] > PREFLIGHT_LIMITS[k];
+        // `get`: no bounds-check panic path survives at opt-level "s" (docs/embedded.md).
+        let over = |k: usize| matches!((l.get(k), PREFLIGHT_LIMITS.get(k)), (Some(v), Some(lim)) if v > lim);
         let order = [
             (0, EstimatorFail::HeadingInvalid),
             (1, EstimatorFail::HorizontalVelocityUnstable),

@@ -106,12 +106,13 @@ impl Ekf {
 
     /// Reset error states `i..i+n` to a new uncertainty `var` with no correlation (PX4 resets).
     pub(super) fn reset_cov(&mut self, i: usize, n: usize, var: Real) {
-        for k in i..i + n {
-            for j in 0..N_STATES {
-                self.p[(k, j)] = 0.0;
-                self.p[(j, k)] = 0.0;
+        // Only indices inside P (`k < N_STATES`): no bounds-check panic path (docs/embedded.md).
+        for k in i..(i + n).min(N_STATES) {
+            self.p.row_mut(k).fill(0.0);
+            self.p.column_mut(k).fill(0.0);
+            if let Some(d) = self.p.get_mut((k, k)) {
+                *d = var;
             }
-            self.p[(k, k)] = var;
         }
     }
 

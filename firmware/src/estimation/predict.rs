@@ -80,7 +80,11 @@ impl Ekf {
         ];
         for (i, n, var) in q {
             for k in i..i + n {
-                next[(k, k)] += var * t * t;
+                // `get_mut`: no bounds-check panic path at opt-level "s" (the ranges are in
+                // 0..N_STATES; docs/embedded.md).
+                if let Some(d) = next.get_mut((k, k)) {
+                    *d += var * t * t;
+                }
             }
         }
         self.p = next;
