@@ -180,6 +180,10 @@ impl Ekf {
 
     /// One control step: predict with the IMU sample (if any), fuse the other samples. `landed`
     /// (the commander's land detector) selects the constant-position noise when not aided.
+    ///
+    /// Out of line: inlined into the step (whole-program LTO, docs/embedded.md "Flash") its
+    /// ~4 kB frame joined the stack of every step, EKF on or off.
+    #[inline(never)]
     pub fn update(&mut self, frame: &SensorFrame, p: &Params, landed: bool) {
         if let Some(r) = frame.mag_ref_ned_gauss {
             if r.iter().all(|c| c.is_finite()) && r.xy().norm() > 1e-3 {
