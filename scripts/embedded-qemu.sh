@@ -6,7 +6,11 @@
 #   in the embedded build (the link-time check, always on);
 #   non-zero if a met budget regresses (the control-loop stack <= 8 KiB, always on);
 #   with OCTOLINK_EMBEDDED_TARGETS=enforce, also if issue 14's other budgets are not met (step
-#   <= 5,000 instructions in flight, start-up stack <= 8 KiB): not met yet, see docs/embedded.md.
+#   <= 5,000 instructions in flight, start-up stack <= 8 KiB, flash <= 96 KiB at opt-level 3 and
+#   <= 64 KiB at "s"): not met yet, see docs/embedded.md.
+# The board builds use the `embedded` profile (Cargo.toml: release + fat LTO, one codegen unit,
+# abort) and, for the opt-level "s" flash figure and its link-time panic check, `embedded-s`.
+# Flash = .vector_table + .text + .rodata of the link-check build (no panic report, no core::fmt).
 # Usage: scripts/embedded-qemu.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,11 +25,11 @@ rustup target add thumbv7em-none-eabihf >/dev/null
 echo "-- host: the example's flight in f32"
 cargo run --quiet --release -p firmware-f32 --example embedded_flight
 
-echo "-- QEMU mps2-an386 (Cortex-M4F), -icount shift=0"
+echo "-- QEMU mps2-an386 (Cortex-M4F), -icount shift=0, profile embedded (opt-level 3)"
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
 set +e
-OCTOLINK_PANIC_REPORT=1 timeout 300 cargo run --quiet --release -p firmware-f32 \
+OCTOLINK_PANIC_REPORT=1 timeout 300 cargo run --quiet --profile embedded -p firmware-f32 \
   --target thumbv7em-none-eabihf --example embedded_flight | tee "$log"
 set -e
 grep -q "^embedded_flight: flights PASS" "$log" || { echo "embedded flight FAILED"; exit 1; }
@@ -33,15 +37,37 @@ grep -q "^embedded_flight: flights PASS" "$log" || { echo "embedded flight FAILE
 grep -q "^embedded_flight: enforced budgets .* PASS" "$log" ||
   { echo "an enforced budget (control-loop stack) is exceeded"; exit 1; }
 
-elf="${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf/release/examples/embedded_flight"
-echo "-- sections of $elf (text+rodata = flash, data+bss = static RAM)"
-readelf -SW "$elf" | grep -E " \.(vector_table|text|rodata|data|bss|uninit) "
-
-echo "-- link-time check: no panic path may survive (the default panic handler is an undefined symbol)"
-cargo build --quiet --release -p firmware-f32 --target thumbv7em-none-eabihf --example embedded_flight \
-  || { echo "a panic path survives in the embedded build (docs/embedded.md)"; exit 1; }
+# Flash budgets, bytes (issue 14), per profile. A profile listed in FLASH_ENFORCED fails the run
+# when over its budget; the others are printed (and fail only with OCTOLINK_EMBEDDED_TARGETS=
+# enforce). None is met yet (docs/embedded.md, "Flash"): add a profile here once it is.
+declare -A FLASH_BUDGET_B=([embedded]=$((96 * 1024)) [embedded-s]=$((64 * 1024)))
+FLASH_ENFORCED=""
+flash_unmet=0
+for profile in embedded embedded-s; do
+  echo "-- link-time check, profile $profile: no panic path may survive (the default panic handler is an undefined symbol)"
+  cargo build --quiet --profile "$profile" -p firmware-f32 --target thumbv7em-none-eabihf \
+    --example embedded_flight ||
+    { echo "a panic path survives in the embedded build, profile $profile (docs/embedded.md)"; exit 1; }
+  elf="${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf/$profile/examples/embedded_flight"
+  echo "-- sections of $elf (vector_table+text+rodata = flash, data+bss = static RAM)"
+  readelf -SW "$elf" | grep -E " \.(vector_table|text|rodata|data|bss|uninit) "
+  flash_b=0
+  while read -r _ size_hex; do
+    flash_b=$((flash_b + 16#$size_hex))
+  done < <(readelf -SW "$elf" | sed 's/^ *\[ *[0-9]*\] *//' |
+    awk '$1 ~ /^\.(vector_table|text|rodata)$/ { print $1, $5 }')
+  budget_b=${FLASH_BUDGET_B[$profile]}
+  if [ "$flash_b" -le "$budget_b" ]; then verdict=met; else verdict="NOT MET"; fi
+  echo "flash ($profile): $flash_b B, budget $budget_b B: $verdict"
+  if [ "$verdict" != met ]; then
+    case " $FLASH_ENFORCED " in
+      *" $profile "*) echo "the enforced flash budget of profile $profile is exceeded"; exit 1 ;;
+    esac
+    flash_unmet=1
+  fi
+done
 
 if [ "${OCTOLINK_EMBEDDED_TARGETS:-}" = "enforce" ]; then
-  grep -q "targets MET" "$log" || { echo "issue 14's budgets NOT MET"; exit 1; }
+  grep -q "targets MET" "$log" && [ "$flash_unmet" = 0 ] || { echo "issue 14's budgets NOT MET"; exit 1; }
 fi
-echo "embedded example: flights pass, no panic path"
+echo "embedded example: flights pass, no panic path (opt-level 3 and s)"
