@@ -37,6 +37,25 @@ grep -q "^embedded_flight: flights PASS" "$log" || { echo "embedded flight FAILE
 grep -q "^embedded_flight: enforced budgets .* PASS" "$log" ||
   { echo "an enforced budget (control-loop stack) is exceeded"; exit 1; }
 
+# Flash of an ELF, bytes: .vector_table + .text + .rodata.
+flash_of() {
+  local total=0 size_hex
+  while read -r _ size_hex; do
+    total=$((total + 16#$size_hex))
+  done < <(readelf -SW "$1" | sed 's/^ *\[ *[0-9]*\] *//' |
+    awk '$1 ~ /^\.(vector_table|text|rodata)$/ { print $1, $5 }')
+  echo "$total"
+}
+# The additional configuration of a minimal board (default features off: no parameter
+# descriptions); printed, no budget: the headline figures below are the full core (built after
+# it, so the ELFs left in target/ are the full core's).
+echo "-- profile embedded, --no-default-features (a minimal board's configuration)"
+cargo build --quiet --profile embedded --no-default-features -p firmware-f32 \
+  --target thumbv7em-none-eabihf --example embedded_flight ||
+  { echo "a panic path survives in the embedded build without default features"; exit 1; }
+echo "flash (embedded, --no-default-features): $(flash_of \
+  "${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf/embedded/examples/embedded_flight") B (no budget)"
+
 # Flash budgets, bytes (issue 14), per profile. A profile listed in FLASH_ENFORCED fails the run
 # when over its budget; the others are printed (and fail only with OCTOLINK_EMBEDDED_TARGETS=
 # enforce). None is met yet (docs/embedded.md, "Flash"): add a profile here once it is.
@@ -51,11 +70,7 @@ for profile in embedded embedded-s; do
   elf="${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf/$profile/examples/embedded_flight"
   echo "-- sections of $elf (vector_table+text+rodata = flash, data+bss = static RAM)"
   readelf -SW "$elf" | grep -E " \.(vector_table|text|rodata|data|bss|uninit) "
-  flash_b=0
-  while read -r _ size_hex; do
-    flash_b=$((flash_b + 16#$size_hex))
-  done < <(readelf -SW "$elf" | sed 's/^ *\[ *[0-9]*\] *//' |
-    awk '$1 ~ /^\.(vector_table|text|rodata)$/ { print $1, $5 }')
+  flash_b=$(flash_of "$elf")
   budget_b=${FLASH_BUDGET_B[$profile]}
   if [ "$flash_b" -le "$budget_b" ]; then verdict=met; else verdict="NOT MET"; fi
   echo "flash ($profile): $flash_b B, budget $budget_b B: $verdict"

@@ -37,7 +37,8 @@ pub struct ParamDef {
     pub max: f64,
     /// Value after boot / reset.
     pub default: f64,
-    /// One-line description; enum values are listed in it.
+    /// One-line description; enum values are listed in it. "" without the default feature
+    /// `param-descriptions` (a board that leaves the text out of its flash).
     pub description: &'static str,
 }
 

@@ -29,7 +29,7 @@ macro_rules! param_table {
                 min: $min,
                 max: $max,
                 default: $default,
-                description: $desc,
+                description: if cfg!(feature = "param-descriptions") { $desc } else { "" },
             },
         )*];
     };
