@@ -268,6 +268,20 @@ mod tests {
         );
     }
 
+    /// The `param-descriptions` feature (default on) keeps every description; without it
+    /// (a minimal board, docs/embedded.md) every description is empty and nothing else changes.
+    #[test]
+    fn descriptions_follow_the_feature() {
+        for d in PARAM_DEFS.iter() {
+            if cfg!(feature = "param-descriptions") {
+                assert!(d.description.len() > 5, "{}", d.name);
+            } else {
+                assert!(d.description.is_empty(), "{}", d.name);
+            }
+            assert!(!d.name.is_empty());
+        }
+    }
+
     #[test]
     fn defaults_are_in_range_and_round_trip() {
         let p = Params::new();
