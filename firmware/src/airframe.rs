@@ -65,6 +65,21 @@ const IRIS_RADIUS_M: Real = 0.12;
 const IRIS_OMEGA_MAX: Real = 1100.0;
 
 impl Airframe {
+    /// No rotors (speed limits 0 rad/s): the placeholder of an unconfigured vehicle
+    /// (`Vehicle::empty`). Its allocator refuses every wrench, so it commands 0 rad/s.
+    pub const UNCONFIGURED: Self = Self {
+        rotors: [Rotor {
+            position_frd_m: [0.0; 3],
+            spin: 1,
+            c_t: 0.0,
+            c_q: 0.0,
+            radius_m: 0.0,
+        }; MAX_ROTORS],
+        rotor_count: 0,
+        omega_min_rad_s: 0.0,
+        omega_max_rad_s: 0.0,
+    };
+
     /// Build from a rotor list and speed limits; checks every value and the rank of G.
     pub fn new(
         rotors: &[Rotor],

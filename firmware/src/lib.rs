@@ -23,6 +23,15 @@ pub type Vec3 = nalgebra::Vector3<Real>;
 /// A 3x3 matrix of [`Real`].
 pub type Mat3 = nalgebra::Matrix3<Real>;
 
+/// The zero `R x C` matrix of [`Real`], usable in `const` items (nalgebra's `zeros()` is not a
+/// `const fn`); the constructors of `Vehicle::empty` use it.
+pub const fn const_zeros<const R: usize, const C: usize>() -> nalgebra::SMatrix<Real, R, C> {
+    nalgebra::SMatrix::from_array_storage(nalgebra::ArrayStorage([[0.0; R]; C]))
+}
+
+/// The 3x3 identity of [`Real`], usable in `const` items.
+pub const MAT3_IDENTITY: Mat3 = Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+
 /// Standard gravity used throughout, m/s^2 (the seed's g = 9.81).
 pub const GRAVITY_M_S2: Real = 9.81;
 

@@ -17,12 +17,12 @@ pub struct VehicleState {
 
 impl VehicleState {
     /// At rest at `pos_ned_m`, level, facing north.
-    pub fn at_rest(pos_ned_m: Vec3) -> Self {
+    pub const fn at_rest(pos_ned_m: Vec3) -> Self {
         Self {
             pos_ned_m,
-            vel_ned_m_s: Vec3::zeros(),
-            rot_frd_to_ned: Mat3::identity(),
-            rate_frd_rad_s: Vec3::zeros(),
+            vel_ned_m_s: crate::const_zeros(),
+            rot_frd_to_ned: crate::MAT3_IDENTITY,
+            rate_frd_rad_s: crate::const_zeros(),
         }
     }
 }
@@ -37,6 +37,12 @@ pub struct Wrench {
 }
 
 impl Wrench {
+    /// No thrust, no torque (the `Default`, as a `const`).
+    pub const ZERO: Self = Self {
+        thrust_n: 0.0,
+        torque_frd_nm: crate::const_zeros(),
+    };
+
     /// The wrench as the column [u_T, tau_x, tau_y, tau_z] of seed eq. (2).
     pub fn as_vector(&self) -> nalgebra::Vector4<Real> {
         nalgebra::Vector4::new(

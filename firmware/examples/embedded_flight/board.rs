@@ -2,7 +2,7 @@
 //! measurement, and the panic handler that makes a surviving panic path a link error.
 
 use crate::flight::{self, Console, Counter, Line};
-use core::mem::{size_of, MaybeUninit};
+use core::mem::size_of;
 use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::entry;
 use firmware::vehicle::Vehicle;
@@ -89,7 +89,9 @@ fn stack_used_b() -> u32 {
 }
 
 /// Instructions of one call of the maths primitives the core uses (libm's and
-/// `firmware::fastmath`'s), on an argument the optimiser cannot see.
+/// `firmware::fastmath`'s), on an argument the optimiser cannot see. Out of line, so that its
+/// locals (an allocator, an estimator, a controller) are not part of `main`'s frame.
+#[inline(never)]
 fn primitive_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
     use core::hint::black_box;
     use firmware::fastmath;
@@ -205,20 +207,21 @@ fn repaint_stack() {
     }
 }
 
-/// The core's vehicle, in a static (docs/embedded.md, "Static placement"): `.bss`, written in
-/// place by `Vehicle::new` at start-up.
-static mut VEHICLE: MaybeUninit<Vehicle> = MaybeUninit::uninit();
+/// The core's vehicle, in a static (docs/embedded.md, "Putting the core on a board"):
+/// `Vehicle::empty()` is a `const fn`, so the static is valid from reset (its image is in
+/// `.data`, copied from flash by cortex-m-rt) and nothing large is ever built on the stack.
+static mut VEHICLE: Vehicle = Vehicle::empty();
 
-/// Build the vehicle for `model` into [`VEHICLE`] (out of line: its temporaries leave the stack
-/// when it returns).
+/// Configure [`VEHICLE`] for `model`, in place (`Vehicle::configure` writes member by member, so
+/// the stack carries only the largest member being set, not the vehicle).
 #[inline(never)]
 fn init_vehicle(model: &firmware::vehicle::VehicleModel, ekf: bool) -> &'static mut Vehicle {
     // SAFETY: single-threaded, no interrupt touches VEHICLE, and the caller drops the previous
-    // reference before calling again; `write` drops nothing (Vehicle has no Drop).
+    // reference before calling again, so this is the only reference to it.
     #[allow(static_mut_refs)]
-    unsafe {
-        VEHICLE.write(Vehicle::new(*model, flight::flight_params(ekf)))
-    }
+    let vehicle = unsafe { &mut VEHICLE };
+    vehicle.configure(*model, flight::flight_params(ekf));
+    vehicle
 }
 
 #[entry]
@@ -234,10 +237,13 @@ fn main() -> ! {
         .str(" instructions per count (20000 nop), figures below in instructions");
     l.send(&mut console);
     primitive_costs(&mut counter, &mut console);
+    // The start-up figure is the vehicle's (main's frame + `init_vehicle`), not the cost
+    // measurements' above: paint their stack again.
+    repaint_stack();
 
     // `flights`: both airframes flew the script; `targets`: issue 14's budgets held.
     let (mut flights, mut targets) = (true, true);
-    // Stack peaks: start-up (Vehicle::new included) and the control loop alone.
+    // Stack peaks: start-up (`Vehicle::configure` on the static) and the control loop alone.
     // The loop peak of the EKF flight (EKF2_EN = 1) is kept apart: the budget is of the others.
     let (mut init_stack_b, mut loop_stack_b, mut ekf_loop_stack_b) = (0u32, 0u32, 0u32);
     for (name, model, ekf) in crate::flights() {
@@ -275,7 +281,7 @@ fn main() -> ! {
         .num(u64::from(ekf_loop_stack_b))
         .str(" bytes");
     l.send(&mut console);
-    l.str("stack used at start-up (Vehicle::new into the static): ")
+    l.str("stack used at start-up (Vehicle::configure on the static): ")
         .num(u64::from(init_stack_b))
         .str(" bytes, budget ")
         .num(u64::from(STACK_BUDGET_B))
@@ -287,7 +293,7 @@ fn main() -> ! {
     l.send(&mut console);
     l.str("size_of::<Vehicle>(): ")
         .num(size_of::<Vehicle>() as u64)
-        .str(" bytes (static, .bss)");
+        .str(" bytes (static, .data)");
     l.send(&mut console);
     targets &= loop_stack_b <= STACK_BUDGET_B && init_stack_b <= STACK_BUDGET_B;
     // The budgets met so far, which CI enforces by default (scripts/embedded-qemu.sh greps this

@@ -168,6 +168,25 @@ pub struct Allocation {
 }
 
 impl Allocator {
+    /// The allocator of [`Airframe::UNCONFIGURED`] (no rotors): it refuses every request
+    /// (`full_rank` false), so it commands 0 rad/s. A `const`, for `Vehicle::empty`.
+    pub const UNCONFIGURED: Self = Self {
+        airframe: Airframe::UNCONFIGURED,
+        g: crate::const_zeros(),
+        g_pinv: crate::const_zeros(),
+        desat: crate::const_zeros(),
+        yaw_last: false,
+        m_thrust: crate::const_zeros(),
+        rotor_count: 0,
+        u_min: 0.0,
+        u_max: 0.0,
+        thrust_lo_n: 0.0,
+        thrust_hi_n: 0.0,
+        full_rank: false,
+        mask: 0,
+        authority: Authority::None,
+    };
+
     /// Precompute G, G^+ and the limits of `airframe`, every rotor healthy.
     pub fn new(airframe: &Airframe) -> Self {
         Self::with_mask(airframe, all_rotors_mask(airframe.rotor_count()))

@@ -39,7 +39,7 @@ impl FailsafeAction {
 
 /// Latched failsafe conditions (each reports its event once per occurrence) and the failsafe
 /// action in effect.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct FailsafeState {
     /// The action in effect (`None`: no failsafe, or the user took over with a request).
     pub(super) action: Option<FailsafeAction>,
@@ -55,6 +55,25 @@ pub(super) struct FailsafeState {
     pub(super) bat_emerg: bool,
     /// Outside the fence zones or GF_MAX_HOR_DIST / GF_MAX_VER_DIST (maybe predicted).
     pub(super) gf_breach: bool,
+}
+
+impl FailsafeState {
+    /// No failsafe, nothing latched (a `const`: `Commander::new`).
+    pub(super) const NEW: Self = Self {
+        action: None,
+        manual_lost: false,
+        dl_lost: false,
+        bat_low: false,
+        bat_crit: false,
+        bat_emerg: false,
+        gf_breach: false,
+    };
+}
+
+impl Default for FailsafeState {
+    fn default() -> Self {
+        Self::NEW
+    }
 }
 
 impl Commander {

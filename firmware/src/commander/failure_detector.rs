@@ -57,7 +57,7 @@ pub struct FailureReport {
 }
 
 /// Detector state (per-rotor timers, the attitude hysteresis, the latched motor failures).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FailureDetector {
     roll_since_s: Option<Real>,
     pitch_since_s: Option<Real>,
@@ -90,10 +90,23 @@ impl LimitTrig {
     }
 }
 
+impl Default for FailureDetector {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl FailureDetector {
-    /// Nothing detected.
-    pub fn new() -> Self {
-        Self::default()
+    /// Nothing detected (a `const fn`: `Vehicle::empty`).
+    pub const fn new() -> Self {
+        Self {
+            roll_since_s: None,
+            pitch_since_s: None,
+            attitude_flag: false,
+            off_since_s: [None; MAX_ROTORS],
+            failed_mask: 0,
+            limit_trig: None,
+        }
     }
 
     /// Rotors declared failed so far (bit i = rotor i), latched.

@@ -41,7 +41,7 @@ pub struct FollowTarget {
 }
 
 /// The commander's Follow Me state.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct FollowState {
     /// Last report and when it arrived, s.
     last: Option<(Real, FollowTarget)>,
@@ -51,6 +51,22 @@ pub(super) struct FollowState {
     heading: Real,
     /// Target velocity estimated from successive reports (when they carry none), NED, m/s.
     vel_est: Vec3,
+}
+
+impl FollowState {
+    /// No target yet (a `const`: `Commander::new`).
+    pub(super) const NEW: Self = Self {
+        last: None,
+        filtered: None,
+        heading: 0.0,
+        vel_est: Vec3::new(0.0, 0.0, 0.0),
+    };
+}
+
+impl Default for FollowState {
+    fn default() -> Self {
+        Self::NEW
+    }
 }
 
 impl Commander {

@@ -198,13 +198,13 @@ impl Default for Commander {
 }
 
 impl Commander {
-    /// Disarmed, Hold, landed, no home yet.
-    pub fn new() -> Self {
+    /// Disarmed, Hold, landed, no home yet (a `const fn`: `Vehicle::empty`).
+    pub const fn new() -> Self {
         Self {
             armed: false,
             mode: FlightMode::Hold,
             mode_after_disarm: FlightMode::Hold,
-            failsafe: FailsafeState::default(),
+            failsafe: FailsafeState::NEW,
             home: None,
             armed_at_s: 0.0,
             has_taken_off: false,
@@ -221,20 +221,20 @@ impl Commander {
             mission_climb: false,
             takeoff_alt_req: None,
             auto: AutoGoal {
-                pos: Vec3::zeros(),
+                pos: Vec3::new(0.0, 0.0, 0.0),
                 yaw: 0.0,
                 speed_xy: 0.0,
                 climb: 0.0,
             },
-            land_xy: Vec2::zeros(),
+            land_xy: Vec2::new(0.0, 0.0),
             land_yaw: 0.0,
             rtl_phase: RtlPhase::Climb,
-            rtl_dest_ne_m: Vec2::zeros(),
+            rtl_dest_ne_m: Vec2::new(0.0, 0.0),
             shaper: None,
             events: EventQueue::new(),
             terminated: false,
             orbit: OrbitStatus {
-                center_ned_m: Vec2::zeros(),
+                center_ned_m: Vec2::new(0.0, 0.0),
                 z_ned_m: 0.0,
                 radius_m: orbit::ORBIT_DEFAULT_RADIUS_M,
                 speed_m_s: orbit::ORBIT_DEFAULT_SPEED_M_S,
@@ -242,7 +242,7 @@ impl Commander {
                 initial_yaw_rad: 0.0,
                 approaching: true,
             },
-            follow: follow::FollowState::default(),
+            follow: follow::FollowState::NEW,
             roi: None,
             speed_override: None,
         }

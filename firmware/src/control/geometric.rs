@@ -188,7 +188,7 @@ impl GeometricController {
 
     /// A controller for [`Self::attitude_control`] alone (the inner loop has no tilt limit, so
     /// nothing is cached).
-    pub(crate) fn inner_loop(params: GeometricParams) -> Self {
+    pub(crate) const fn inner_loop(params: GeometricParams) -> Self {
         Self {
             params,
             tilt_tan: None,

@@ -10,7 +10,7 @@ use crate::{Real, Vec3};
 /// Entries kept: 32 x 10 ms = 320 ms (GPS latency 100-200 ms, EKF2_GPS_DELAY 110 ms).
 pub const DELAY_BUFFER_LEN: usize = 32;
 
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 struct Entry {
     t_s: Real,
     pos_ned_m: Vec3,
@@ -28,9 +28,13 @@ pub struct DelayBuffer {
 
 impl DelayBuffer {
     /// Empty.
-    pub fn new() -> Self {
+    pub const fn new() -> Self {
         Self {
-            entries: [Entry::default(); DELAY_BUFFER_LEN],
+            entries: [Entry {
+                t_s: 0.0,
+                pos_ned_m: crate::const_zeros(),
+                vel_ned_m_s: crate::const_zeros(),
+            }; DELAY_BUFFER_LEN],
             head: 0,
             len: 0,
         }

@@ -79,13 +79,25 @@ impl EstimatorFail {
 }
 
 /// Local position validity with PX4's hysteresis.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub struct PositionValidity {
     valid: bool,
     last_fail_s: Real,
 }
 
+impl Default for PositionValidity {
+    fn default() -> Self {
+        Self::NEW
+    }
+}
+
 impl PositionValidity {
+    /// Not valid, no failure yet (a `const`: `Estimation::new`).
+    pub const NEW: Self = Self {
+        valid: false,
+        last_fail_s: 0.0,
+    };
+
     /// Update with this step's raw validity and eph at filter time `t_s`; returns the validity.
     pub fn update(&mut self, t_s: Real, xy_valid: bool, eph_m: Real) -> bool {
         let limit = if self.valid {

@@ -69,21 +69,26 @@ pub struct Nominal {
     pub baro_offset_m: Real,
 }
 
+impl Nominal {
+    /// Level, at home, at rest, no biases (a `const`: `Ekf::new`).
+    pub const NEW: Self = Self {
+        q: UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(1.0, 0.0, 0.0, 0.0)),
+        vel_ned_m_s: crate::const_zeros(),
+        pos_ned_m: crate::const_zeros(),
+        gyro_bias_rad_s: crate::const_zeros(),
+        accel_bias_m_s2: crate::const_zeros(),
+        baro_offset_m: 0.0,
+    };
+}
+
 impl Default for Nominal {
     fn default() -> Self {
-        Self {
-            q: UnitQuaternion::identity(),
-            vel_ned_m_s: Vec3::zeros(),
-            pos_ned_m: Vec3::zeros(),
-            gyro_bias_rad_s: Vec3::zeros(),
-            accel_bias_m_s2: Vec3::zeros(),
-            baro_offset_m: 0.0,
-        }
+        Self::NEW
     }
 }
 
 /// Timers (filter time, s) and latches of the aiding logic.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub(super) struct Aiding {
     /// Filter time of the last fusion of each source (None = never).
     pub gps_pos_s: Option<Real>,
@@ -106,6 +111,31 @@ pub(super) struct Aiding {
     pub const_pos_s: Real,
     /// Last time a fake position passed its gate (or the mode was reset).
     pub const_pos_pass_s: Real,
+}
+
+impl Aiding {
+    /// Nothing fused yet (a `const`: `Ekf::new`).
+    pub(super) const NEW: Self = Self {
+        gps_pos_s: None,
+        gps_vel_s: None,
+        baro_s: None,
+        gps_hgt_s: None,
+        mag_s: None,
+        rng_s: None,
+        gps_pass_since_s: None,
+        gps_started: false,
+        gps_fail: 0,
+        const_pos: false,
+        const_pos_ned_m: crate::const_zeros(),
+        const_pos_s: 0.0,
+        const_pos_pass_s: 0.0,
+    };
+}
+
+impl Default for Aiding {
+    fn default() -> Self {
+        Self::NEW
+    }
 }
 
 /// The filter.
@@ -152,16 +182,16 @@ impl Default for Ekf {
 }
 
 impl Ekf {
-    /// Not aligned, at home, at rest.
-    pub fn new() -> Self {
+    /// Not aligned, at home, at rest (a `const fn`: `Vehicle::empty`).
+    pub const fn new() -> Self {
         Self {
-            x: Nominal::default(),
-            p: Cov::zeros(),
+            x: Nominal::NEW,
+            p: crate::const_zeros(),
             t_s: 0.0,
             acc_dt_s: 0.0,
-            acc_dv_ned: Vec3::zeros(),
-            rate_frd_rad_s: Vec3::zeros(),
-            align_sum: Vec3::zeros(),
+            acc_dv_ned: crate::const_zeros(),
+            rate_frd_rad_s: crate::const_zeros(),
+            align_sum: crate::const_zeros(),
             align_t_s: 0.0,
             tilt_aligned: false,
             yaw_aligned: false,
@@ -170,10 +200,10 @@ impl Ekf {
             last_imu_s: None,
             decl_rad: None,
             mag_ref_ned: None,
-            aid: Aiding::default(),
+            aid: Aiding::NEW,
             buffer: DelayBuffer::new(),
-            status: EstimatorStatus::default(),
-            innov: Innovations::default(),
+            status: EstimatorStatus::NEW,
+            innov: Innovations::NEW,
             preflight_lpf: [0.0; 5],
         }
     }

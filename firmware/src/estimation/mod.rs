@@ -34,7 +34,6 @@ pub use status::{flags, EstimatorStatus, Innovations};
 use crate::params::Params;
 use crate::sensors::SensorFrame;
 use crate::state::VehicleState;
-use crate::Vec3;
 
 /// The estimate the vehicle flies on, its health, and the filter behind it.
 #[derive(Clone, Debug)]
@@ -56,14 +55,14 @@ impl Default for Estimation {
 }
 
 impl Estimation {
-    /// At rest at home, filter not aligned, EKF2_EN off.
-    pub fn new() -> Self {
+    /// At rest at home, filter not aligned, EKF2_EN off (a `const fn`: `Vehicle::empty`).
+    pub const fn new() -> Self {
         Self {
             ekf: Ekf::new(),
             enabled: false,
-            estimate: VehicleState::at_rest(Vec3::zeros()),
+            estimate: VehicleState::at_rest(crate::const_zeros()),
             status: EstimatorStatus::ideal(),
-            validity: PositionValidity::default(),
+            validity: PositionValidity::NEW,
             gps_fused: false,
             gnss_transition: None,
         }

@@ -33,7 +33,7 @@ pub mod flags {
 
 /// Innovations (measurement minus prediction) and their variances of the last fusion of each
 /// sensor, PX4 `estimator_innovations` / `estimator_innovation_variances`; 0 until fused.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Innovations {
     /// GPS velocity innovation, NED, m/s.
     pub gps_vel_ned_m_s: Vec3,
@@ -62,7 +62,7 @@ pub struct Innovations {
 /// Test ratios are PX4's: innovation^2 / (gate^2 * innovation variance), so a value above 1 means
 /// the sample was rejected (EKF2_*_GATE); for the horizontal GPS channels the larger of north and
 /// east. 0 before the first fusion.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimatorStatus {
     /// GPS velocity test ratio (largest of the three axes).
     pub test_ratio_vel: Real,
@@ -93,10 +93,55 @@ pub struct EstimatorStatus {
     pub innovations: Innovations,
 }
 
+impl Innovations {
+    /// No fusion yet: every innovation and variance 0 (a `const`: `Ekf::new`).
+    pub const NEW: Self = Self {
+        gps_vel_ned_m_s: crate::const_zeros(),
+        gps_vel_var_ned: crate::const_zeros(),
+        gps_pos_ned_m: crate::const_zeros(),
+        gps_pos_var_ned: crate::const_zeros(),
+        baro_hgt_m: 0.0,
+        baro_hgt_var: 0.0,
+        heading_rad: 0.0,
+        heading_var: 0.0,
+        rng_hgt_m: 0.0,
+        rng_hgt_var: 0.0,
+    };
+}
+
+impl Default for Innovations {
+    fn default() -> Self {
+        Self::NEW
+    }
+}
+
+impl Default for EstimatorStatus {
+    fn default() -> Self {
+        Self::NEW
+    }
+}
+
 impl EstimatorStatus {
+    /// Nothing aligned or fused, every flag clear and every ratio 0 (a `const`: `Ekf::new`).
+    pub const NEW: Self = Self {
+        test_ratio_vel: 0.0,
+        test_ratio_pos: 0.0,
+        test_ratio_hgt: 0.0,
+        test_ratio_mag: 0.0,
+        test_ratio_rng: 0.0,
+        flags: 0,
+        pos_horiz_accuracy_m: 0.0,
+        pos_vert_accuracy_m: 0.0,
+        converged: false,
+        gps_ok: false,
+        baro_ok: false,
+        mag_ok: false,
+        innovations: Innovations::NEW,
+    };
+
     /// The status reported while the estimator is off (EKF2_EN = 0): the true state is flown, so
     /// everything is good and every test ratio 0.
-    pub fn ideal() -> Self {
+    pub const fn ideal() -> Self {
         Self {
             flags: flags::ATTITUDE
                 | flags::VELOCITY_HORIZ
@@ -110,7 +155,7 @@ impl EstimatorStatus {
             gps_ok: true,
             baro_ok: true,
             mag_ok: true,
-            ..Self::default()
+            ..Self::NEW
         }
     }
 }

@@ -301,10 +301,10 @@ pub struct FenceStatus {
 }
 
 impl Geofence {
-    /// No zones, no return point.
-    pub fn new() -> Self {
+    /// No zones, no return point (a `const fn`: `Vehicle::empty`).
+    pub const fn new() -> Self {
         Self {
-            vertices: [Vec2::zeros(); FENCE_CAPACITY],
+            vertices: [Vec2::new(0.0, 0.0); FENCE_CAPACITY],
             n_vertices: 0,
             zones: [NO_ZONE; FENCE_CAPACITY],
             n_zones: 0,

@@ -103,6 +103,46 @@ impl Mission {
         }
     }
 
+    /// As [`Self::new`], in place (`Vehicle::configure`: no 5.6 kB `Mission` passes through the
+    /// stack). The values are `new`'s, one field at a time (`const` blocks, so no whole `Mission`
+    /// constant lands in flash); the destructuring makes a new field a compile error here.
+    pub fn reset(&mut self) {
+        let Mission {
+            plan,
+            jumps_done,
+            current,
+            state,
+            phase,
+            item_start_s,
+            here_ned_m,
+            speed_m_s,
+            in_mission,
+            restart_item,
+            opaque_id,
+            camera,
+            was_rtl,
+            events,
+            ev_head,
+            ev_len,
+        } = self;
+        plan.reset();
+        *jumps_done = const { Mission::new().jumps_done };
+        *current = const { Mission::new().current };
+        *state = const { Mission::new().state };
+        *phase = const { Mission::new().phase };
+        *item_start_s = const { Mission::new().item_start_s };
+        *here_ned_m = const { Mission::new().here_ned_m };
+        *speed_m_s = const { Mission::new().speed_m_s };
+        *in_mission = const { Mission::new().in_mission };
+        *restart_item = const { Mission::new().restart_item };
+        *opaque_id = const { Mission::new().opaque_id };
+        *camera = const { Mission::new().camera };
+        *was_rtl = const { Mission::new().was_rtl };
+        *events = const { Mission::new().events };
+        *ev_head = const { Mission::new().ev_head };
+        *ev_len = const { Mission::new().ev_len };
+    }
+
     // --- getters ---------------------------------------------------------------------------------
 
     /// The plan.

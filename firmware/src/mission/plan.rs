@@ -52,6 +52,13 @@ impl MissionPlan {
         self.len = 0;
     }
 
+    /// As [`Self::new`], in place: every slot back to its empty value too (a `clear` leaves the
+    /// old items behind the length, where nothing reads them, but `==` compares them).
+    pub fn reset(&mut self) {
+        self.items.fill(EMPTY);
+        self.len = 0;
+    }
+
     /// Append an item; [`ItemError::NoSpace`] when full.
     pub fn push(&mut self, item: MissionItem, autocontinue: bool) -> Result<(), ItemError> {
         let Some(slot) = self.items.get_mut(self.len) else {

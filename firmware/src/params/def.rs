@@ -115,7 +115,7 @@ impl ParamDef {
     }
 
     /// The default as stored (rounded to `f32` for `F32` parameters).
-    pub fn stored_default(&self) -> f64 {
+    pub const fn stored_default(&self) -> f64 {
         match self.ty {
             ParamType::F32 => self.default as f32 as f64,
             ParamType::I32 => self.default,

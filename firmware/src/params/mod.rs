@@ -102,7 +102,7 @@ impl Default for Params {
 }
 
 /// The stored bits of `v`, a value `def.check` accepted (so an `I32` is integral and in range).
-fn encode(def: &ParamDef, v: f64) -> u32 {
+const fn encode(def: &ParamDef, v: f64) -> u32 {
     match def.ty {
         ParamType::F32 => (v as f32).to_bits(),
         ParamType::I32 => (v as i32) as u32,
@@ -111,10 +111,14 @@ fn encode(def: &ParamDef, v: f64) -> u32 {
 
 impl Params {
     /// All parameters at their defaults.
-    pub fn new() -> Self {
+    /// A `const fn` (a `static` vehicle starts with them, `Vehicle::empty`).
+    pub const fn new() -> Self {
         let mut bits = [0; PARAM_COUNT];
-        for (b, d) in bits.iter_mut().zip(PARAM_DEFS.iter()) {
-            *b = encode(d, d.stored_default());
+        let mut i = 0;
+        while i < PARAM_COUNT {
+            let d = &PARAM_DEFS[i];
+            bits[i] = encode(d, d.stored_default());
+            i += 1;
         }
         Self { bits }
     }

@@ -37,6 +37,7 @@ use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
 
 mod config;
 mod failures;
+mod init;
 pub mod probe;
 mod step;
 
@@ -113,54 +114,6 @@ pub struct Vehicle {
 pub const VEHICLE_MAX_ESTIMATOR_ORDER: usize = 8;
 
 impl Vehicle {
-    /// Flight software for `model` with parameters `params`.
-    ///
-    /// Built as one aggregate with no later moves, so that the optimiser writes it straight into
-    /// its destination: a board can put it in a `static` (docs/embedded.md, "Static placement";
-    /// `firmware/examples/embedded_flight/board.rs` writes it into a `static` cell at start-up).
-    pub fn new(model: VehicleModel, params: Params) -> Self {
-        let mut control = ControlStack::without_estimator(
-            config::controller_kind(&params),
-            Self::controller_params(
-                &model,
-                &params,
-                crate::allocation::all_rotors_mask(model.airframe.rotor_count()),
-            ),
-        );
-        // A fresh stack has no compensation to ramp out: the estimator OCT_EST_* asks for, now.
-        config::sync_estimator(&mut control, &params, config::DEFAULT_DT_S);
-        Self {
-            allocator: Allocator::new(&model.airframe),
-            model,
-            params,
-            commander: Commander::new(),
-            mission: Mission::new(),
-            geofence: Geofence::new(),
-            rally: RallyPoints::new(),
-            feasibility_key: (0, 0),
-            fence_violation: None,
-            control,
-            last_thrust_n: 0.0,
-            detector: FailureDetector::new(),
-            last_omega_cmd_rad_s: [0.0; MAX_ROTORS],
-            last_step_s: None,
-            dt_s: config::DEFAULT_DT_S,
-            estimation: Estimation::new(),
-        }
-    }
-
-    /// Power cycle: a new commander (disarmed, Hold, no flight termination, no home), every rotor
-    /// healthy again, the estimator restarted from rest; parameters and the mission are kept
-    /// (PX4 keeps both in storage).
-    pub fn reboot(&mut self) {
-        let mission = self.mission.clone();
-        let (geofence, rally) = (self.geofence.clone(), self.rally);
-        *self = Self::new(self.model, self.params);
-        self.mission = mission;
-        self.geofence = geofence;
-        self.rally = rally;
-    }
-
     /// The estimated external wrench (seed eq. 38), `None` while the estimator is off
     /// (OCT_EST_EN = 0). Force N NED, torque N m generalized (conjugate to ZYX angles).
     pub fn wrench_estimate(&self) -> Option<crate::control::WrenchEstimate> {

@@ -181,6 +181,12 @@ pub struct WrenchEstimate {
 }
 
 impl WrenchEstimate {
+    /// No force, no torque (the `Default`, as a `const`).
+    pub const ZERO: Self = Self {
+        force_ned_n: crate::const_zeros(),
+        torque_rpy_nm: crate::const_zeros(),
+    };
+
     /// The true mass implied by the vertical force (seed eq. 39-41): `m + f_z / g`, kg, with
     /// `mass_nominal_kg` = m the estimator's nominal mass. NED: a lighter vehicle than nominal
     /// (too much thrust) gives f_z < 0, e.g. f_z = -2.45 N for 1.25 kg against 1.5 kg.

@@ -204,7 +204,43 @@ pub struct ControlStack<const N: usize = MAX_ORDER> {
     eta_now: Option<MomentumMeasurement>,
 }
 
+/// The controller parameters of an unconfigured stack: 1 kg, unit inertia, zero gains, no tilt
+/// limit (a placeholder until the vehicle is configured; it commands nothing).
+const UNCONFIGURED_PARAMS: ControllerParams = ControllerParams {
+    mass_kg: 1.0,
+    inertia_frd_kgm2: crate::MAT3_IDENTITY,
+    kp: crate::const_zeros(),
+    kv: crate::const_zeros(),
+    kr: crate::const_zeros(),
+    kw: crate::const_zeros(),
+    max_tilt_rad: None,
+};
+
 impl<const N: usize> ControlStack<N> {
+    /// A geometric controller on [`UNCONFIGURED_PARAMS`], no estimator: the control stack of
+    /// `Vehicle::empty` (a `const`, so a `static` vehicle needs no run-time construction).
+    pub const UNCONFIGURED: Self = Self {
+        controller: Controller::Geometric(GeometricController::inner_loop(GeometricParams {
+            mass_kg: UNCONFIGURED_PARAMS.mass_kg,
+            inertia_frd_kgm2: UNCONFIGURED_PARAMS.inertia_frd_kgm2,
+            gains: GeometricGains {
+                kp: UNCONFIGURED_PARAMS.kp,
+                kv: UNCONFIGURED_PARAMS.kv,
+                kr: UNCONFIGURED_PARAMS.kr,
+                kw: UNCONFIGURED_PARAMS.kw,
+            },
+            max_tilt_rad: None,
+        })),
+        params: UNCONFIGURED_PARAMS,
+        estimator: None,
+        compensate: false,
+        comp_scale: 0.0,
+        produced: Wrench::ZERO,
+        estimate: WrenchEstimate::ZERO,
+        torque_body_frd_nm: crate::const_zeros(),
+        eta_now: None,
+    };
+
     /// The controller of `kind` with `params`, and the estimator when `estimator` is `Some`
     /// (running at the controller period `dt_s`, s, > 0, on the same nominal model).
     pub fn new(
