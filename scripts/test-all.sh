@@ -26,9 +26,9 @@ step "firmware-f32 (the f32 core) for thumbv7em-none-eabihf"
 cargo build -p firmware-f32 --release --target thumbv7em-none-eabihf
 
 step "embedded example: the f32 core flies quad-x and octo-x on QEMU mps2-an386 (docs/embedded.md)"
-# Fails on a failed flight or a surviving panic path (link-time check). Issue 14's instruction and
-# stack budgets are printed, and enforced with OCTOLINK_EMBEDDED_TARGETS=enforce once met
-# (docs/embedded.md says which are not).
+# Fails on a failed flight, a surviving panic path (link-time check) or a stack budget exceeded
+# (control loop, start-up). Issue 14's instruction budget is printed, and enforced with
+# OCTOLINK_EMBEDDED_TARGETS=enforce once met (docs/embedded.md says which are not).
 scripts/embedded-qemu.sh
 
 step "cargo test (unit, property, closed-loop seed reproductions, CLI)"

@@ -81,7 +81,7 @@ fn empty_then_configure_flies_like_new_quad_and_octo() {
     for (name, model) in [("quad-x", quad_model()), ("octo-x", octo_model())] {
         for p in [params(&[]), estimator_params()] {
             let mut v = Vehicle::empty();
-            v.configure(model, p);
+            v.configure(&model, &p);
             assert_same_flight(
                 flight_with(model, Vehicle::new(model, p)),
                 flight_with(model, v),
@@ -119,7 +119,7 @@ fn configure_drops_what_the_vehicle_held_before() {
     used.takeoff(1.0);
     assert!(used.v.commander().armed());
     let mut v = used.v.clone();
-    v.configure(octo_model(), estimator_params());
+    v.configure(&octo_model(), &estimator_params());
     // The whole state (every member, through `Debug`: floats print round-trip exact) is a new
     // vehicle's, stale mission slots included.
     assert_eq!(
@@ -198,7 +198,7 @@ fn a_static_unconfigured_vehicle_is_usable() {
         );
     }
     // Configured in place, it is a new vehicle (whole state) and flies like one.
-    v.configure(quad_model(), params(&[]));
+    v.configure(&quad_model(), &params(&[]));
     assert_eq!(
         format!("{v:?}"),
         format!("{:?}", Vehicle::new(quad_model(), params(&[])))

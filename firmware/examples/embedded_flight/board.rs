@@ -220,7 +220,7 @@ fn init_vehicle(model: &firmware::vehicle::VehicleModel, ekf: bool) -> &'static 
     // reference before calling again, so this is the only reference to it.
     #[allow(static_mut_refs)]
     let vehicle = unsafe { &mut VEHICLE };
-    vehicle.configure(*model, flight::flight_params(ekf));
+    vehicle.configure(model, &flight::flight_params(ekf));
     vehicle
 }
 
@@ -298,8 +298,8 @@ fn main() -> ! {
     targets &= loop_stack_b <= STACK_BUDGET_B && init_stack_b <= STACK_BUDGET_B;
     // The budgets met so far, which CI enforces by default (scripts/embedded-qemu.sh greps this
     // line; the others are printed and enforced only with OCTOLINK_EMBEDDED_TARGETS=enforce).
-    let enforced = loop_stack_b <= STACK_BUDGET_B;
-    l.str("embedded_flight: enforced budgets (control-loop stack <= ")
+    let enforced = loop_stack_b <= STACK_BUDGET_B && init_stack_b <= STACK_BUDGET_B;
+    l.str("embedded_flight: enforced budgets (control-loop and start-up stack <= ")
         .num(u64::from(STACK_BUDGET_B))
         .str(" B) ")
         .str(if enforced { "PASS" } else { "FAIL" });

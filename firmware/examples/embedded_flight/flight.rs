@@ -132,7 +132,9 @@ impl FlightReport {
 }
 
 /// Default parameters with the momentum estimator on and fed back (OCT_EST_EN, OCT_EST_COMP);
-/// with `ekf`, the onboard EKF too (EKF2_EN = 1: the vehicle flies on its estimate).
+/// with `ekf`, the onboard EKF too (EKF2_EN = 1: the vehicle flies on its estimate). Out of line:
+/// its temporaries are not in the caller's frame (the start-up stack, `board::init_vehicle`).
+#[inline(never)]
 pub fn flight_params(ekf: bool) -> Params {
     let mut p = Params::new();
     // In range by the parameter table; a refusal would show up as a failed hold.

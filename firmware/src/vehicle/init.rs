@@ -58,7 +58,7 @@ impl Vehicle {
     /// it instead (this returns ~13 kB by value).
     pub fn new(model: VehicleModel, params: Params) -> Self {
         let mut v = Self::empty();
-        v.configure(model, params);
+        v.configure(&model, &params);
         v
     }
 
@@ -66,10 +66,11 @@ impl Vehicle {
     /// would build it: disarmed, no mission, no geofence, no rally points, every rotor healthy,
     /// the estimator OCT_EST_* asks for. Whatever the vehicle held before is dropped. Each member
     /// is written through `&mut self`, so the stack only carries the largest member being set
-    /// (not the whole vehicle).
-    pub fn configure(&mut self, model: VehicleModel, params: Params) {
-        self.model = model;
-        self.params = params;
+    /// (not the whole vehicle); `model` and `params` are copied in (by reference, so the caller
+    /// needs no copy of its own either).
+    pub fn configure(&mut self, model: &VehicleModel, params: &Params) {
+        self.model = *model;
+        self.params = *params;
         self.restart();
         self.clear_storage();
     }
@@ -82,21 +83,12 @@ impl Vehicle {
     }
 
     /// Everything but the model, the parameters and the stored mission, geofence and rally
-    /// points, as at power-on. Out of line: its temporaries (the allocator's pseudo-inverse, the
-    /// control stack) leave the stack when it returns.
+    /// points, as at power-on. Out of line, as are its two large parts: their temporaries (the
+    /// allocator and its pseudo-inverse, the control stack) leave the stack one after the other.
     #[inline(never)]
     fn restart(&mut self) {
-        self.allocator = Allocator::new(&self.model.airframe);
-        self.control = ControlStack::without_estimator(
-            config::controller_kind(&self.params),
-            Self::controller_params(
-                &self.model,
-                &self.params,
-                all_rotors_mask(self.model.airframe.rotor_count()),
-            ),
-        );
-        // A fresh stack has no compensation to ramp out: the estimator OCT_EST_* asks for, now.
-        config::sync_estimator(&mut self.control, &self.params, config::DEFAULT_DT_S);
+        self.restart_allocator();
+        self.restart_control();
         self.commander = Commander::new();
         self.feasibility_key = (0, 0);
         self.fence_violation = None;
@@ -106,6 +98,27 @@ impl Vehicle {
         self.last_step_s = None;
         self.dt_s = config::DEFAULT_DT_S;
         self.estimation = Estimation::new();
+    }
+
+    /// The allocator of the model's airframe, every rotor healthy.
+    #[inline(never)]
+    fn restart_allocator(&mut self) {
+        self.allocator = Allocator::new(&self.model.airframe);
+    }
+
+    /// The controller OCT_CTRL selects and the estimator OCT_EST_* asks for, now (a fresh stack
+    /// has no compensation to ramp out).
+    #[inline(never)]
+    fn restart_control(&mut self) {
+        self.control = ControlStack::without_estimator(
+            config::controller_kind(&self.params),
+            Self::controller_params(
+                &self.model,
+                &self.params,
+                all_rotors_mask(self.model.airframe.rotor_count()),
+            ),
+        );
+        config::sync_estimator(&mut self.control, &self.params, config::DEFAULT_DT_S);
     }
 
     /// No mission, no geofence, no rally points (out of line, like [`Self::restart`]).
