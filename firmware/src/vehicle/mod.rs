@@ -10,7 +10,8 @@
 //!
 //! Files: this one (the object, its accessors and requests), `step` (one control step),
 //! `config` (parameters -> control stack), `failures` (failure detector -> actions), `probe`
-//! (stage markers for profiling a step on a board).
+//! (stage markers for profiling a step on a board), `init` (the `const` empty vehicle and the
+//! in-place `configure` / `reboot`, so that a board can keep it in a `static`).
 //!
 //! `Vehicle::step(now, state, sensors)` is what a flight controller's main loop calls at its control
 //! rate. The caller (SITL or a real board's glue) passes time, the state estimate and a few sensor
