@@ -23,6 +23,7 @@ const STEPS: usize = 12_000;
 /// Fly `a` and `b` side by side through the same script; every step's output (rotor commands
 /// compared as bits), estimate and commander mode must be identical.
 fn assert_same_flight(mut a: Flight, mut b: Flight, what: &str) {
+    let mut top_m: firmware::Real = 0.0;
     for k in 0..STEPS {
         if k == 500 {
             for f in [&mut a, &mut b] {
@@ -54,15 +55,12 @@ fn assert_same_flight(mut a: Flight, mut b: Flight, what: &str) {
             b.v.commander().mode(),
             "{what}: modes differ at step {k}"
         );
+        top_m = top_m.max(a.alt_m());
     }
-    // The script really flew: airborne at some point, on the ground at the end is not required
-    // here (the comparison is the point), but the take-off must have happened.
-    assert!(
-        a.events.len() == b.events.len() && !a.events.is_empty(),
-        "{what}: events {} vs {}",
-        a.events.len(),
-        b.events.len()
-    );
+    // The script really flew (take-off to MIS_TAKEOFF_ALT, 2.5 m), and both reported the same
+    // events.
+    assert!(top_m > 2.0, "{what}: highest altitude {top_m} m");
+    assert_eq!(a.events, b.events, "{what}: events differ");
 }
 
 /// A flight whose vehicle is `v` (the rest of the world as `Flight::new` makes it).
