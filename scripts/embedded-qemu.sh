@@ -4,13 +4,15 @@
 # Prints the figures of docs/embedded.md. Exit status:
 #   non-zero if a flight fails (host or board), the board run crashes, or a panic path survives
 #   in the embedded build (the link-time check, always on);
-#   non-zero if a met budget regresses (the control-loop stack <= 8 KiB, always on);
+#   non-zero if a met budget regresses (the control-loop and the start-up stack <= 8 KiB, always
+#   on);
 #   with OCTOLINK_EMBEDDED_TARGETS=enforce, also if issue 14's other budgets are not met (step
-#   <= 5,000 instructions in flight, start-up stack <= 8 KiB, flash <= 96 KiB at opt-level 3 and
-#   <= 64 KiB at "s"): not met yet, see docs/embedded.md.
+#   <= 5,000 instructions in flight, flash <= 96 KiB at opt-level 3 and <= 64 KiB at "s"): not met
+#   yet, see docs/embedded.md.
 # The board builds use the `embedded` profile (Cargo.toml: release + fat LTO, one codegen unit,
 # abort) and, for the opt-level "s" flash figure and its link-time panic check, `embedded-s`.
-# Flash = .vector_table + .text + .rodata of the link-check build (no panic report, no core::fmt).
+# Flash = .vector_table + .text + .rodata (+ .data's load image) of the link-check build (no panic
+# report, no core::fmt).
 # Usage: scripts/embedded-qemu.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -33,17 +35,18 @@ OCTOLINK_PANIC_REPORT=1 timeout 300 cargo run --quiet --profile embedded -p firm
   --target thumbv7em-none-eabihf --example embedded_flight | tee "$log"
 set -e
 grep -q "^embedded_flight: flights PASS" "$log" || { echo "embedded flight FAILED"; exit 1; }
-# The budgets already met (the control-loop stack) are enforced by default.
+# The budgets already met (the control-loop and the start-up stack) are enforced by default.
 grep -q "^embedded_flight: enforced budgets .* PASS" "$log" ||
-  { echo "an enforced budget (control-loop stack) is exceeded"; exit 1; }
+  { echo "an enforced budget (control-loop or start-up stack) is exceeded"; exit 1; }
 
-# Flash of an ELF, bytes: .vector_table + .text + .rodata.
+# Flash of an ELF, bytes: .vector_table + .text + .rodata + .data (its load image: the static
+# vehicle's initial value, copied to RAM at reset).
 flash_of() {
   local total=0 size_hex
   while read -r _ size_hex; do
     total=$((total + 16#$size_hex))
   done < <(readelf -SW "$1" | sed 's/^ *\[ *[0-9]*\] *//' |
-    awk '$1 ~ /^\.(vector_table|text|rodata)$/ { print $1, $5 }')
+    awk '$1 ~ /^\.(vector_table|text|rodata|data)$/ { print $1, $5 }')
   echo "$total"
 }
 # The additional configuration of a minimal board (default features off: no parameter

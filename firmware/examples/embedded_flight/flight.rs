@@ -132,7 +132,9 @@ impl FlightReport {
 }
 
 /// Default parameters with the momentum estimator on and fed back (OCT_EST_EN, OCT_EST_COMP);
-/// with `ekf`, the onboard EKF too (EKF2_EN = 1: the vehicle flies on its estimate).
+/// with `ekf`, the onboard EKF too (EKF2_EN = 1: the vehicle flies on its estimate). Out of line:
+/// its temporaries are not in the caller's frame (the start-up stack, `board::init_vehicle`).
+#[inline(never)]
 pub fn flight_params(ekf: bool) -> Params {
     let mut p = Params::new();
     // In range by the parameter table; a refusal would show up as a failed hold.
@@ -150,6 +152,9 @@ const ARM_WAIT_STEPS: u32 = 30_000;
 /// A single flight of `vehicle` (built for `model`) against the model, in a 2 N north wind;
 /// with `ekf`, the board gives the model's ideal sensor samples every step
 /// ([`Plant::sensor_frame`]).
+// Out of line: its locals (the model, the samples, the statistics) are not on the stack while
+// the vehicle is configured (start-up stack, docs/embedded.md).
+#[inline(never)]
 pub fn fly<C: Counter>(
     vehicle: &mut Vehicle,
     model: &VehicleModel,

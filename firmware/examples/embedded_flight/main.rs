@@ -27,18 +27,24 @@ use firmware::airframe::Airframe;
 use firmware::vehicle::VehicleModel;
 use firmware::{Mat3, Vec3};
 
-/// The flights of the example (name, model, EKF2_EN): PX4's quad-x (the Iris, 1.5 kg) and an
-/// octo-x (2.5 kg) on the true state (issue 14's budgets), then the quad-x on the onboard EKF.
-/// `None` for an airframe that fails to build (the example then fails).
-pub fn flights() -> [(&'static str, Option<VehicleModel>, bool); 3] {
-    let quad = VehicleModel {
+/// How many flights [`flight`] has.
+pub const FLIGHT_COUNT: usize = 3;
+
+/// Flight `i` of the example (name, model, EKF2_EN): PX4's quad-x (the Iris, 1.5 kg) and an
+/// octo-x (2.5 kg) on the true state (issue 14's budgets), then the quad-x on the onboard EKF;
+/// `None` past the last. The model is `None` for an airframe that fails to build (the example
+/// then fails). One flight at a time and out of line: a board's `main` holds one model, not the
+/// three (under LTO an array of all three put ~2 kB into the start-up stack).
+#[inline(never)]
+pub fn flight(i: usize) -> Option<(&'static str, Option<VehicleModel>, bool)> {
+    let quad = || VehicleModel {
         airframe: Airframe::quad_x(),
         mass_kg: 1.5,
         inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.029125, 0.029125, 0.055225)),
     };
-    [
-        ("quad-x", Some(quad), false),
-        (
+    match i {
+        0 => Some(("quad-x", Some(quad()), false)),
+        1 => Some((
             "octo-x",
             Airframe::preset("octo-x").map(|airframe| VehicleModel {
                 airframe,
@@ -46,10 +52,11 @@ pub fn flights() -> [(&'static str, Option<VehicleModel>, bool); 3] {
                 inertia_frd_kgm2: Mat3::from_diagonal(&Vec3::new(0.06, 0.06, 0.11)),
             }),
             false,
-        ),
+        )),
         // Issue 18: the onboard EKF's cost per tick, fed the model's ideal sensor samples.
-        ("quad-x+ekf2", Some(quad), true),
-    ]
+        2 => Some(("quad-x+ekf2", Some(quad()), true)),
+        _ => None,
+    }
 }
 
 #[cfg(not(target_os = "none"))]
@@ -70,7 +77,7 @@ fn main() {
         }
     }
     let mut ok = true;
-    for (name, model, ekf) in flights() {
+    for (name, model, ekf) in (0..FLIGHT_COUNT).filter_map(flight) {
         let Some(model) = model else {
             println!("{name}: airframe does not build");
             ok = false;
