@@ -312,3 +312,53 @@ fn estimator_failures_block_only_the_modes_that_need_a_position() {
         Err(Refusal::ArmEstimator(EstimatorFail::MissingData))
     );
 }
+
+/// The QEMU example's EKF flight on the host (docs/embedded.md): on the EKF, with the momentum
+/// estimator's compensation on (OCT_EST_COMP 1) and the example's 2 N crosswind, Land must end
+/// landed and disarmed. Before the fix the landing was never detected: at the touchdown the
+/// plant levels the vehicle within one step, which these instantaneous gyro samples do not see,
+/// so the estimate stays tilted into the wind; the attitude controller and the compensation
+/// (taking the ground's reaction as an external wrench) then kept the rotors at ~0.96 of the
+/// weight after allocation, above the land detector's 0.9, although the controller commanded
+/// ~0.1 (measured: 12 s on the ground, never landed).
+#[test]
+fn lands_on_the_ekf_with_the_momentum_compensation_on() {
+    for (seed, cfg) in [(5, SensorConfig::ideal()), (6, SensorConfig::noisy())] {
+        let mut e = EkfFlight::new(
+            cfg,
+            seed,
+            &[(ParamId::OctEstEn, 1.0), (ParamId::OctEstComp, 1.0)],
+        );
+        // The example's crosswind (2 N north), held by the ground's friction once down.
+        e.f.force_ned_n = Vec3::new(2.0, 0.0, 0.0);
+        e.takeoff();
+        e.f.request(Request::Land).expect("lands");
+        let touchdown = e.run_until(30.0, |f| f.alt_m() <= 0.0);
+        let mut contact_before_landed = false;
+        let landed = e.run_until(10.0, |f| {
+            contact_before_landed |= f.v.commander().ground_contact();
+            f.v.commander().landed()
+        });
+        let disarmed = e.run_until(10.0, |f| !f.v.commander().armed());
+        println!(
+            "seed {seed}: touchdown after {touchdown:?} s, landed {landed:?} s later, disarmed {disarmed:?} s after that"
+        );
+        assert!(touchdown.is_some(), "never touched down");
+        // Ground contact, then the land detector's 0.5 s (PX4 LNDMC_TRIG_TIME 1 s over its stages).
+        assert!(contact_before_landed);
+        assert!(
+            landed.is_some_and(|t| t < 3.0),
+            "landing not detected: {landed:?}"
+        );
+        // COM_DISARM_LAND 2 s.
+        assert!(
+            disarmed.is_some_and(|t| t < 2.5),
+            "not disarmed after landing: {disarmed:?}"
+        );
+        assert!(e
+            .f
+            .v
+            .wrench_estimate()
+            .is_none_or(|w| w.force_ned_n.norm() < 1e-9));
+    }
+}

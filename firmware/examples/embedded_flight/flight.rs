@@ -112,8 +112,7 @@ impl FlightReport {
         self.hold_ok() && self.landed_disarmed
     }
 
-    /// Hold reached, held 2.5 m +- 0.3 m within 0.5 m of the hold point (the check of the EKF
-    /// flight: on the EKF the landing is not detected yet, docs/embedded.md).
+    /// Hold reached, held 2.5 m +- 0.3 m within 0.5 m of the hold point.
     pub fn hold_ok(&self) -> bool {
         self.took_off
             && self.hold_err_mm <= 500
@@ -121,13 +120,11 @@ impl FlightReport {
             && self.hold_alt_mm.1 <= 2_800
     }
 
-    /// The check that fails the example: [`Self::flight_ok`], or [`Self::hold_ok`] on the EKF.
-    pub fn passes(&self, ekf: bool) -> bool {
-        if ekf {
-            self.hold_ok()
-        } else {
-            self.flight_ok()
-        }
+    /// The check that fails the example: [`Self::flight_ok`], on the true state and on the EKF
+    /// alike (`_ekf` kept for the callers: the EKF flight checked the hold only until its landing
+    /// was detected, docs/embedded.md).
+    pub fn passes(&self, _ekf: bool) -> bool {
+        self.flight_ok()
     }
 }
 

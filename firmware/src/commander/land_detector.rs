@@ -24,11 +24,15 @@ pub struct LandDetectorInput {
 ///   not the rotors, carries the vehicle).
 ///
 /// *Landed* after ground contact for 0.5 s without a break; *in air* as soon as there is no
-/// ground contact. It starts landed. It runs whether armed or not (a disarmed vehicle that falls
+/// ground contact. It starts landed. [`LandDetector::ground_contact_now`] is the contact of the
+/// last update before that hysteresis (PX4's `ground_contact` stage, which gates the momentum
+/// estimator's compensation: `vehicle::config`). The thrust is the commanded collective (the
+/// controller's setpoint, PX4's `actuator_controls` throttle), not what the allocator produced. It runs whether armed or not (a disarmed vehicle that falls
 /// is in the air), so "arming in flight" can be refused.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LandDetector {
     landed: bool,
+    contact: bool,
     contact_since_s: Option<Real>,
 }
 
@@ -56,6 +60,7 @@ impl LandDetector {
     pub const fn new() -> Self {
         Self {
             landed: true,
+            contact: true,
             contact_since_s: None,
         }
     }
@@ -77,7 +82,8 @@ impl LandDetector {
 
     /// Update with this step's input; returns `landed`.
     pub fn update(&mut self, now_s: Real, input: &LandDetectorInput) -> bool {
-        if Self::ground_contact(input) {
+        self.contact = Self::ground_contact(input);
+        if self.contact {
             let since = *self.contact_since_s.get_or_insert(now_s);
             if now_s - since >= Self::TRIGGER_S - 1e-6 {
                 self.landed = true;
@@ -92,5 +98,10 @@ impl LandDetector {
     /// Landed.
     pub fn landed(&self) -> bool {
         self.landed
+    }
+
+    /// Ground contact at the last update (no time hysteresis; true at start).
+    pub fn ground_contact_now(&self) -> bool {
+        self.contact
     }
 }

@@ -292,6 +292,12 @@ impl Commander {
         self.land.landed()
     }
 
+    /// Ground contact at the last update (the land detector's contact before its 0.5 s
+    /// hysteresis, PX4's `ground_contact`).
+    pub fn ground_contact(&self) -> bool {
+        self.land.ground_contact_now()
+    }
+
     /// Landed state for EXTENDED_SYS_STATE.
     pub fn landed_state(&self) -> LandedState {
         if self.land.landed() {

@@ -6,7 +6,9 @@
 //! Files: `ekf` (state, covariance, the step, alignment), `predict` (IMU prediction), `fuse`
 //! (scalar fusion, gating, injection, resets), `fuse_gps` (GPS checks and delayed fusion),
 //! `fuse_aux` (height, heading, rangefinder, constant position), `buffer` (delayed states),
-//! `checks` (status, pre-flight checks, position validity), `status` (the reported types).
+//! `checks` (status, pre-flight checks, position validity), `status` (the reported types),
+//! `calibration` (CAL_ACC0_*, CAL_GYRO0_*, CAL_MAG0_* applied to the raw samples first, as PX4's
+//! sensors module does before EKF2).
 //!
 //! [`Estimation`] is what the vehicle holds: the filter runs whenever the board gives IMU
 //! samples; with EKF2_EN = 0 the vehicle still flies on the true state the caller passes, and
@@ -14,6 +16,7 @@
 //! [`EstimatorStatus::ideal`].
 
 mod buffer;
+mod calibration;
 mod checks;
 mod ekf;
 mod fuse;
@@ -24,6 +27,7 @@ mod predict;
 mod status;
 
 pub use buffer::DELAY_BUFFER_LEN;
+pub use calibration::Calibration;
 pub use checks::{EstimatorFail, PositionValidity, POS_FS_EPH_M};
 pub use ekf::{
     Cov, Ekf, Nominal, StateVec, GPS_CHECK_PASS_S, I_BA, I_BB, I_BG, I_P, I_TH, I_V,
@@ -69,13 +73,19 @@ impl Estimation {
         }
     }
 
-    /// One step: run the filter on `raw` (when it has an IMU sample), then take the estimate
-    /// from it (EKF2_EN = 1) or from `truth` (EKF2_EN = 0). `landed`: the land detector's view.
+    /// One step: run the filter on `raw` (when it has an IMU sample) corrected by the CAL_*
+    /// parameters ([`Calibration`]), then take the estimate from it (EKF2_EN = 1) or from
+    /// `truth` (EKF2_EN = 0). `landed`: the land detector's view.
     pub fn step(&mut self, truth: &VehicleState, raw: &SensorFrame, p: &Params, landed: bool) {
         let was_enabled = self.enabled;
         self.enabled = p.ekf2_en();
         if raw.imu.is_some() || self.enabled {
-            self.ekf.update(raw, p, landed);
+            match Calibration::of(p) {
+                Some(c) if raw.imu.is_some() || raw.mag.is_some() => {
+                    self.ekf.update(&c.correct(raw), p, landed)
+                }
+                _ => self.ekf.update(raw, p, landed),
+            }
         }
         if self.enabled {
             self.estimate = self.ekf.state();

@@ -36,6 +36,7 @@
 use core::fmt;
 
 mod access;
+mod cal;
 mod def;
 mod ekf;
 mod follow;

@@ -251,6 +251,24 @@ param_table! {
         "Device id of the calibrated accelerometer 0; 0 = not calibrated.";
     CalMag0Id = "CAL_MAG0_ID", I32, "", [0.0, 2147483647.0], 0.0,
         "Device id of the calibrated magnetometer 0; 0 = not calibrated.";
+    CalAcc0Xoff = "CAL_ACC0_XOFF", F32, "m/s^2", [-20.0, 20.0], 0.0,
+        "Accelerometer 0 offset, body x (FRD): corrected = (raw - offset) * scale (PX4 calibration::Accelerometer).";
+    CalAcc0Yoff = "CAL_ACC0_YOFF", F32, "m/s^2", [-20.0, 20.0], 0.0,
+        "Accelerometer 0 offset, body y (FRD).";
+    CalAcc0Zoff = "CAL_ACC0_ZOFF", F32, "m/s^2", [-20.0, 20.0], 0.0,
+        "Accelerometer 0 offset, body z (FRD).";
+    CalAcc0Xscale = "CAL_ACC0_XSCALE", F32, "", [0.1, 3.0], 1.0,
+        "Accelerometer 0 scale factor, body x (FRD).";
+    CalAcc0Yscale = "CAL_ACC0_YSCALE", F32, "", [0.1, 3.0], 1.0,
+        "Accelerometer 0 scale factor, body y (FRD).";
+    CalAcc0Zscale = "CAL_ACC0_ZSCALE", F32, "", [0.1, 3.0], 1.0,
+        "Accelerometer 0 scale factor, body z (FRD).";
+    CalMag0Xoff = "CAL_MAG0_XOFF", F32, "gauss", [-10.0, 10.0], 0.0,
+        "Magnetometer 0 hard-iron offset, body x (FRD): corrected = raw - offset.";
+    CalMag0Yoff = "CAL_MAG0_YOFF", F32, "gauss", [-10.0, 10.0], 0.0,
+        "Magnetometer 0 hard-iron offset, body y (FRD).";
+    CalMag0Zoff = "CAL_MAG0_ZOFF", F32, "gauss", [-10.0, 10.0], 0.0,
+        "Magnetometer 0 hard-iron offset, body z (FRD).";
     SensBoardXOff = "SENS_BOARD_X_OFF", F32, "deg", [-90.0, 90.0], 0.0,
         "Board roll offset, from the level-horizon calibration.";
     SensBoardYOff = "SENS_BOARD_Y_OFF", F32, "deg", [-90.0, 90.0], 0.0,

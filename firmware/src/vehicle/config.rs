@@ -3,8 +3,8 @@
 //! and the estimator's sample each step. Decisions in `docs/control.md`:
 //! - the estimator samples every step while the vehicle is armed and airborne, on the wrench of
 //!   the *measured* rotor speeds when the board reports them (`Sensors::rotor_speed_rad_s`, ESC
-//!   telemetry), else on the wrench of the *commanded* speeds after allocation; on the ground it
-//!   is held at zero (the ground's reaction is no disturbance to fly against) and restarts from the
+//!   telemetry), else on the wrench of the *commanded* speeds after allocation; on the ground
+//!   (landed, or the land detector's ground contact) it is held at zero (the ground's reaction is no disturbance to fly against) and restarts from the
 //!   momentum at lift-off;
 //! - the compensation share ramps between 0 and 1 over [`COMP_RAMP_S`] (OCT_EST_COMP switched in
 //!   flight, or OCT_EST_EN turned off with compensation on: the estimator is dropped once the share
@@ -62,7 +62,12 @@ impl Vehicle {
         if !self.control.has_estimator() {
             return;
         }
-        let airborne = self.commander.armed() && !self.commander.landed();
+        // PX4 resets its velocity integrators on "maybe landed" (mc_pos_control
+        // `limit_thrust_during_landing`): on ground contact the ground's reaction is no
+        // disturbance to compensate, or the compensation holds the thrust up and the landing is
+        // never detected (issue 18, the EKF flight of the QEMU example).
+        let airborne =
+            self.commander.armed() && !self.commander.landed() && !self.commander.ground_contact();
         if !airborne || self.control.set_sample_time_s(self.dt_s).is_err() {
             self.control.reset_estimator_at_rest();
             self.control.set_compensation_scale(0.0);

@@ -96,6 +96,10 @@ pub struct Vehicle {
     allocator: Allocator,
     control: ControlStack<VEHICLE_MAX_ESTIMATOR_ORDER>,
     last_thrust_n: Real,
+    /// Last commanded collective thrust (the controller's, before allocation), N: what the land
+    /// detector compares with the weight, as PX4's reads the thrust setpoint
+    /// (`actuator_controls` throttle), not the allocator's output.
+    last_thrust_cmd_n: Real,
     /// Failure detector (its latched motor failures are the unhealthy rotors).
     detector: FailureDetector,
     /// Rotor commands of the last step, rad/s (what the next measurement answers).
@@ -141,6 +145,7 @@ impl Vehicle {
             fence_violation: None,
             control,
             last_thrust_n: 0.0,
+            last_thrust_cmd_n: 0.0,
             detector: FailureDetector::new(),
             last_omega_cmd_rad_s: [0.0; MAX_ROTORS],
             last_step_s: None,
@@ -392,7 +397,7 @@ impl Vehicle {
         let mut ctx = context(
             &self.params,
             &self.model,
-            self.last_thrust_n,
+            self.last_thrust_cmd_n,
             state,
             sensors,
             mission_valid,
@@ -430,7 +435,7 @@ impl Vehicle {
 pub(super) fn context<'a>(
     params: &'a Params,
     model: &VehicleModel,
-    last_thrust_n: Real,
+    last_thrust_cmd_n: Real,
     state: &'a VehicleState,
     sensors: &Sensors,
     mission_valid: bool,
@@ -439,7 +444,7 @@ pub(super) fn context<'a>(
     let mut ctx = Context::new(state, params);
     ctx.position_valid = estimation.position_valid();
     ctx.estimator_fail = estimation.preflight_fail();
-    ctx.thrust_to_weight = last_thrust_n / (model.mass_kg * GRAVITY_M_S2);
+    ctx.thrust_to_weight = last_thrust_cmd_n / (model.mass_kg * GRAVITY_M_S2);
     ctx.hover_thrust = Vehicle::hover_fraction(model);
     ctx.sensors = *sensors;
     ctx.sensors.mission_valid |= mission_valid;

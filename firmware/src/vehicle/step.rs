@@ -71,7 +71,7 @@ impl Vehicle {
                 let mut ctx = context(
                     &$v.params,
                     &$v.model,
-                    $v.last_thrust_n,
+                    $v.last_thrust_cmd_n,
                     state,
                     sensors,
                     mission_valid,
@@ -194,6 +194,7 @@ impl Vehicle {
         att_err: Real,
     ) -> VehicleOutput {
         self.last_thrust_n = allocation.produced.thrust_n;
+        self.last_thrust_cmd_n = commanded.thrust_n;
         self.last_omega_cmd_rad_s = allocation.omega_rad_s;
         // The estimator's produced wrench until measured rotor speeds replace it next step.
         self.control.set_produced(allocation.produced);
