@@ -8,6 +8,8 @@ hover:   time from boot to the first accepted arm, then a 10 m takeoff and 30 s 
          default sensor noise (SIM_SENS_MODEL 1, EKF2_EN 1): RMS of the estimate
          (LOCAL_POSITION_NED, ATTITUDE) against the truth (HIL_STATE_QUATERNION), horizontal,
          vertical, attitude.
+         `hover uncalibrated` first sets CAL_ACC0_*OFF 0 and *SCALE 1 (the SITL boots with the
+         six-point accelerometer calibration of its simulated IMU, docs/estimation.md).
 gps-off: Hold at 10 m, SENSOR_GPS OFF: time to the Land mode, time to landed, landing point
          (truth) distance from where the GPS was lost.
 """
@@ -68,6 +70,10 @@ def takeoff(c: MavClient, alt_m: float = 10.0) -> None:
 def hover(tmp: Path) -> None:
     s, c = start(tmp)
     c.param_set("EKF2_EN", 1, mav.MAV_PARAM_TYPE_INT32)
+    if "uncalibrated" in sys.argv[2:]:
+        for axis in "XYZ":
+            c.param_set(f"CAL_ACC0_{axis}OFF", 0.0)
+            c.param_set(f"CAL_ACC0_{axis}SCALE", 1.0)
     boot = time.monotonic()
     t_arm = arm_when_ready(c)
     print(f"first accepted arm {t_arm * 2:.1f} s (simulated, speed 2) after the first try")

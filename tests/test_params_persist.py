@@ -23,8 +23,14 @@ STORAGE = mav.MAV_CMD_PREFLIGHT_STORAGE
 INT32 = mav.MAV_PARAM_TYPE_INT32
 
 
-def stored(data_dir) -> dict[str, float]:
-    """`octolink params --data-dir` parsed: NAME -> value."""
+# The accelerometer calibration the SITL boots with (docs/estimation.md, H18c): it differs from
+# the table defaults, so it is saved with the first change, as PX4 saves its CAL_* parameters.
+BOOT_CALIBRATION = {f"CAL_ACC0_{a}{k}" for a in "XYZ" for k in ("OFF", "SCALE")}
+
+
+def stored(data_dir, with_calibration: bool = False) -> dict[str, float]:
+    """`octolink params --data-dir` parsed: NAME -> value (without the boot calibration unless
+    `with_calibration`)."""
     r = subprocess.run([OCTOLINK_BIN, "params", "--data-dir", str(data_dir)],
                        capture_output=True, text=True, timeout=10)
     assert r.returncode == 0, r.stderr
@@ -33,7 +39,8 @@ def stored(data_dir) -> dict[str, float]:
         if line.startswith("#") or not line.strip():
             continue
         name, value, *_ = line.split()
-        out[name] = float(value)
+        if with_calibration or name not in BOOT_CALIBRATION:
+            out[name] = float(value)
     return out
 
 
@@ -54,6 +61,8 @@ def test_set_parameters_survive_a_restart(sitl_factory, client_factory, tmp_path
     api.pump(0.3)
     sitl.stop()
     assert stored(data) == {"MIS_TAKEOFF_ALT": 7.5, "COM_DL_LOSS_T": 20.0}
+    cal = {k: v for k, v in stored(data, with_calibration=True).items() if k in BOOT_CALIBRATION}
+    assert cal.keys() == BOOT_CALIBRATION, cal
 
     again = sitl_factory("--data-dir", data, speed_factor=4.0, name="second")
     api2 = client_factory(again.api_pymavlink, name="second")
@@ -61,6 +70,8 @@ def test_set_parameters_survive_a_restart(sitl_factory, client_factory, tmp_path
     assert api2.param_value("MIS_TAKEOFF_ALT") == 7.5
     assert api2.param_value("COM_DL_LOSS_T") == 20
     assert api2.param_value("MPC_XY_CRUISE") == 5.0, "unchanged ones keep their defaults"
+    for name, value in cal.items():
+        assert api2.param_value(name) == pytest.approx(value, abs=1e-6), name
     assert "loaded" in again.log_text()
 
 

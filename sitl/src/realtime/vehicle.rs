@@ -84,6 +84,7 @@ impl SimVehicle {
             &origin,
         ));
         let mut vparams = d.tune(spec.params);
+        sensors.accel_calibration().fill(&mut vparams);
         vparams
             .set("MAV_SYS_ID", f64::from(spec.system_id), ParamType::I32)
             .ok();

@@ -54,6 +54,11 @@ pub struct EstimationSummary {
     pub rms_attitude_error_deg: f64,
     /// RMS of the ZYX Euler angle errors (roll, pitch, yaw; yaw wrapped), deg.
     pub rms_roll_pitch_yaw_error_deg: [f64; 3],
+    /// `sensors.calibrated`: the accelerometer flew calibrated (CAL_ACC0_* of the start-up
+    /// six-point calibration). Absent in summaries written before it existed, which flew
+    /// uncalibrated (read as false).
+    #[serde(default)]
+    pub accel_calibrated: bool,
 }
 
 /// What the caller knows that the rows do not: passed to [`Recorder::summary`].

@@ -68,8 +68,12 @@ impl Onboard {
         let mut params = Params::new();
         // EKF2_EN is a valid PX4 parameter with range [0, 1]: setting it cannot fail.
         let _ = params.set("EKF2_EN", 1.0, ParamType::I32);
+        let sensors = SensorSuite::new(&cfg);
+        if s.calibrated {
+            sensors.accel_calibration().fill(&mut params);
+        }
         let mut me = Self {
-            sensors: SensorSuite::new(&cfg),
+            sensors,
             est: Estimation::new(),
             params,
             preflight_s: 0.0,
@@ -153,6 +157,7 @@ impl Onboard {
             max_position_error_m: self.max_pos_err,
             rms_attitude_error_deg: rpy.iter().map(|v| v * v).sum::<f64>().sqrt(),
             rms_roll_pitch_yaw_error_deg: rpy,
+            accel_calibrated: sc.sensors.calibrated,
         }
     }
 }

@@ -47,7 +47,7 @@ impl SensorModelName {
 }
 
 /// `[sensors]`: every key optional; the default flies on the true state.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorsConfig {
     /// `"ideal"` | `"px4-default"`. Default "ideal".
@@ -58,6 +58,21 @@ pub struct SensorsConfig {
     /// Fly the controller (and the momentum estimator) on the onboard EKF's estimate. Default
     /// false: the sensors are not simulated at all.
     pub ekf: bool,
+    /// The vehicle's accelerometer is calibrated (CAL_ACC0_* from PX4's six-point calibration of
+    /// the simulated IMU, `physics::sensors::calibration`), as the realtime SITL boots. Default
+    /// true; false flies the raw turn-on bias and scale error.
+    pub calibrated: bool,
+}
+
+impl Default for SensorsConfig {
+    fn default() -> Self {
+        Self {
+            model: SensorModelName::default(),
+            seed: 0,
+            ekf: false,
+            calibrated: true,
+        }
+    }
 }
 
 impl Scenario {

@@ -175,6 +175,11 @@ impl Imu {
         (self.gyro.bias.value, self.accel.bias.value)
     }
 
+    /// The gyro and accel scale errors drawn at start-up, body FRD (unitless).
+    pub fn scale_errors(&self) -> (Vec3, Vec3) {
+        (self.gyro.scale, self.accel.scale)
+    }
+
     /// A sample over the interval `h_s` (s) ending at the truth `s`: the mean rate and specific
     /// force since the previous sample (module doc); for the first sample the instantaneous rate
     /// and the specific force of the world acceleration `accel_ned_m_s2` (contact reaction

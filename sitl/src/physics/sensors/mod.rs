@@ -14,6 +14,7 @@
 //! NED relative to home, body FRD. Units SI; the magnetic field in gauss.
 
 pub mod baro;
+pub mod calibration;
 pub mod faults;
 pub mod gps;
 pub mod imu;
@@ -24,6 +25,7 @@ pub mod range;
 mod tests;
 
 use baro::{Baro, BaroParams};
+use calibration::AccelCalibration;
 use faults::{garbage, garbage_vec3, wrong_offset, SensorFault, SensorFaults, SensorUnit};
 use firmware::sensors::{BaroSample, GpsSample, ImuSample, MagSample, RangeSample, SensorFrame};
 use firmware::state::VehicleState;
@@ -144,15 +146,26 @@ pub struct SensorSuite {
     garbage_count: u64,
     /// The last sample each sensor delivered (held for STUCK and for telemetry).
     last: SensorFrame,
+    /// The six-point accelerometer calibration done at start-up ([`calibration`]).
+    accel_cal: AccelCalibration,
 }
 
 impl SensorSuite {
     /// The models of `cfg` (turn-on biases and scale errors are drawn now).
     pub fn new(cfg: &SensorConfig) -> Self {
         let s = cfg.seed;
+        let imu = Imu::new(&cfg.imu, Noise::new(s, 1));
+        let accel_cal = AccelCalibration::six_point(
+            &cfg.imu.accel,
+            cfg.imu.rate_hz,
+            &imu.biases().1,
+            &imu.scale_errors().1,
+            firmware::GRAVITY_M_S2,
+            &mut Noise::new(s, 7),
+        );
         Self {
             cfg: *cfg,
-            imu: Imu::new(&cfg.imu, Noise::new(s, 1)),
+            imu,
             baro: Baro::new(&cfg.baro, Noise::new(s, 2)),
             mag: Mag::new(
                 &cfg.mag,
@@ -166,7 +179,14 @@ impl SensorSuite {
             garbage: Noise::new(s, 6),
             garbage_count: 0,
             last: SensorFrame::default(),
+            accel_cal,
         }
+    }
+
+    /// The accelerometer calibration done at start-up (the CAL_ACC0_* values a calibrated
+    /// vehicle boots with; [`calibration`]).
+    pub fn accel_calibration(&self) -> &AccelCalibration {
+        &self.accel_cal
     }
 
     /// The configuration.

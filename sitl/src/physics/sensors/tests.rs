@@ -343,3 +343,35 @@ fn strapdown_of_the_ideal_imu_follows_a_vehicle_landing_and_stopping_on_its_gear
         "strapdown attitude {r}"
     );
 }
+
+#[test]
+fn the_start_up_calibration_is_the_turn_on_bias_within_px4s_residual() {
+    use super::calibration::AccelCalibration;
+    let ideal = SensorSuite::new(&SensorConfig::ideal());
+    assert_eq!(*ideal.accel_calibration(), AccelCalibration::identity());
+    let cfg = SensorConfig::px4_default();
+    let sigma = AccelCalibration::residual_sigma_m_s2(&cfg.imu.accel, cfg.imu.rate_hz);
+    // 750 samples per side at 1 kHz, 1.86e-3 m/s^2/sqrt(Hz): 1.52e-3 m/s^2.
+    assert!((sigma - 1.86e-3 * (1000.0f64 / 1500.0).sqrt()).abs() < 1e-12);
+    let mut worst: f64 = 0.0;
+    for seed in 0..20 {
+        let s = SensorSuite::new(&SensorConfig { seed, ..cfg });
+        let (_, bias) = s.imu_biases();
+        let (_, scale_err) = s.imu.scale_errors();
+        let c = s.accel_calibration();
+        let resid = c.offset_m_s2 - bias;
+        worst = worst.max(resid.amax() / sigma);
+        // The correction (y - offset) * scale inverts y = (1 + s) x + b up to the residual.
+        let x = Vec3::new(0.0, 0.0, -GRAVITY_M_S2);
+        let y = x.component_mul(&(Vec3::repeat(1.0) + scale_err)) + bias;
+        let corrected = (y - c.offset_m_s2).component_mul(&c.scale);
+        // (Offset and scale residuals, each a few sigma.)
+        assert!((corrected - x).amax() < 10.0 * sigma, "{corrected:?}");
+        // What it removes is far larger than what it leaves (turn-on sigma 0.1 m/s^2).
+        assert!(
+            bias.amax() > 5.0 * sigma,
+            "seed {seed}: bias {bias:?} within the residual"
+        );
+    }
+    assert!(worst > 0.5 && worst < 5.0, "worst residual {worst} sigma");
+}

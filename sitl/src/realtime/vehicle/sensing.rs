@@ -4,11 +4,19 @@
 //! from the plant's true state before the flight software steps, with the injected sensor
 //! failures applied. The samples go to the flight software as `Sensors.raw` and, the last of
 //! each, to telemetry (HIGHRES_IMU, SCALED_PRESSURE, GPS_RAW_INT, ...).
+//!
+//! The vehicle boots accelerometer-calibrated: the CAL_ACC0_* parameters left at their defaults
+//! (not in the parameter file, not given on the command line) are set to the six-point
+//! calibration of its simulated IMU (`physics::sensors::calibration`), and all six are set again
+//! whenever the models are rebuilt (other hardware). Zero offsets and unit scales (PARAM_SET) fly
+//! it uncalibrated until the next boot. Like PX4's, the calibration is saved with the other
+//! parameters that differ from the defaults.
 
 use super::SimVehicle;
 use crate::mavlink::bridge::sim_params::SimParams;
 use crate::mavlink::geo::GeoOrigin;
 use crate::physics::sensors::{SensorConfig, SensorModel, SensorSuite, Truth};
+use firmware::params::ParamType;
 use firmware::sensors::SensorFrame;
 use firmware::Vec3;
 
@@ -49,6 +57,10 @@ impl SimVehicle {
             let faults = self.sensors.faults();
             self.sensors = SensorSuite::new(&cfg);
             self.sensors.set_faults(faults);
+            for (name, value) in self.sensors.accel_calibration().params() {
+                // In range for any plausible draw; a refused one keeps its previous value.
+                let _ = self.vehicle.set_param(name, value, ParamType::F32);
+            }
         }
     }
 
