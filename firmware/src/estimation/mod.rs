@@ -82,7 +82,7 @@ impl Estimation {
         if raw.imu.is_some() || self.enabled {
             match Calibration::of(p) {
                 Some(c) if raw.imu.is_some() || raw.mag.is_some() => {
-                    self.ekf.update(&c.correct(raw), p, landed)
+                    update_calibrated(&mut self.ekf, &c, raw, p, landed)
                 }
                 _ => self.ekf.update(raw, p, landed),
             }
@@ -150,4 +150,12 @@ impl Estimation {
             None
         }
     }
+}
+
+/// The filter's step on `raw` corrected by `c`. Out of line so that the corrected copy of the
+/// frame takes stack only when a calibration is set (the embedded loop-stack figure,
+/// docs/embedded.md).
+#[inline(never)]
+fn update_calibrated(ekf: &mut Ekf, c: &Calibration, raw: &SensorFrame, p: &Params, landed: bool) {
+    ekf.update(&c.correct(raw), p, landed);
 }
