@@ -45,6 +45,7 @@ impl Vehicle {
             allocator: Allocator::UNCONFIGURED,
             control: ControlStack::UNCONFIGURED,
             last_thrust_n: 0.0,
+            last_thrust_cmd_n: 0.0,
             detector: FailureDetector::new(),
             last_omega_cmd_rad_s: [0.0; MAX_ROTORS],
             last_step_s: None,
@@ -93,6 +94,7 @@ impl Vehicle {
         self.feasibility_key = (0, 0);
         self.fence_violation = None;
         self.last_thrust_n = 0.0;
+        self.last_thrust_cmd_n = 0.0;
         self.detector = FailureDetector::new();
         self.last_omega_cmd_rad_s = [0.0; MAX_ROTORS];
         self.last_step_s = None;
