@@ -63,7 +63,7 @@
 //! keeps every axis (with less yaw and roll/pitch margin); a quad minus one keeps thrust, roll and
 //! pitch only.
 //!
-//! Cost: a 12 x 4 product and 12 square roots on the feasible path (about 0.1 us on a desktop
+//! Cost: a rotor_count x 4 product and rotor_count square roots on the feasible path (about 0.1 us on a desktop
 //! CPU in f64). When saturated there are at most two bisections of `Real::MANTISSA_DIGITS` steps,
 //! each step a ratio test over the rotors (at most about 5 us measured on a desktop CPU in f64).
 //! No heap, no panics.
@@ -131,16 +131,47 @@ pub fn wrench_of_speeds(
     rotor_count: usize,
     omega_rad_s: &[Real; MAX_ROTORS],
 ) -> Wrench {
-    let mut u = RotorVec::zeros();
-    for (u_i, w) in u
-        .as_mut_slice()
-        .iter_mut()
-        .zip(omega_rad_s)
-        .take(rotor_count)
-    {
-        *u_i = w * w;
+    // A constant rotor count per airframe size, so that the loop unrolls.
+    let acc = match rotor_count {
+        4 => g_times_squares::<4>(g, omega_rad_s),
+        6 => g_times_squares::<6>(g, omega_rad_s),
+        8 => g_times_squares::<8>(g, omega_rad_s),
+        _ => g_times_squares::<MAX_ROTORS>(g, omega_rad_s),
+    };
+    Wrench::from_vector(&acc)
+}
+
+/// G w^2 over the first `N` rotors: column j times w_j^2, summed column by column in the order of
+/// nalgebra's `g * u`. The absent rotors' terms are zero, so this is the full 4 x MAX_ROTORS
+/// product (up to the sign of a zero).
+#[inline(always)]
+fn g_times_squares<const N: usize>(g: &Effectiveness, omega_rad_s: &[Real; MAX_ROTORS]) -> Vector4<Real> {
+    let mut acc = Vector4::zeros();
+    // Column-major storage: chunk j is column j (slices: no view indexing, no panic path).
+    for (col, w) in g.as_slice().chunks_exact(4).zip(omega_rad_s).take(N) {
+        let u_j = w * w;
+        for (a, g_kj) in acc.iter_mut().zip(col) {
+            *a += g_kj * u_j;
+        }
     }
-    Wrench::from_vector(&(g * u))
+    acc
+}
+
+/// Rows 0..N of G^+ w (the others 0): each row's four terms summed in the order of nalgebra's
+/// `p * w` (column by column), so the rows equal the full product's.
+#[inline(always)]
+fn pinv_rows<const N: usize>(p: &PseudoInverse, w: &Vector4<Real>) -> RotorVec {
+    let (w0, w1, w2, w3) = (w.x, w.y, w.z, w.w);
+    let mut u = RotorVec::zeros();
+    // Column-major storage: chunk j is column j.
+    let mut cols = p.as_slice().chunks_exact(MAX_ROTORS);
+    let mut col = || cols.next().unwrap_or(&[]);
+    let (c0, c1, c2, c3) = (col(), col(), col(), col());
+    let rows = u.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3);
+    for ((((u_i, a), b), c), d) in rows.take(N) {
+        *u_i = a * w0 + b * w1 + c * w2 + d * w3;
+    }
+    u
 }
 
 /// Mask with a bit for each of the first `n` rotors (all healthy).
@@ -268,7 +299,7 @@ impl Allocator {
         }
 
         // 0. Feasible: the min-norm solution is inside the box.
-        let u = self.g_pinv * w;
+        let u = self.pinv_times(&w);
         if self.in_box(&u) {
             // With an axis lost (failed rotors), the request is not what comes out.
             return self.finish(desired, &u, self.authority != Authority::Full);
@@ -372,6 +403,20 @@ impl Allocator {
     /// are ignored.
     pub fn wrench_of(&self, omega_rad_s: &[Real; MAX_ROTORS]) -> Wrench {
         wrench_of_speeds(&self.g, self.rotor_count, omega_rad_s)
+    }
+
+    /// u = G^+ w over the first `rotor_count` rows (the rows of absent rotors are zero in G^+, so
+    /// their u_i stay 0). Each row sums its four terms in the order of nalgebra's `g_pinv * w`
+    /// (column by column), so u is the full product's, at a third of the work on a quad.
+    fn pinv_times(&self, w: &Vector4<Real>) -> RotorVec {
+        // A constant row count per airframe size: the loop unrolls (a run-time count costs more
+        // in loop overhead than the skipped rows save).
+        match self.rotor_count {
+            4 => pinv_rows::<4>(&self.g_pinv, w),
+            6 => pinv_rows::<6>(&self.g_pinv, w),
+            8 => pinv_rows::<8>(&self.g_pinv, w),
+            _ => pinv_rows::<MAX_ROTORS>(&self.g_pinv, w),
+        }
     }
 
     /// True if every rotor's u_i is within the box, up to rounding.
