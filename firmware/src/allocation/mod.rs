@@ -421,11 +421,22 @@ impl Allocator {
 
     /// True if every rotor's u_i is within the box, up to rounding.
     fn in_box(&self, u: &RotorVec) -> bool {
+        match self.rotor_count {
+            4 => self.in_box_n::<4>(u),
+            6 => self.in_box_n::<6>(u),
+            8 => self.in_box_n::<8>(u),
+            _ => self.in_box_n::<MAX_ROTORS>(u),
+        }
+    }
+
+    /// [`Self::in_box`] over the first `N` rotors (a constant count: the loop unrolls).
+    #[inline(always)]
+    fn in_box_n<const N: usize>(&self, u: &RotorVec) -> bool {
         let tol = BOX_TOL_REL * self.u_max;
         u.as_slice()
             .iter()
             .enumerate()
-            .take(self.rotor_count)
+            .take(N)
             .filter(|&(i, _)| self.healthy(i))
             .all(|(_, &u_i)| u_i >= self.u_min - tol && u_i <= self.u_max + tol)
     }
@@ -466,15 +477,28 @@ impl Allocator {
 
     /// Clamp u into the box, take square roots, and report.
     fn finish(&self, desired: &Wrench, u: &RotorVec, saturated: bool) -> Allocation {
+        // A constant rotor count per airframe size, so that the loop unrolls.
+        let omega_rad_s = match self.rotor_count {
+            4 => self.speeds::<4>(u),
+            6 => self.speeds::<6>(u),
+            8 => self.speeds::<8>(u),
+            _ => self.speeds::<MAX_ROTORS>(u),
+        };
+        self.report(desired, omega_rad_s, saturated)
+    }
+
+    /// w_i = sqrt(u_i clamped into the box) for the healthy ones of the first `N` rotors, 0 else.
+    #[inline(always)]
+    fn speeds<const N: usize>(&self, u: &RotorVec) -> [Real; MAX_ROTORS] {
         let mut omega_rad_s = [0.0; MAX_ROTORS];
         let slots = omega_rad_s.iter_mut().zip(u.as_slice()).enumerate();
-        for (i, (omega, u_i)) in slots.take(self.rotor_count) {
+        for (i, (omega, u_i)) in slots.take(N) {
             if self.healthy(i) {
                 // max/min, not clamp: no assertion (panic path) on a bad box.
                 *omega = crate::fastmath::sqrt(u_i.max(self.u_min).min(self.u_max));
             }
         }
-        self.report(desired, omega_rad_s, saturated)
+        omega_rad_s
     }
 
     /// A request that cannot be served: all rotors at w_min.
