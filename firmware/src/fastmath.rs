@@ -30,6 +30,44 @@ pub fn clamp(x: Real, lo: Real, hi: Real) -> Real {
     }
 }
 
+/// The larger of `a` and `b`, with `Real::max`'s NaN rule (a NaN argument gives the other one).
+/// f32 core: two compares inline (on thumbv7em `f32::max` is a call to compiler_builtins'
+/// `fmaxf`, which makes the caller save its FPU registers around it); f64 core: `Real::max`
+/// itself, so the f64 results are unchanged. Any unit.
+#[inline(always)]
+pub fn max(a: Real, b: Real) -> Real {
+    #[cfg(octolink_f32)]
+    {
+        if a < b || a.is_nan() {
+            b
+        } else {
+            a
+        }
+    }
+    #[cfg(not(octolink_f32))]
+    {
+        a.max(b)
+    }
+}
+
+/// The smaller of `a` and `b`, with `Real::min`'s NaN rule (a NaN argument gives the other one);
+/// see [`max`]. Any unit.
+#[inline(always)]
+pub fn min(a: Real, b: Real) -> Real {
+    #[cfg(octolink_f32)]
+    {
+        if b < a || a.is_nan() {
+            b
+        } else {
+            a
+        }
+    }
+    #[cfg(not(octolink_f32))]
+    {
+        a.min(b)
+    }
+}
+
 /// Square root of `x` (`x` >= 0; NaN below 0 or for NaN). f32 core: [`sqrt_f32`]; f64 core:
 /// libm `sqrt`.
 #[inline]

@@ -69,6 +69,7 @@
 //! No heap, no panics.
 
 use crate::airframe::{Airframe, Effectiveness, MAX_ROTORS};
+use crate::fastmath::{max as fmax, min as fmin};
 use crate::state::Wrench;
 use crate::Real;
 use nalgebra::{ComplexField, SMatrix, SVector, Vector4};
@@ -307,7 +308,7 @@ impl Allocator {
 
         // 1. Thrust alone, clamped into what the collective direction can give.
         let thrust_n = if self.thrust_lo_n <= self.thrust_hi_n {
-            w[0].max(self.thrust_lo_n).min(self.thrust_hi_n)
+            fmin(fmax(w[0], self.thrust_lo_n), self.thrust_hi_n)
         } else {
             w[0]
         };
@@ -344,7 +345,7 @@ impl Allocator {
         }
         let (s_lo, s_hi) = shift_range(alpha);
         let rp_shift = if s_lo <= s_hi {
-            (0.0 as Real).max(s_lo).min(s_hi)
+            fmin(fmax(0.0, s_lo), s_hi)
         } else {
             0.0
         };
@@ -364,7 +365,7 @@ impl Allocator {
         let largest_beta = |shift: Real| {
             let trial: RotorVec = with_rp + self.m_thrust * shift;
             let (lo, hi) = self.line_interval(&trial, &yaw_of(&trial));
-            let (lo, hi) = (lo.max(0.0), hi.min(1.0));
+            let (lo, hi) = (fmax(lo, 0.0), fmin(hi, 1.0));
             if lo <= hi {
                 Some(hi)
             } else {
@@ -495,7 +496,7 @@ impl Allocator {
         for (i, (omega, u_i)) in slots.take(N) {
             if self.healthy(i) {
                 // max/min, not clamp: no assertion (panic path) on a bad box.
-                *omega = crate::fastmath::sqrt(u_i.max(self.u_min).min(self.u_max));
+                *omega = crate::fastmath::sqrt(fmin(fmax(*u_i, self.u_min), self.u_max));
             }
         }
         omega_rad_s

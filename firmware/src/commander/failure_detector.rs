@@ -159,7 +159,7 @@ impl FailureDetector {
                 continue;
             }
             let off = c.is_finite() && m.is_finite() && {
-                let reference = c.max(m);
+                let reference = crate::fastmath::max(c, m);
                 reference > active_above && ComplexField::abs(m - c) > rel * reference
             };
             if hysteresis(since, off, now, tout) {

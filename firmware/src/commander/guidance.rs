@@ -77,7 +77,7 @@ impl Commander {
         let alt = self.home_z(ctx) - ctx.state.pos_ned_m.z;
         let (slow, fast) = (
             p.mpc_land_speed_m_s(),
-            p.mpc_z_vel_max_dn_m_s().max(p.mpc_land_speed_m_s()),
+            crate::fastmath::max(p.mpc_z_vel_max_dn_m_s(), p.mpc_land_speed_m_s()),
         );
         let (a1, a2) = (p.mpc_land_alt1_m(), p.mpc_land_alt2_m());
         if alt <= a2 {
@@ -95,7 +95,7 @@ impl Commander {
         let lim = Limits::of(p);
         let goal_xy = |g: &AutoGoal| XyCmd::Goal {
             xy: xy(&g.pos),
-            speed: g.speed_xy.min(p.mpc_xy_vel_max_m_s()),
+            speed: crate::fastmath::min(g.speed_xy, p.mpc_xy_vel_max_m_s()),
         };
         let goal_z = |g: &AutoGoal| ZCmd::Goal {
             z: g.pos.z,
@@ -271,7 +271,7 @@ impl Commander {
         let xy_cmd = match (l.pos_ned_m, l.vel_ned_m_s, l.acc_ned_m_s2) {
             (Some(pos), _, _) => XyCmd::Goal {
                 xy: xy(&pos),
-                speed: p.mpc_xy_cruise_m_s().min(vmax_xy),
+                speed: crate::fastmath::min(p.mpc_xy_cruise_m_s(), vmax_xy),
             },
             (None, Some(v), _) => XyCmd::Velocity(clamp_norm(xy(&v), vmax_xy)),
             (None, None, Some(a)) => XyCmd::Free(clamp_norm(xy(&a), lim.acc_xy)),
@@ -305,7 +305,7 @@ impl Commander {
         let xy_cmd = if ctx.position_valid {
             XyCmd::Goal {
                 xy: self.land_xy,
-                speed: p.mpc_xy_cruise_m_s().min(p.mpc_xy_vel_max_m_s()),
+                speed: crate::fastmath::min(p.mpc_xy_cruise_m_s(), p.mpc_xy_vel_max_m_s()),
             }
         } else {
             XyCmd::Free(Vec2::zeros())

@@ -7,7 +7,7 @@
 
 use super::inputs::vec_finite;
 use super::Vec2;
-use crate::fastmath::clamp;
+use crate::fastmath::{clamp, max as fmax, min as fmin};
 use crate::params::Params;
 use crate::so3;
 use crate::state::VehicleState;
@@ -162,7 +162,7 @@ impl Shaper {
                 let e = goal - p;
                 let d = e.norm();
                 let v_des = if d > 1e-9 {
-                    e * (approach_speed(d, lim.acc_xy, k.approach_1_s).min(speed.max(0.0)) / d)
+                    e * (fmin(approach_speed(d, lim.acc_xy, k.approach_1_s), fmax(speed, 0.0)) / d)
                 } else {
                     Vec2::zeros()
                 };
@@ -193,9 +193,9 @@ impl Shaper {
             ZCmd::Goal { z: goal, up, down } => {
                 let e = goal - z;
                 let v_des = if e < 0.0 {
-                    -approach_speed(-e, lim.acc_down, k.approach_1_s).min(up.max(0.0))
+                    -fmin(approach_speed(-e, lim.acc_down, k.approach_1_s), fmax(up, 0.0))
                 } else {
-                    approach_speed(e, lim.acc_up, k.approach_1_s).min(down.max(0.0))
+                    fmin(approach_speed(e, lim.acc_up, k.approach_1_s), fmax(down, 0.0))
                 };
                 (v_des, false)
             }

@@ -234,7 +234,7 @@ impl GeometricController {
         // products, without the terms multiplied by zero).
         let z_b: Vec3 = r.column(2).into_owned();
         let thrust_raw = -f.dot(&z_b);
-        let thrust = thrust_raw.max(0.0);
+        let thrust = crate::fastmath::max(thrust_raw, 0.0);
 
         // w_d, w_dot_d: R_d(t) of eq. (51)-(56) differentiated twice along the closed loop, as in
         // Lee et al. (2010): F_dot and F_ddot from the model-predicted acceleration and jerk (no
@@ -335,7 +335,7 @@ impl GeometricController {
 /// straight up, keeping its vertical part (at least 10 % of the weight upwards, so that z_b,d
 /// never points up).
 fn limit_tilt(f_ned_n: Vec3, tan_max_tilt: Real, mass_kg: Real) -> Vec3 {
-    let up = (-f_ned_n.z).max(0.1 * mass_kg * GRAVITY_M_S2);
+    let up = crate::fastmath::max(-f_ned_n.z, 0.1 * mass_kg * GRAVITY_M_S2);
     let horiz = Vec3::new(f_ned_n.x, f_ned_n.y, 0.0);
     let max_h = up * tan_max_tilt;
     let h = norm3(&horiz);

@@ -80,9 +80,9 @@ impl Vehicle {
             let k = self.control.compensation_scale();
             let step = self.dt_s / COMP_RAMP_S;
             let next = if target > k {
-                (k + step).min(target)
+                crate::fastmath::min(k + step, target)
             } else {
-                (k - step).max(target)
+                crate::fastmath::max(k - step, target)
             };
             self.control.set_compensation_scale(next);
         }
