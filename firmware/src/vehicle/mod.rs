@@ -28,7 +28,7 @@ use crate::commander::{
 };
 use crate::control::{ControlStack, ControllerParams};
 use crate::estimation::{Estimation, EstimatorStatus};
-use crate::geofence::{Geofence, RallyPoints};
+use crate::geofence::{FenceStatus, Geofence, RallyPoints};
 use crate::mission::Mission;
 use crate::params::{ParamError, ParamType, ParamValue, Params};
 use crate::state::{VehicleState, Wrench};
@@ -389,7 +389,7 @@ impl Vehicle {
         } else {
             state
         };
-        let mut ctx = context(
+        let ctx = context(
             &self.params,
             &self.model,
             self.last_thrust_n,
@@ -397,9 +397,9 @@ impl Vehicle {
             sensors,
             mission_valid,
             &self.estimation,
+            self.geofence_status(state),
+            &self.rally,
         );
-        ctx.geofence = self.geofence_status(state);
-        ctx.rally = self.rally;
         self.commander.request(now_s, req, &ctx)
     }
 
@@ -427,6 +427,11 @@ impl Vehicle {
     }
 }
 
+/// The commander's context of this step, built in one piece: every field written once (no
+/// default context overwritten field by field, which on a board costs a clear and copies of
+/// its ~300 bytes each step). The caller's fields are passed one by one so that it borrows only
+/// the vehicle fields read here.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn context<'a>(
     params: &'a Params,
     model: &VehicleModel,
@@ -435,13 +440,21 @@ pub(super) fn context<'a>(
     sensors: &Sensors,
     mission_valid: bool,
     estimation: &Estimation,
+    geofence: FenceStatus,
+    rally: &RallyPoints,
 ) -> Context<'a> {
-    let mut ctx = Context::new(state, params);
-    ctx.position_valid = estimation.position_valid();
-    ctx.estimator_fail = estimation.preflight_fail();
-    ctx.thrust_to_weight = last_thrust_n / (model.mass_kg * GRAVITY_M_S2);
-    ctx.hover_thrust = Vehicle::hover_fraction(model);
-    ctx.sensors = *sensors;
-    ctx.sensors.mission_valid |= mission_valid;
-    ctx
+    Context {
+        state,
+        params,
+        position_valid: estimation.position_valid(),
+        thrust_to_weight: last_thrust_n / (model.mass_kg * GRAVITY_M_S2),
+        hover_thrust: Vehicle::hover_fraction(model),
+        sensors: Sensors {
+            mission_valid: sensors.mission_valid | mission_valid,
+            ..*sensors
+        },
+        geofence,
+        rally: *rally,
+        estimator_fail: estimation.preflight_fail(),
+    }
 }

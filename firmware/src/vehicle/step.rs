@@ -67,8 +67,8 @@ impl Vehicle {
         // built again, identically, where a failure action needs it after `&mut self` calls.
         // Field by field, so that it borrows only `params`, `model` and `estimation`.
         macro_rules! ctx_of {
-            ($v:expr) => {{
-                let mut ctx = context(
+            ($v:expr) => {
+                context(
                     &$v.params,
                     &$v.model,
                     $v.last_thrust_n,
@@ -76,11 +76,10 @@ impl Vehicle {
                     sensors,
                     mission_valid,
                     &$v.estimation,
-                );
-                ctx.geofence = geofence;
-                ctx.rally = $v.rally;
-                ctx
-            }};
+                    geofence,
+                    &$v.rally,
+                )
+            };
         }
         if self.commander.is_terminated() {
             return self.motors_off();
