@@ -148,27 +148,77 @@ impl FailureDetector {
                 return report;
             }
         };
-        let active_above = p.fd_act_mot_thr() * input.omega_max_rad_s;
-        let rel = p.oct_fd_mot_err();
-        let tout = p.fd_act_mot_tout_s();
-        let n = input.rotor_count.min(MAX_ROTORS).min(16);
-        let rotors = input.omega_cmd_rad_s.iter().zip(measured.iter());
-        for (i, ((&c, &m), since)) in rotors.zip(self.off_since_s.iter_mut()).enumerate().take(n) {
-            let bit = 1u16 << i;
-            if self.failed_mask & bit != 0 {
-                continue;
-            }
-            let off = c.is_finite() && m.is_finite() && {
-                let reference = crate::fastmath::max(c, m);
-                reference > active_above && ComplexField::abs(m - c) > rel * reference
-            };
-            if hysteresis(since, off, now, tout) {
-                self.failed_mask |= bit;
-                report.new_motor_failures |= bit;
-            }
-        }
+        let limits = MotorLimits {
+            active_above_rad_s: p.fd_act_mot_thr() * input.omega_max_rad_s,
+            rel_err: p.oct_fd_mot_err(),
+            timeout_s: p.fd_act_mot_tout_s(),
+        };
+        let cmd = input.omega_cmd_rad_s;
+        // A constant rotor count per airframe size, so that the per-rotor loop unrolls (on a
+        // board its loop overhead was most of the detector's cost).
+        report.new_motor_failures = match input.rotor_count {
+            4 => self.check_motors::<4>(cmd, measured, now, &limits),
+            6 => self.check_motors::<6>(cmd, measured, now, &limits),
+            8 => self.check_motors::<8>(cmd, measured, now, &limits),
+            n => self.check_motors_n(n, cmd, measured, now, &limits),
+        };
         report
     }
+
+    /// [`Self::check_motors_n`] for a constant count `N`.
+    #[inline(always)]
+    fn check_motors<const N: usize>(
+        &mut self,
+        cmd: &[Real; MAX_ROTORS],
+        measured: &[Real; MAX_ROTORS],
+        now_s: Real,
+        limits: &MotorLimits,
+    ) -> u16 {
+        self.check_motors_n(N, cmd, measured, now_s, limits)
+    }
+
+    /// The motor check of the first `n` rotors (at most [`MAX_ROTORS`]): a healthy rotor whose
+    /// measured speed is off its command for the timeout is declared failed (latched). Returns
+    /// the new failures (bit i = rotor i).
+    #[inline(always)]
+    fn check_motors_n(
+        &mut self,
+        n: usize,
+        cmd: &[Real; MAX_ROTORS],
+        measured: &[Real; MAX_ROTORS],
+        now_s: Real,
+        limits: &MotorLimits,
+    ) -> u16 {
+        let mut new_failures = 0;
+        let rotors = cmd.iter().zip(measured).zip(self.off_since_s.iter_mut());
+        // n <= MAX_ROTORS = 12 < 16: the bit never leaves the mask.
+        let mut bit: u16 = 1;
+        for ((&c, &m), since) in rotors.take(n) {
+            if self.failed_mask & bit == 0 {
+                let off = c.is_finite() && m.is_finite() && {
+                    let reference = crate::fastmath::max(c, m);
+                    reference > limits.active_above_rad_s
+                        && ComplexField::abs(m - c) > limits.rel_err * reference
+                };
+                if hysteresis(since, off, now_s, limits.timeout_s) {
+                    self.failed_mask |= bit;
+                    new_failures |= bit;
+                }
+            }
+            bit <<= 1;
+        }
+        new_failures
+    }
+}
+
+/// The motor check's parameters of this step.
+struct MotorLimits {
+    /// FD_ACT_MOT_THR times w_max, rad/s: a rotor is checked only above it.
+    active_above_rad_s: Real,
+    /// OCT_FD_MOT_ERR: largest relative error |measured - command| / max(command, measured).
+    rel_err: Real,
+    /// FD_ACT_MOT_TOUT, s.
+    timeout_s: Real,
 }
 
 /// |ZYX roll| of `rot` > `limit_rad` (limit in [0, pi]): `|atan2(R32, R33)| > limit` without the
