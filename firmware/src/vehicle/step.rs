@@ -237,7 +237,7 @@ impl Vehicle {
             &limited
         };
         let (out, _fallback) = self.control.control_or_geometric(state, reference);
-        (out.wrench, out.att_err.norm(), out.attitude_desired)
+        (out.wrench, crate::fastmath::norm3(&out.att_err), out.attitude_desired)
     }
 
     fn attitude_wrench(&self, state: &VehicleState, sp: &AttitudeSetpoint) -> (Wrench, Real) {
@@ -252,7 +252,7 @@ impl Vehicle {
                 thrust_n: thrust,
                 torque_frd_nm: tau,
             },
-            e_r.norm(),
+            crate::fastmath::norm3(&e_r),
         )
     }
 }
