@@ -104,6 +104,12 @@ pub fn norm3(v: &crate::Vec3) -> Real {
     sqrt(v.norm_squared())
 }
 
+/// Euclidean norm of a 2-vector with [`sqrt`] (f64: the same value as nalgebra's `norm`).
+#[inline]
+pub fn norm2(v: &nalgebra::Vector2<Real>) -> Real {
+    sqrt(v.norm_squared())
+}
+
 /// Square root in f32 arithmetic only: an initial guess from the exponent bits, then three Newton
 /// (Heron) steps `y <- (y + x / y) / 2`; within 1 ulp (module documentation). Subnormal inputs are
 /// scaled by 2^24 first.

@@ -16,7 +16,13 @@ pub const PI: Real = core::f64::consts::PI as Real;
 /// `angle - 2 pi k` rounded once).
 pub fn wrap_pi(angle_rad: Real) -> Real {
     let two_pi = 2.0 * PI;
-    let mut a = angle_rad % two_pi;
+    // |angle| < 2 pi is its own remainder: skip the `%` (a software `fmodf` loop on a
+    // Cortex-M4F), same result.
+    let mut a = if ComplexField::abs(angle_rad) < two_pi {
+        angle_rad
+    } else {
+        angle_rad % two_pi
+    };
     if a > PI {
         a -= two_pi;
     } else if a <= -PI {

@@ -51,7 +51,7 @@ impl Commander {
         }
         let lim = Limits::of(ctx.params);
         let v_xy = xy(&vel);
-        let b_xy = v_xy * (v_xy.norm() / (2.0 * lim.acc_xy));
+        let b_xy = v_xy * (crate::fastmath::norm2(&v_xy) / (2.0 * lim.acc_xy));
         let b_z = if vel.z < 0.0 {
             -vel.z * vel.z / (2.0 * lim.acc_down)
         } else {

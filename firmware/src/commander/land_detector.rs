@@ -64,7 +64,7 @@ impl LandDetector {
     pub fn ground_contact(input: &LandDetectorInput) -> bool {
         let v = &input.vel_ned_m_s;
         let still = ComplexField::abs(v.z) <= Self::VZ_MAX_M_S
-            && ComplexField::sqrt(v.x * v.x + v.y * v.y) <= Self::VXY_MAX_M_S;
+            && crate::fastmath::sqrt(v.x * v.x + v.y * v.y) <= Self::VXY_MAX_M_S;
         let t = input.thrust_to_weight;
         let resting = match input.alt_above_ground_m {
             Some(h) if h.is_finite() => {

@@ -7,7 +7,7 @@
 
 use super::inputs::vec_finite;
 use super::Vec2;
-use crate::fastmath::{clamp, max as fmax, min as fmin};
+use crate::fastmath::{clamp, max as fmax, min as fmin, norm2};
 use crate::params::Params;
 use crate::so3;
 use crate::state::VehicleState;
@@ -92,12 +92,12 @@ pub(super) fn approach_speed(d: Real, a: Real, k: Real) -> Real {
     if d <= d_lin {
         k * d
     } else {
-        ComplexField::sqrt(2.0 * a * (d - 0.5 * d_lin))
+        crate::fastmath::sqrt(2.0 * a * (d - 0.5 * d_lin))
     }
 }
 
 pub(super) fn clamp_norm(v: Vec2, max: Real) -> Vec2 {
-    let n = v.norm();
+    let n = norm2(&v);
     if n > max && n > 0.0 {
         v * (max / n)
     } else {
@@ -160,7 +160,7 @@ impl Shaper {
         let (p_new, v_new, a_new) = match xy_cmd {
             XyCmd::Goal { xy: goal, speed } => {
                 let e = goal - p;
-                let d = e.norm();
+                let d = norm2(&e);
                 let v_des = if d > 1e-9 {
                     e * (fmin(approach_speed(d, lim.acc_xy, k.approach_1_s), fmax(speed, 0.0)) / d)
                 } else {
@@ -169,7 +169,7 @@ impl Shaper {
                 let dv = clamp_norm(v_des - v, lim.acc_xy * dt);
                 let mut v1 = v + dv;
                 let mut p1 = p + v1 * dt;
-                if (goal - p1).norm() < 1e-4 && v1.norm() < 1e-3 {
+                if norm2(&(goal - p1)) < 1e-4 && norm2(&v1) < 1e-3 {
                     p1 = goal;
                     v1 = Vec2::zeros();
                 }
@@ -180,7 +180,7 @@ impl Shaper {
                 let v1 = v + dv;
                 let mut p1 = p + v1 * dt;
                 let off = p1 - xy(&veh.pos_ned_m);
-                if off.norm() > k.leash_xy_m {
+                if norm2(&off) > k.leash_xy_m {
                     p1 = xy(&veh.pos_ned_m) + clamp_norm(off, k.leash_xy_m);
                 }
                 (p1, v1, dv * inv_dt)
