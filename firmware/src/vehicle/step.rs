@@ -108,16 +108,19 @@ impl Vehicle {
 
         probe.enter(Some(Stage::Controller));
         let mut attitude_desired = (None, None);
-        let (commanded, reference, att_err, idle) = match guidance {
+        // The reference is borrowed (from `guidance` or `hold`) until the output takes its one
+        // copy: on a board each copy of a `FlatOutput` (72 bytes) is a `memcpy` call.
+        let hold;
+        let (commanded, reference, att_err, idle) = match &guidance {
             Guidance::Idle => (Wrench::default(), None, 0.0, Some(0.0)),
             Guidance::SpoolIdle => (Wrench::default(), None, 0.0, Some(IDLE_SPEED_FRACTION)),
             Guidance::Track(reference) => {
-                let (w, e, d) = self.track(state, &reference);
+                let (w, e, d) = self.track(state, reference);
                 attitude_desired = (d.map(|d| d.0), d.map(|d| d.1));
                 (w, Some(reference), e, None)
             }
             Guidance::Attitude(sp) | Guidance::Offboard(OffboardSetpoint::Attitude(sp)) => {
-                let (w, e) = self.attitude_wrench(state, &sp);
+                let (w, e) = self.attitude_wrench(state, sp);
                 let w_d = sp.rot_frd_to_ned.transpose() * Vec3::z() * sp.yaw_rate_rad_s;
                 attitude_desired = (Some(sp.rot_frd_to_ned), Some(w_d));
                 (w, None, e, None)
@@ -138,13 +141,13 @@ impl Vehicle {
             }
             Guidance::Offboard(OffboardSetpoint::Local(_)) => {
                 // The commander shapes local setpoints into `Track`; hold here if it ever does not.
-                let hold = FlatOutput::hover(
+                hold = FlatOutput::hover(
                     state.pos_ned_m,
                     crate::so3::euler_zyx(&state.rot_frd_to_ned).z,
                 );
                 let (w, e, d) = self.track(state, &hold);
                 attitude_desired = (d.map(|d| d.0), d.map(|d| d.1));
-                (w, Some(hold), e, None)
+                (w, Some(&hold), e, None)
             }
         };
         probe.enter(Some(Stage::Allocation));
@@ -152,7 +155,7 @@ impl Vehicle {
             Some(fraction) => self.idle_allocation(fraction),
             None => self.allocator.allocate(&commanded),
         };
-        let mut out = self.finish_step(allocation, commanded, reference, att_err);
+        let mut out = self.finish_step(allocation, commanded, reference.copied(), att_err);
         out.attitude_desired = attitude_desired;
         out
     }
