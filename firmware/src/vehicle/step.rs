@@ -155,7 +155,7 @@ impl Vehicle {
             Some(fraction) => self.idle_allocation(fraction),
             None => self.allocator.allocate(&commanded),
         };
-        let mut out = self.finish_step(allocation, commanded, reference.copied(), att_err);
+        let mut out = self.finish_step(allocation, commanded, reference, att_err);
         out.attitude_desired = attitude_desired;
         out
     }
@@ -192,7 +192,7 @@ impl Vehicle {
         &mut self,
         allocation: Allocation,
         commanded: Wrench,
-        reference: Option<FlatOutput>,
+        reference: Option<&FlatOutput>,
         att_err: Real,
     ) -> VehicleOutput {
         self.last_thrust_n = allocation.produced.thrust_n;
@@ -203,7 +203,7 @@ impl Vehicle {
             omega_cmd_rad_s: allocation.omega_rad_s,
             commanded,
             allocation,
-            reference,
+            reference: reference.copied(),
             att_err,
             attitude_desired: (None, None),
         }
