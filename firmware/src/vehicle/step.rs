@@ -199,14 +199,20 @@ impl Vehicle {
         self.last_omega_cmd_rad_s = allocation.omega_rad_s;
         // The estimator's produced wrench until measured rotor speeds replace it next step.
         self.control.set_produced(allocation.produced);
-        VehicleOutput {
+        let mut out = VehicleOutput {
             omega_cmd_rad_s: allocation.omega_rad_s,
             commanded,
             allocation,
-            reference: reference.copied(),
+            reference: None,
             att_err,
             attitude_desired: (None, None),
+        };
+        // Copied straight into the output (`reference.copied()` went through a temporary: two
+        // `memcpy` calls on a board).
+        if let Some(r) = reference {
+            out.reference = Some(*r);
         }
+        out
     }
 
     /// Motors off (disarmed by a failure action, or flight termination).
