@@ -132,12 +132,39 @@ pub fn wrench_of_speeds(
     rotor_count: usize,
     omega_rad_s: &[Real; MAX_ROTORS],
 ) -> Wrench {
+    wrench_of_mapped(g, rotor_count, omega_rad_s, |w| w)
+}
+
+/// [`wrench_of_speeds`] of reported speeds (ESC telemetry): a non-finite or negative entry
+/// counts as 0 rad/s (a broken report must not put NaN into the estimator).
+pub fn wrench_of_reported_speeds(
+    g: &Effectiveness,
+    rotor_count: usize,
+    omega_rad_s: &[Real; MAX_ROTORS],
+) -> Wrench {
+    wrench_of_mapped(g, rotor_count, omega_rad_s, |w| {
+        if w.is_finite() && w >= 0.0 {
+            w
+        } else {
+            0.0
+        }
+    })
+}
+
+/// G w^2 of `speed(omega_i)` over the first `rotor_count` slots.
+#[inline(always)]
+fn wrench_of_mapped(
+    g: &Effectiveness,
+    rotor_count: usize,
+    omega_rad_s: &[Real; MAX_ROTORS],
+    speed: impl Fn(Real) -> Real,
+) -> Wrench {
     // A constant rotor count per airframe size, so that the loop unrolls.
     let acc = match rotor_count {
-        4 => g_times_squares::<4>(g, omega_rad_s),
-        6 => g_times_squares::<6>(g, omega_rad_s),
-        8 => g_times_squares::<8>(g, omega_rad_s),
-        _ => g_times_squares::<MAX_ROTORS>(g, omega_rad_s),
+        4 => g_times_squares::<4>(g, omega_rad_s, speed),
+        6 => g_times_squares::<6>(g, omega_rad_s, speed),
+        8 => g_times_squares::<8>(g, omega_rad_s, speed),
+        _ => g_times_squares::<MAX_ROTORS>(g, omega_rad_s, speed),
     };
     Wrench::from_vector(&acc)
 }
@@ -146,10 +173,15 @@ pub fn wrench_of_speeds(
 /// nalgebra's `g * u`. The absent rotors' terms are zero, so this is the full 4 x MAX_ROTORS
 /// product (up to the sign of a zero).
 #[inline(always)]
-fn g_times_squares<const N: usize>(g: &Effectiveness, omega_rad_s: &[Real; MAX_ROTORS]) -> Vector4<Real> {
+fn g_times_squares<const N: usize>(
+    g: &Effectiveness,
+    omega_rad_s: &[Real; MAX_ROTORS],
+    speed: impl Fn(Real) -> Real,
+) -> Vector4<Real> {
     let mut acc = Vector4::zeros();
     // Column-major storage: chunk j is column j (slices: no view indexing, no panic path).
     for (col, w) in g.as_slice().chunks_exact(4).zip(omega_rad_s).take(N) {
+        let w = speed(*w);
         let u_j = w * w;
         for (a, g_kj) in acc.iter_mut().zip(col) {
             *a += g_kj * u_j;
@@ -398,6 +430,11 @@ impl Allocator {
 
         // 4. Clamp, sqrt, report.
         self.finish(desired, &u, true)
+    }
+
+    /// [`Self::wrench_of`] of reported speeds: non-finite or negative entries count as 0.
+    pub fn wrench_of_reported(&self, omega_rad_s: &[Real; MAX_ROTORS]) -> Wrench {
+        wrench_of_reported_speeds(&self.g, self.rotor_count, omega_rad_s)
     }
 
     /// What rotor speeds (rad/s, motor order) really give: G w^2. Slots beyond the rotor count

@@ -68,7 +68,7 @@ impl Vehicle {
             self.control.set_compensation_scale(0.0);
         } else {
             if let Some(measured) = sensors.rotor_speed_rad_s.as_ref() {
-                let produced = self.allocator.wrench_of(&finite_or_zero(measured));
+                let produced = self.allocator.wrench_of_reported(measured);
                 self.control.set_produced(produced);
             }
             self.control.observe(state);
@@ -90,18 +90,6 @@ impl Vehicle {
             let _ = self.control.set_estimator(None, self.dt_s);
         }
     }
-}
-
-/// Measured speeds with non-finite or negative entries read as 0 (a broken ESC report must not
-/// put NaN into the estimator).
-fn finite_or_zero(w: &[Real; crate::airframe::MAX_ROTORS]) -> [Real; crate::airframe::MAX_ROTORS] {
-    let mut out = *w;
-    out.iter_mut().for_each(|v| {
-        if !(v.is_finite() && *v >= 0.0) {
-            *v = 0.0;
-        }
-    });
-    out
 }
 
 /// [`Vehicle::sync_estimator`] on a control stack, parameters and control period (s).
