@@ -114,23 +114,28 @@ pub fn norm2(v: &nalgebra::Vector2<Real>) -> Real {
 /// (Heron) steps `y <- (y + x / y) / 2`; within 1 ulp (module documentation). Subnormal inputs are
 /// scaled by 2^24 first.
 pub fn sqrt_f32(x: f32) -> f32 {
+    // The usual case first, with one range test (false for NaN): a normal, finite, positive x.
+    if (f32::MIN_POSITIVE..f32::INFINITY).contains(&x) {
+        return heron3(x);
+    }
     if x.is_nan() || x < 0.0 {
         return f32::NAN;
     }
     if x == 0.0 || x == f32::INFINITY {
         return x;
     }
-    let (x, scale) = if x < f32::MIN_POSITIVE {
-        (x * 16_777_216.0, 1.0 / 4096.0) // 2^24, sqrt(2^-24) = 2^-12
-    } else {
-        (x, 1.0)
-    };
-    // Halving the biased exponent: relative error of the guess < 4 %.
+    // Subnormal: 2^24 x is normal; sqrt(2^-24) = 2^-12.
+    heron3(x * 16_777_216.0) * (1.0 / 4096.0)
+}
+
+/// sqrt of a normal, finite, positive `x`: halving the biased exponent (relative error of the
+/// guess < 4 %), then three Newton (Heron) steps.
+#[inline(always)]
+fn heron3(x: f32) -> f32 {
     let mut y = f32::from_bits(0x1fbd_1df5 + (x.to_bits() >> 1));
     y = 0.5 * (y + x / y);
     y = 0.5 * (y + x / y);
-    y = 0.5 * (y + x / y);
-    y * scale
+    0.5 * (y + x / y)
 }
 
 /// (sin x, cos x) in f32 arithmetic: x reduced by k pi/2 (Cody-Waite, three parts of pi/2, exact
