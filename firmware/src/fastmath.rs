@@ -113,6 +113,7 @@ pub fn norm2(v: &nalgebra::Vector2<Real>) -> Real {
 /// Square root in f32 arithmetic only: an initial guess from the exponent bits, then three Newton
 /// (Heron) steps `y <- (y + x / y) / 2`; within 1 ulp (module documentation). Subnormal inputs are
 /// scaled by 2^24 first.
+#[inline]
 pub fn sqrt_f32(x: f32) -> f32 {
     // The usual case first, with one range test (false for NaN): a normal, finite, positive x.
     if (f32::MIN_POSITIVE..f32::INFINITY).contains(&x) {
