@@ -143,12 +143,28 @@ pub fn wrench_of_reported_speeds(
     omega_rad_s: &[Real; MAX_ROTORS],
 ) -> Wrench {
     wrench_of_mapped(g, rotor_count, omega_rad_s, |w| {
-        if w.is_finite() && w >= 0.0 {
+        // 0 <= w < inf: finite and not negative (false for NaN), one range test.
+        if (0.0..Real::INFINITY).contains(&w) {
             w
         } else {
             0.0
         }
     })
+}
+
+/// `u` clamped into `[lo, hi]` (`lo <= hi`), NaN to `lo`: the value of
+/// `u.max(lo).min(hi)` with two compares (no `fmaxf`/`fminf` calls on the board).
+#[inline(always)]
+fn into_box(u: Real, lo: Real, hi: Real) -> Real {
+    if u >= lo {
+        if u <= hi {
+            u
+        } else {
+            hi
+        }
+    } else {
+        lo
+    }
 }
 
 /// G w^2 of `speed(omega_i)` over the first `rotor_count` slots.
@@ -533,7 +549,7 @@ impl Allocator {
         for (i, (omega, u_i)) in slots.take(N) {
             if self.healthy(i) {
                 // max/min, not clamp: no assertion (panic path) on a bad box.
-                *omega = crate::fastmath::sqrt(fmin(fmax(*u_i, self.u_min), self.u_max));
+                *omega = crate::fastmath::sqrt(into_box(*u_i, self.u_min, self.u_max));
             }
         }
         omega_rad_s
