@@ -146,19 +146,19 @@ pub fn attitude_from_thrust_direction(b: [Vec3; 3], yaw: [Real; 3]) -> Option<Fl
     let (y, y1, y2) = normalize_d2(v, v1, v2)?;
     let x = y.cross(&z);
     let x1 = y1.cross(&z) + y.cross(&z1);
-    let x2 = y2.cross(&z) + y1.cross(&z1) * 2.0 + y.cross(&z2);
     // S(w) = skew part of R^T R_dot; R_ddot = R (S(w)^2 + S(w_dot)) => S(w_dot) = skew part of
     // R^T R_ddot (S(w)^2 is symmetric). vee of the skew part of R^T A, A = [a1 a2 a3], is
-    // 1/2 (z.a2 - y.a3, x.a3 - z.a1, y.a1 - x.a2): six dot products instead of a 3x3 product.
-    let skew_vee = |a1: &Vec3, a2: &Vec3, a3: &Vec3| {
-        Vec3::new(
-            z.dot(a2) - y.dot(a3),
-            x.dot(a3) - z.dot(a1),
-            y.dot(a1) - x.dot(a2),
-        ) * 0.5
-    };
-    let rate = skew_vee(&x1, &y1, &z1);
-    let rate_dot = skew_vee(&x2, &y2, &z2);
+    // 1/2 (z.a2 - y.a3, x.a3 - z.a1, y.a1 - x.a2). The columns stay orthonormal along t
+    // (x.y = y.z = z.x = 0 for all t, by construction), so their derivatives give
+    // y.z1 = -z.y1, ... and y.z2 = -z.y2 - 2 y1.z1, ...: w_d = (z.y1, x.z1, -x.y1) and
+    // w_dot_d = (z.y2 + y1.z1, x.z2 + x1.z1, -(x.y2 + x1.y1)), without x_ddot (three cross
+    // products) and with half the dot products of w_d.
+    let rate = Vec3::new(z.dot(&y1), x.dot(&z1), -x.dot(&y1));
+    let rate_dot = Vec3::new(
+        z.dot(&y2) + y1.dot(&z1),
+        x.dot(&z2) + x1.dot(&z1),
+        -(x.dot(&y2) + x1.dot(&y1)),
+    );
     Some(FlatAttitude {
         rot: Mat3::from_columns(&[x, y, z]),
         rate_rad_s: rate,
