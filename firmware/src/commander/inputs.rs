@@ -196,12 +196,16 @@ pub struct Context<'a> {
     /// The geofence verdict this step (`crate::geofence::Geofence::status`: zones, GF_PREDICT,
     /// GF_MAX_*); default: no breach.
     pub geofence: FenceStatus,
-    /// Rally points, north-east, m, for the Return destination; default: none.
-    pub rally: RallyPoints,
+    /// Rally points, north-east, m, for the Return destination (borrowed: no per-step copy);
+    /// default: none.
+    pub rally: &'a RallyPoints,
     /// The estimator's first pre-flight failure (`None` = ready; always `None` with EKF2_EN = 0):
     /// arming is refused with its PX4 text (`docs/estimation.md`).
     pub estimator_fail: Option<EstimatorFail>,
 }
+
+/// The rally points of a context without any.
+static NO_RALLY_POINTS: RallyPoints = RallyPoints::new();
 
 impl<'a> Context<'a> {
     /// Position valid, ground distance unknown, thrust unknown, hover at half thrust, no battery,
@@ -215,7 +219,7 @@ impl<'a> Context<'a> {
             hover_thrust: 0.5,
             sensors: Sensors::default(),
             geofence: FenceStatus::default(),
-            rally: RallyPoints::new(),
+            rally: &NO_RALLY_POINTS,
             estimator_fail: None,
         }
     }

@@ -351,7 +351,7 @@ impl Commander {
         let z_ret = (home.z - p.rtl_return_alt_m()).min(pos.z);
         let stop = self.stop_point(ctx);
         self.rtl_dest_ne_m =
-            crate::geofence::rtl_destination_ne_m(p.rtl_type(), &xy(&home), &ctx.rally, &xy(&pos));
+            crate::geofence::rtl_destination_ne_m(p.rtl_type(), &xy(&home), ctx.rally, &xy(&pos));
         self.rtl_phase = RtlPhase::Climb;
         self.auto = AutoGoal {
             pos: Vec3::new(stop.x, stop.y, z_ret),

@@ -441,7 +441,7 @@ pub(super) fn context<'a>(
     mission_valid: bool,
     estimation: &Estimation,
     geofence: FenceStatus,
-    rally: &RallyPoints,
+    rally: &'a RallyPoints,
 ) -> Context<'a> {
     Context {
         state,
@@ -457,7 +457,7 @@ pub(super) fn context<'a>(
             ..*sensors
         },
         geofence,
-        rally: *rally,
+        rally,
         estimator_fail: estimation.preflight_fail(),
     }
 }
