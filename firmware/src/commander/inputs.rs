@@ -190,8 +190,8 @@ pub struct Context<'a> {
     /// Collective thrust needed to hover as a fraction of the maximum, 0..1 (manual throttle
     /// curve: stick 0.5 = hover).
     pub hover_thrust: Real,
-    /// Ground distance, battery, GCS link and mission facts ([`Sensors`]); the commander reads no
-    /// raw samples (`raw`), and the vehicle leaves them empty here.
+    /// Ground distance, battery, GCS link and mission facts ([`Sensors`]); the commander reads
+    /// neither the raw samples (`raw`) nor the ESC speeds, and the vehicle leaves them empty here.
     pub sensors: Sensors,
     /// The geofence verdict this step (`crate::geofence::Geofence::status`: zones, GF_PREDICT,
     /// GF_MAX_*); default: no breach.

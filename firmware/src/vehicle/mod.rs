@@ -427,7 +427,8 @@ impl Vehicle {
     }
 }
 
-/// The commander's context of this step (its `sensors.raw` empty), built in one piece: every field written once (no
+/// The commander's context of this step (its `sensors.raw` and `sensors.rotor_speed_rad_s`
+/// empty), built in one piece: every field written once (no
 /// default context overwritten field by field, which on a board costs a clear and copies of
 /// its ~300 bytes each step). The caller's fields are passed one by one so that it borrows only
 /// the vehicle fields read here.
@@ -449,12 +450,16 @@ pub(super) fn context<'a>(
         position_valid: estimation.position_valid(),
         thrust_to_weight: last_thrust_n / (model.mass_kg * GRAVITY_M_S2),
         hover_thrust: Vehicle::hover_fraction(model),
-        // The raw samples are the onboard estimator's input, not the commander's: left empty
-        // here (copying their 124 bytes was a `memcpy` call per step on the board).
+        // The raw samples and the ESC speeds are the estimators' and the failure detector's
+        // inputs, not the commander's: left empty here (copying their 176 bytes cost a `memcpy`
+        // call per step on the board).
         sensors: Sensors {
+            alt_above_ground_m: sensors.alt_above_ground_m,
+            battery_remaining: sensors.battery_remaining,
+            gcs_heartbeat_s: sensors.gcs_heartbeat_s,
             mission_valid: sensors.mission_valid | mission_valid,
+            rotor_speed_rad_s: None,
             raw: crate::sensors::SensorFrame::default(),
-            ..*sensors
         },
         geofence,
         rally,
