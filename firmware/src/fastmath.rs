@@ -98,6 +98,25 @@ pub fn sin_cos(x_rad: Real) -> (Real, Real) {
     }
 }
 
+/// [`sqrt`] of an `x` known to be finite (not infinite, not NaN; any sign): the same result,
+/// with one compare instead of the full range test in the f32 core (the callers' `x` is
+/// clamped into a finite box). Behind a non-finite `x` the f32 result is unspecified.
+#[inline]
+pub fn sqrt_of_finite(x: Real) -> Real {
+    #[cfg(octolink_f32)]
+    {
+        if x >= f32::MIN_POSITIVE {
+            heron3(x)
+        } else {
+            sqrt_f32(x)
+        }
+    }
+    #[cfg(not(octolink_f32))]
+    {
+        nalgebra::ComplexField::sqrt(x)
+    }
+}
+
 /// Euclidean norm of a 3-vector with [`sqrt`].
 #[inline]
 pub fn norm3(v: &crate::Vec3) -> Real {

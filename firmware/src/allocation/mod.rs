@@ -267,15 +267,17 @@ impl Allocator {
         let yaw_last = !all && authority == Authority::Full;
         let m_thrust: RotorVec = desat.column(0).into_owned();
 
-        // Airframe's limit fields are public; sanitise rather than trust them.
+        // Airframe's limit fields are public; sanitise rather than trust them. The box
+        // [w_lo^2, w_hi^2] is finite (a square that overflows is refused like a non-finite
+        // limit), which `finish` relies on (`fastmath::sqrt_of_finite`).
         let w_lo = airframe.omega_min_rad_s;
-        let w_lo = if w_lo.is_finite() && w_lo > 0.0 {
+        let w_lo = if w_lo.is_finite() && w_lo > 0.0 && (w_lo * w_lo).is_finite() {
             w_lo
         } else {
             0.0
         };
         let w_hi = airframe.omega_max_rad_s;
-        let w_hi = if w_hi.is_finite() && w_hi > w_lo {
+        let w_hi = if w_hi.is_finite() && w_hi > w_lo && (w_hi * w_hi).is_finite() {
             w_hi
         } else {
             w_lo
@@ -549,7 +551,7 @@ impl Allocator {
         for (i, (omega, u_i)) in slots.take(N) {
             if self.healthy(i) {
                 // max/min, not clamp: no assertion (panic path) on a bad box.
-                *omega = crate::fastmath::sqrt(into_box(*u_i, self.u_min, self.u_max));
+                *omega = crate::fastmath::sqrt_of_finite(into_box(*u_i, self.u_min, self.u_max));
             }
         }
         omega_rad_s
