@@ -4,9 +4,10 @@
 # Prints the figures of docs/embedded.md. Exit status:
 #   non-zero if a flight fails (host or board), the board run crashes, or a panic path survives
 #   in the embedded build (the link-time check, always on);
-#   non-zero if a met budget regresses (the control-loop stack <= 8 KiB, always on);
-#   with OCTOLINK_EMBEDDED_TARGETS=enforce, also if issue 14's other budgets are not met (step
-#   <= 5,000 instructions in flight, start-up stack <= 8 KiB): not met yet, see docs/embedded.md.
+#   non-zero if a met budget regresses (the control-loop stack <= 8 KiB and the step <= 5,000
+#   instructions in flight, tilted, mean, for quad-x and octo-x: always on);
+#   with OCTOLINK_EMBEDDED_TARGETS=enforce, also if issue 14's other budgets are not met
+#   (start-up stack <= 8 KiB): not met yet, see docs/embedded.md.
 # Usage: scripts/embedded-qemu.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,9 +30,9 @@ OCTOLINK_PANIC_REPORT=1 timeout 300 cargo run --quiet --release -p firmware-f32 
   --target thumbv7em-none-eabihf --example embedded_flight | tee "$log"
 set -e
 grep -q "^embedded_flight: flights PASS" "$log" || { echo "embedded flight FAILED"; exit 1; }
-# The budgets already met (the control-loop stack) are enforced by default.
+# The budgets already met (the control-loop stack, the step) are enforced by default.
 grep -q "^embedded_flight: enforced budgets .* PASS" "$log" ||
-  { echo "an enforced budget (control-loop stack) is exceeded"; exit 1; }
+  { echo "an enforced budget (control-loop stack or step instructions) is exceeded"; exit 1; }
 
 elf="${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf/release/examples/embedded_flight"
 echo "-- sections of $elf (text+rodata = flash, data+bss = static RAM)"

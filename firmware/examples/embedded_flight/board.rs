@@ -237,6 +237,8 @@ fn main() -> ! {
 
     // `flights`: both airframes flew the script; `targets`: issue 14's budgets held.
     let (mut flights, mut targets) = (true, true);
+    // The step budget (mean in flight, tilted) of the budget flights, enforced by default (H14g).
+    let mut steps_within = true;
     // Stack peaks: start-up (Vehicle::new included) and the control loop alone.
     // The loop peak of the EKF flight (EKF2_EN = 1) is kept apart: the budget is of the others.
     let (mut init_stack_b, mut loop_stack_b, mut ekf_loop_stack_b) = (0u32, 0u32, 0u32);
@@ -258,7 +260,9 @@ fn main() -> ! {
         };
         *peak = (*peak).max(stack_used_b());
         repaint_stack();
-        targets &= flight::print_report::<SysTickCounter>(name, &report, &mut console, !ekf);
+        let within = flight::print_report::<SysTickCounter>(name, &report, &mut console, !ekf);
+        targets &= within;
+        steps_within &= within;
         flights &= report.passes(ekf);
     }
     l.str("stack used by the control loop (steps, requests, model, counting): ")
@@ -292,10 +296,12 @@ fn main() -> ! {
     targets &= loop_stack_b <= STACK_BUDGET_B && init_stack_b <= STACK_BUDGET_B;
     // The budgets met so far, which CI enforces by default (scripts/embedded-qemu.sh greps this
     // line; the others are printed and enforced only with OCTOLINK_EMBEDDED_TARGETS=enforce).
-    let enforced = loop_stack_b <= STACK_BUDGET_B;
+    let enforced = loop_stack_b <= STACK_BUDGET_B && steps_within;
     l.str("embedded_flight: enforced budgets (control-loop stack <= ")
         .num(u64::from(STACK_BUDGET_B))
-        .str(" B) ")
+        .str(" B, step <= ")
+        .num(u64::from(flight::STEP_BUDGET_INSTR))
+        .str(" instructions) ")
         .str(if enforced { "PASS" } else { "FAIL" });
     l.send(&mut console);
     l.str("embedded_flight: flights ")
