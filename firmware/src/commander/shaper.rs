@@ -162,7 +162,10 @@ impl Shaper {
                 let e = goal - p;
                 let d = norm2(&e);
                 let v_des = if d > 1e-9 {
-                    e * (fmin(approach_speed(d, lim.acc_xy, k.approach_1_s), fmax(speed, 0.0)) / d)
+                    e * (fmin(
+                        approach_speed(d, lim.acc_xy, k.approach_1_s),
+                        fmax(speed, 0.0),
+                    ) / d)
                 } else {
                     Vec2::zeros()
                 };
@@ -193,9 +196,15 @@ impl Shaper {
             ZCmd::Goal { z: goal, up, down } => {
                 let e = goal - z;
                 let v_des = if e < 0.0 {
-                    -fmin(approach_speed(-e, lim.acc_down, k.approach_1_s), fmax(up, 0.0))
+                    -fmin(
+                        approach_speed(-e, lim.acc_down, k.approach_1_s),
+                        fmax(up, 0.0),
+                    )
                 } else {
-                    fmin(approach_speed(e, lim.acc_up, k.approach_1_s), fmax(down, 0.0))
+                    fmin(
+                        approach_speed(e, lim.acc_up, k.approach_1_s),
+                        fmax(down, 0.0),
+                    )
                 };
                 (v_des, false)
             }

@@ -246,7 +246,11 @@ impl Vehicle {
             &limited
         };
         let (out, _fallback) = self.control.control_or_geometric(state, reference);
-        (out.wrench, crate::fastmath::norm3(&out.att_err), out.attitude_desired)
+        (
+            out.wrench,
+            crate::fastmath::norm3(&out.att_err),
+            out.attitude_desired,
+        )
     }
 
     fn attitude_wrench(&self, state: &VehicleState, sp: &AttitudeSetpoint) -> (Wrench, Real) {
