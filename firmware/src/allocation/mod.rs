@@ -74,9 +74,12 @@ use crate::state::Wrench;
 use crate::Real;
 use nalgebra::{ComplexField, SMatrix, SVector, Vector4};
 
+mod kernels;
 mod masked;
 pub(crate) use masked::RANK_TOL;
 
+use kernels::{into_box, pinv_rows};
+pub use kernels::{wrench_of_reported_speeds, wrench_of_speeds};
 pub use masked::Authority;
 
 /// Right inverse G^+ of the effectiveness matrix: wrench -> u = w^2 ((rad/s)^2), one row per
@@ -122,105 +125,6 @@ pub struct Allocator {
     mask: u16,
     /// Axes the healthy rotors still command.
     authority: Authority,
-}
-
-/// The wrench (u_T N, tau N m FRD) that rotor speeds `omega_rad_s` (rad/s, motor order) give
-/// through the effectiveness `g` (seed eq. 2): G w^2, the first `rotor_count` slots only. The one
-/// home of [`Allocator::wrench_of`], for callers that hold only G (a plant model).
-pub fn wrench_of_speeds(
-    g: &Effectiveness,
-    rotor_count: usize,
-    omega_rad_s: &[Real; MAX_ROTORS],
-) -> Wrench {
-    wrench_of_mapped(g, rotor_count, omega_rad_s, |w| w)
-}
-
-/// [`wrench_of_speeds`] of reported speeds (ESC telemetry): a non-finite or negative entry
-/// counts as 0 rad/s (a broken report must not put NaN into the estimator).
-pub fn wrench_of_reported_speeds(
-    g: &Effectiveness,
-    rotor_count: usize,
-    omega_rad_s: &[Real; MAX_ROTORS],
-) -> Wrench {
-    wrench_of_mapped(g, rotor_count, omega_rad_s, |w| {
-        // 0 <= w < inf: finite and not negative (false for NaN), one range test.
-        if (0.0..Real::INFINITY).contains(&w) {
-            w
-        } else {
-            0.0
-        }
-    })
-}
-
-/// `u` clamped into `[lo, hi]` (`lo <= hi`), NaN to `lo`: the value of
-/// `u.max(lo).min(hi)` with two compares (no `fmaxf`/`fminf` calls on the board).
-#[inline(always)]
-fn into_box(u: Real, lo: Real, hi: Real) -> Real {
-    if u >= lo {
-        if u <= hi {
-            u
-        } else {
-            hi
-        }
-    } else {
-        lo
-    }
-}
-
-/// G w^2 of `speed(omega_i)` over the first `rotor_count` slots.
-#[inline(always)]
-fn wrench_of_mapped(
-    g: &Effectiveness,
-    rotor_count: usize,
-    omega_rad_s: &[Real; MAX_ROTORS],
-    speed: impl Fn(Real) -> Real,
-) -> Wrench {
-    // A constant rotor count per airframe size, so that the loop unrolls.
-    let acc = match rotor_count {
-        4 => g_times_squares::<4>(g, omega_rad_s, speed),
-        6 => g_times_squares::<6>(g, omega_rad_s, speed),
-        8 => g_times_squares::<8>(g, omega_rad_s, speed),
-        _ => g_times_squares::<MAX_ROTORS>(g, omega_rad_s, speed),
-    };
-    Wrench::from_vector(&acc)
-}
-
-/// G w^2 over the first `N` rotors: column j times w_j^2, summed column by column in the order of
-/// nalgebra's `g * u`. The absent rotors' terms are zero, so this is the full 4 x MAX_ROTORS
-/// product (up to the sign of a zero).
-#[inline(always)]
-fn g_times_squares<const N: usize>(
-    g: &Effectiveness,
-    omega_rad_s: &[Real; MAX_ROTORS],
-    speed: impl Fn(Real) -> Real,
-) -> Vector4<Real> {
-    let mut acc = Vector4::zeros();
-    // Column-major storage: chunk j is column j (slices: no view indexing, no panic path).
-    for (col, w) in g.as_slice().chunks_exact(4).zip(omega_rad_s).take(N) {
-        let w = speed(*w);
-        let u_j = w * w;
-        for (a, g_kj) in acc.iter_mut().zip(col) {
-            *a += g_kj * u_j;
-        }
-    }
-    acc
-}
-
-/// Rows 0..N of G^+ w (the others 0): each row's four terms summed in the order of nalgebra's
-/// `p * w` (column by column), so the rows equal the full product's.
-#[inline(always)]
-fn pinv_rows<const N: usize>(p: &PseudoInverse, w: &Vector4<Real>) -> RotorVec {
-    let (w0, w1, w2, w3) = (w.x, w.y, w.z, w.w);
-    let mut u = RotorVec::zeros();
-    // Column-major storage: chunk j is column j.
-    let mut cols = p.as_slice().chunks_exact(MAX_ROTORS);
-    let mut col = || cols.next().unwrap_or(&[]);
-    let (c0, c1, c2, c3) = (col(), col(), col(), col());
-    let rows = u.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3);
-    for ((((u_i, a), b), c), d) in rows.take(N) {
-        *u_i = a * w0 + b * w1 + c * w2 + d * w3;
-    }
-    u
 }
 
 /// Mask with a bit for each of the first `n` rotors (all healthy).
