@@ -1,6 +1,7 @@
-//! The allocator's per-rotor kernels (module `allocation`): G w^2 and rows of G^+ w with a constant
-//! rotor count per airframe size, so that their loops unroll on a board (docs/embedded.md,
-//! H14g), and the box clamp.
+//! The allocator's per-rotor kernels (module `allocation`): G w^2 and rows of G^+ w, inlined with
+//! a constant rotor count for quad and octo airframes so that their loops unroll on a board
+//! (docs/embedded.md, H14g; other counts run the same loop with a run-time count), and the box
+//! clamp.
 
 use super::{PseudoInverse, RotorVec};
 use crate::airframe::{Effectiveness, MAX_ROTORS};
@@ -59,28 +60,28 @@ fn wrench_of_mapped(
     omega_rad_s: &[Real; MAX_ROTORS],
     speed: impl Fn(Real) -> Real,
 ) -> Wrench {
-    // A constant rotor count per airframe size, so that the loop unrolls.
+    // A constant rotor count for quad and octo airframes, so that the loop unrolls.
     let acc = match rotor_count {
-        4 => g_times_squares::<4>(g, omega_rad_s, speed),
-        6 => g_times_squares::<6>(g, omega_rad_s, speed),
-        8 => g_times_squares::<8>(g, omega_rad_s, speed),
-        _ => g_times_squares::<MAX_ROTORS>(g, omega_rad_s, speed),
+        4 => g_times_squares(4, g, omega_rad_s, speed),
+        8 => g_times_squares(8, g, omega_rad_s, speed),
+        n => g_times_squares(n, g, omega_rad_s, speed),
     };
     Wrench::from_vector(&acc)
 }
 
-/// G w^2 over the first `N` rotors: column j times w_j^2, summed column by column in the order of
+/// G w^2 over the first `n` rotors: column j times w_j^2, summed column by column in the order of
 /// nalgebra's `g * u`. The absent rotors' terms are zero, so this is the full 4 x MAX_ROTORS
 /// product (up to the sign of a zero).
 #[inline(always)]
-fn g_times_squares<const N: usize>(
+fn g_times_squares(
+    n: usize,
     g: &Effectiveness,
     omega_rad_s: &[Real; MAX_ROTORS],
     speed: impl Fn(Real) -> Real,
 ) -> Vector4<Real> {
     let mut acc = Vector4::zeros();
     // Column-major storage: chunk j is column j (slices: no view indexing, no panic path).
-    for (col, w) in g.as_slice().chunks_exact(4).zip(omega_rad_s).take(N) {
+    for (col, w) in g.as_slice().chunks_exact(4).zip(omega_rad_s).take(n) {
         let w = speed(*w);
         let u_j = w * w;
         for (a, g_kj) in acc.iter_mut().zip(col) {
@@ -90,10 +91,10 @@ fn g_times_squares<const N: usize>(
     acc
 }
 
-/// Rows 0..N of G^+ w (the others 0): each row's four terms summed in the order of nalgebra's
+/// Rows 0..n of G^+ w (the others 0): each row's four terms summed in the order of nalgebra's
 /// `p * w` (column by column), so the rows equal the full product's.
 #[inline(always)]
-pub(super) fn pinv_rows<const N: usize>(p: &PseudoInverse, w: &Vector4<Real>) -> RotorVec {
+pub(super) fn pinv_rows(n: usize, p: &PseudoInverse, w: &Vector4<Real>) -> RotorVec {
     let (w0, w1, w2, w3) = (w.x, w.y, w.z, w.w);
     let mut u = RotorVec::zeros();
     // Column-major storage: chunk j is column j.
@@ -101,7 +102,7 @@ pub(super) fn pinv_rows<const N: usize>(p: &PseudoInverse, w: &Vector4<Real>) ->
     let mut col = || cols.next().unwrap_or(&[]);
     let (c0, c1, c2, c3) = (col(), col(), col(), col());
     let rows = u.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3);
-    for ((((u_i, a), b), c), d) in rows.take(N) {
+    for ((((u_i, a), b), c), d) in rows.take(n) {
         *u_i = a * w0 + b * w1 + c * w2 + d * w3;
     }
     u

@@ -369,34 +369,32 @@ impl Allocator {
     /// their u_i stay 0). Each row sums its four terms in the order of nalgebra's `g_pinv * w`
     /// (column by column), so u is the full product's, at a third of the work on a quad.
     fn pinv_times(&self, w: &Vector4<Real>) -> RotorVec {
-        // A constant row count per airframe size: the loop unrolls (a run-time count costs more
+        // A constant row count for quad and octo: the loop unrolls (a run-time count costs more
         // in loop overhead than the skipped rows save).
         match self.rotor_count {
-            4 => pinv_rows::<4>(&self.g_pinv, w),
-            6 => pinv_rows::<6>(&self.g_pinv, w),
-            8 => pinv_rows::<8>(&self.g_pinv, w),
-            _ => pinv_rows::<MAX_ROTORS>(&self.g_pinv, w),
+            4 => pinv_rows(4, &self.g_pinv, w),
+            8 => pinv_rows(8, &self.g_pinv, w),
+            n => pinv_rows(n, &self.g_pinv, w),
         }
     }
 
     /// True if every rotor's u_i is within the box, up to rounding.
     fn in_box(&self, u: &RotorVec) -> bool {
         match self.rotor_count {
-            4 => self.in_box_n::<4>(u),
-            6 => self.in_box_n::<6>(u),
-            8 => self.in_box_n::<8>(u),
-            _ => self.in_box_n::<MAX_ROTORS>(u),
+            4 => self.in_box_n(4, u),
+            8 => self.in_box_n(8, u),
+            n => self.in_box_n(n, u),
         }
     }
 
-    /// [`Self::in_box`] over the first `N` rotors (a constant count: the loop unrolls).
+    /// [`Self::in_box`] over the first `n` rotors (inlined: a constant `n` unrolls the loop).
     #[inline(always)]
-    fn in_box_n<const N: usize>(&self, u: &RotorVec) -> bool {
+    fn in_box_n(&self, n: usize, u: &RotorVec) -> bool {
         let tol = BOX_TOL_REL * self.u_max;
         u.as_slice()
             .iter()
             .enumerate()
-            .take(N)
+            .take(n)
             .filter(|&(i, _)| self.healthy(i))
             .all(|(_, &u_i)| u_i >= self.u_min - tol && u_i <= self.u_max + tol)
     }
@@ -437,22 +435,21 @@ impl Allocator {
 
     /// Clamp u into the box, take square roots, and report.
     fn finish(&self, desired: &Wrench, u: &RotorVec, saturated: bool) -> Allocation {
-        // A constant rotor count per airframe size, so that the loop unrolls.
+        // A constant rotor count for quad and octo, so that the loop unrolls.
         let omega_rad_s = match self.rotor_count {
-            4 => self.speeds::<4>(u),
-            6 => self.speeds::<6>(u),
-            8 => self.speeds::<8>(u),
-            _ => self.speeds::<MAX_ROTORS>(u),
+            4 => self.speeds(4, u),
+            8 => self.speeds(8, u),
+            n => self.speeds(n, u),
         };
         self.report(desired, omega_rad_s, saturated)
     }
 
-    /// w_i = sqrt(u_i clamped into the box) for the healthy ones of the first `N` rotors, 0 else.
+    /// w_i = sqrt(u_i clamped into the box) for the healthy ones of the first `n` rotors, 0 else.
     #[inline(always)]
-    fn speeds<const N: usize>(&self, u: &RotorVec) -> [Real; MAX_ROTORS] {
+    fn speeds(&self, n: usize, u: &RotorVec) -> [Real; MAX_ROTORS] {
         let mut omega_rad_s = [0.0; MAX_ROTORS];
         let slots = omega_rad_s.iter_mut().zip(u.as_slice()).enumerate();
-        for (i, (omega, u_i)) in slots.take(N) {
+        for (i, (omega, u_i)) in slots.take(n) {
             if self.healthy(i) {
                 // max/min, not clamp: no assertion (panic path) on a bad box.
                 *omega = crate::fastmath::sqrt_of_finite(into_box(*u_i, self.u_min, self.u_max));

@@ -154,11 +154,10 @@ impl FailureDetector {
             timeout_s: p.fd_act_mot_tout_s(),
         };
         let cmd = input.omega_cmd_rad_s;
-        // A constant rotor count per airframe size, so that the per-rotor loop unrolls (on a
+        // A constant rotor count for quad and octo, so that the per-rotor loop unrolls (on a
         // board its loop overhead was most of the detector's cost).
         report.new_motor_failures = match input.rotor_count {
             4 => self.check_motors::<4>(cmd, measured, now, &limits),
-            6 => self.check_motors::<6>(cmd, measured, now, &limits),
             8 => self.check_motors::<8>(cmd, measured, now, &limits),
             n => self.check_motors_n(n, cmd, measured, now, &limits),
         };
