@@ -280,4 +280,54 @@ mod tests {
         assert_eq!(clamp(5.0, 1.0, -1.0), -1.0);
         assert_eq!(clamp(0.0, Real::NAN, 1.0), 0.0);
     }
+    /// `max`/`min` give `Real::max`/`Real::min`'s values, the NaN rule included (H14g).
+    #[test]
+    fn max_min_are_real_max_min() {
+        let xs = [
+            -3.0,
+            -0.5,
+            0.0,
+            0.5,
+            3.0,
+            Real::INFINITY,
+            -Real::INFINITY,
+            Real::NAN,
+        ];
+        let same = |a: Real, b: Real| (a.is_nan() && b.is_nan()) || a == b;
+        for &a in &xs {
+            for &b in &xs {
+                assert!(same(max(a, b), a.max(b)), "max({a}, {b})");
+                assert!(same(min(a, b), a.min(b)), "min({a}, {b})");
+            }
+        }
+    }
+
+    /// `sqrt_of_finite` is `sqrt` for every finite x (normal, subnormal, zero, negative).
+    #[test]
+    fn sqrt_of_finite_is_sqrt_for_finite_x() {
+        let xs = [
+            0.0,
+            -0.0,
+            -1.0,
+            Real::MIN_POSITIVE,
+            Real::MIN_POSITIVE / 8.0,
+            1e-30,
+            0.25,
+            2.0,
+            1e30,
+            Real::MAX,
+        ];
+        for &x in &xs {
+            let (a, b) = (sqrt_of_finite(x), sqrt(x));
+            assert!(
+                (a.is_nan() && b.is_nan()) || a.to_bits() == b.to_bits(),
+                "{x}"
+            );
+        }
+        let mut x: Real = 1e-3;
+        while x < 1e6 {
+            assert_eq!(sqrt_of_finite(x).to_bits(), sqrt(x).to_bits(), "{x}");
+            x *= 1.37;
+        }
+    }
 }

@@ -177,3 +177,30 @@ proptest! {
         prop_assert!(q[3] * yaw_nm >= -TOL * s[3] * s[3] && q[3].abs() <= yaw_nm.abs() + TOL * s[3], "yaw {:e} -> {:e}", yaw_nm, q[3]);
     }
 }
+
+/// `wrench_of_reported` is `wrench_of` with non-finite and negative speeds read as 0, and the
+/// slots past the rotor count ignored whatever they hold (H14g).
+#[test]
+fn wrench_of_reported_zeroes_bad_speeds_and_ignores_absent_slots() {
+    for airframe in [
+        firmware::airframe::Airframe::quad_x(),
+        firmware::airframe::Airframe::octo_x(0.25, 5.84e-6, 0.06 * 5.84e-6).expect("valid octo-x"),
+    ] {
+        let alloc = Allocator::new(&airframe);
+        let n = airframe.rotor_count();
+        let mut reported = [Real::NAN; firmware::airframe::MAX_ROTORS];
+        let mut clean = [0.0; firmware::airframe::MAX_ROTORS];
+        for i in 0..n {
+            let w = 400.0 + 10.0 * i as Real;
+            (reported[i], clean[i]) = match i % 4 {
+                0 => (Real::NAN, 0.0),
+                1 => (-5.0, 0.0),
+                2 => (Real::INFINITY, 0.0),
+                _ => (w, w),
+            };
+        }
+        assert_eq!(alloc.wrench_of_reported(&reported), alloc.wrench_of(&clean));
+        let got = alloc.wrench_of_reported(&reported);
+        assert!(got.thrust_n.is_finite() && got.torque_frd_nm.iter().all(|t| t.is_finite()));
+    }
+}
