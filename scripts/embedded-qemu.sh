@@ -4,11 +4,10 @@
 # Prints the figures of docs/embedded.md. Exit status:
 #   non-zero if a flight fails (host or board), the board run crashes, or a panic path survives
 #   in the embedded build (the link-time check, always on);
-#   non-zero if a met budget regresses (the control-loop and the start-up stack <= 8 KiB, always
-#   on);
-#   with OCTOLINK_EMBEDDED_TARGETS=enforce, also if issue 14's other budgets are not met (step
-#   <= 5,000 instructions in flight, flash <= 96 KiB at opt-level 3 and <= 64 KiB at "s"): not met
-#   yet, see docs/embedded.md.
+#   non-zero if a met budget regresses (the control-loop and the start-up stack <= 8 KiB, and the
+#   step <= 5,000 instructions in flight, tilted, mean, for quad-x and octo-x: always on);
+#   with OCTOLINK_EMBEDDED_TARGETS=enforce, also if issue 14's other budgets are not met (flash
+#   <= 96 KiB at opt-level 3 and <= 64 KiB at "s"): not met yet, see docs/embedded.md.
 # The board builds use the `embedded` profile (Cargo.toml: release + fat LTO, one codegen unit,
 # abort) and, for the opt-level "s" flash figure and its link-time panic check, `embedded-s`.
 # Flash = .vector_table + .text + .rodata (+ .data's load image) of the link-check build (no panic
@@ -35,9 +34,9 @@ OCTOLINK_PANIC_REPORT=1 timeout 300 cargo run --quiet --profile embedded -p firm
   --target thumbv7em-none-eabihf --example embedded_flight | tee "$log"
 set -e
 grep -q "^embedded_flight: flights PASS" "$log" || { echo "embedded flight FAILED"; exit 1; }
-# The budgets already met (the control-loop and the start-up stack) are enforced by default.
+# The budgets already met (the control-loop and the start-up stack, the step) are enforced by default.
 grep -q "^embedded_flight: enforced budgets .* PASS" "$log" ||
-  { echo "an enforced budget (control-loop or start-up stack) is exceeded"; exit 1; }
+  { echo "an enforced budget (control-loop or start-up stack, or step instructions) is exceeded"; exit 1; }
 
 # Flash of an ELF, bytes: .vector_table + .text + .rodata + .data (its load image: the static
 # vehicle's initial value, copied to RAM at reset).

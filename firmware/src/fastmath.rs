@@ -30,6 +30,44 @@ pub fn clamp(x: Real, lo: Real, hi: Real) -> Real {
     }
 }
 
+/// The larger of `a` and `b`, with `Real::max`'s NaN rule (a NaN argument gives the other one).
+/// f32 core: two compares inline (on thumbv7em `f32::max` is a call to compiler_builtins'
+/// `fmaxf`, which makes the caller save its FPU registers around it); f64 core: `Real::max`
+/// itself, so the f64 results are unchanged. Any unit.
+#[inline(always)]
+pub fn max(a: Real, b: Real) -> Real {
+    #[cfg(octolink_f32)]
+    {
+        if a < b || a.is_nan() {
+            b
+        } else {
+            a
+        }
+    }
+    #[cfg(not(octolink_f32))]
+    {
+        a.max(b)
+    }
+}
+
+/// The smaller of `a` and `b`, with `Real::min`'s NaN rule (a NaN argument gives the other one);
+/// see [`max`]. Any unit.
+#[inline(always)]
+pub fn min(a: Real, b: Real) -> Real {
+    #[cfg(octolink_f32)]
+    {
+        if b < a || a.is_nan() {
+            b
+        } else {
+            a
+        }
+    }
+    #[cfg(not(octolink_f32))]
+    {
+        a.min(b)
+    }
+}
+
 /// Square root of `x` (`x` >= 0; NaN below 0 or for NaN). f32 core: [`sqrt_f32`]; f64 core:
 /// libm `sqrt`.
 #[inline]
@@ -60,33 +98,64 @@ pub fn sin_cos(x_rad: Real) -> (Real, Real) {
     }
 }
 
+/// [`sqrt`] of an `x` known to be finite (not infinite, not NaN; any sign): the same result,
+/// with one compare instead of the full range test in the f32 core (the callers' `x` is
+/// clamped into a finite box). Behind a non-finite `x` the f32 result is unspecified.
+#[inline]
+pub fn sqrt_of_finite(x: Real) -> Real {
+    #[cfg(octolink_f32)]
+    {
+        if x >= f32::MIN_POSITIVE {
+            heron3(x)
+        } else {
+            sqrt_f32(x)
+        }
+    }
+    #[cfg(not(octolink_f32))]
+    {
+        nalgebra::ComplexField::sqrt(x)
+    }
+}
+
 /// Euclidean norm of a 3-vector with [`sqrt`].
 #[inline]
 pub fn norm3(v: &crate::Vec3) -> Real {
     sqrt(v.norm_squared())
 }
 
+/// Euclidean norm of a 2-vector with [`sqrt`] (f64: the same value as nalgebra's `norm`).
+#[inline]
+pub fn norm2(v: &nalgebra::Vector2<Real>) -> Real {
+    sqrt(v.norm_squared())
+}
+
 /// Square root in f32 arithmetic only: an initial guess from the exponent bits, then three Newton
 /// (Heron) steps `y <- (y + x / y) / 2`; within 1 ulp (module documentation). Subnormal inputs are
 /// scaled by 2^24 first.
+#[inline]
 pub fn sqrt_f32(x: f32) -> f32 {
+    // The usual case first, with one range test (false for NaN): a normal, finite, positive x.
+    if (f32::MIN_POSITIVE..f32::INFINITY).contains(&x) {
+        return heron3(x);
+    }
     if x.is_nan() || x < 0.0 {
         return f32::NAN;
     }
     if x == 0.0 || x == f32::INFINITY {
         return x;
     }
-    let (x, scale) = if x < f32::MIN_POSITIVE {
-        (x * 16_777_216.0, 1.0 / 4096.0) // 2^24, sqrt(2^-24) = 2^-12
-    } else {
-        (x, 1.0)
-    };
-    // Halving the biased exponent: relative error of the guess < 4 %.
+    // Subnormal: 2^24 x is normal; sqrt(2^-24) = 2^-12.
+    heron3(x * 16_777_216.0) * (1.0 / 4096.0)
+}
+
+/// sqrt of a normal, finite, positive `x`: halving the biased exponent (relative error of the
+/// guess < 4 %), then three Newton (Heron) steps.
+#[inline(always)]
+fn heron3(x: f32) -> f32 {
     let mut y = f32::from_bits(0x1fbd_1df5 + (x.to_bits() >> 1));
     y = 0.5 * (y + x / y);
     y = 0.5 * (y + x / y);
-    y = 0.5 * (y + x / y);
-    y * scale
+    0.5 * (y + x / y)
 }
 
 /// (sin x, cos x) in f32 arithmetic: x reduced by k pi/2 (Cody-Waite, three parts of pi/2, exact
@@ -210,5 +279,55 @@ mod tests {
         assert_eq!(clamp(0.0, 1.0, -1.0), 1.0);
         assert_eq!(clamp(5.0, 1.0, -1.0), -1.0);
         assert_eq!(clamp(0.0, Real::NAN, 1.0), 0.0);
+    }
+    /// `max`/`min` give `Real::max`/`Real::min`'s values, the NaN rule included (H14g).
+    #[test]
+    fn max_min_are_real_max_min() {
+        let xs = [
+            -3.0,
+            -0.5,
+            0.0,
+            0.5,
+            3.0,
+            Real::INFINITY,
+            -Real::INFINITY,
+            Real::NAN,
+        ];
+        let same = |a: Real, b: Real| (a.is_nan() && b.is_nan()) || a == b;
+        for &a in &xs {
+            for &b in &xs {
+                assert!(same(max(a, b), a.max(b)), "max({a}, {b})");
+                assert!(same(min(a, b), a.min(b)), "min({a}, {b})");
+            }
+        }
+    }
+
+    /// `sqrt_of_finite` is `sqrt` for every finite x (normal, subnormal, zero, negative).
+    #[test]
+    fn sqrt_of_finite_is_sqrt_for_finite_x() {
+        let xs = [
+            0.0,
+            -0.0,
+            -1.0,
+            Real::MIN_POSITIVE,
+            Real::MIN_POSITIVE / 8.0,
+            1e-30,
+            0.25,
+            2.0,
+            1e30,
+            Real::MAX,
+        ];
+        for &x in &xs {
+            let (a, b) = (sqrt_of_finite(x), sqrt(x));
+            assert!(
+                (a.is_nan() && b.is_nan()) || a.to_bits() == b.to_bits(),
+                "{x}"
+            );
+        }
+        let mut x: Real = 1e-3;
+        while x < 1e6 {
+            assert_eq!(sqrt_of_finite(x).to_bits(), sqrt(x).to_bits(), "{x}");
+            x *= 1.37;
+        }
     }
 }

@@ -63,19 +63,23 @@
 //! keeps every axis (with less yaw and roll/pitch margin); a quad minus one keeps thrust, roll and
 //! pitch only.
 //!
-//! Cost: a 12 x 4 product and 12 square roots on the feasible path (about 0.1 us on a desktop
+//! Cost: a rotor_count x 4 product and rotor_count square roots on the feasible path (about 0.1 us on a desktop
 //! CPU in f64). When saturated there are at most two bisections of `Real::MANTISSA_DIGITS` steps,
 //! each step a ratio test over the rotors (at most about 5 us measured on a desktop CPU in f64).
 //! No heap, no panics.
 
 use crate::airframe::{Airframe, Effectiveness, MAX_ROTORS};
+use crate::fastmath::{max as fmax, min as fmin};
 use crate::state::Wrench;
 use crate::Real;
 use nalgebra::{ComplexField, SMatrix, SVector, Vector4};
 
+mod kernels;
 mod masked;
 pub(crate) use masked::RANK_TOL;
 
+use kernels::{into_box, pinv_rows};
+pub use kernels::{wrench_of_reported_speeds, wrench_of_speeds};
 pub use masked::Authority;
 
 /// Right inverse G^+ of the effectiveness matrix: wrench -> u = w^2 ((rad/s)^2), one row per
@@ -132,26 +136,6 @@ pub struct Allocator {
     mask: u16,
     /// Axes the healthy rotors still command.
     authority: Authority,
-}
-
-/// The wrench (u_T N, tau N m FRD) that rotor speeds `omega_rad_s` (rad/s, motor order) give
-/// through the effectiveness `g` (seed eq. 2): G w^2, the first `rotor_count` slots only. The one
-/// home of [`Allocator::wrench_of`], for callers that hold only G (a plant model).
-pub fn wrench_of_speeds(
-    g: &Effectiveness,
-    rotor_count: usize,
-    omega_rad_s: &[Real; MAX_ROTORS],
-) -> Wrench {
-    let mut u = RotorVec::zeros();
-    for (u_i, w) in u
-        .as_mut_slice()
-        .iter_mut()
-        .zip(omega_rad_s)
-        .take(rotor_count)
-    {
-        *u_i = w * w;
-    }
-    Wrench::from_vector(&(g * u))
 }
 
 /// Mask with a bit for each of the first `n` rotors (all healthy).
@@ -217,15 +201,17 @@ impl Allocator {
         let yaw_last = !all && authority == Authority::Full;
         let m_thrust = rotor_column(&desat, 0);
 
-        // Airframe's limit fields are public; sanitise rather than trust them.
+        // Airframe's limit fields are public; sanitise rather than trust them. The box
+        // [w_lo^2, w_hi^2] is finite (a square that overflows is refused like a non-finite
+        // limit), which `finish` relies on (`fastmath::sqrt_of_finite`).
         let w_lo = airframe.omega_min_rad_s;
-        let w_lo = if w_lo.is_finite() && w_lo > 0.0 {
+        let w_lo = if w_lo.is_finite() && w_lo > 0.0 && (w_lo * w_lo).is_finite() {
             w_lo
         } else {
             0.0
         };
         let w_hi = airframe.omega_max_rad_s;
-        let w_hi = if w_hi.is_finite() && w_hi > w_lo {
+        let w_hi = if w_hi.is_finite() && w_hi > w_lo && (w_hi * w_hi).is_finite() {
             w_hi
         } else {
             w_lo
@@ -298,7 +284,7 @@ impl Allocator {
         }
 
         // 0. Feasible: the min-norm solution is inside the box.
-        let u = self.g_pinv * w;
+        let u = self.pinv_times(&w);
         if self.in_box(&u) {
             // With an axis lost (failed rotors), the request is not what comes out.
             return self.finish(desired, &u, self.authority != Authority::Full);
@@ -306,7 +292,7 @@ impl Allocator {
 
         // 1. Thrust alone, clamped into what the collective direction can give.
         let thrust_n = if self.thrust_lo_n <= self.thrust_hi_n {
-            w[0].max(self.thrust_lo_n).min(self.thrust_hi_n)
+            fmin(fmax(w[0], self.thrust_lo_n), self.thrust_hi_n)
         } else {
             w[0]
         };
@@ -343,7 +329,7 @@ impl Allocator {
         }
         let (s_lo, s_hi) = shift_range(alpha);
         let rp_shift = if s_lo <= s_hi {
-            (0.0 as Real).max(s_lo).min(s_hi)
+            fmin(fmax(0.0, s_lo), s_hi)
         } else {
             0.0
         };
@@ -363,7 +349,7 @@ impl Allocator {
         let largest_beta = |shift: Real| {
             let trial: RotorVec = with_rp + self.m_thrust * shift;
             let (lo, hi) = self.line_interval(&trial, &yaw_of(&trial));
-            let (lo, hi) = (lo.max(0.0), hi.min(1.0));
+            let (lo, hi) = (fmax(lo, 0.0), fmin(hi, 1.0));
             if lo <= hi {
                 Some(hi)
             } else {
@@ -398,19 +384,47 @@ impl Allocator {
         self.finish(desired, &u, true)
     }
 
+    /// [`Self::wrench_of`] of reported speeds: non-finite or negative entries count as 0.
+    pub fn wrench_of_reported(&self, omega_rad_s: &[Real; MAX_ROTORS]) -> Wrench {
+        wrench_of_reported_speeds(&self.g, self.rotor_count, omega_rad_s)
+    }
+
     /// What rotor speeds (rad/s, motor order) really give: G w^2. Slots beyond the rotor count
     /// are ignored.
     pub fn wrench_of(&self, omega_rad_s: &[Real; MAX_ROTORS]) -> Wrench {
         wrench_of_speeds(&self.g, self.rotor_count, omega_rad_s)
     }
 
+    /// u = G^+ w over the first `rotor_count` rows (the rows of absent rotors are zero in G^+, so
+    /// their u_i stay 0). Each row sums its four terms in the order of nalgebra's `g_pinv * w`
+    /// (column by column), so u is the full product's, at a third of the work on a quad.
+    fn pinv_times(&self, w: &Vector4<Real>) -> RotorVec {
+        // A constant row count for quad and octo: the loop unrolls (a run-time count costs more
+        // in loop overhead than the skipped rows save).
+        match self.rotor_count {
+            4 => pinv_rows(4, &self.g_pinv, w),
+            8 => pinv_rows(8, &self.g_pinv, w),
+            n => pinv_rows(n, &self.g_pinv, w),
+        }
+    }
+
     /// True if every rotor's u_i is within the box, up to rounding.
     fn in_box(&self, u: &RotorVec) -> bool {
+        match self.rotor_count {
+            4 => self.in_box_n(4, u),
+            8 => self.in_box_n(8, u),
+            n => self.in_box_n(n, u),
+        }
+    }
+
+    /// [`Self::in_box`] over the first `n` rotors (inlined: a constant `n` unrolls the loop).
+    #[inline(always)]
+    fn in_box_n(&self, n: usize, u: &RotorVec) -> bool {
         let tol = BOX_TOL_REL * self.u_max;
         u.as_slice()
             .iter()
             .enumerate()
-            .take(self.rotor_count)
+            .take(n)
             .filter(|&(i, _)| self.healthy(i))
             .all(|(_, &u_i)| u_i >= self.u_min - tol && u_i <= self.u_max + tol)
     }
@@ -451,15 +465,27 @@ impl Allocator {
 
     /// Clamp u into the box, take square roots, and report.
     fn finish(&self, desired: &Wrench, u: &RotorVec, saturated: bool) -> Allocation {
+        // A constant rotor count for quad and octo, so that the loop unrolls.
+        let omega_rad_s = match self.rotor_count {
+            4 => self.speeds(4, u),
+            8 => self.speeds(8, u),
+            n => self.speeds(n, u),
+        };
+        self.report(desired, omega_rad_s, saturated)
+    }
+
+    /// w_i = sqrt(u_i clamped into the box) for the healthy ones of the first `n` rotors, 0 else.
+    #[inline(always)]
+    fn speeds(&self, n: usize, u: &RotorVec) -> [Real; MAX_ROTORS] {
         let mut omega_rad_s = [0.0; MAX_ROTORS];
         let slots = omega_rad_s.iter_mut().zip(u.as_slice()).enumerate();
-        for (i, (omega, u_i)) in slots.take(self.rotor_count) {
+        for (i, (omega, u_i)) in slots.take(n) {
             if self.healthy(i) {
                 // max/min, not clamp: no assertion (panic path) on a bad box.
-                *omega = crate::fastmath::sqrt(u_i.max(self.u_min).min(self.u_max));
+                *omega = crate::fastmath::sqrt_of_finite(into_box(*u_i, self.u_min, self.u_max));
             }
         }
-        self.report(desired, omega_rad_s, saturated)
+        omega_rad_s
     }
 
     /// A request that cannot be served: all rotors at w_min.

@@ -29,7 +29,7 @@ use crate::commander::{
 };
 use crate::control::{ControlStack, ControllerParams};
 use crate::estimation::{Estimation, EstimatorStatus};
-use crate::geofence::{Geofence, RallyPoints};
+use crate::geofence::{FenceStatus, Geofence, RallyPoints};
 use crate::mission::Mission;
 use crate::params::{ParamError, ParamType, ParamValue, Params};
 use crate::state::{VehicleState, Wrench};
@@ -347,7 +347,7 @@ impl Vehicle {
         } else {
             state
         };
-        let mut ctx = context(
+        let ctx = context(
             &self.params,
             &self.model,
             self.last_thrust_cmd_n,
@@ -355,9 +355,9 @@ impl Vehicle {
             sensors,
             mission_valid,
             &self.estimation,
+            self.geofence_status(state),
+            &self.rally,
         );
-        ctx.geofence = self.geofence_status(state);
-        ctx.rally = self.rally;
         self.commander.request(now_s, req, &ctx)
     }
 
@@ -385,6 +385,12 @@ impl Vehicle {
     }
 }
 
+/// The commander's context of this step (its `sensors.raw` and `sensors.rotor_speed_rad_s`
+/// empty), built in one piece: every field written once (no
+/// default context overwritten field by field, which on a board costs a clear and copies of
+/// its ~300 bytes each step). The caller's fields are passed one by one so that it borrows only
+/// the vehicle fields read here.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn context<'a>(
     params: &'a Params,
     model: &VehicleModel,
@@ -393,13 +399,28 @@ pub(super) fn context<'a>(
     sensors: &Sensors,
     mission_valid: bool,
     estimation: &Estimation,
+    geofence: FenceStatus,
+    rally: &'a RallyPoints,
 ) -> Context<'a> {
-    let mut ctx = Context::new(state, params);
-    ctx.position_valid = estimation.position_valid();
-    ctx.estimator_fail = estimation.preflight_fail();
-    ctx.thrust_to_weight = last_thrust_cmd_n / (model.mass_kg * GRAVITY_M_S2);
-    ctx.hover_thrust = Vehicle::hover_fraction(model);
-    ctx.sensors = *sensors;
-    ctx.sensors.mission_valid |= mission_valid;
-    ctx
+    Context {
+        state,
+        params,
+        position_valid: estimation.position_valid(),
+        thrust_to_weight: last_thrust_cmd_n / (model.mass_kg * GRAVITY_M_S2),
+        hover_thrust: Vehicle::hover_fraction(model),
+        // The raw samples and the ESC speeds are the estimators' and the failure detector's
+        // inputs, not the commander's: left empty here (copying their 176 bytes cost a `memcpy`
+        // call per step on the board).
+        sensors: Sensors {
+            alt_above_ground_m: sensors.alt_above_ground_m,
+            battery_remaining: sensors.battery_remaining,
+            gcs_heartbeat_s: sensors.gcs_heartbeat_s,
+            mission_valid: sensors.mission_valid | mission_valid,
+            rotor_speed_rad_s: None,
+            raw: crate::sensors::SensorFrame::default(),
+        },
+        geofence,
+        rally,
+        estimator_fail: estimation.preflight_fail(),
+    }
 }

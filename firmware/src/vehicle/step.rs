@@ -67,8 +67,8 @@ impl Vehicle {
         // built again, identically, where a failure action needs it after `&mut self` calls.
         // Field by field, so that it borrows only `params`, `model` and `estimation`.
         macro_rules! ctx_of {
-            ($v:expr) => {{
-                let mut ctx = context(
+            ($v:expr) => {
+                context(
                     &$v.params,
                     &$v.model,
                     $v.last_thrust_cmd_n,
@@ -76,11 +76,10 @@ impl Vehicle {
                     sensors,
                     mission_valid,
                     &$v.estimation,
-                );
-                ctx.geofence = geofence;
-                ctx.rally = $v.rally;
-                ctx
-            }};
+                    geofence,
+                    &$v.rally,
+                )
+            };
         }
         if self.commander.is_terminated() {
             return self.motors_off();
@@ -109,16 +108,19 @@ impl Vehicle {
 
         probe.enter(Some(Stage::Controller));
         let mut attitude_desired = (None, None);
-        let (commanded, reference, att_err, idle) = match guidance {
+        // The reference is borrowed (from `guidance` or `hold`) until the output takes its one
+        // copy: on a board each copy of a `FlatOutput` (72 bytes) is a `memcpy` call.
+        let hold;
+        let (commanded, reference, att_err, idle) = match &guidance {
             Guidance::Idle => (Wrench::default(), None, 0.0, Some(0.0)),
             Guidance::SpoolIdle => (Wrench::default(), None, 0.0, Some(IDLE_SPEED_FRACTION)),
             Guidance::Track(reference) => {
-                let (w, e, d) = self.track(state, &reference);
+                let (w, e, d) = self.track(state, reference);
                 attitude_desired = (d.map(|d| d.0), d.map(|d| d.1));
                 (w, Some(reference), e, None)
             }
             Guidance::Attitude(sp) | Guidance::Offboard(OffboardSetpoint::Attitude(sp)) => {
-                let (w, e) = self.attitude_wrench(state, &sp);
+                let (w, e) = self.attitude_wrench(state, sp);
                 let w_d = sp.rot_frd_to_ned.transpose() * Vec3::z() * sp.yaw_rate_rad_s;
                 attitude_desired = (Some(sp.rot_frd_to_ned), Some(w_d));
                 (w, None, e, None)
@@ -139,13 +141,13 @@ impl Vehicle {
             }
             Guidance::Offboard(OffboardSetpoint::Local(_)) => {
                 // The commander shapes local setpoints into `Track`; hold here if it ever does not.
-                let hold = FlatOutput::hover(
+                hold = FlatOutput::hover(
                     state.pos_ned_m,
                     crate::so3::euler_zyx(&state.rot_frd_to_ned).z,
                 );
                 let (w, e, d) = self.track(state, &hold);
                 attitude_desired = (d.map(|d| d.0), d.map(|d| d.1));
-                (w, Some(hold), e, None)
+                (w, Some(&hold), e, None)
             }
         };
         probe.enter(Some(Stage::Allocation));
@@ -190,7 +192,7 @@ impl Vehicle {
         &mut self,
         allocation: Allocation,
         commanded: Wrench,
-        reference: Option<FlatOutput>,
+        reference: Option<&FlatOutput>,
         att_err: Real,
     ) -> VehicleOutput {
         self.last_thrust_n = allocation.produced.thrust_n;
@@ -198,14 +200,20 @@ impl Vehicle {
         self.last_omega_cmd_rad_s = allocation.omega_rad_s;
         // The estimator's produced wrench until measured rotor speeds replace it next step.
         self.control.set_produced(allocation.produced);
-        VehicleOutput {
+        let mut out = VehicleOutput {
             omega_cmd_rad_s: allocation.omega_rad_s,
             commanded,
             allocation,
-            reference,
+            reference: None,
             att_err,
             attitude_desired: (None, None),
+        };
+        // Copied straight into the output (`reference.copied()` went through a temporary: two
+        // `memcpy` calls on a board).
+        if let Some(r) = reference {
+            out.reference = Some(*r);
         }
+        out
     }
 
     /// Motors off (disarmed by a failure action, or flight termination).
@@ -239,7 +247,11 @@ impl Vehicle {
             &limited
         };
         let (out, _fallback) = self.control.control_or_geometric(state, reference);
-        (out.wrench, out.att_err.norm(), out.attitude_desired)
+        (
+            out.wrench,
+            crate::fastmath::norm3(&out.att_err),
+            out.attitude_desired,
+        )
     }
 
     fn attitude_wrench(&self, state: &VehicleState, sp: &AttitudeSetpoint) -> (Wrench, Real) {
@@ -254,7 +266,7 @@ impl Vehicle {
                 thrust_n: thrust,
                 torque_frd_nm: tau,
             },
-            e_r.norm(),
+            crate::fastmath::norm3(&e_r),
         )
     }
 }
