@@ -1,9 +1,9 @@
 //! The allocator's per-rotor kernels (module `allocation`): G w^2 and rows of G^+ w, inlined with
 //! a constant rotor count for quad and octo airframes so that their loops unroll on a board
 //! (docs/embedded.md, H14g; other counts run the same loop with a run-time count), and the box
-//! clamp.
+//! clamp, the box test and the rotor speeds.
 
-use super::{PseudoInverse, RotorVec};
+use super::{Allocation, Allocator, PseudoInverse, RotorVec, BOX_TOL_REL};
 use crate::airframe::{Effectiveness, MAX_ROTORS};
 use crate::state::Wrench;
 use crate::Real;
@@ -106,4 +106,53 @@ pub(super) fn pinv_rows(n: usize, p: &PseudoInverse, w: &Vector4<Real>) -> Rotor
         *u_i = a * w0 + b * w1 + c * w2 + d * w3;
     }
     u
+}
+
+/// The box test and the rotor speeds, with the same constant-count dispatch.
+impl Allocator {
+    /// True if every rotor's u_i is within the box, up to rounding.
+    pub(super) fn in_box(&self, u: &RotorVec) -> bool {
+        match self.rotor_count {
+            4 => self.in_box_n(4, u),
+            8 => self.in_box_n(8, u),
+            n => self.in_box_n(n, u),
+        }
+    }
+
+    /// [`Self::in_box`] over the first `n` rotors (inlined: a constant `n` unrolls the loop).
+    #[inline(always)]
+    fn in_box_n(&self, n: usize, u: &RotorVec) -> bool {
+        let tol = BOX_TOL_REL * self.u_max;
+        u.as_slice()
+            .iter()
+            .enumerate()
+            .take(n)
+            .filter(|&(i, _)| self.healthy(i))
+            .all(|(_, &u_i)| u_i >= self.u_min - tol && u_i <= self.u_max + tol)
+    }
+
+    /// Clamp u into the box, take square roots, and report.
+    pub(super) fn finish(&self, desired: &Wrench, u: &RotorVec, saturated: bool) -> Allocation {
+        // A constant rotor count for quad and octo, so that the loop unrolls.
+        let omega_rad_s = match self.rotor_count {
+            4 => self.speeds(4, u),
+            8 => self.speeds(8, u),
+            n => self.speeds(n, u),
+        };
+        self.report(desired, omega_rad_s, saturated)
+    }
+
+    /// w_i = sqrt(u_i clamped into the box) for the healthy ones of the first `n` rotors, 0 else.
+    #[inline(always)]
+    fn speeds(&self, n: usize, u: &RotorVec) -> [Real; MAX_ROTORS] {
+        let mut omega_rad_s = [0.0; MAX_ROTORS];
+        let slots = omega_rad_s.iter_mut().zip(u.as_slice()).enumerate();
+        for (i, (omega, u_i)) in slots.take(n) {
+            if self.healthy(i) {
+                // max/min, not clamp: no assertion (panic path) on a bad box.
+                *omega = crate::fastmath::sqrt_of_finite(into_box(*u_i, self.u_min, self.u_max));
+            }
+        }
+        omega_rad_s
+    }
 }

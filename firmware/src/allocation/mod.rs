@@ -78,7 +78,7 @@ mod kernels;
 mod masked;
 pub(crate) use masked::RANK_TOL;
 
-use kernels::{into_box, pinv_rows};
+use kernels::pinv_rows;
 pub use kernels::{wrench_of_reported_speeds, wrench_of_speeds};
 pub use masked::Authority;
 
@@ -408,27 +408,6 @@ impl Allocator {
         }
     }
 
-    /// True if every rotor's u_i is within the box, up to rounding.
-    fn in_box(&self, u: &RotorVec) -> bool {
-        match self.rotor_count {
-            4 => self.in_box_n(4, u),
-            8 => self.in_box_n(8, u),
-            n => self.in_box_n(n, u),
-        }
-    }
-
-    /// [`Self::in_box`] over the first `n` rotors (inlined: a constant `n` unrolls the loop).
-    #[inline(always)]
-    fn in_box_n(&self, n: usize, u: &RotorVec) -> bool {
-        let tol = BOX_TOL_REL * self.u_max;
-        u.as_slice()
-            .iter()
-            .enumerate()
-            .take(n)
-            .filter(|&(i, _)| self.healthy(i))
-            .all(|(_, &u_i)| u_i >= self.u_min - tol && u_i <= self.u_max + tol)
-    }
-
     /// The interval [s_lo, s_hi] of s for which `base + s dir` is within the box (widened by a
     /// rounding tolerance) for every rotor; empty (s_lo > s_hi) if there is none or a value is not
     /// finite.
@@ -461,31 +440,6 @@ impl Allocator {
             }
         }
         (s_lo, s_hi)
-    }
-
-    /// Clamp u into the box, take square roots, and report.
-    fn finish(&self, desired: &Wrench, u: &RotorVec, saturated: bool) -> Allocation {
-        // A constant rotor count for quad and octo, so that the loop unrolls.
-        let omega_rad_s = match self.rotor_count {
-            4 => self.speeds(4, u),
-            8 => self.speeds(8, u),
-            n => self.speeds(n, u),
-        };
-        self.report(desired, omega_rad_s, saturated)
-    }
-
-    /// w_i = sqrt(u_i clamped into the box) for the healthy ones of the first `n` rotors, 0 else.
-    #[inline(always)]
-    fn speeds(&self, n: usize, u: &RotorVec) -> [Real; MAX_ROTORS] {
-        let mut omega_rad_s = [0.0; MAX_ROTORS];
-        let slots = omega_rad_s.iter_mut().zip(u.as_slice()).enumerate();
-        for (i, (omega, u_i)) in slots.take(n) {
-            if self.healthy(i) {
-                // max/min, not clamp: no assertion (panic path) on a bad box.
-                *omega = crate::fastmath::sqrt_of_finite(into_box(*u_i, self.u_min, self.u_max));
-            }
-        }
-        omega_rad_s
     }
 
     /// A request that cannot be served: all rotors at w_min.
