@@ -108,6 +108,21 @@ pub fn rot_from_sin_cos_zyx(
     )
 }
 
+/// The unit quaternion of rotation vector `v_rad` (axis times angle, rad, any frame): the
+/// exponential map, q = (cos |v|/2, sin |v|/2 v/|v|); identity for v = 0. The same operations as
+/// nalgebra's `UnitQuaternion::from_scaled_axis`, with the square root and the sine and cosine
+/// from [`crate::fastmath`] (f32 core: no libm `sinf`/`cosf`, ~1,200 instructions each on a
+/// Cortex-M4F; f64 core: libm's, the same values as nalgebra's).
+pub fn quat_from_rotation_vector(v_rad: &Vec3) -> nalgebra::UnitQuaternion<Real> {
+    let angle_rad = crate::fastmath::sqrt(v_rad.norm_squared());
+    if angle_rad.is_nan() || angle_rad <= 0.0 {
+        return nalgebra::UnitQuaternion::identity();
+    }
+    let axis = v_rad / angle_rad;
+    let (s, c) = crate::fastmath::sin_cos(angle_rad / 2.0);
+    nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::from_parts(c, axis * s))
+}
+
 /// Rotation by `angle_rad` about the unit axis `axis` (Rodrigues).
 pub fn rot_from_axis_angle(axis: &Vec3, angle_rad: Real) -> Mat3 {
     let k = hat(axis);
@@ -127,6 +142,32 @@ impl RealFieldExt {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rotation_vector_quaternion_is_nalgebras_exponential() {
+        // fastmath's sine and cosine are within 2.5e-7 of libm's in f32 (docs/embedded.md) and
+        // are libm's in f64: the quaternions agree to a few ulp of 1.
+        let tol = 16.0 * Real::EPSILON;
+        for k in 0..200 {
+            let s = Real::from(k as u8) - 100.0;
+            for v in [
+                Vec3::new(0.013 * s, -0.007 * s, 0.002 * s),
+                Vec3::new(1e-6 * s, 0.0, -3e-7 * s),
+                Vec3::new(0.03 * s, 0.02 * s, -0.05 * s),
+            ] {
+                let ours = quat_from_rotation_vector(&v);
+                let theirs = nalgebra::UnitQuaternion::from_scaled_axis(v);
+                let d = (ours.coords - theirs.coords).amax();
+                assert!(d <= tol, "{v:?}: {d}");
+            }
+        }
+        assert_eq!(
+            quat_from_rotation_vector(&Vec3::zeros()),
+            nalgebra::UnitQuaternion::identity()
+        );
+        let nan = quat_from_rotation_vector(&Vec3::new(Real::NAN, 0.0, 0.0));
+        assert_eq!(nan, nalgebra::UnitQuaternion::identity());
+    }
 
     /// Tolerance of the identities below: 1e-12 in f64 (as before), 64 eps = 7.6e-6 in f32.
     /// Derivation for f32: each identity is at most ~10 roundings of O(1) values (libm sin / cos /

@@ -7,7 +7,7 @@
 //! After a sample, dx is injected into the nominal state (eq. 282-283) and reset to zero (the
 //! reset Jacobian G is taken as identity, eq. 287, as PX4 does).
 
-use super::ekf::{Ekf, StateVec, I_BB, I_P, I_TH, I_V, N_STATES};
+use super::ekf::{Cov, Ekf, StateVec, I_BB, I_P, I_TH, I_V, N_STATES};
 use crate::{Real, Vec3};
 use nalgebra::UnitQuaternion;
 
@@ -31,9 +31,24 @@ impl Scalar {
     }
 }
 
+/// P H^T for a Jacobian row `h`: the columns of P where h is non-zero, summed in column order
+/// (the dense product's order: the same value, without the 0 x P_ij terms; most rows have one to
+/// six non-zero entries of sixteen). On the column-major array: no bounds checks.
+pub(super) fn p_times_h(p: &Cov, h: &StateVec) -> StateVec {
+    let mut ph = StateVec::zeros();
+    for (col, &h_j) in p.data.0.iter().zip(h.iter()) {
+        if h_j != 0.0 {
+            for (out, &p_ij) in ph.iter_mut().zip(col.iter()) {
+                *out += p_ij * h_j;
+            }
+        }
+    }
+    ph
+}
+
 /// Innovation variance and test ratio of `m` against the covariance as it is now.
 pub(super) fn gate(ekf: &Ekf, m: &Scalar, gate_sd: Real) -> (Real, Real) {
-    let s = (ekf.p * m.h).dot(&m.h) + m.var;
+    let s = p_times_h(&ekf.p, &m.h).dot(&m.h) + m.var;
     let ratio = m.innov * m.innov / (gate_sd * gate_sd * s);
     (s, ratio)
 }
@@ -53,28 +68,32 @@ impl Ekf {
     pub(super) fn fuse_all_tilt(&mut self, ms: &[Scalar], update_tilt: bool) {
         let mut dx = StateVec::zeros();
         for m in ms {
-            let ph = self.p * m.h;
+            let ph = p_times_h(&self.p, &m.h);
             let s = ph.dot(&m.h) + m.var;
             let y = m.innov - m.h.dot(&dx);
             if !(s.is_finite() && s > 0.0 && y.is_finite()) {
                 continue;
             }
             let mut k = ph / s;
+            // On the column-major array (`data.0[j][i]` is P_ij): no bounds checks.
+            let (ka, pha) = (&k.data.0[0], &ph.data.0[0]);
             if update_tilt {
                 // P -= K (P H)^T, symmetric form.
-                for i in 0..N_STATES {
-                    for j in 0..N_STATES {
-                        self.p[(i, j)] -= k[i] * ph[j];
+                for (col, &ph_j) in self.p.data.0.iter_mut().zip(pha.iter()) {
+                    for (p_ij, &k_i) in col.iter_mut().zip(ka.iter()) {
+                        *p_ij -= k_i * ph_j;
                     }
                 }
             } else {
                 k[I_TH] = 0.0;
                 k[I_TH + 1] = 0.0;
+                let ka = &k.data.0[0];
                 // Joseph form for a gain that is not the optimal one:
                 // (I - K H) P (I - K H)^T + K r K^T = P - K (PH)^T - (PH) K^T + K S K^T.
-                for i in 0..N_STATES {
-                    for j in 0..N_STATES {
-                        self.p[(i, j)] += -k[i] * ph[j] - ph[i] * k[j] + s * k[i] * k[j];
+                for (col, (&ph_j, &k_j)) in self.p.data.0.iter_mut().zip(pha.iter().zip(ka.iter()))
+                {
+                    for (p_ij, (&k_i, &ph_i)) in col.iter_mut().zip(ka.iter().zip(pha.iter())) {
+                        *p_ij += -k_i * ph_j - ph_i * k_j + s * k_i * k_j;
                     }
                 }
             }
@@ -90,7 +109,7 @@ impl Ekf {
             return;
         }
         let th = Vec3::new(dx[I_TH], dx[I_TH + 1], dx[I_TH + 2]);
-        self.x.q = UnitQuaternion::from_scaled_axis(th) * self.x.q;
+        self.x.q = crate::so3::quat_from_rotation_vector(&th) * self.x.q;
         self.x.q.renormalize_fast();
         self.x.vel_ned_m_s += Vec3::new(dx[I_V], dx[I_V + 1], dx[I_V + 2]);
         self.x.pos_ned_m += Vec3::new(dx[I_P], dx[I_P + 1], dx[I_P + 2]);
