@@ -163,6 +163,9 @@ impl Ekf {
     /// On the column-major array (`pa[j][i]` is P_ij; constant bounds, no bounds checks), in
     /// the order of the element-wise loop it replaced (row by row: the upper pairs of row i,
     /// then its diagonal), so the values are the same.
+    // Index loops: each step touches the pair (i, j) and (j, i), which iterators cannot borrow
+    // together.
+    #[allow(clippy::needless_range_loop)]
     pub(super) fn condition_covariance(&mut self) {
         let pa = &mut self.p.data.0;
         for i in 0..N_STATES {
