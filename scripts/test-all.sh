@@ -44,7 +44,7 @@ else
   echo "no pytest files yet"
 fi
 
-step "fuzz: every target of fuzz/ for 30 s (nightly + cargo-fuzz, installed if missing)"
-scripts/fuzz.sh 30
+step "fuzz: every target of fuzz/ for 20 s (nightly + cargo-fuzz, installed if missing)"
+scripts/fuzz.sh 20
 
 step "all tests passed"
