@@ -2,7 +2,8 @@
 //! is a `const fn`, so a `static` vehicle is valid from reset, and `Vehicle::configure` sets it up
 //! in place. These tests check that `empty` + `configure` flies bit for bit like `Vehicle::new`
 //! (quad-x and octo-x), also on a vehicle that flew and held a mission before, and that an
-//! unconfigured static vehicle is usable (steps, commands nothing) until it is configured.
+//! unconfigured static vehicle is usable (steps, commands nothing) until it is configured, also
+//! when the static is zero bits (`.bss`).
 
 use firmware::commander::{FlightMode, Request};
 use firmware::mission::{Altitude, Mission, MissionItem, MissionPlan};
@@ -206,4 +207,51 @@ fn a_static_unconfigured_vehicle_is_usable() {
         flight_with(quad_model(), v),
         "static quad-x",
     );
+}
+
+/// A vehicle of zero bits, as a board's zero-initialised (`.bss`) static holds it at reset
+/// (`Vehicle`'s documented guarantee). `mem::zeroed` panics for a type rustc knows zero bits are
+/// invalid for (a reference, a `NonZero`, a function pointer in it).
+fn zeroed_vehicle() -> Vehicle {
+    // SAFETY: the guarantee under test; see above.
+    unsafe { core::mem::zeroed() }
+}
+
+#[test]
+fn a_zeroed_vehicle_commands_nothing_until_configured() {
+    let mut v = zeroed_vehicle();
+    assert_eq!(v.model().airframe.rotor_count(), 0);
+    let s = VehicleState::at_rest(Vec3::zeros());
+    let sensors = Sensors::default();
+    let _ = v.request(0.0, Request::Arm { force: true }, &s, &sensors);
+    let _ = v.request(
+        0.0,
+        Request::Takeoff {
+            altitude_above_home_m: None,
+        },
+        &s,
+        &sensors,
+    );
+    for k in 0..2_000 {
+        let out = v.step(k as firmware::Real * 1e-3, &s, &sensors);
+        assert!(
+            out.omega_cmd_rad_s.iter().all(|w| *w == 0.0),
+            "step {k}: {:?}",
+            out.omega_cmd_rad_s
+        );
+    }
+    // Configured in place (as the board does), it is a new vehicle, whole state, and flies like
+    // one; also straight from zero bits, without the steps.
+    for mut v in [v, zeroed_vehicle()] {
+        v.configure(&octo_model(), &estimator_params());
+        assert_eq!(
+            format!("{v:?}"),
+            format!("{:?}", Vehicle::new(octo_model(), estimator_params()))
+        );
+        assert_same_flight(
+            flight_with(octo_model(), Vehicle::new(octo_model(), estimator_params())),
+            flight_with(octo_model(), v),
+            "zeroed octo-x",
+        );
+    }
 }

@@ -2,7 +2,7 @@
 //! measurement, and the panic handler that makes a surviving panic path a link error.
 
 use crate::flight::{self, Console, Counter, Line};
-use core::mem::size_of;
+use core::mem::{size_of, MaybeUninit};
 use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::entry;
 use firmware::vehicle::Vehicle;
@@ -219,19 +219,40 @@ fn repaint_stack() {
     }
 }
 
-/// The core's vehicle, in a static (docs/embedded.md, "Putting the core on a board"):
-/// `Vehicle::empty()` is a `const fn`, so the static is valid from reset (its image is in
-/// `.data`, copied from flash by cortex-m-rt) and nothing large is ever built on the stack.
-static mut VEHICLE: Vehicle = Vehicle::empty();
+/// The core's vehicle, in a static whose reset value is all zero bits, so it is in `.bss`
+/// (cleared by cortex-m-rt at reset; no flash image, docs/embedded.md "Putting the core on a
+/// board", point 3). A `static mut VEHICLE: Vehicle = Vehicle::empty()` would be valid from reset
+/// too, but `empty()` has non-zero members (default parameters, unit quaternions, enum tags), so
+/// its 13 kB image would sit in `.data` and in flash. Zero bits are an unconfigured `Vehicle`
+/// (the guarantee on `firmware::vehicle::Vehicle`, tested by `firmware/tests/vehicle_static.rs`);
+/// [`init_vehicle`] configures it in place before anything else reads it.
+static mut VEHICLE: MaybeUninit<Vehicle> = MaybeUninit::zeroed();
+
+extern "C" {
+    static __sbss: u32;
+    static __ebss: u32;
+}
+
+/// The vehicle's static is in `.bss` (no flash image): checked at run time against the linker's
+/// bounds, so that a non-zero initial value (which moves it to `.data`) fails the run.
+fn vehicle_in_bss() -> bool {
+    let v = core::ptr::addr_of!(VEHICLE) as usize;
+    let (lo, hi) = (
+        core::ptr::addr_of!(__sbss) as usize,
+        core::ptr::addr_of!(__ebss) as usize,
+    );
+    lo <= v && v + size_of::<Vehicle>() <= hi
+}
 
 /// Configure [`VEHICLE`] for `model`, in place (`Vehicle::configure` writes member by member, so
 /// the stack carries only the largest member being set, not the vehicle).
 #[inline(never)]
 fn init_vehicle(model: &firmware::vehicle::VehicleModel, ekf: bool) -> &'static mut Vehicle {
     // SAFETY: single-threaded, no interrupt touches VEHICLE, and the caller drops the previous
-    // reference before calling again, so this is the only reference to it.
-    #[allow(static_mut_refs)]
-    let vehicle = unsafe { &mut VEHICLE };
+    // reference before calling again, so this is the only reference to it. Its bytes are a valid
+    // `Vehicle`: zero bits at reset (`Vehicle`'s documented guarantee: an unconfigured vehicle),
+    // a configured vehicle after the first call.
+    let vehicle = unsafe { (*core::ptr::addr_of_mut!(VEHICLE)).assume_init_mut() };
     vehicle.configure(model, &flight::flight_params(ekf));
     vehicle
 }
@@ -307,9 +328,14 @@ fn main() -> ! {
             " EXCEEDED"
         });
     l.send(&mut console);
+    let in_bss = vehicle_in_bss();
     l.str("size_of::<Vehicle>(): ")
         .num(size_of::<Vehicle>() as u64)
-        .str(" bytes (static, .data)");
+        .str(if in_bss {
+            " bytes (static, .bss)"
+        } else {
+            " bytes (static, NOT in .bss)"
+        });
     l.send(&mut console);
     targets &= loop_stack_b <= STACK_BUDGET_B && init_stack_b <= STACK_BUDGET_B;
     // The budgets met so far, which CI enforces by default (scripts/embedded-qemu.sh greps this
@@ -327,7 +353,7 @@ fn main() -> ! {
         .str(", targets ")
         .str(if targets { "MET" } else { "NOT MET" });
     l.send(&mut console);
-    let ok = flights && targets;
+    let ok = flights && targets && in_bss;
     cortex_m_semihosting::debug::exit(if ok {
         cortex_m_semihosting::debug::EXIT_SUCCESS
     } else {

@@ -81,6 +81,12 @@ pub struct VehicleOutput {
 }
 
 /// Commander, controller and allocator with their parameters.
+///
+/// Zero bits are a valid `Vehicle` (an unconfigured one: no rotors, every parameter 0, so every
+/// step commands 0 rad/s until [`Self::configure`]): no member holds a reference, a `NonZero` or
+/// an enum whose discriminants exclude 0. A board may therefore keep it in a zero-initialised
+/// `static` (`.bss`, no flash image; docs/embedded.md "Putting the core on a board"). Keep it so
+/// (`firmware/tests/vehicle_static.rs` steps and configures a zeroed vehicle).
 #[derive(Clone, Debug)]
 pub struct Vehicle {
     model: VehicleModel,
