@@ -103,6 +103,10 @@ fn stack_used_b() -> u32 {
 /// Instructions of one call of the maths primitives the core uses (libm's and
 /// `firmware::fastmath`'s), on an argument the optimiser cannot see. Out of line, so that its
 /// locals (an allocator, an estimator, a controller) are not part of `main`'s frame.
+/// Measurement only, so in the report build only (`OCTOLINK_PANIC_REPORT=1`, which
+/// `scripts/embedded-qemu.sh` runs for the figures): it alone links libm's `sinf`, `cosf`,
+/// `tanf`, `asinf` and its own copies of the blocks into the link-check build's flash figure.
+#[cfg(octolink_panic_report)]
 #[inline(never)]
 fn primitive_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
     use core::hint::black_box;
@@ -135,7 +139,8 @@ fn primitive_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
 }
 
 /// Instructions of the core's building blocks on a tilted, turning quad-x (one call each,
-/// averaged over 25 calls), to see where a step goes.
+/// averaged over 25 calls), to see where a step goes. Report build only, as [`primitive_costs`].
+#[cfg(octolink_panic_report)]
 fn block_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
     use core::hint::black_box;
     use firmware::allocation::Allocator;
@@ -254,7 +259,11 @@ fn init_vehicle(model: &firmware::vehicle::VehicleModel, ekf: bool) -> &'static 
     // a configured vehicle after the first call.
     let vehicle = unsafe { (*core::ptr::addr_of_mut!(VEHICLE)).assume_init_mut() };
     vehicle.configure(model, &flight::flight_params(ekf));
-    vehicle
+    // Opaque to the optimiser: with the static's address known, whole-program LTO propagates it
+    // into the step's callees that have one caller (`Allocator::allocate`: its field loads became
+    // absolute-address loads, 43 to 88 instructions more a step); through `black_box` they stay
+    // base-plus-offset loads from the argument.
+    core::hint::black_box(vehicle)
 }
 
 #[entry]
@@ -269,6 +278,7 @@ fn main() -> ! {
         .num(u64::from(counter.instr_per_count))
         .str(" instructions per count (a 20000-instruction loop), figures below in instructions");
     l.send(&mut console);
+    #[cfg(octolink_panic_report)]
     primitive_costs(&mut counter, &mut console);
     // The start-up figure is the vehicle's (main's frame + `init_vehicle`), not the cost
     // measurements' above: paint their stack again.

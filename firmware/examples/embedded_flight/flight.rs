@@ -285,13 +285,21 @@ impl Line {
     }
 
     /// Append `s` (cut at the buffer's end).
-    #[inline(never)]
     pub fn str(&mut self, s: &str) -> &mut Self {
-        for &b in s.as_bytes() {
-            if let Some(slot) = self.buf.get_mut(self.len) {
-                *slot = b;
-                self.len += 1;
-            }
+        self.bytes(s.as_bytes())
+    }
+
+    /// Append `bytes` (cut at the buffer's end): the one copy loop of the text output, out of
+    /// line and a byte at a time (nothing counted runs it; opt-level 3 unrolled and vectorised
+    /// each copy loop into hundreds of bytes).
+    #[inline(never)]
+    fn bytes(&mut self, bytes: &[u8]) -> &mut Self {
+        for &b in bytes {
+            let Some(slot) = self.buf.get_mut(self.len) else {
+                break;
+            };
+            *slot = core::hint::black_box(b);
+            self.len += 1;
         }
         self
     }
@@ -304,21 +312,16 @@ impl Line {
         let mut n = n;
         loop {
             i -= 1;
+            let (q, r) = div_rem_10(n);
             if let Some(d) = digits.get_mut(i) {
-                *d = b'0' + (n % 10) as u8;
+                *d = b'0' + r;
             }
-            n /= 10;
+            n = q;
             if n == 0 || i == 0 {
                 break;
             }
         }
-        for &d in digits.iter().skip(i) {
-            if let Some(slot) = self.buf.get_mut(self.len) {
-                *slot = d;
-                self.len += 1;
-            }
-        }
-        self
+        self.bytes(digits.get(i..).unwrap_or(&[]))
     }
 
     /// Append `n` in decimal with its sign.
@@ -336,6 +339,13 @@ impl Line {
         console.write(self.buf.get(..self.len).unwrap_or(&[]));
         self.len = 0;
     }
+}
+
+/// (`n / 10`, `n % 10`), out of line: inlined, opt-level 3 unrolled [`Line::num`]'s digit loop
+/// with a 64-bit division by 10 in each pass (1.6 kB).
+#[inline(never)]
+fn div_rem_10(n: u64) -> (u64, u8) {
+    (n / 10, (n % 10) as u8)
 }
 
 /// Print the figures of `report` for `name`; whether the budgets hold (always true when the
