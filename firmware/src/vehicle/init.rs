@@ -1,7 +1,9 @@
 //! Building a [`Vehicle`] without building it on the stack (issue 14, "static placement"):
 //! [`Vehicle::empty`] is a `const fn`, so a board's `static` starts valid (in `.data`) with no
 //! run-time construction, and [`Vehicle::configure`] sets it up in place, member by member, so no
-//! ~13 kB aggregate passes through stack temporaries. [`Vehicle::new`] is `empty` + `configure`
+//! ~13 kB aggregate passes through stack temporaries. A board that keeps the vehicle in a
+//! zero-initialised `static` (`.bss`, no flash image) configures it the same way: zero bits are
+//! an unconfigured [`Vehicle`] (its documentation). [`Vehicle::new`] is `empty` + `configure`
 //! (one home for the start-up logic), and [`Vehicle::reboot`] is the same restart in place.
 //! Figures and the board side: docs/embedded.md, "Putting the core on a board".
 
