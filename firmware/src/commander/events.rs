@@ -195,6 +195,9 @@ impl EventQueue {
             dropped: 0,
         }
     }
+    /// Out of line (cold: only when something happens): inlined, its ~100 bytes were copied
+    /// into each of the five functions that push (docs/embedded.md, "Flash (H14j)").
+    #[inline(never)]
     pub(super) fn push(&mut self, e: Event) {
         if self.len == EVENT_QUEUE_LEN {
             if let Some(slot) = self.buf.get_mut(self.head) {

@@ -206,6 +206,7 @@ pub enum RtlPhase {
 }
 
 impl Commander {
+    #[inline(never)]
     pub(super) fn check_mode(
         &self,
         m: FlightMode,
@@ -253,7 +254,9 @@ impl Commander {
     }
 
     /// Enter mode `m`; `failsafe` is the failsafe action that switches (`None`: the user or the
-    /// mode logic).
+    /// mode logic). Out of line, as [`Self::on_enter`]: mode changes are cold and happen from
+    /// several places (requests, failsafes, the mode logic of the step).
+    #[inline(never)]
     pub(super) fn set_mode(
         &mut self,
         m: FlightMode,
@@ -279,6 +282,7 @@ impl Commander {
         }
     }
 
+    #[inline(never)]
     pub(super) fn on_enter(&mut self, m: FlightMode, ctx: &Context) {
         let p = ctx.params;
         let (_, _, yaw) = self.current(ctx);

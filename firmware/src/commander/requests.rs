@@ -272,6 +272,8 @@ impl Commander {
 
     /// Flight termination (command, failure detector, or a Terminate failsafe): latched, event
     /// [`Event::Terminated`], then disarm (motors off). Arming is refused until a new commander.
+    /// Out of line (cold, three callers).
+    #[inline(never)]
     pub(super) fn terminate(&mut self, ctx: &Context) {
         if !self.terminated {
             self.terminated = true;

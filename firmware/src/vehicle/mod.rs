@@ -303,10 +303,17 @@ impl Vehicle {
     pub fn mission_fence_violation(&mut self) -> Option<usize> {
         let key = (self.mission.opaque_id(), self.geofence.opaque_id());
         if key != self.feasibility_key {
-            self.feasibility_key = key;
-            self.fence_violation = self.geofence.first_violation(self.mission.plan());
+            self.recompute_fence_violation(key);
         }
         self.fence_violation
+    }
+
+    /// The feasibility check itself, out of line: it runs only when the mission or the fence
+    /// changed, and inlined it was copied into the step and into `request`.
+    #[inline(never)]
+    fn recompute_fence_violation(&mut self, key: (u32, u32)) {
+        self.feasibility_key = key;
+        self.fence_violation = self.geofence.first_violation(self.mission.plan());
     }
 
     /// The geofence verdict for `state` now (zones, GF_PREDICT, GF_MAX_* about home).

@@ -103,6 +103,8 @@ pub enum Controller {
 
 impl Controller {
     /// The controller of `kind` with the common parameters `p` (see [`ControllerParams`]).
+    /// Out of line (cold: configuration and OCT_CTRL changes; two callers).
+    #[inline(never)]
     pub fn new(kind: ControllerKind, p: &ControllerParams) -> Self {
         match kind {
             ControllerKind::Geometric => {
