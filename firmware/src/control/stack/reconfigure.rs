@@ -52,20 +52,23 @@ impl<const N: usize> ControlStack<N> {
             e.params().order == cfg.order && e.params().pole_rad_s == cfg.pole_rad_s
         });
         if !same {
-            let mut est = MomentumEstimator::new(EstimatorParams {
+            let est = MomentumEstimator::new(EstimatorParams {
                 mass_kg: self.params.mass_kg,
                 inertia_frd_kgm2: self.params.inertia_frd_kgm2,
                 order: cfg.order,
                 pole_rad_s: cfg.pole_rad_s,
                 dt_s,
             })?;
-            if self.estimator.is_some() {
+            // Preloaded in its place (not on the stack, then copied in: ~1 kB of unrolled
+            // stores at opt-level 3, docs/embedded.md "Flash (H14j)").
+            let had_estimator = self.estimator.is_some();
+            let est = self.estimator.insert(est);
+            if had_estimator {
                 est.preload(&self.estimate);
             } else {
                 self.estimate = WrenchEstimate::default();
                 est.hold();
             }
-            self.estimator = Some(est);
         }
         self.compensate = cfg.compensate;
         Ok(())
