@@ -34,7 +34,9 @@ pub enum Guidance {
 
 impl Commander {
     /// Reference position/velocity/yaw to start from: the reference when it is live, else the
-    /// vehicle.
+    /// vehicle. Out of line: seven callers, mostly mode entries and requests (inlined, 1.4 kB
+    /// of copies; docs/embedded.md "Flash (H14j)").
+    #[inline(never)]
     pub(super) fn current(&self, ctx: &Context) -> (Vec3, Vec3, Real) {
         let s = match &self.shaper {
             Some(s) => *s,
