@@ -96,6 +96,9 @@ pub(super) fn approach_speed(d: Real, a: Real, k: Real) -> Real {
     }
 }
 
+/// `v` scaled down to the norm `max` when longer. Out of line: nine callers (inlined, with its
+/// square root, 1.7 kB of copies; docs/embedded.md "Flash (H14j)").
+#[inline(never)]
 pub(super) fn clamp_norm(v: Vec2, max: Real) -> Vec2 {
     let n = norm2(&v);
     if n > max && n > 0.0 {
