@@ -6,6 +6,7 @@
 //! i.e. +z in FRD. Column i of G (seed eq. 2, 11-12) maps w_i^2 to [u_T, tau_x, tau_y, tau_z]:
 //! `[c_T, -y_i c_T, x_i c_T, spin_i c_Q]` (from r_i x (0, 0, -T_i) for a rotor in the body x-y plane).
 
+use crate::fastmath::FastNorm;
 use crate::Real;
 use nalgebra::SMatrix;
 
@@ -185,8 +186,8 @@ impl Airframe {
         for (slot, (deg, spin)) in r.iter_mut().zip(spec) {
             let a = deg.to_radians();
             *slot = Self::rotor(
-                l * nalgebra::ComplexField::cos(a),
-                l * nalgebra::ComplexField::sin(a),
+                l * crate::fastmath::cos(a),
+                l * crate::fastmath::sin(a),
                 spin,
                 IRIS_C_T,
                 IRIS_C_Q,
@@ -212,8 +213,8 @@ impl Airframe {
             let a = -(i as Real) * core::f64::consts::FRAC_PI_4 as Real;
             let spin = if i % 2 == 0 { -1 } else { 1 };
             *slot = Self::rotor(
-                l_m * nalgebra::ComplexField::cos(a),
-                l_m * nalgebra::ComplexField::sin(a),
+                l_m * crate::fastmath::cos(a),
+                l_m * crate::fastmath::sin(a),
                 spin,
                 c_t,
                 c_q,
@@ -283,7 +284,7 @@ impl Airframe {
     pub fn rank(&self) -> usize {
         let mut g = self.effectiveness();
         for mut row in g.row_iter_mut() {
-            let n = row.norm();
+            let n = row.fast_norm();
             if n > 0.0 {
                 row /= n;
             }

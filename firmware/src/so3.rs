@@ -3,6 +3,7 @@
 //! are rotation matrices R mapping body (FRD) to world (NED). The one home of these helpers in the
 //! firmware.
 
+use crate::fastmath::FastNorm;
 use crate::{Mat3, Real, Vec3};
 use nalgebra::ComplexField;
 
@@ -12,16 +13,24 @@ pub const PI: Real = core::f64::consts::PI as Real;
 /// Wrap an angle into (-pi, pi], rad. NaN rule: a non-finite input (NaN, +-inf) gives NaN; callers
 /// that need a finite heading decide what to do with it (the commander uses 0).
 ///
-/// `angle_rad % 2 pi` is exact, so the result is the exact remainder (for |angle| <= 4 pi it equals
-/// `angle - 2 pi k` rounded once).
+/// f64 core: `angle_rad % 2 pi` is exact, so the result is the exact remainder (for
+/// |angle| <= 4 pi it equals `angle - 2 pi k` rounded once). f32 core: |angle| >= 2 pi is reduced
+/// by [`crate::fastmath::rem_2pi_f32`] (within 4e-7 rad of angle - 2 pi k for |angle| <= 32,768
+/// rad, 2 ulp of the angle beyond; no libm `fmodf`, a software loop on a Cortex-M4F).
 pub fn wrap_pi(angle_rad: Real) -> Real {
     let two_pi = 2.0 * PI;
-    // |angle| < 2 pi is its own remainder: skip the `%` (a software `fmodf` loop on a
-    // Cortex-M4F), same result.
+    // |angle| < 2 pi is its own remainder: skip the reduction, same result.
     let mut a = if ComplexField::abs(angle_rad) < two_pi {
         angle_rad
     } else {
-        angle_rad % two_pi
+        #[cfg(octolink_f32)]
+        {
+            crate::fastmath::rem_2pi_f32(angle_rad)
+        }
+        #[cfg(not(octolink_f32))]
+        {
+            angle_rad % two_pi
+        }
     };
     if a > PI {
         a -= two_pi;
@@ -34,7 +43,7 @@ pub fn wrap_pi(angle_rad: Real) -> Real {
 /// Heading of an attitude: the yaw of R = Rz(yaw) Ry(pitch) Rx(roll), rad, in [-pi, pi]; the
 /// same as `euler_zyx(rot).z`. NaN for a non-finite R.
 pub fn yaw_of(rot: &Mat3) -> Real {
-    RealFieldExt::atan2(rot[(1, 0)], rot[(0, 0)])
+    crate::fastmath::atan2(rot[(1, 0)], rot[(0, 0)])
 }
 
 /// Skew-symmetric matrix S(v) with S(v) w = v x w (seed eq. 55).
@@ -51,9 +60,13 @@ pub fn vee(m: &Mat3) -> Vec3 {
 /// first column lies in the plane spanned by z and the heading direction [cos yaw, sin yaw, 0].
 /// Returns `None` when z is (numerically) parallel to the heading direction or not finite.
 pub fn rot_from_z_and_yaw(z_body_ned: &Vec3, yaw_rad: Real) -> Option<Mat3> {
-    let x_c = Vec3::new(ComplexField::cos(yaw_rad), ComplexField::sin(yaw_rad), 0.0);
+    let x_c = Vec3::new(
+        crate::fastmath::cos(yaw_rad),
+        crate::fastmath::sin(yaw_rad),
+        0.0,
+    );
     let y_raw = z_body_ned.cross(&x_c);
-    let n = y_raw.norm();
+    let n = y_raw.fast_norm();
     if n.is_nan() || n <= 1e-9 {
         return None;
     }
@@ -72,8 +85,8 @@ pub fn attitude_error(rot_desired: &Mat3, rot: &Mat3) -> Vec3 {
 /// ZYX Euler angles [roll, pitch, yaw] (rad) of R = Rz(yaw) Ry(pitch) Rx(roll).
 /// Pitch is in [-pi/2, pi/2]; roll and yaw in (-pi, pi].
 pub fn euler_zyx(rot: &Mat3) -> Vec3 {
-    let pitch = ComplexField::asin((-rot[(2, 0)]).clamp(-1.0, 1.0));
-    let roll = RealFieldExt::atan2(rot[(2, 1)], rot[(2, 2)]);
+    let pitch = crate::fastmath::asin((-rot[(2, 0)]).clamp(-1.0, 1.0));
+    let roll = crate::fastmath::atan2(rot[(2, 1)], rot[(2, 2)]);
     let yaw = yaw_of(rot);
     Vec3::new(roll, pitch, yaw)
 }
@@ -81,9 +94,15 @@ pub fn euler_zyx(rot: &Mat3) -> Vec3 {
 /// R = Rz(yaw) Ry(pitch) Rx(roll) from ZYX Euler angles (rad).
 pub fn rot_from_euler_zyx(roll_rad: Real, pitch_rad: Real, yaw_rad: Real) -> Mat3 {
     rot_from_sin_cos_zyx(
-        (ComplexField::sin(roll_rad), ComplexField::cos(roll_rad)),
-        (ComplexField::sin(pitch_rad), ComplexField::cos(pitch_rad)),
-        (ComplexField::sin(yaw_rad), ComplexField::cos(yaw_rad)),
+        (
+            crate::fastmath::sin(roll_rad),
+            crate::fastmath::cos(roll_rad),
+        ),
+        (
+            crate::fastmath::sin(pitch_rad),
+            crate::fastmath::cos(pitch_rad),
+        ),
+        (crate::fastmath::sin(yaw_rad), crate::fastmath::cos(yaw_rad)),
     )
 }
 
@@ -123,25 +142,66 @@ pub fn quat_from_rotation_vector(v_rad: &Vec3) -> nalgebra::UnitQuaternion<Real>
     nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::from_parts(c, axis * s))
 }
 
+/// The unit quaternion of ZYX Euler angles (roll, pitch; yaw 0), rad: nalgebra's
+/// `UnitQuaternion::from_euler_angles(roll, pitch, 0)`. f32 core: the same products with
+/// [`crate::fastmath::sin_cos`] (no libm `sincosf`); f64 core: nalgebra's, bit for bit.
+pub fn quat_from_roll_pitch(roll_rad: Real, pitch_rad: Real) -> nalgebra::UnitQuaternion<Real> {
+    #[cfg(octolink_f32)]
+    {
+        let (sr, cr) = crate::fastmath::sin_cos(roll_rad * 0.5);
+        let (sp, cp) = crate::fastmath::sin_cos(pitch_rad * 0.5);
+        // nalgebra's four products with sin(yaw / 2) = 0, cos(yaw / 2) = 1.
+        let q = nalgebra::Quaternion::new(cr * cp, sr * cp, cr * sp, -(sr * sp));
+        nalgebra::UnitQuaternion::new_unchecked(q)
+    }
+    #[cfg(not(octolink_f32))]
+    {
+        nalgebra::UnitQuaternion::from_euler_angles(roll_rad, pitch_rad, 0.0)
+    }
+}
+
+/// The unit quaternion of a rotation by `angle_rad` about the z axis of its frame (world down
+/// for a heading change): nalgebra's `UnitQuaternion::from_axis_angle(&Vec3::z_axis(), angle)`.
+/// f32 core: (cos a/2, 0, 0, sin a/2) with [`crate::fastmath::sin_cos`]; f64 core: nalgebra's.
+pub fn quat_about_z(angle_rad: Real) -> nalgebra::UnitQuaternion<Real> {
+    #[cfg(octolink_f32)]
+    {
+        let (s, c) = crate::fastmath::sin_cos(angle_rad * 0.5);
+        nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(c, 0.0, 0.0, s))
+    }
+    #[cfg(not(octolink_f32))]
+    {
+        nalgebra::UnitQuaternion::from_axis_angle(&Vec3::z_axis(), angle_rad)
+    }
+}
+
 /// Rotation by `angle_rad` about the unit axis `axis` (Rodrigues).
 pub fn rot_from_axis_angle(axis: &Vec3, angle_rad: Real) -> Mat3 {
     let k = hat(axis);
     Mat3::identity()
-        + k * ComplexField::sin(angle_rad)
-        + k * k * (1.0 - ComplexField::cos(angle_rad))
-}
-
-/// atan2 through nalgebra's `RealField`, which works in no_std with libm.
-struct RealFieldExt;
-impl RealFieldExt {
-    fn atan2(y: Real, x: Real) -> Real {
-        nalgebra::RealField::atan2(y, x)
-    }
+        + k * crate::fastmath::sin(angle_rad)
+        + k * k * (1.0 - crate::fastmath::cos(angle_rad))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The two quaternion constructors are nalgebra's within a few ulp of 1 (f32: fastmath's
+    /// sine and cosine, within 2.5e-7; f64: nalgebra's own).
+    #[test]
+    fn roll_pitch_and_z_quaternions_are_nalgebras() {
+        let tol = 16.0 * Real::EPSILON;
+        for k in 0..200 {
+            let a = (Real::from(k as u8) - 100.0) * 0.031;
+            let ours = quat_from_roll_pitch(a, -0.5 * a);
+            let theirs = nalgebra::UnitQuaternion::from_euler_angles(a, -0.5 * a, 0.0);
+            assert!((ours.coords - theirs.coords).amax() <= tol, "{a}");
+            let ours = quat_about_z(a);
+            let theirs = nalgebra::UnitQuaternion::from_axis_angle(&Vec3::z_axis(), a);
+            assert!((ours.coords - theirs.coords).amax() <= tol, "{a}");
+        }
+    }
 
     #[test]
     fn rotation_vector_quaternion_is_nalgebras_exponential() {

@@ -100,14 +100,13 @@ fn stack_used_b() -> u32 {
     (top - p) as u32
 }
 
-/// Instructions of one call of the maths primitives the core uses (libm's and
-/// `firmware::fastmath`'s), on an argument the optimiser cannot see. Out of line, so that its
+/// Instructions of one call of the maths primitives the core uses (`firmware::fastmath`'s; the
+/// core links no libm, docs/embedded.md "Flash (H14k)"), on an argument the optimiser cannot see. Out of line, so that its
 /// locals (an allocator, an estimator, a controller) are not part of `main`'s frame.
 #[inline(never)]
 fn primitive_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
     use core::hint::black_box;
     use firmware::fastmath;
-    use nalgebra::{ComplexField, RealField};
     let x = black_box(0.7f32);
     let mut l = Line::new();
     let mut cost = |name: &str, f: &dyn Fn(f32) -> f32| {
@@ -120,13 +119,10 @@ fn primitive_costs(counter: &mut SysTickCounter, console: &mut Semihosting) {
         l.str("  ").str(name).str(" ").num(u64::from(n));
         l.send(console);
     };
-    cost("libm sqrtf", &|v| ComplexField::sqrt(v));
     cost("fastmath::sqrt_f32", &fastmath::sqrt_f32);
-    cost("libm sinf", &|v| ComplexField::sin(v));
-    cost("libm cosf", &|v| ComplexField::cos(v));
-    cost("libm tanf", &|v| ComplexField::tan(v));
-    cost("libm atan2f", &|v| RealField::atan2(v, 0.3));
-    cost("libm asinf", &|v| ComplexField::asin(v));
+    cost("fastmath::tan_f32", &fastmath::tan_f32);
+    cost("fastmath::atan2_f32", &|v| fastmath::atan2_f32(v, 0.3));
+    cost("fastmath::asin_f32", &fastmath::asin_f32);
     cost("fastmath::sin_cos_f32", &|v| {
         let (s, c) = fastmath::sin_cos_f32(v);
         s + c

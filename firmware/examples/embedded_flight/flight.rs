@@ -7,6 +7,7 @@
 use crate::model::Plant;
 use firmware::airframe::MAX_ROTORS;
 use firmware::commander::{FlightMode, Request};
+use firmware::fastmath::FastNorm;
 use firmware::params::{ParamId, Params};
 use firmware::sensors::SensorFrame;
 use firmware::vehicle::probe::{Stage, StageProbe};
@@ -251,7 +252,7 @@ pub fn fly<C: Counter>(
             report.hold_alt_mm.0.min(alt_mm),
             report.hold_alt_mm.1.max(alt_mm),
         );
-        worst_m = worst_m.max((plant.state.pos_ned_m - hold_point).norm());
+        worst_m = worst_m.max((plant.state.pos_ned_m - hold_point).fast_norm());
     }
     report.hold_err_mm = (worst_m * 1000.0) as u32;
     if !request(vehicle, &plant, t_s, Request::Land) {

@@ -9,6 +9,7 @@
 use firmware::airframe::Effectiveness;
 use firmware::airframe::MAX_ROTORS;
 use firmware::allocation::wrench_of_speeds;
+use firmware::fastmath::FastNorm;
 use firmware::sensors::{BaroSample, GpsSample, ImuSample, MagSample, SensorFrame};
 use firmware::so3;
 use firmware::state::VehicleState;
@@ -87,7 +88,7 @@ impl Plant {
         let gyro = om.cross(&j.component_mul(&om));
         s.rate_frd_rad_s += (wrench.torque_frd_nm - gyro).component_div(&j) * dt_s;
         let om = s.rate_frd_rad_s;
-        let rate = om.norm();
+        let rate = om.fast_norm();
         if rate > 0.0 {
             s.rot_frd_to_ned *= so3::rot_from_axis_angle(&(om / rate), rate * dt_s);
         }

@@ -17,6 +17,7 @@
 
 use super::PseudoInverse;
 use crate::airframe::{Effectiveness, MAX_ROTORS};
+use crate::fastmath::FastNorm;
 use crate::Real;
 use nalgebra::{Matrix3, Matrix4, SMatrix, Vector4};
 
@@ -157,7 +158,7 @@ pub(super) fn masked_pseudo_inverse(g: &Effectiveness, mask: u16, rotor_count: u
     // Row scaling D (unit-norm rows), G^+ = (D G)^+ D.
     let mut d = Vector4::<Real>::from_element(1.0);
     for k in 0..4 {
-        let norm = gm.row(k).norm();
+        let norm = gm.row(k).fast_norm();
         if norm > 0.0 && norm.is_finite() {
             d[k] = 1.0 / norm;
         }

@@ -447,7 +447,7 @@ impl Allocator {
         let mut omega_rad_s = [0.0; MAX_ROTORS];
         for (i, omega) in omega_rad_s.iter_mut().enumerate().take(self.rotor_count) {
             if self.healthy(i) {
-                *omega = ComplexField::sqrt(self.u_min);
+                *omega = crate::fastmath::sqrt(self.u_min);
             }
         }
         self.report(desired, omega_rad_s, true)

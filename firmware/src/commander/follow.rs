@@ -19,8 +19,8 @@ use super::modes::FlightMode;
 use super::requests::Refusal;
 use super::shaper::{clamp_norm, wrap_yaw_or_zero, xy, Limits, XyCmd, YawCmd, ZCmd};
 use super::{Commander, Guidance, Vec2};
+use crate::fastmath::FastNorm;
 use crate::{Real, Vec3};
-use nalgebra::{ComplexField, RealField};
 
 /// A target older than this is lost, s.
 pub const FOLLOW_TARGET_TIMEOUT_S: Real = 3.0;
@@ -139,16 +139,16 @@ impl Commander {
         };
         self.follow.filtered = Some(filt);
         let v_xy = xy(&v_t);
-        if v_xy.norm() > FOLLOW_HEADING_MIN_SPEED_M_S {
-            self.follow.heading = RealField::atan2(v_xy.y, v_xy.x);
+        if v_xy.fast_norm() > FOLLOW_HEADING_MIN_SPEED_M_S {
+            self.follow.heading = crate::fastmath::atan2(v_xy.y, v_xy.x);
         }
         let angle = self.follow.heading + p.flw_tgt_fa_rad();
-        let (sn, cs) = (ComplexField::sin(angle), ComplexField::cos(angle));
+        let (sn, cs) = (crate::fastmath::sin(angle), crate::fastmath::cos(angle));
         let goal = xy(&filt) + Vec2::new(cs, sn) * p.flw_tgt_dst_m();
         let pos = ctx.state.pos_ned_m;
         let vmax = p
             .flw_tgt_max_vel_m_s()
-            .max(v_xy.norm())
+            .max(v_xy.fast_norm())
             .min(p.mpc_xy_vel_max_m_s());
         let v_cmd = clamp_norm(v_xy + (goal - xy(&pos)) * FOLLOW_POS_GAIN_1_S, vmax);
         let z = if p.flw_tgt_alt_m() == 2 {
@@ -157,8 +157,8 @@ impl Commander {
             self.home_z(ctx) - p.flw_tgt_ht_m()
         };
         let to = xy(&filt) - xy(&pos);
-        let yaw = if to.norm() > 0.5 {
-            YawCmd::Goal(wrap_yaw_or_zero(RealField::atan2(to.y, to.x)))
+        let yaw = if to.fast_norm() > 0.5 {
+            YawCmd::Goal(wrap_yaw_or_zero(crate::fastmath::atan2(to.y, to.x)))
         } else {
             YawCmd::Rate(0.0)
         };

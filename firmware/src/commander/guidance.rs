@@ -6,6 +6,7 @@ use super::modes::{FlightMode, RtlPhase};
 use super::shaper::{clamp_norm, wrap_yaw_or_zero, xy, Limits, Shaper, XyCmd, YawCmd, ZCmd};
 use super::{AutoGoal, Commander, Vec2};
 use crate::fastmath::clamp;
+use crate::fastmath::FastNorm;
 use crate::so3;
 use crate::trajectory::FlatOutput;
 use crate::{Real, Vec3, GRAVITY_M_S2};
@@ -140,9 +141,9 @@ impl Commander {
                 };
                 let yaw_rate = deadzone(m.r, dz) * p.mpc_man_y_max_rad_s();
                 let (_, _, yaw) = self.current(ctx);
-                let (sn, cs) = (ComplexField::sin(yaw), ComplexField::cos(yaw));
+                let (sn, cs) = (crate::fastmath::sin(yaw), crate::fastmath::cos(yaw));
                 let stick = clamp_norm(Vec2::new(m.x, m.y), 1.0);
-                let n = stick.norm();
+                let n = stick.fast_norm();
                 let stick = if n > dz && n > 0.0 {
                     stick * ((n - dz) / (1.0 - dz).max(1e-3) / n)
                 } else {
@@ -154,7 +155,8 @@ impl Commander {
                     XyCmd::Velocity(ned * p.mpc_vel_manual_m_s().min(p.mpc_xy_vel_max_m_s()))
                 } else {
                     XyCmd::Free(
-                        ned * (GRAVITY_M_S2 * ComplexField::tan(p.mpc_man_tilt_max_rad().min(1.4))),
+                        ned * (GRAVITY_M_S2
+                            * crate::fastmath::tan(p.mpc_man_tilt_max_rad().min(1.4))),
                     )
                 };
                 self.track(

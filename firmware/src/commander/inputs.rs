@@ -6,6 +6,7 @@ use super::shaper::xy;
 use super::Commander;
 use crate::airframe::MAX_ROTORS;
 use crate::estimation::EstimatorFail;
+use crate::fastmath::FastNorm;
 use crate::geofence::{FenceStatus, RallyPoints};
 use crate::params::Params;
 use crate::sensors::SensorFrame;
@@ -273,7 +274,7 @@ impl Commander {
         match self.mission_target {
             Some(t) if !t.land => {
                 let d = ctx.state.pos_ned_m - t.pos_ned_m;
-                xy(&d).norm() <= ctx.params.nav_acc_rad_m()
+                xy(&d).fast_norm() <= ctx.params.nav_acc_rad_m()
                     && ComplexField::abs(d.z) <= ctx.params.nav_mc_alt_rad_m()
             }
             _ => false,

@@ -8,6 +8,7 @@ use super::inputs::Context;
 use super::requests::Refusal;
 use super::shaper::{wrap_yaw_or_zero, xy};
 use super::{AutoGoal, Commander, TAKEOFF_ALT_TOLERANCE_M, TAKEOFF_VZ_TOLERANCE_M_S};
+use crate::fastmath::FastNorm;
 use crate::so3;
 use crate::{Real, Vec3};
 use nalgebra::ComplexField;
@@ -383,7 +384,7 @@ impl Commander {
                 let home = self.home.unwrap_or(pos);
                 let dest = self.rtl_dest_ne_m;
                 let near_z = ComplexField::abs(pos.z - self.auto.pos.z) <= p.nav_mc_alt_rad_m();
-                let near_xy = (xy(&pos) - xy(&self.auto.pos)).norm() <= p.nav_acc_rad_m();
+                let near_xy = (xy(&pos) - xy(&self.auto.pos)).fast_norm() <= p.nav_acc_rad_m();
                 match self.rtl_phase {
                     RtlPhase::Climb if near_z => {
                         self.rtl_phase = RtlPhase::Return;
@@ -431,7 +432,7 @@ impl Commander {
                 if let Some(t) = self.mission_target {
                     if t.land
                         && !self.mission_landing
-                        && (xy(&pos) - xy(&t.pos_ned_m)).norm() <= p.nav_acc_rad_m()
+                        && (xy(&pos) - xy(&t.pos_ned_m)).fast_norm() <= p.nav_acc_rad_m()
                     {
                         self.mission_landing = true;
                         self.land_xy = xy(&t.pos_ned_m);

@@ -18,8 +18,9 @@ use super::modes::FlightMode;
 use super::requests::Refusal;
 use super::shaper::{wrap_yaw_or_zero, xy, Limits, ShaperGains, XyCmd, YawCmd, ZCmd};
 use super::{Commander, Guidance, Vec2};
+use crate::fastmath::FastNorm;
 use crate::Real;
-use nalgebra::{ComplexField, RealField};
+use nalgebra::ComplexField;
 
 /// Smallest orbit radius, m (FlightTaskOrbit `_radius_min`).
 pub const ORBIT_RADIUS_MIN_M: Real = 1.0;
@@ -161,7 +162,7 @@ impl Commander {
         let flip = r.speed_m_s.is_some_and(|v| v < 0.0);
         let dir: Real = if clockwise != flip { 1.0 } else { -1.0 };
         // Centripetal limit: slow down rather than refuse (FlightTaskOrbit::setRadius).
-        let speed_abs = speed_abs.min(ComplexField::sqrt(ORBIT_ACC_MAX_M_S2 * radius));
+        let speed_abs = speed_abs.min(crate::fastmath::sqrt(ORBIT_ACC_MAX_M_S2 * radius));
         self.orbit = OrbitStatus {
             center_ned_m: r.center_ned_m.unwrap_or(prev.center_ned_m),
             z_ned_m: r.z_ned_m.unwrap_or(prev.z_ned_m),
@@ -190,7 +191,7 @@ impl Commander {
         let p = ctx.params;
         let o = self.orbit;
         let c2p = xy(&ctx.state.pos_ned_m) - o.center_ned_m;
-        let dist = c2p.norm();
+        let dist = c2p.fast_norm();
         let radial = if dist > 1e-6 {
             c2p / dist
         } else {
@@ -204,7 +205,7 @@ impl Commander {
         if o.approaching && ComplexField::abs(dist - o.radius_m) > ORBIT_APPROACH_M {
             let target = o.center_ned_m + radial * o.radius_m;
             let to = target - xy(&ctx.state.pos_ned_m);
-            let yaw = wrap_yaw_or_zero(RealField::atan2(to.y, to.x));
+            let yaw = wrap_yaw_or_zero(crate::fastmath::atan2(to.y, to.x));
             let xy_cmd = XyCmd::Goal {
                 xy: target,
                 speed: p.mpc_xy_cruise_m_s().min(p.mpc_xy_vel_max_m_s()),
@@ -220,11 +221,11 @@ impl Commander {
         let lead = (v / r) / ShaperGains::DEFAULT.yaw_1_s;
         let s = v.signum();
         let yaw_cmd = match o.yaw {
-            OrbitYaw::FrontToCenter => {
-                YawCmd::Goal(wrap_yaw_or_zero(RealField::atan2(-c2p.y, -c2p.x) + lead))
-            }
+            OrbitYaw::FrontToCenter => YawCmd::Goal(wrap_yaw_or_zero(
+                crate::fastmath::atan2(-c2p.y, -c2p.x) + lead,
+            )),
             OrbitYaw::FrontTangent => YawCmd::Goal(wrap_yaw_or_zero(
-                RealField::atan2(s * c2p.x, -s * c2p.y) + lead,
+                crate::fastmath::atan2(s * c2p.x, -s * c2p.y) + lead,
             )),
             OrbitYaw::HoldInitialHeading => YawCmd::Goal(o.initial_yaw_rad),
             OrbitYaw::Uncontrolled => YawCmd::Rate(0.0),

@@ -306,7 +306,7 @@ impl Commander {
             if !self.land.landed() {
                 return Err(Refusal::ArmNotLanded);
             }
-            if s.rot_frd_to_ned[(2, 2)] < ComplexField::cos(ARM_MAX_TILT_RAD) {
+            if s.rot_frd_to_ned[(2, 2)] < crate::fastmath::cos(ARM_MAX_TILT_RAD) {
                 return Err(Refusal::ArmNotLevel);
             }
             if let Some(b) = ctx.sensors.battery_remaining {

@@ -75,23 +75,23 @@ impl EtaTrig {
     /// angle within rounding, better conditioned near +-pi/2, and a libm `asinf` is ~700
     /// instructions on a Cortex-M4F, `atan2f` ~100).
     pub fn angles(&self, rot: &Mat3) -> Vec3 {
-        let roll = nalgebra::RealField::atan2(rot.m32, rot.m33);
+        let roll = crate::fastmath::atan2(rot.m32, rot.m33);
         Vec3::new(roll, self.pitch_rad(), crate::so3::yaw_of(rot))
     }
 
     /// theta = atan2(sin theta, cos theta), rad, in [-pi/2, pi/2] when cos theta >= 0 (the pitch
     /// of [`Self::angles`]).
     pub fn pitch_rad(&self) -> Real {
-        nalgebra::RealField::atan2(self.sin_pitch, self.cos_pitch)
+        crate::fastmath::atan2(self.sin_pitch, self.cos_pitch)
     }
 
     /// [phi, theta, psi] = atan2 of each (sin, cos) pair, rad: eta wrapped into (-pi, pi]
     /// (within rounding of the angles the values were formed from).
     pub fn angles_of_pairs(&self) -> Vec3 {
         Vec3::new(
-            nalgebra::RealField::atan2(self.sin_roll, self.cos_roll),
+            crate::fastmath::atan2(self.sin_roll, self.cos_roll),
             self.pitch_rad(),
-            nalgebra::RealField::atan2(self.sin_yaw, self.cos_yaw),
+            crate::fastmath::atan2(self.sin_yaw, self.cos_yaw),
         )
     }
 

@@ -18,7 +18,6 @@ use crate::so3::{rot_from_z_and_yaw, vee};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
 use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
-use nalgebra::ComplexField;
 
 /// Diagonal gains of the geometric controller (seed eq. 50, 60).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -182,7 +181,7 @@ impl GeometricController {
     pub fn new(params: GeometricParams) -> Self {
         Self {
             params,
-            tilt_tan: params.max_tilt_rad.map(|t| (t, ComplexField::tan(t))),
+            tilt_tan: params.max_tilt_rad.map(|t| (t, crate::fastmath::tan(t))),
         }
     }
 
@@ -199,7 +198,7 @@ impl GeometricController {
     fn tan_of_tilt(&self, max_tilt_rad: Real) -> Real {
         match self.tilt_tan {
             Some((t, tan)) if t == max_tilt_rad => tan,
-            _ => ComplexField::tan(max_tilt_rad),
+            _ => crate::fastmath::tan(max_tilt_rad),
         }
     }
 
@@ -351,6 +350,7 @@ fn limit_tilt(f_ned_n: Vec3, tan_max_tilt: Real, mass_kg: Real) -> Vec3 {
 mod tests {
     use super::*;
     use crate::trajectory::{LineTrajectory, TimeLaw};
+    use nalgebra::ComplexField;
 
     #[cfg_attr(octolink_f32, allow(dead_code))]
     fn seed_line() -> LineTrajectory {
@@ -438,9 +438,9 @@ mod tests {
             gains: GeometricGains::seed(),
             max_tilt_rad: Some(0.5),
         });
-        assert_eq!(c.tan_of_tilt(0.5), ComplexField::tan(0.5));
+        assert_eq!(c.tan_of_tilt(0.5), crate::fastmath::tan(0.5));
         c.params.max_tilt_rad = Some(0.2);
-        assert_eq!(c.tan_of_tilt(0.2), ComplexField::tan(0.2));
+        assert_eq!(c.tan_of_tilt(0.2), crate::fastmath::tan(0.2));
     }
 
     #[test]

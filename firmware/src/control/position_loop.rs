@@ -29,10 +29,10 @@
 //! the derivatives are set to zero.
 //!
 
+use crate::fastmath::FastNorm;
 use crate::state::VehicleState;
 use crate::trajectory::FlatOutput;
 use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
-use nalgebra::{ComplexField, RealField};
 
 /// Smallest vertical thrust acceleration the outer loop asks for, as a fraction of g.
 pub const MIN_VERTICAL_THRUST_ACCEL_G: Real = 0.1;
@@ -79,7 +79,7 @@ pub struct PositionLoopOutput {
 
 /// atan2(y, x) and its first two time derivatives from `[y, y', y'']`, `[x, x', x'']`.
 fn atan2_d2(y: [Real; 3], x: [Real; 3]) -> [Real; 3] {
-    let ang = RealField::atan2(y[0], x[0]);
+    let ang = crate::fastmath::atan2(y[0], x[0]);
     let n = x[0] * x[0] + y[0] * y[0];
     if n <= Real::MIN_POSITIVE {
         return [ang, 0.0, 0.0];
@@ -94,7 +94,7 @@ fn atan2_d2(y: [Real; 3], x: [Real; 3]) -> [Real; 3] {
 
 /// sqrt(u) and its first two time derivatives from `[u, u', u'']`, u > 0.
 fn sqrt_d2(u: [Real; 3]) -> [Real; 3] {
-    let h = ComplexField::sqrt(u[0]);
+    let h = crate::fastmath::sqrt(u[0]);
     if h <= Real::MIN_POSITIVE {
         return [h, 0.0, 0.0];
     }
@@ -107,7 +107,7 @@ fn sqrt_d2(u: [Real; 3]) -> [Real; 3] {
 /// `[a, a_dot, a_ddot]`) at heading `yaw = [psi, psi_dot, psi_ddot]`: the flat-output relations of
 /// the seed's eq. 18 for ZYX angles. Returns `[phi; 3]`, `[theta; 3]`.
 pub fn roll_pitch_from_thrust_direction(a: [Vec3; 3], yaw: [Real; 3]) -> ([Real; 3], [Real; 3]) {
-    let (s, c) = (ComplexField::sin(yaw[0]), ComplexField::cos(yaw[0]));
+    let (s, c) = (crate::fastmath::sin(yaw[0]), crate::fastmath::cos(yaw[0]));
     let rzt = Mat3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
     // d/dt Rz^T = psi_dot J Rz^T with J = [[0,1,0],[-1,0,0],[0,0,0]].
     let j = Mat3::new(0.0, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0);
@@ -138,8 +138,8 @@ fn limit_thrust_accel(a: Vec3, max_tilt_rad: Option<Real>) -> (Vec3, bool) {
         limited = true;
     }
     if let Some(tilt) = max_tilt_rad {
-        let h = ComplexField::sqrt(out.x * out.x + out.y * out.y);
-        let max_h = out.z * ComplexField::tan(tilt);
+        let h = crate::fastmath::sqrt(out.x * out.x + out.y * out.y);
+        let max_h = out.z * crate::fastmath::tan(tilt);
         if h > max_h {
             out.x *= max_h / h;
             out.y *= max_h / h;
@@ -166,7 +166,7 @@ pub fn position_loop(
         - (params.kp.component_mul(&e_p) + params.kv.component_mul(&e_v)) / m;
     let a_raw = e3 * GRAVITY_M_S2 - mu_d + ext_force_ned_n / m;
     let (a, limited) = limit_thrust_accel(a_raw, params.max_tilt_rad);
-    let a_norm = a.norm();
+    let a_norm = a.fast_norm();
     let thrust = m * a_norm;
 
     // Derivatives of a along the closed loop (f_e_hat taken as constant).
@@ -232,6 +232,7 @@ pub(crate) fn state_on_reference(
 mod tests {
     use super::*;
     use crate::so3::rot_from_euler_zyx;
+    use nalgebra::ComplexField;
 
     /// The flat-output relations invert R(eta) e3, and their derivatives match finite
     /// differences of the angles (the thrust direction's derivatives are analytic).

@@ -54,7 +54,7 @@ impl core::fmt::Display for RpyError {
                 f,
                 "RPY singularity: pitch {:.3} rad is within {:.2} deg of +-90 deg (cos < {})",
                 pitch_rad,
-                (ComplexField::asin(MIN_COS_PITCH as Real) as Real).to_degrees(),
+                (crate::fastmath::asin(MIN_COS_PITCH as Real) as Real).to_degrees(),
                 MIN_COS_PITCH
             ),
             RpyError::NonFinite => write!(f, "RPY input is not finite"),
@@ -71,7 +71,7 @@ pub fn check(eta_rad: &Vec3) -> Result<(), RpyError> {
     if !finite3(eta_rad) {
         return Err(RpyError::NonFinite);
     }
-    check_cos_pitch(ComplexField::cos(eta_rad.y), eta_rad.y)
+    check_cos_pitch(crate::fastmath::cos(eta_rad.y), eta_rad.y)
 }
 
 /// [`check`] for a pitch whose cosine is known: [`RpyError::Singular`] when

@@ -7,6 +7,7 @@ use super::ekf::{Ekf, I_P};
 use super::fuse_aux::HGT_FRESH_S;
 use super::fuse_gps::gps_fail;
 use super::status::flags;
+use crate::fastmath::FastNorm;
 use crate::Real;
 use nalgebra::ComplexField;
 
@@ -134,8 +135,8 @@ impl Ekf {
         s.baro_ok = fresh(self.aid.baro_s);
         s.mag_ok = fresh(self.aid.mag_s);
         let var_h = self.p[(I_P, I_P)] + self.p[(I_P + 1, I_P + 1)];
-        s.pos_horiz_accuracy_m = ComplexField::sqrt(var_h.max(0.0));
-        s.pos_vert_accuracy_m = ComplexField::sqrt(self.p[(I_P + 2, I_P + 2)].max(0.0));
+        s.pos_horiz_accuracy_m = crate::fastmath::sqrt(var_h.max(0.0));
+        s.pos_vert_accuracy_m = crate::fastmath::sqrt(self.p[(I_P + 2, I_P + 2)].max(0.0));
         let hgt = fresh(self.aid.baro_s) || fresh(self.aid.gps_hgt_s) || fresh(self.aid.rng_s);
         let mut f = 0;
         if self.tilt_aligned && imu_fresh {
@@ -166,9 +167,9 @@ impl Ekf {
         let i = &self.innov;
         let raw = [
             ComplexField::abs(i.heading_rad),
-            i.gps_vel_ned_m_s.xy().norm(),
+            i.gps_vel_ned_m_s.xy().fast_norm(),
             ComplexField::abs(i.gps_vel_ned_m_s.z),
-            i.gps_pos_ned_m.xy().norm(),
+            i.gps_pos_ned_m.xy().fast_norm(),
             ComplexField::abs(i.baro_hgt_m),
         ];
         for (l, r) in self.preflight_lpf.iter_mut().zip(raw) {

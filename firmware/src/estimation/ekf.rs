@@ -8,11 +8,12 @@
 
 use super::buffer::DelayBuffer;
 use super::status::{EstimatorStatus, Innovations};
+use crate::fastmath::FastNorm;
 use crate::params::Params;
 use crate::sensors::SensorFrame;
 use crate::state::VehicleState;
 use crate::{Mat3, Real, Vec3};
-use nalgebra::{ComplexField, RealField};
+use nalgebra::ComplexField;
 use nalgebra::{SMatrix, SVector, UnitQuaternion};
 
 /// Number of error states.
@@ -216,8 +217,8 @@ impl Ekf {
     #[inline(never)]
     pub fn update(&mut self, frame: &SensorFrame, p: &Params, landed: bool) {
         if let Some(r) = frame.mag_ref_ned_gauss {
-            if r.iter().all(|c| c.is_finite()) && r.xy().norm() > 1e-3 {
-                self.decl_rad = Some(RealField::atan2(r.y, r.x));
+            if r.iter().all(|c| c.is_finite()) && r.xy().fast_norm() > 1e-3 {
+                self.decl_rad = Some(crate::fastmath::atan2(r.y, r.x));
                 self.mag_ref_ned = Some(r);
             }
         }
@@ -271,14 +272,14 @@ impl Ekf {
         let f = self.align_sum / self.align_t_s;
         self.align_sum = Vec3::zeros();
         self.align_t_s = 0.0;
-        let g = f.norm();
+        let g = f.fast_norm();
         if !(g > 0.8 * crate::GRAVITY_M_S2 && g < 1.2 * crate::GRAVITY_M_S2) {
             return; // moving or bad accelerometer: try again
         }
-        let roll = RealField::atan2(-f.y, -f.z);
-        let pitch = RealField::atan2(f.x, ComplexField::sqrt(f.y * f.y + f.z * f.z));
+        let roll = crate::fastmath::atan2(-f.y, -f.z);
+        let pitch = crate::fastmath::atan2(f.x, crate::fastmath::sqrt(f.y * f.y + f.z * f.z));
         self.x = Nominal {
-            q: UnitQuaternion::from_euler_angles(roll, pitch, 0.0),
+            q: crate::so3::quat_from_roll_pitch(roll, pitch),
             ..Nominal::default()
         };
         let mut d = StateVec::zeros();

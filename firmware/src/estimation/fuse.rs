@@ -9,7 +9,6 @@
 
 use super::ekf::{Cov, Ekf, StateVec, I_BB, I_P, I_TH, I_V, N_STATES};
 use crate::{Real, Vec3};
-use nalgebra::UnitQuaternion;
 
 /// One scalar measurement to fuse.
 #[derive(Clone, Copy, Debug)]
@@ -163,7 +162,7 @@ impl Ekf {
 
     /// Rotate the heading by `dpsi_rad` about world down (a heading reset) and reset its variance.
     pub(super) fn reset_yaw(&mut self, dpsi_rad: Real, var: Real) {
-        let rz = UnitQuaternion::from_axis_angle(&Vec3::z_axis(), dpsi_rad);
+        let rz = crate::so3::quat_about_z(dpsi_rad);
         self.x.q = rz * self.x.q;
         self.reset_cov(I_TH + 2, 1, var);
     }

@@ -24,11 +24,12 @@ const CONST_POS_RESET_S: Real = 0.4;
 /// (PX4 resetHorizontalVelocityToZero).
 const CONST_POS_VEL_VAR: Real = 25.0;
 use super::fuse::{gate, Scalar};
+use crate::fastmath::FastNorm;
 use crate::params::Params;
 use crate::sensors::{BaroSample, MagSample, RangeSample};
 use crate::so3::wrap_pi;
 use crate::{Real, Vec3};
-use nalgebra::{ComplexField, RealField};
+use nalgebra::ComplexField;
 
 /// Uncertainty (1 sigma) of the baro offset at the first sample, m.
 pub const BARO_OFFSET_INIT_M: Real = 1.0;
@@ -156,12 +157,12 @@ impl Ekf {
             return None;
         }
         let m_ned = self.rot() * m.field_frd_gauss;
-        let h = m_ned.xy().norm();
+        let h = m_ned.xy().fast_norm();
         if !(0.05..=2.0).contains(&h) {
             return None; // no horizontal field, or garbage
         }
         Some(wrap_pi(
-            RealField::atan2(m_ned.y, m_ned.x) - self.declination_rad(p),
+            crate::fastmath::atan2(m_ned.y, m_ned.x) - self.declination_rad(p),
         ))
     }
 

@@ -24,6 +24,7 @@ pub use circle::Circle;
 pub use predict::{braking_distance_m, test_point_ne_m, GEOFENCE_CHECK_INTERVAL_S};
 pub use rally::{rtl_destination_ne_m, RallyError, RallyPoints, RALLY_CAPACITY};
 
+use crate::fastmath::FastNorm;
 use crate::mission::{ItemError, MissionItem, MissionPlan};
 use crate::params::Params;
 use crate::{Real, Vec3};
@@ -417,7 +418,7 @@ impl Geofence {
         let mut breached = outside_now || !self.allows(&test);
         if let Some(home) = home_ned_m {
             let home_ne = Vec2::new(home.x, home.y);
-            let far = |p: &Vec2| hor > 0.0 && (p - home_ne).norm() > hor;
+            let far = |p: &Vec2| hor > 0.0 && (p - home_ne).fast_norm() > hor;
             breached |= far(&here) || far(&test);
             breached |= ver > 0.0 && home.z - pos_ned_m.z > ver;
         }

@@ -4,6 +4,7 @@
 //! Uses only `crate::Real` and nalgebra's `Vector2`; no heap.
 
 use super::Vec2;
+use crate::fastmath::FastNorm;
 use crate::Real;
 
 /// Points closer than this to an edge are on it, m.
@@ -23,7 +24,7 @@ pub fn dist_to_segment_m(p: &Vec2, a: &Vec2, b: &Vec2) -> Real {
     } else {
         0.0
     };
-    (p - (a + ab * t)).norm()
+    (p - (a + ab * t)).fast_norm()
 }
 
 /// `p` inside the closed polygon `v` (vertices in order, the last joins the first; north-east,
@@ -92,7 +93,7 @@ pub fn is_simple(v: &[Vec2]) -> bool {
         return false;
     }
     for (i, (a, b)) in edges(v).enumerate() {
-        if (b - a).norm() <= ON_EDGE_TOL_M {
+        if (b - a).fast_norm() <= ON_EDGE_TOL_M {
             return false;
         }
         for (j, (c, d)) in edges(v).enumerate().skip(i + 1) {

@@ -4,6 +4,7 @@
 //! No heap.
 
 use super::Vec2;
+use crate::fastmath::FastNorm;
 use crate::params::Params;
 use crate::Real;
 
@@ -26,7 +27,7 @@ pub fn braking_distance_m(params: &Params, speed_m_s: Real) -> Real {
 /// The test point: `pos_ne_m` moved along `vel_ne_m_s` by [`braking_distance_m`] (north-east,
 /// m, m/s). At rest (or a non-finite velocity) it is the position.
 pub fn test_point_ne_m(params: &Params, pos_ne_m: &Vec2, vel_ne_m_s: &Vec2) -> Vec2 {
-    let v = vel_ne_m_s.norm();
+    let v = vel_ne_m_s.fast_norm();
     if !v.is_finite() || v < 1e-3 {
         return *pos_ne_m;
     }

@@ -5,6 +5,7 @@
 //! place the destination is chosen; a mission-landing case joins its `match` there.
 
 use super::Vec2;
+use crate::fastmath::FastNorm;
 use crate::Real;
 
 /// Rally points one vehicle holds (PX4's DM_KEY_SAFE_POINTS_MAX).
@@ -89,9 +90,9 @@ pub fn rtl_destination_ne_m(
         // 1 (mission landing) joins here (H11b's DO_LAND_START).
         _ => {
             let mut best = *home_ne_m;
-            let mut best_d = (home_ne_m - pos_ne_m).norm();
+            let mut best_d = (home_ne_m - pos_ne_m).fast_norm();
             for p in rally.points_ne_m() {
-                let d = (p - pos_ne_m).norm();
+                let d = (p - pos_ne_m).fast_norm();
                 if d < best_d {
                     best = *p;
                     best_d = d;

@@ -60,7 +60,7 @@ pub fn degraded_tilt_max_rad(model: &super::VehicleModel, healthy_rotor_mask: u1
     if available_n <= weight_n {
         return 0.0;
     }
-    nalgebra::ComplexField::acos(weight_n / available_n)
+    crate::fastmath::acos(weight_n / available_n)
 }
 
 /// `reference` with its heading moved to within [`DEGRADED_YAW_ERROR_MAX_RAD`] of the heading of

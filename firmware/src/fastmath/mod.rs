@@ -1,19 +1,25 @@
-//! Square root, sine and cosine for the per-tick path, cheap on a Cortex-M4F (docs/embedded.md).
+//! Square root and trigonometry for the core, cheap on a Cortex-M4F, with no libm in the f32
+//! core (docs/embedded.md, "Cheap maths" and "Flash (H14k)").
 //!
-//! The Cortex-M4F FPU is single precision. libm's `sinf`/`cosf` reduce and evaluate in f64, which
-//! that FPU does in software (about 1,100-1,200 instructions a call), and `libm::sqrtf` is a
-//! bit-by-bit integer loop (Rust's `core` has no `f32::sqrt`, and without `unsafe` there is no
-//! way to reach `vsqrt.f32`). In the f32 core ([`crate::Real`] = f32) [`sqrt`] and [`sin_cos`] use
-//! the f32 versions below; in the f64 core they are libm's `sqrt` and `sin`/`cos`, bit for bit
-//! what the core used before (the seed reproductions are unchanged).
+//! The Cortex-M4F FPU is single precision. libm's `sinf`/`cosf`/`tanf` reduce and evaluate in
+//! f64, which that FPU does in software (about 1,100-1,600 instructions a call), and
+//! `libm::sqrtf` is a bit-by-bit integer loop (Rust's `core` has no `f32::sqrt`, and without
+//! `unsafe` there is no way to reach `vsqrt.f32`). In the f32 core ([`crate::Real`] = f32)
+//! [`sqrt`], [`sin_cos`], [`sin`], [`cos`], [`tan`], [`atan2`], [`atan`], [`asin`], [`acos`] use
+//! the f32 versions here and in `trig`; in the f64 core they are libm's (through nalgebra), bit
+//! for bit what the core used before (the seed reproductions and the SITL are unchanged).
 //!
-//! Error bounds (tested in this module against f64 libm):
+//! Error bounds (tested against f64 libm, in both packages):
 //! - [`sqrt_f32`]: within 1 ulp of the correctly rounded square root, for every finite x >= 0;
 //!   NaN for x < 0 or NaN, +inf for +inf.
-//! - [`sin_cos_f32`]: absolute error <= 2.5e-7 (about 2 ulp of 1) for |x| <= 8192 rad; beyond
-//!   that (never an attitude or heading) it falls back to libm.
+//! - the trigonometry: `trig`'s module documentation ([`sin_cos_f32`] within 2.5e-7 for
+//!   |x| <= 8192 rad, [`atan2_f32`] within 3e-7 rad, [`asin_f32`] / [`acos_f32`] within 4e-7
+//!   rad, [`tan_f32`] within 1e-6 relative for |x| <= 1.5 rad).
 
 use crate::Real;
+
+mod trig;
+pub use trig::{acos_f32, asin_f32, atan2_f32, rem_2pi_f32, sin_cos_f32, tan_f32};
 
 /// `x` limited to `[lo, hi]`: `lo` below, `hi` above, `x` otherwise (NaN stays NaN), the same
 /// result as `Real::clamp` for `lo <= hi`, without its assertion (a panic path with formatting in
@@ -82,7 +88,8 @@ pub fn sqrt(x: Real) -> Real {
     }
 }
 
-/// (sin x, cos x), x in rad. f32 core: [`sin_cos_f32`]; f64 core: libm `sin` and `cos`.
+/// (sin x, cos x), x in rad (any finite x). f32 core: [`sin_cos_f32`]; f64 core: libm `sin` and
+/// `cos`.
 #[inline]
 pub fn sin_cos(x_rad: Real) -> (Real, Real) {
     #[cfg(octolink_f32)]
@@ -95,6 +102,83 @@ pub fn sin_cos(x_rad: Real) -> (Real, Real) {
             nalgebra::ComplexField::sin(x_rad),
             nalgebra::ComplexField::cos(x_rad),
         )
+    }
+}
+
+/// Defines a `Real` function of one argument: the f32 function in the f32 core, nalgebra's (libm)
+/// in the f64 core (bit for bit what the f64 core used before).
+macro_rules! real_fn {
+    ($(#[$doc:meta])* $name:ident, $f32:expr, $f64:path) => {
+        $(#[$doc])*
+        #[inline]
+        pub fn $name(x: Real) -> Real {
+            #[cfg(octolink_f32)]
+            {
+                $f32(x)
+            }
+            #[cfg(not(octolink_f32))]
+            {
+                $f64(x)
+            }
+        }
+    };
+}
+
+real_fn!(
+    /// sin x, x in rad (any finite x). f32 core: [`sin_cos_f32`]'s sine; f64 core: libm `sin`.
+    sin,
+    |x| sin_cos_f32(x).0,
+    nalgebra::ComplexField::sin
+);
+real_fn!(
+    /// cos x, x in rad (any finite x). f32 core: [`sin_cos_f32`]'s cosine; f64 core: libm `cos`.
+    cos,
+    |x| sin_cos_f32(x).1,
+    nalgebra::ComplexField::cos
+);
+real_fn!(
+    /// tan x, x in rad. f32 core: [`tan_f32`]; f64 core: libm `tan`.
+    tan,
+    tan_f32,
+    nalgebra::ComplexField::tan
+);
+real_fn!(
+    /// asin x, rad in [-pi/2, pi/2] (NaN for |x| > 1). f32 core: [`asin_f32`]; f64 core: libm.
+    asin,
+    asin_f32,
+    nalgebra::ComplexField::asin
+);
+real_fn!(
+    /// acos x, rad in [0, pi] (NaN for |x| > 1). f32 core: [`acos_f32`]; f64 core: libm.
+    acos,
+    acos_f32,
+    nalgebra::ComplexField::acos
+);
+
+/// atan2(y, x), rad in [-pi, pi] (C's signed zeros). f32 core: [`atan2_f32`]; f64 core: libm.
+#[inline]
+pub fn atan2(y: Real, x: Real) -> Real {
+    #[cfg(octolink_f32)]
+    {
+        atan2_f32(y, x)
+    }
+    #[cfg(not(octolink_f32))]
+    {
+        nalgebra::RealField::atan2(y, x)
+    }
+}
+
+/// atan x, rad in (-pi/2, pi/2): [`atan2`]`(x, 1)` in the f32 core (the same value within its
+/// bound); libm `atan` in the f64 core.
+#[inline]
+pub fn atan(x: Real) -> Real {
+    #[cfg(octolink_f32)]
+    {
+        atan2_f32(x, 1.0)
+    }
+    #[cfg(not(octolink_f32))]
+    {
+        nalgebra::ComplexField::atan(x)
     }
 }
 
@@ -117,16 +201,33 @@ pub fn sqrt_of_finite(x: Real) -> Real {
     }
 }
 
+/// nalgebra's `norm` with [`sqrt`]: the Euclidean norm (Frobenius for a matrix) of any vector,
+/// matrix or view of [`Real`], in its unit. f32 core: [`sqrt_f32`] (no libm `sqrtf`); f64 core:
+/// the same value as nalgebra's `norm` (which is `sqrt(norm_squared)`).
+pub trait FastNorm {
+    /// The Euclidean norm, in the unit of the entries.
+    fn fast_norm(&self) -> Real;
+}
+
+impl<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::storage::Storage<Real, R, C>> FastNorm
+    for nalgebra::Matrix<Real, R, C, S>
+{
+    #[inline]
+    fn fast_norm(&self) -> Real {
+        sqrt(self.norm_squared())
+    }
+}
+
 /// Euclidean norm of a 3-vector with [`sqrt`].
 #[inline]
 pub fn norm3(v: &crate::Vec3) -> Real {
-    sqrt(v.norm_squared())
+    v.fast_norm()
 }
 
 /// Euclidean norm of a 2-vector with [`sqrt`] (f64: the same value as nalgebra's `norm`).
 #[inline]
 pub fn norm2(v: &nalgebra::Vector2<Real>) -> Real {
-    sqrt(v.norm_squared())
+    v.fast_norm()
 }
 
 /// Square root in f32 arithmetic only: an initial guess from the exponent bits, then three Newton
@@ -158,49 +259,6 @@ fn heron3(x: f32) -> f32 {
     0.5 * (y + x / y)
 }
 
-/// (sin x, cos x) in f32 arithmetic: x reduced by k pi/2 (Cody-Waite, three parts of pi/2, exact
-/// for |k| < 2^16), then Cephes' minimax polynomials of sinf/cosf on [-pi/4, pi/4]. Absolute
-/// error <= 2.5e-7 for |x| <= 8192 rad; larger |x| go to libm; NaN or inf give NaN.
-// Cephes' published coefficients, kept as printed (f32 rounds them).
-#[allow(clippy::excessive_precision)]
-pub fn sin_cos_f32(x: f32) -> (f32, f32) {
-    if x.is_nan() || x.abs() > 8192.0 {
-        if x.is_finite() {
-            return nalgebra::ComplexField::sin_cos(x);
-        }
-        return (f32::NAN, f32::NAN);
-    }
-    const TWO_OVER_PI: f32 = core::f32::consts::FRAC_2_PI;
-    // pi/2 = DP1 + DP2 + DP3; DP1 and DP2 have few significant bits, so k * DP1, k * DP2 are exact.
-    const DP1: f32 = 1.570_312_5;
-    const DP2: f32 = 4.837_512_969_970_703e-4;
-    const DP3: f32 = 7.549_789_954_891_882e-8;
-    let kf = round_half_away(x * TWO_OVER_PI);
-    let r = ((x - kf * DP1) - kf * DP2) - kf * DP3;
-    let z = r * r;
-    let s = r + r * z * (-1.666_665_461_1e-1 + z * (8.332_160_873_6e-3 + z * -1.951_529_589_1e-4));
-    let c = 1.0 - 0.5 * z
-        + z * z
-            * (4.166_664_568_298_827e-2
-                + z * (-1.388_731_625_493_765e-3 + z * 2.443_315_711_809_948e-5));
-    match (kf as i32) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
-}
-
-/// Nearest integer (halves away from zero) of |v| <= 2^23, as f32, without libm.
-fn round_half_away(v: f32) -> f32 {
-    let t = (v.abs() + 0.5) as i32 as f32;
-    if v < 0.0 {
-        -t
-    } else {
-        t
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -226,34 +284,6 @@ mod tests {
         assert_eq!(sqrt_f32(4.0), 2.0);
         assert_eq!(sqrt_f32(f32::INFINITY), f32::INFINITY);
         assert!(sqrt_f32(-1.0).is_nan() && sqrt_f32(f32::NAN).is_nan());
-    }
-
-    #[test]
-    fn sin_cos_f32_error_bound() {
-        let mut worst: f64 = 0.0;
-        let n = 2_000_000;
-        for i in 0..=n {
-            let x = (-8192.0 + 16384.0 * i as f64 / n as f64) as f32;
-            let (s, c) = sin_cos_f32(x);
-            let xd = x as f64;
-            worst = worst
-                .max((s as f64 - xd.sin()).abs())
-                .max((c as f64 - xd.cos()).abs());
-        }
-        // Densely where attitudes and headings live.
-        for i in 0..=n {
-            let x = (-7.0 + 14.0 * i as f64 / n as f64) as f32;
-            let (s, c) = sin_cos_f32(x);
-            let xd = x as f64;
-            worst = worst
-                .max((s as f64 - xd.sin()).abs())
-                .max((c as f64 - xd.cos()).abs());
-        }
-        assert!(worst <= 2.5e-7, "worst {worst}");
-        assert_eq!(sin_cos_f32(0.0), (0.0, 1.0));
-        let (s, c) = sin_cos_f32(1e6);
-        assert!((s as f64 - 1e6f64.sin()).abs() < 1e-6 && (c as f64 - 1e6f64.cos()).abs() < 1e-6);
-        assert!(sin_cos_f32(f32::NAN).0.is_nan() && sin_cos_f32(f32::INFINITY).1.is_nan());
     }
 
     #[test]
