@@ -60,7 +60,9 @@ impl Authority {
 
 /// All eigenvalues of a symmetric positive semi-definite matrix are significant.
 fn eigen_full_rank(eigenvalues: &[Real]) -> bool {
-    let max = eigenvalues.iter().fold(0.0 as Real, |a, v| a.max(*v));
+    let max = eigenvalues
+        .iter()
+        .fold(0.0 as Real, |a, v| crate::fastmath::max(a, *v));
     max > 0.0 && eigenvalues.iter().all(|v| *v > max * RANK_TOL)
 }
 

@@ -130,7 +130,7 @@ impl Commander {
         };
         let v_t = target.vel_ned_m_s.unwrap_or(self.follow.vel_est);
         // Where the target is now: its last report moved on at its velocity.
-        let now_pos = target.pos_ned_m + v_t * (now_s - t_report).max(0.0);
+        let now_pos = target.pos_ned_m + v_t * crate::fastmath::max(now_s - t_report, 0.0);
         let tau = p.flw_tgt_rs().clamp(0.0, 1.0) * FOLLOW_FILTER_TAU_MAX_S;
         let alpha = if tau > 0.0 { dt / (tau + dt) } else { 1.0 };
         let filt = match self.follow.filtered {
@@ -146,10 +146,10 @@ impl Commander {
         let (sn, cs) = (crate::fastmath::sin(angle), crate::fastmath::cos(angle));
         let goal = xy(&filt) + Vec2::new(cs, sn) * p.flw_tgt_dst_m();
         let pos = ctx.state.pos_ned_m;
-        let vmax = p
-            .flw_tgt_max_vel_m_s()
-            .max(v_xy.fast_norm())
-            .min(p.mpc_xy_vel_max_m_s());
+        let vmax = crate::fastmath::min(
+            crate::fastmath::max(p.flw_tgt_max_vel_m_s(), v_xy.fast_norm()),
+            p.mpc_xy_vel_max_m_s(),
+        );
         let v_cmd = clamp_norm(v_xy + (goal - xy(&pos)) * FOLLOW_POS_GAIN_1_S, vmax);
         let z = if p.flw_tgt_alt_m() == 2 {
             filt.z - p.flw_tgt_ht_m()

@@ -145,18 +145,23 @@ impl Commander {
                 let stick = clamp_norm(Vec2::new(m.x, m.y), 1.0);
                 let n = stick.fast_norm();
                 let stick = if n > dz && n > 0.0 {
-                    stick * ((n - dz) / (1.0 - dz).max(1e-3) / n)
+                    stick * ((n - dz) / crate::fastmath::max(1.0 - dz, 1e-3) / n)
                 } else {
                     Vec2::zeros()
                 };
                 let stick = if landed { Vec2::zeros() } else { stick };
                 let ned = Vec2::new(cs * stick.x - sn * stick.y, sn * stick.x + cs * stick.y);
                 let xy_cmd = if self.mode == FlightMode::PosCtl {
-                    XyCmd::Velocity(ned * p.mpc_vel_manual_m_s().min(p.mpc_xy_vel_max_m_s()))
+                    XyCmd::Velocity(
+                        ned * crate::fastmath::min(p.mpc_vel_manual_m_s(), p.mpc_xy_vel_max_m_s()),
+                    )
                 } else {
                     XyCmd::Free(
                         ned * (GRAVITY_M_S2
-                            * crate::fastmath::tan(p.mpc_man_tilt_max_rad().min(1.4))),
+                            * crate::fastmath::tan(crate::fastmath::min(
+                                p.mpc_man_tilt_max_rad(),
+                                1.4,
+                            ))),
                     )
                 };
                 self.track(

@@ -8,7 +8,7 @@ use super::inputs::Context;
 use super::requests::Refusal;
 use super::shaper::{wrap_yaw_or_zero, xy};
 use super::{AutoGoal, Commander, TAKEOFF_ALT_TOLERANCE_M, TAKEOFF_VZ_TOLERANCE_M_S};
-use crate::fastmath::FastNorm;
+use crate::fastmath::{max, min, FastNorm};
 use crate::so3;
 use crate::{Real, Vec3};
 use nalgebra::ComplexField;
@@ -329,7 +329,7 @@ impl Commander {
             (xy(&ctx.state.pos_ned_m), z_target)
         } else {
             // In the air: never descend.
-            (xy(&self.stop_point(ctx)), z_target.min(pos.z))
+            (xy(&self.stop_point(ctx)), min(z_target, pos.z))
         };
         self.auto = AutoGoal {
             pos: Vec3::new(start_xy.x, start_xy.y, z),
@@ -349,7 +349,7 @@ impl Commander {
             self.land_yaw = yaw;
             return;
         }
-        let z_ret = (home.z - p.rtl_return_alt_m()).min(pos.z);
+        let z_ret = min(home.z - p.rtl_return_alt_m(), pos.z);
         let stop = self.stop_point(ctx);
         self.rtl_dest_ne_m =
             crate::geofence::rtl_destination_ne_m(p.rtl_type(), &xy(&home), ctx.rally, &xy(&pos));
@@ -393,7 +393,7 @@ impl Commander {
                     RtlPhase::Return if near_xy && near_z => {
                         self.rtl_phase = RtlPhase::Descend;
                         let z_desc = home.z - p.rtl_descend_alt_m();
-                        self.auto.pos.z = z_desc.max(self.auto.pos.z);
+                        self.auto.pos.z = max(z_desc, self.auto.pos.z);
                     }
                     RtlPhase::Descend if near_xy && near_z => {
                         self.rtl_phase = RtlPhase::Land;

@@ -162,7 +162,10 @@ impl Commander {
         let flip = r.speed_m_s.is_some_and(|v| v < 0.0);
         let dir: Real = if clockwise != flip { 1.0 } else { -1.0 };
         // Centripetal limit: slow down rather than refuse (FlightTaskOrbit::setRadius).
-        let speed_abs = speed_abs.min(crate::fastmath::sqrt(ORBIT_ACC_MAX_M_S2 * radius));
+        let speed_abs = crate::fastmath::min(
+            speed_abs,
+            crate::fastmath::sqrt(ORBIT_ACC_MAX_M_S2 * radius),
+        );
         self.orbit = OrbitStatus {
             center_ned_m: r.center_ned_m.unwrap_or(prev.center_ned_m),
             z_ned_m: r.z_ned_m.unwrap_or(prev.z_ned_m),
@@ -208,7 +211,7 @@ impl Commander {
             let yaw = wrap_yaw_or_zero(crate::fastmath::atan2(to.y, to.x));
             let xy_cmd = XyCmd::Goal {
                 xy: target,
-                speed: p.mpc_xy_cruise_m_s().min(p.mpc_xy_vel_max_m_s()),
+                speed: crate::fastmath::min(p.mpc_xy_cruise_m_s(), p.mpc_xy_vel_max_m_s()),
             };
             return self.track(xy_cmd, z_cmd, YawCmd::Goal(yaw), lim, dt, ctx);
         }

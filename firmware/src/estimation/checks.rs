@@ -7,7 +7,7 @@ use super::ekf::{Ekf, I_P};
 use super::fuse_aux::HGT_FRESH_S;
 use super::fuse_gps::gps_fail;
 use super::status::flags;
-use crate::fastmath::FastNorm;
+use crate::fastmath::{max, min, FastNorm};
 use crate::Real;
 use nalgebra::ComplexField;
 
@@ -135,8 +135,8 @@ impl Ekf {
         s.baro_ok = fresh(self.aid.baro_s);
         s.mag_ok = fresh(self.aid.mag_s);
         let var_h = self.p[(I_P, I_P)] + self.p[(I_P + 1, I_P + 1)];
-        s.pos_horiz_accuracy_m = crate::fastmath::sqrt(var_h.max(0.0));
-        s.pos_vert_accuracy_m = crate::fastmath::sqrt(self.p[(I_P + 2, I_P + 2)].max(0.0));
+        s.pos_horiz_accuracy_m = crate::fastmath::sqrt(max(var_h, 0.0));
+        s.pos_vert_accuracy_m = crate::fastmath::sqrt(max(self.p[(I_P + 2, I_P + 2)], 0.0));
         let hgt = fresh(self.aid.baro_s) || fresh(self.aid.gps_hgt_s) || fresh(self.aid.rng_s);
         let mut f = 0;
         if self.tilt_aligned && imu_fresh {
@@ -163,7 +163,7 @@ impl Ekf {
         s.flags = f;
         s.innovations = self.innov;
         // Pre-flight innovation low-pass (PX4 PreFlightChecker), on absolute innovations.
-        let a = (self.last_dt_s / PREFLIGHT_TAU_S).min(1.0);
+        let a = min(self.last_dt_s / PREFLIGHT_TAU_S, 1.0);
         let i = &self.innov;
         let raw = [
             ComplexField::abs(i.heading_rad),

@@ -269,7 +269,7 @@ impl Ekf {
         let ratio = ms
             .iter()
             .map(|m| gate(self, m, CONST_POS_GATE_SD).1)
-            .fold(0.0, Real::max);
+            .fold(0.0, crate::fastmath::max);
         if ratio <= 1.0 {
             self.fuse_all(&ms);
             self.aid.const_pos_pass_s = self.t_s;

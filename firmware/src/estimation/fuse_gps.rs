@@ -5,6 +5,7 @@
 
 use super::ekf::{Ekf, GPS_CHECK_PASS_S, I_P, I_V, RESET_TIMEOUT_S};
 use super::fuse::{gate, Scalar};
+use crate::fastmath::max;
 use crate::params::Params;
 use crate::sensors::GpsSample;
 use crate::{Real, Vec3};
@@ -75,8 +76,8 @@ impl Ekf {
             return;
         };
         let vel_var = p.ekf2_gps_v_noise_m_s().powi(2);
-        let pos_var_h = g.eph_m.max(p.ekf2_gps_p_noise_m()).powi(2);
-        let pos_var_v = g.epv_m.max(p.ekf2_gps_p_noise_m()).powi(2);
+        let pos_var_h = max(g.eph_m, p.ekf2_gps_p_noise_m()).powi(2);
+        let pos_var_v = max(g.epv_m, p.ekf2_gps_p_noise_m()).powi(2);
 
         // Velocity, three axes gated together (PX4: one test ratio, the largest).
         let dv = g.vel_ned_m_s - vel_then;
@@ -87,7 +88,7 @@ impl Ekf {
             let (s, r) = gate(self, m, p.ekf2_gps_v_gate());
             self.innov.gps_vel_ned_m_s[k] = m.innov;
             self.innov.gps_vel_var_ned[k] = s;
-            ratio_v = ratio_v.max(r);
+            ratio_v = max(ratio_v, r);
         }
         self.status.test_ratio_vel = ratio_v;
 
@@ -100,7 +101,7 @@ impl Ekf {
             let (s, r) = gate(self, m, p.ekf2_gps_p_gate());
             self.innov.gps_pos_ned_m[k] = m.innov;
             self.innov.gps_pos_var_ned[k] = s;
-            ratio_p = ratio_p.max(r);
+            ratio_p = max(ratio_p, r);
         }
         self.status.test_ratio_pos = ratio_p;
         let vel_ok = ratio_v <= 1.0;
@@ -133,7 +134,7 @@ impl Ekf {
     /// start fusing it (PX4 "GPS checks passed", then "starting GPS fusion").
     fn start_gps(&mut self, g: &GpsSample, p: &Params) {
         let pos_now = g.pos_ned_m + g.vel_ned_m_s * g.age_s;
-        let pos_var = g.eph_m.max(p.ekf2_gps_p_noise_m()).powi(2);
+        let pos_var = max(g.eph_m, p.ekf2_gps_p_noise_m()).powi(2);
         self.reset_horizontal(
             pos_now,
             g.vel_ned_m_s,

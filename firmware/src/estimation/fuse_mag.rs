@@ -71,13 +71,13 @@ impl Ekf {
             let (_, ratio) = gate(self, s, gate_sd);
             // A NaN ratio (non-finite sample) must reject: max() would drop it.
             worst = if ratio.is_finite() {
-                worst.max(ratio)
+                crate::fastmath::max(worst, ratio)
             } else {
                 Real::INFINITY
             };
         }
         self.innov.heading_rad = -heading_err;
-        self.innov.heading_var = var / b_ned.xy().norm_squared().max(1e-6);
+        self.innov.heading_var = var / crate::fastmath::max(b_ned.xy().norm_squared(), 1e-6);
         self.status.test_ratio_mag = worst;
         if worst <= 1.0 {
             self.fuse_all_tilt(&ms, tilt);

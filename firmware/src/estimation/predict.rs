@@ -227,7 +227,7 @@ mod tests {
             let blocks = tr.propagate(&p);
             // Both sum the same products (at most 16 per entry) in another order: the
             // difference is rounding, a few ulp of the largest entry.
-            let scale = dense.amax().max(1.0);
+            let scale = crate::fastmath::max(dense.amax(), 1.0);
             let err = (dense - blocks).amax();
             assert!(
                 err <= 64.0 * Real::EPSILON * scale,

@@ -74,13 +74,18 @@ pub fn min(a: Real, b: Real) -> Real {
     }
 }
 
-/// Square root of `x` (`x` >= 0; NaN below 0 or for NaN). f32 core: [`sqrt_f32`]; f64 core:
-/// libm `sqrt`.
+/// Square root of `x` (`x` >= 0; NaN below 0 or for NaN). f32 core: [`sqrt_f32`]'s value, its
+/// usual case (a normal, finite, positive x: three Newton steps) inlined at the call site and the
+/// rest a call; f64 core: libm `sqrt`. For the per-tick roots; [`FastNorm`] is the plain call.
 #[inline]
 pub fn sqrt(x: Real) -> Real {
     #[cfg(octolink_f32)]
     {
-        sqrt_f32(x)
+        if (f32::MIN_POSITIVE..f32::INFINITY).contains(&x) {
+            heron3(x)
+        } else {
+            sqrt_f32(x)
+        }
     }
     #[cfg(not(octolink_f32))]
     {
@@ -201,9 +206,10 @@ pub fn sqrt_of_finite(x: Real) -> Real {
     }
 }
 
-/// nalgebra's `norm` with [`sqrt`]: the Euclidean norm (Frobenius for a matrix) of any vector,
-/// matrix or view of [`Real`], in its unit. f32 core: [`sqrt_f32`] (no libm `sqrtf`); f64 core:
-/// the same value as nalgebra's `norm` (which is `sqrt(norm_squared)`).
+/// nalgebra's `norm` without libm: the Euclidean norm (Frobenius for a matrix) of any vector,
+/// matrix or view of [`Real`], in its unit. f32 core: a call of [`sqrt_f32`] (the sites that were
+/// libm `sqrtf` calls; [`norm2`], [`norm3`] inline the usual case for the per-tick norms); f64
+/// core: the same value as nalgebra's `norm` (which is `sqrt(norm_squared)`).
 pub trait FastNorm {
     /// The Euclidean norm, in the unit of the entries.
     fn fast_norm(&self) -> Real;
@@ -214,26 +220,35 @@ impl<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::storage::Storage<Real, R, 
 {
     #[inline]
     fn fast_norm(&self) -> Real {
-        sqrt(self.norm_squared())
+        #[cfg(octolink_f32)]
+        {
+            sqrt_f32(self.norm_squared())
+        }
+        #[cfg(not(octolink_f32))]
+        {
+            nalgebra::ComplexField::sqrt(self.norm_squared())
+        }
     }
 }
 
-/// Euclidean norm of a 3-vector with [`sqrt`].
+/// Euclidean norm of a 3-vector with [`sqrt`] (the usual case inlined; per-tick norms).
 #[inline]
 pub fn norm3(v: &crate::Vec3) -> Real {
-    v.fast_norm()
+    sqrt(v.norm_squared())
 }
 
 /// Euclidean norm of a 2-vector with [`sqrt`] (f64: the same value as nalgebra's `norm`).
 #[inline]
 pub fn norm2(v: &nalgebra::Vector2<Real>) -> Real {
-    v.fast_norm()
+    sqrt(v.norm_squared())
 }
 
 /// Square root in f32 arithmetic only: an initial guess from the exponent bits, then three Newton
 /// (Heron) steps `y <- (y + x / y) / 2`; within 1 ulp (module documentation). Subnormal inputs are
-/// scaled by 2^24 first.
-#[inline]
+/// scaled by 2^24 first. Out of line (docs/embedded.md, "Flash (H14k)": inlined at every
+/// root it was ~16 kB of the opt-3 image); [`sqrt`], [`norm2`], [`norm3`] and
+/// [`sqrt_of_finite`] inline its usual case for the per-tick roots.
+#[inline(never)]
 pub fn sqrt_f32(x: f32) -> f32 {
     // The usual case first, with one range test (false for NaN): a normal, finite, positive x.
     if (f32::MIN_POSITIVE..f32::INFINITY).contains(&x) {

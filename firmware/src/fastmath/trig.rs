@@ -69,7 +69,9 @@ pub fn tan_f32(x: f32) -> f32 {
 /// x - 2 pi k for the nearest integer k (result in about [-pi, pi], rad), in f32 only: one
 /// Cody-Waite step for |x| <= 32,768 rad (within 4e-7 of the exact value); larger |x| first drop
 /// by coarse steps of f32 2 pi multiples (each one removes ~22 bits of magnitude, at most six from
-/// `f32::MAX`; within 2 ulp of x). NaN for a non-finite x.
+/// `f32::MAX`; within 2 ulp of x). NaN for a non-finite x. Out of line: a cold path (angles
+/// beyond 2 pi) of [`crate::so3::wrap_pi`], inlined at each wrap it was ~6.7 kB of flash.
+#[inline(never)]
 pub fn rem_2pi_f32(x: f32) -> f32 {
     const TWO_PI: f32 = 2.0 * PI;
     const INV_TWO_PI: f32 = 0.5 * core::f32::consts::FRAC_1_PI;

@@ -4,7 +4,7 @@
 //! Uses only `crate::Real` and nalgebra's `Vector2`; no heap.
 
 use super::Vec2;
-use crate::fastmath::FastNorm;
+use crate::fastmath::{max, min, FastNorm};
 use crate::Real;
 
 /// Points closer than this to an edge are on it, m.
@@ -53,7 +53,7 @@ pub fn contains(v: &[Vec2], p: &Vec2) -> bool {
 
 /// `c` on the segment `a`-`b`, given the three are collinear.
 fn on_segment(a: &Vec2, b: &Vec2, c: &Vec2) -> bool {
-    c.x >= a.x.min(b.x) && c.x <= a.x.max(b.x) && c.y >= a.y.min(b.y) && c.y <= a.y.max(b.y)
+    c.x >= min(a.x, b.x) && c.x <= max(a.x, b.x) && c.y >= min(a.y, b.y) && c.y <= max(a.y, b.y)
 }
 
 /// The closed segments `p1`-`p2` and `q1`-`q2` share a point.

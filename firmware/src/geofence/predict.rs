@@ -20,7 +20,7 @@ pub fn braking_distance_m(params: &Params, speed_m_s: Real) -> Real {
     } else {
         0.0
     };
-    let a = params.mpc_acc_hor_m_s2().max(0.1);
+    let a = crate::fastmath::max(params.mpc_acc_hor_m_s2(), 0.1);
     v * v / (2.0 * a) + v * GEOFENCE_CHECK_INTERVAL_S
 }
 

@@ -44,7 +44,7 @@ impl Mission {
             } => Some(mk(ne_m, self.resolve(alt, commander, ctx), yaw_rad, false)),
             MissionItem::Takeoff { ne_m, alt, yaw_rad } => {
                 // Never descend to a takeoff altitude below the vehicle.
-                let z = self.resolve(alt, commander, ctx).min(self.here_ned_m.z);
+                let z = crate::fastmath::min(self.resolve(alt, commander, ctx), self.here_ned_m.z);
                 Some(mk(self.ne_or_here(ne_m), z, yaw_rad, false))
             }
             MissionItem::Land { ne_m, yaw_rad } => {

@@ -181,8 +181,10 @@ impl Vehicle {
     ) -> ControllerParams {
         let mut max_tilt_rad = p.mpc_tiltmax_air_rad();
         if healthy_rotor_mask != crate::allocation::all_rotors_mask(model.airframe.rotor_count()) {
-            max_tilt_rad =
-                max_tilt_rad.min(failures::degraded_tilt_max_rad(model, healthy_rotor_mask));
+            max_tilt_rad = crate::fastmath::min(
+                max_tilt_rad,
+                failures::degraded_tilt_max_rad(model, healthy_rotor_mask),
+            );
         }
         ControllerParams {
             mass_kg: model.mass_kg,

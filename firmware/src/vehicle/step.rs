@@ -165,7 +165,7 @@ impl Vehicle {
         let mut omega = [0.0; MAX_ROTORS];
         let w = fraction * self.model.airframe.omega_max_rad_s;
         let w = if fraction > 0.0 {
-            w.max(self.model.airframe.omega_min_rad_s)
+            crate::fastmath::max(w, self.model.airframe.omega_min_rad_s)
         } else {
             0.0
         };
