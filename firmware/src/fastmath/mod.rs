@@ -75,14 +75,17 @@ pub fn min(a: Real, b: Real) -> Real {
 }
 
 /// Square root of `x` (`x` >= 0; NaN below 0 or for NaN). f32 core: [`sqrt_f32`]'s value, its
-/// usual case (a normal, finite, positive x: three Newton steps) inlined at the call site and the
-/// rest a call; f64 core: libm `sqrt`. For the per-tick roots; [`FastNorm`] is the plain call.
+/// usual cases (a normal, finite, positive x: three Newton steps; +-0) inlined at the call site
+/// and the rest a call; f64 core: libm `sqrt`. For the per-tick roots; [`FastNorm`] is the plain call.
 #[inline]
 pub fn sqrt(x: Real) -> Real {
     #[cfg(octolink_f32)]
     {
         if (f32::MIN_POSITIVE..f32::INFINITY).contains(&x) {
             heron3(x)
+        } else if x == 0.0 {
+            // +-0 (a zero vector's norm, frequent in a hover): sqrt(+-0) = +-0, no call.
+            x
         } else {
             sqrt_f32(x)
         }
