@@ -238,7 +238,16 @@ mod tests {
             }
             x *= 1.37;
         }
-        assert!(rem_2pi_f32(f32::MAX).is_finite() && rem_2pi_f32(-f32::MAX).is_finite());
+        // The largest magnitudes: the coarse steps never overflow to inf - inf.
+        let mut x = f32::MAX;
+        for _ in 0..10_000 {
+            for x in [x, -x] {
+                let r = rem_2pi_f32(x);
+                assert!(r.is_finite() && r.abs() <= 4.0, "{x}: {r}");
+                assert!(sin_cos_f32(x).0.is_finite(), "{x}");
+            }
+            x = f32::from_bits(x.to_bits() - 1);
+        }
         assert!(rem_2pi_f32(f32::NAN).is_nan() && rem_2pi_f32(f32::INFINITY).is_nan());
     }
 
