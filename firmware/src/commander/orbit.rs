@@ -164,7 +164,7 @@ impl Commander {
         // Centripetal limit: slow down rather than refuse (FlightTaskOrbit::setRadius).
         let speed_abs = crate::fastmath::min(
             speed_abs,
-            crate::fastmath::sqrt(ORBIT_ACC_MAX_M_S2 * radius),
+            crate::fastmath::sqrt_cold(ORBIT_ACC_MAX_M_S2 * radius),
         );
         self.orbit = OrbitStatus {
             center_ned_m: r.center_ned_m.unwrap_or(prev.center_ned_m),

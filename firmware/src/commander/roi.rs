@@ -29,7 +29,7 @@ impl Commander {
     pub fn roi_yaw_rad(&self, pos_ned_m: &Vec3) -> Option<Real> {
         let roi = self.roi?;
         let (dn, de) = (roi.x - pos_ned_m.x, roi.y - pos_ned_m.y);
-        let d = crate::fastmath::sqrt(dn * dn + de * de);
+        let d = crate::fastmath::sqrt_cold(dn * dn + de * de);
         (d.is_finite() && d >= ROI_MIN_DIST_M).then(|| so3::wrap_pi(crate::fastmath::atan2(de, dn)))
     }
 

@@ -135,8 +135,8 @@ impl Ekf {
         s.baro_ok = fresh(self.aid.baro_s);
         s.mag_ok = fresh(self.aid.mag_s);
         let var_h = self.p[(I_P, I_P)] + self.p[(I_P + 1, I_P + 1)];
-        s.pos_horiz_accuracy_m = crate::fastmath::sqrt(max(var_h, 0.0));
-        s.pos_vert_accuracy_m = crate::fastmath::sqrt(max(self.p[(I_P + 2, I_P + 2)], 0.0));
+        s.pos_horiz_accuracy_m = crate::fastmath::sqrt_cold(max(var_h, 0.0));
+        s.pos_vert_accuracy_m = crate::fastmath::sqrt_cold(max(self.p[(I_P + 2, I_P + 2)], 0.0));
         let hgt = fresh(self.aid.baro_s) || fresh(self.aid.gps_hgt_s) || fresh(self.aid.rng_s);
         let mut f = 0;
         if self.tilt_aligned && imu_fresh {

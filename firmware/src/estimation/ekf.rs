@@ -277,7 +277,7 @@ impl Ekf {
             return; // moving or bad accelerometer: try again
         }
         let roll = crate::fastmath::atan2(-f.y, -f.z);
-        let pitch = crate::fastmath::atan2(f.x, crate::fastmath::sqrt(f.y * f.y + f.z * f.z));
+        let pitch = crate::fastmath::atan2(f.x, crate::fastmath::sqrt_cold(f.y * f.y + f.z * f.z));
         self.x = Nominal {
             q: crate::so3::quat_from_roll_pitch(roll, pitch),
             ..Nominal::default()

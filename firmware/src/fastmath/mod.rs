@@ -96,6 +96,21 @@ pub fn sqrt(x: Real) -> Real {
     }
 }
 
+/// [`sqrt`] as a plain call in the f32 core ([`sqrt_f32`], nothing inlined): for the roots off
+/// the step's path (a mode's set-up, the EKF's alignment, mission checks), where the inlined
+/// Newton steps would only cost flash. f64 core: libm `sqrt`.
+#[inline]
+pub fn sqrt_cold(x: Real) -> Real {
+    #[cfg(octolink_f32)]
+    {
+        sqrt_f32(x)
+    }
+    #[cfg(not(octolink_f32))]
+    {
+        nalgebra::ComplexField::sqrt(x)
+    }
+}
+
 /// (sin x, cos x), x in rad (any finite x). f32 core: [`sin_cos_f32`]; f64 core: libm `sin` and
 /// `cos`.
 #[inline]
@@ -223,14 +238,7 @@ impl<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::storage::Storage<Real, R, 
 {
     #[inline]
     fn fast_norm(&self) -> Real {
-        #[cfg(octolink_f32)]
-        {
-            sqrt_f32(self.norm_squared())
-        }
-        #[cfg(not(octolink_f32))]
-        {
-            nalgebra::ComplexField::sqrt(self.norm_squared())
-        }
+        sqrt_cold(self.norm_squared())
     }
 }
 

@@ -160,7 +160,7 @@ impl Camera {
     pub fn update(&mut self, now_s: Real, ne_m: [Real; 2]) -> (u32, u32) {
         if let Some(d) = self.dist_m {
             let (dn, de) = (ne_m[0] - self.last_ne_m[0], ne_m[1] - self.last_ne_m[1]);
-            if crate::fastmath::sqrt(dn * dn + de * de) >= d {
+            if crate::fastmath::sqrt_cold(dn * dn + de * de) >= d {
                 self.pending += 1;
                 self.last_ne_m = ne_m;
             }

@@ -84,7 +84,7 @@ impl Mission {
         let p = ctx.params;
         let d = ctx.state.pos_ned_m - t.pos_ned_m;
         let r = radius.unwrap_or(p.nav_acc_rad_m());
-        crate::fastmath::sqrt(d.x * d.x + d.y * d.y) <= r
+        crate::fastmath::sqrt_cold(d.x * d.x + d.y * d.y) <= r
             && ComplexField::abs(d.z) <= p.nav_mc_alt_rad_m()
     }
 }
