@@ -19,8 +19,8 @@ use super::modes::FlightMode;
 use super::requests::Refusal;
 use super::shaper::{clamp_norm, wrap_yaw_or_zero, xy, Limits, XyCmd, YawCmd, ZCmd};
 use super::{Commander, Guidance, Vec2};
+use crate::fastmath::FastNorm;
 use crate::{Real, Vec3};
-use nalgebra::{ComplexField, RealField};
 
 /// A target older than this is lost, s.
 pub const FOLLOW_TARGET_TIMEOUT_S: Real = 3.0;
@@ -130,7 +130,7 @@ impl Commander {
         };
         let v_t = target.vel_ned_m_s.unwrap_or(self.follow.vel_est);
         // Where the target is now: its last report moved on at its velocity.
-        let now_pos = target.pos_ned_m + v_t * (now_s - t_report).max(0.0);
+        let now_pos = target.pos_ned_m + v_t * crate::fastmath::max(now_s - t_report, 0.0);
         let tau = p.flw_tgt_rs().clamp(0.0, 1.0) * FOLLOW_FILTER_TAU_MAX_S;
         let alpha = if tau > 0.0 { dt / (tau + dt) } else { 1.0 };
         let filt = match self.follow.filtered {
@@ -139,17 +139,17 @@ impl Commander {
         };
         self.follow.filtered = Some(filt);
         let v_xy = xy(&v_t);
-        if v_xy.norm() > FOLLOW_HEADING_MIN_SPEED_M_S {
-            self.follow.heading = RealField::atan2(v_xy.y, v_xy.x);
+        if v_xy.fast_norm() > FOLLOW_HEADING_MIN_SPEED_M_S {
+            self.follow.heading = crate::fastmath::atan2(v_xy.y, v_xy.x);
         }
         let angle = self.follow.heading + p.flw_tgt_fa_rad();
-        let (sn, cs) = (ComplexField::sin(angle), ComplexField::cos(angle));
+        let (sn, cs) = (crate::fastmath::sin(angle), crate::fastmath::cos(angle));
         let goal = xy(&filt) + Vec2::new(cs, sn) * p.flw_tgt_dst_m();
         let pos = ctx.state.pos_ned_m;
-        let vmax = p
-            .flw_tgt_max_vel_m_s()
-            .max(v_xy.norm())
-            .min(p.mpc_xy_vel_max_m_s());
+        let vmax = crate::fastmath::min(
+            crate::fastmath::max(p.flw_tgt_max_vel_m_s(), v_xy.fast_norm()),
+            p.mpc_xy_vel_max_m_s(),
+        );
         let v_cmd = clamp_norm(v_xy + (goal - xy(&pos)) * FOLLOW_POS_GAIN_1_S, vmax);
         let z = if p.flw_tgt_alt_m() == 2 {
             filt.z - p.flw_tgt_ht_m()
@@ -157,8 +157,8 @@ impl Commander {
             self.home_z(ctx) - p.flw_tgt_ht_m()
         };
         let to = xy(&filt) - xy(&pos);
-        let yaw = if to.norm() > 0.5 {
-            YawCmd::Goal(wrap_yaw_or_zero(RealField::atan2(to.y, to.x)))
+        let yaw = if to.fast_norm() > 0.5 {
+            YawCmd::Goal(wrap_yaw_or_zero(crate::fastmath::atan2(to.y, to.x)))
         } else {
             YawCmd::Rate(0.0)
         };

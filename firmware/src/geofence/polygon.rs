@@ -4,6 +4,7 @@
 //! Uses only `crate::Real` and nalgebra's `Vector2`; no heap.
 
 use super::Vec2;
+use crate::fastmath::{max, min, FastNorm};
 use crate::Real;
 
 /// Points closer than this to an edge are on it, m.
@@ -23,7 +24,7 @@ pub fn dist_to_segment_m(p: &Vec2, a: &Vec2, b: &Vec2) -> Real {
     } else {
         0.0
     };
-    (p - (a + ab * t)).norm()
+    (p - (a + ab * t)).fast_norm()
 }
 
 /// `p` inside the closed polygon `v` (vertices in order, the last joins the first; north-east,
@@ -52,7 +53,7 @@ pub fn contains(v: &[Vec2], p: &Vec2) -> bool {
 
 /// `c` on the segment `a`-`b`, given the three are collinear.
 fn on_segment(a: &Vec2, b: &Vec2, c: &Vec2) -> bool {
-    c.x >= a.x.min(b.x) && c.x <= a.x.max(b.x) && c.y >= a.y.min(b.y) && c.y <= a.y.max(b.y)
+    c.x >= min(a.x, b.x) && c.x <= max(a.x, b.x) && c.y >= min(a.y, b.y) && c.y <= max(a.y, b.y)
 }
 
 /// The closed segments `p1`-`p2` and `q1`-`q2` share a point.
@@ -92,7 +93,7 @@ pub fn is_simple(v: &[Vec2]) -> bool {
         return false;
     }
     for (i, (a, b)) in edges(v).enumerate() {
-        if (b - a).norm() <= ON_EDGE_TOL_M {
+        if (b - a).fast_norm() <= ON_EDGE_TOL_M {
             return false;
         }
         for (j, (c, d)) in edges(v).enumerate().skip(i + 1) {

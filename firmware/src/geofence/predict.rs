@@ -4,6 +4,7 @@
 //! No heap.
 
 use super::Vec2;
+use crate::fastmath::FastNorm;
 use crate::params::Params;
 use crate::Real;
 
@@ -19,14 +20,14 @@ pub fn braking_distance_m(params: &Params, speed_m_s: Real) -> Real {
     } else {
         0.0
     };
-    let a = params.mpc_acc_hor_m_s2().max(0.1);
+    let a = crate::fastmath::max(params.mpc_acc_hor_m_s2(), 0.1);
     v * v / (2.0 * a) + v * GEOFENCE_CHECK_INTERVAL_S
 }
 
 /// The test point: `pos_ne_m` moved along `vel_ne_m_s` by [`braking_distance_m`] (north-east,
 /// m, m/s). At rest (or a non-finite velocity) it is the position.
 pub fn test_point_ne_m(params: &Params, pos_ne_m: &Vec2, vel_ne_m_s: &Vec2) -> Vec2 {
-    let v = vel_ne_m_s.norm();
+    let v = vel_ne_m_s.fast_norm();
     if !v.is_finite() || v < 1e-3 {
         return *pos_ne_m;
     }
