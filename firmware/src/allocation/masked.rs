@@ -18,7 +18,6 @@
 use super::PseudoInverse;
 use crate::airframe::{Effectiveness, MAX_ROTORS};
 use crate::Real;
-use nalgebra::{Matrix3, Matrix4, SMatrix, Vector4};
 
 /// Relative eigenvalue below which a direction counts as lost: 4096 eps (9.1e-13 in f64, where it
 /// was 1e-12; 4.9e-4 in f32). Derivation: forming `M = D G (D G)^T` from n <= 12 rotor columns
@@ -57,62 +56,178 @@ impl Authority {
     }
 }
 
-/// All eigenvalues of a symmetric positive semi-definite matrix are significant.
-fn eigen_full_rank(eigenvalues: &[Real]) -> bool {
-    let max = eigenvalues.iter().fold(0.0 as Real, |a, v| a.max(*v));
-    max > 0.0 && eigenvalues.iter().all(|v| *v > max * RANK_TOL)
+/// Wrench-space rows over the rotor slots: row k is wrench axis k (thrust, roll, pitch, yaw),
+/// entry j rotor j; also the columns of a [`PseudoInverse`] (same storage order). Plain arrays
+/// with run-time bounds (rotor count, row count), and the per-rotor loops in the out-of-line
+/// [`dot`], [`axpy`]: each loop nest below is one copy, not a fixed-size product that the
+/// optimiser unrolls (docs/embedded.md, "Flash (H14l)"). Cold code: configure, rotor failure.
+type Rows = [[Real; MAX_ROTORS]; 4];
+
+/// A symmetric matrix of at most 4 x 4 whose first `k` rows and columns are used.
+type Small = [[Real; 4]; 4];
+
+/// Sum of `a_j b_j` over the first `n` rotor slots, in slot order.
+#[inline(never)]
+fn dot(a: &[Real; MAX_ROTORS], b: &[Real; MAX_ROTORS], n: usize) -> Real {
+    let mut s = 0.0;
+    for (x, y) in a.iter().zip(b).take(n) {
+        s += x * y;
+    }
+    s
 }
 
-fn full_rank4(m: &Matrix4<Real>) -> bool {
-    m.iter().all(|v| v.is_finite()) && eigen_full_rank(&symmetric_eigenvalues(*m))
+/// `y_j = alpha y_j + beta x_j` over the first `n` rotor slots.
+#[inline(never)]
+fn axpy(y: &mut [Real; MAX_ROTORS], alpha: Real, beta: Real, x: &[Real; MAX_ROTORS], n: usize) {
+    for (v, x) in y.iter_mut().zip(x).take(n) {
+        *v = alpha * *v + beta * x;
+    }
 }
 
-fn full_rank3(m: &Matrix3<Real>) -> bool {
-    m.iter().all(|v| v.is_finite()) && eigen_full_rank(&symmetric_eigenvalues(*m))
+/// `x` of [`axpy`] when only `y` is scaled (0 * x must be 0, not NaN).
+const ZERO: [Real; MAX_ROTORS] = [0.0; MAX_ROTORS];
+
+/// Every entry of the first `n` slots finite: `0 * v` is 0 for a finite `v` and NaN for an
+/// infinite or NaN one, so the row's [`dot`] with zeros is 0 exactly when the row is finite.
+fn finite(r: &Rows, n: usize) -> bool {
+    r.iter().all(|row| dot(row, &ZERO, n) == 0.0)
 }
 
-/// Eigenvalues of the symmetric matrix `m` (finite entries), by cyclic Jacobi rotations (Golub &
-/// Van Loan, Matrix Computations, 8.5): at most 32 sweeps, stopping when the off-diagonal part is
-/// below the scalar's epsilon times the norm. Used instead of nalgebra's `SymmetricEigen`, whose
-/// `unwrap`s keep panic paths in the embedded build (docs/embedded.md); the values agree within
-/// rounding.
-fn symmetric_eigenvalues<const N: usize>(mut m: SMatrix<Real, N, N>) -> [Real; N] {
-    let scale = m.norm_squared();
+/// The plane rotation `(a, b) <- (c a - s b, s a + c b)`. Out of line so that the Jacobi loops
+/// that call it stay rolled (the board's optimiser unrolls call-free loops, even with a run-time
+/// count; cold code).
+#[inline(never)]
+fn rotate(a: &mut Real, b: &mut Real, c: Real, s: Real) {
+    (*a, *b) = (c * *a - s * *b, s * *a + c * *b);
+}
+
+/// Scale `row` (first `n` slots) to unit norm; returns the factor (1 for a zero or non-finite
+/// norm, the row then unchanged).
+#[inline(never)]
+fn unit_row(row: &mut [Real; MAX_ROTORS], n: usize) -> Real {
+    let norm = crate::fastmath::sqrt(dot(row, row, n));
+    let d = if norm > 0.0 && norm.is_finite() {
+        1.0 / norm
+    } else {
+        1.0
+    };
+    axpy(row, d, 0.0, &ZERO, n);
+    d
+}
+
+/// True if every eigenvalue of the symmetric positive semi-definite `m` (first `k` rows and
+/// columns, finite entries) is above [`RANK_TOL`] times the largest. Eigenvalues by cyclic Jacobi
+/// rotations (Golub & Van Loan, Matrix Computations, 8.5): at most 32 sweeps, stopping when the
+/// off-diagonal part is below the scalar's epsilon times the norm. Used instead of nalgebra's
+/// `SymmetricEigen`, whose `unwrap`s keep panic paths in the embedded build (docs/embedded.md);
+/// the values agree within rounding.
+#[inline(never)]
+fn full_rank(m: &Small, k: usize) -> bool {
+    let k = k.min(4);
+    let mut m = *m;
+    let mut scale = 0.0;
+    for row in m.iter().take(k) {
+        for v in row.iter().take(k) {
+            scale += v * v;
+        }
+    }
+    if !scale.is_finite() {
+        return false;
+    }
     for _ in 0..32 {
         let mut off = 0.0;
-        for p in 0..N {
-            for q in p + 1..N {
-                off += m[(p, q)] * m[(p, q)];
+        for p in 0..k {
+            for q in p + 1..k {
+                off += m[p][q] * m[p][q];
             }
         }
         if off.is_nan() || off <= Real::EPSILON * Real::EPSILON * scale {
             break;
         }
-        for p in 0..N {
-            for q in p + 1..N {
-                let apq = m[(p, q)];
+        for p in 0..k {
+            for q in p + 1..k {
+                let apq = m[p][q];
                 if apq == 0.0 {
                     continue;
                 }
-                // The rotation (c, s) that zeroes m[(p, q)].
-                let theta = (m[(q, q)] - m[(p, p)]) / (2.0 * apq);
+                // The rotation (c, s) that zeroes m[p][q].
+                let theta = (m[q][q] - m[p][p]) / (2.0 * apq);
                 let t = theta.signum() / (theta.abs() + crate::fastmath::sqrt(theta * theta + 1.0));
                 let c = 1.0 / crate::fastmath::sqrt(t * t + 1.0);
                 let s = t * c;
-                for k in 0..N {
-                    let (mkp, mkq) = (m[(k, p)], m[(k, q)]);
-                    m[(k, p)] = c * mkp - s * mkq;
-                    m[(k, q)] = s * mkp + c * mkq;
+                // p < q < k <= 4: `get_disjoint_mut` never fails (no panic path either way).
+                for row in m.iter_mut().take(k) {
+                    if let Ok([mkp, mkq]) = row.get_disjoint_mut([p, q]) {
+                        rotate(mkp, mkq, c, s);
+                    }
                 }
-                for k in 0..N {
-                    let (mpk, mqk) = (m[(p, k)], m[(q, k)]);
-                    m[(p, k)] = c * mpk - s * mqk;
-                    m[(q, k)] = s * mpk + c * mqk;
+                if let Ok([mp, mq]) = m.get_disjoint_mut([p, q]) {
+                    for (mpi, mqi) in mp.iter_mut().zip(mq.iter_mut()).take(k) {
+                        rotate(mpi, mqi, c, s);
+                    }
                 }
             }
         }
     }
-    core::array::from_fn(|i| m[(i, i)])
+    let mut max: Real = 0.0;
+    for (i, row) in m.iter().enumerate().take(k) {
+        max = max.max(row[i]);
+    }
+    max > 0.0
+        && m.iter()
+            .enumerate()
+            .take(k)
+            .all(|(i, row)| row[i] > max * RANK_TOL)
+}
+
+/// Minimum-norm right inverse of the first `k` (1..=4) rows of the row-scaled `gs` over `n` rotor
+/// slots, undoing the scaling `d`: `P = gs_k^T (gs_k gs_k^T)^-1 D_k`, returned by columns (column
+/// a is the rotor direction of wrench axis a, (rad/s)^2 per N or N m; columns k.. are zero).
+/// `None` when `gs_k gs_k^T` has lost rank ([`full_rank`]), a pivot is not positive or a value is
+/// not finite. `X = (gs_k gs_k^T)^-1 gs_k` by Gauss-Jordan elimination without pivoting, which is
+/// stable on a symmetric positive definite matrix (Golub & Van Loan 4.2); then `P_ja = X_aj d_a`.
+#[inline(never)]
+fn rows_pinv(gs: &Rows, d: &[Real; 4], k: usize, n: usize) -> Option<Rows> {
+    let k = k.min(4);
+    let mut m: Small = [[0.0; 4]; 4];
+    for (a, row) in m.iter_mut().enumerate().take(k) {
+        for (b, v) in row.iter_mut().enumerate().take(k) {
+            *v = dot(&gs[a], &gs[b], n);
+        }
+    }
+    if !full_rank(&m, k) {
+        return None;
+    }
+    let mut x: Rows = [[0.0; MAX_ROTORS]; 4];
+    x[..k].copy_from_slice(&gs[..k]);
+    for c in 0..k {
+        // Rows by `get` (c < k <= 4): no bounds-check panic path survives in the board build.
+        let (Some(mut mc), Some(mut xc)) = (m.get(c).copied(), x.get(c).copied()) else {
+            return None;
+        };
+        let pivot = mc.get(c).copied().unwrap_or(0.0);
+        if !(pivot > 0.0 && pivot.is_finite()) {
+            return None;
+        }
+        let inv = 1.0 / pivot;
+        mc.iter_mut().for_each(|v| *v *= inv);
+        axpy(&mut xc, inv, 0.0, &ZERO, n);
+        for (r, (mr, xr)) in m.iter_mut().zip(x.iter_mut()).enumerate().take(k) {
+            if r == c {
+                (*mr, *xr) = (mc, xc);
+                continue;
+            }
+            let f = mr.get(c).copied().unwrap_or(0.0);
+            for (v, p) in mr.iter_mut().zip(&mc) {
+                *v -= f * p;
+            }
+            axpy(xr, 1.0, -f, &xc, n);
+        }
+    }
+    for (xa, da) in x.iter_mut().zip(d) {
+        axpy(xa, *da, 0.0, &ZERO, n);
+    }
+    finite(&x, n).then_some(x)
 }
 
 /// Entries below this fraction of their column's largest are rounding, set to exactly 0.
@@ -120,16 +235,20 @@ const CLEAN_REL: Real = 1e-10;
 
 /// Rounding residue (e.g. -2e-11 where a rotor's share is exactly 0) set to 0: the desaturation
 /// divides by these entries, and a residue of the wrong sign would read as a huge, false limit.
-fn clean(mut p: PseudoInverse) -> PseudoInverse {
-    for mut col in p.column_iter_mut() {
-        let max = col.amax();
+/// Returned as the matrix.
+#[inline(never)]
+fn clean(mut p: Rows) -> PseudoInverse {
+    for col in p.iter_mut() {
+        let max = col.iter().fold(0.0 as Real, |m, v| m.max(v.abs()));
         col.iter_mut().for_each(|v| {
             if v.abs() <= max * CLEAN_REL {
                 *v = 0.0;
             }
         });
     }
-    p
+    let mut m = PseudoInverse::zeros();
+    m.as_mut_slice().copy_from_slice(p.as_flattened());
+    m
 }
 
 /// What [`masked_pseudo_inverse`] computes.
@@ -147,124 +266,97 @@ pub(super) struct Masked {
 /// G^+ of the healthy columns of `g` (bit i of `mask` = rotor i healthy; rotors at and beyond
 /// `rotor_count` are never used), the desaturation directions and the axes kept; rows of failed
 /// rotors are zero.
+#[inline(never)]
 pub(super) fn masked_pseudo_inverse(g: &Effectiveness, mask: u16, rotor_count: usize) -> Masked {
-    let mut gm = *g;
-    for j in 0..MAX_ROTORS {
-        if j >= rotor_count || j >= 16 || mask & (1 << j) == 0 {
-            gm.column_mut(j).fill(0.0);
+    let n = rotor_count.min(MAX_ROTORS);
+    // G_m: the healthy columns of G (the others zero), as rows.
+    let mut gm: Rows = [[0.0; MAX_ROTORS]; 4];
+    for (j, col) in g.as_slice().chunks_exact(4).enumerate().take(n) {
+        if j < 16 && mask & (1 << j) != 0 {
+            for (row, v) in gm.iter_mut().zip(col) {
+                row[j] = *v;
+            }
         }
     }
     // Row scaling D (unit-norm rows), G^+ = (D G)^+ D.
-    let mut d = Vector4::<Real>::from_element(1.0);
-    for k in 0..4 {
-        let norm = gm.row(k).norm();
-        if norm > 0.0 && norm.is_finite() {
-            d[k] = 1.0 / norm;
-        }
+    let mut d = [1.0; 4];
+    let mut gs = gm;
+    for (row, dk) in gs.iter_mut().zip(&mut d) {
+        *dk = unit_row(row, n);
     }
-    let gs = Matrix4::from_diagonal(&d) * gm;
-    let finite = |p: &PseudoInverse| p.iter().all(|v| v.is_finite());
-
-    let one = |pinv: PseudoInverse, authority| Masked {
-        pinv: clean(pinv),
-        desat: clean(pinv),
-        authority,
-    };
 
     // Thrust, roll, pitch rows (yaw given up first).
-    let g3: SMatrix<Real, 3, MAX_ROTORS> = gs.fixed_rows::<3>(0).into_owned();
-    let gg3: Matrix3<Real> = g3 * g3.transpose();
-    let p3 = full_rank3(&gg3)
-        .then(|| gg3.try_inverse())
-        .flatten()
-        .map(|inv| {
-            let p3: SMatrix<Real, MAX_ROTORS, 3> = g3.transpose() * inv;
-            let mut p = PseudoInverse::zeros();
-            // Column k scaled by d[k] in place (`column(k) * d[k]` builds an owned copy of a
-            // view through an iterator whose length check survives in the LTO embedded build).
-            p.fixed_columns_mut::<3>(0).copy_from(&p3);
-            for (k, &dk) in d.iter().take(3).enumerate() {
-                p.column_mut(k).scale_mut(dk);
+    let p3 = rows_pinv(&gs, &d, 3, n);
+    let (pinv, desat, authority) = match (rows_pinv(&gs, &d, 4, n), p3) {
+        (Some(p), Some(mut desat)) => {
+            // Yaw alone: the yaw row projected on the null space of the thrust/roll/pitch rows
+            // (P3 G3 is the orthogonal projector on their row space), per N m.
+            let yaw_row = &gm[3];
+            let mut null = *yaw_row;
+            for (col, row) in desat.iter().zip(&gm).take(3) {
+                axpy(&mut null, 1.0, -dot(row, yaw_row, n), col, n);
             }
-            p
-        })
-        .filter(finite);
-
-    let gg = gs * gs.transpose();
-    if full_rank4(&gg) {
-        if let Some(inv) = gg.try_inverse() {
-            let p: PseudoInverse = gs.transpose() * inv * Matrix4::from_diagonal(&d);
-            if finite(&p) {
-                let Some(mut desat) = p3 else {
-                    return one(p, Authority::Full);
-                };
-                // Yaw alone: the yaw row projected on the null space of the thrust/roll/pitch
-                // rows (P3 G3 is the orthogonal projector on their row space), per N m.
-                let g3_unscaled: SMatrix<Real, 3, MAX_ROTORS> = gm.fixed_rows::<3>(0).into_owned();
-                let yaw_row = gm.row(3).transpose();
-                let p3_cols: SMatrix<Real, MAX_ROTORS, 3> =
-                    desat.fixed_columns::<3>(0).into_owned();
-                let n = yaw_row - p3_cols * (g3_unscaled * yaw_row);
-                let gain = yaw_row.dot(&n);
-                if gain > 0.0 && gain.is_finite() {
-                    desat.set_column(3, &(n / gain));
-                    if finite(&desat) {
-                        return Masked {
-                            pinv: clean(p),
-                            desat: clean(desat),
-                            authority: Authority::Full,
-                        };
-                    }
-                }
-                return one(p, Authority::Full);
+            let gain = dot(yaw_row, &null, n);
+            if gain > 0.0 && gain.is_finite() {
+                desat[3] = null;
+                axpy(&mut desat[3], 1.0 / gain, 0.0, &ZERO, n);
+            }
+            if gain > 0.0 && gain.is_finite() && finite(&desat, n) {
+                (p, desat, Authority::Full)
+            } else {
+                (p, p, Authority::Full)
             }
         }
+        (Some(p), None) => (p, p, Authority::Full),
+        (None, Some(p)) => (p, p, Authority::NoYaw),
+        // Thrust alone.
+        (None, None) => match rows_pinv(&gs, &d, 1, n) {
+            Some(p) => (p, p, Authority::ThrustOnly),
+            None => (
+                [[0.0; MAX_ROTORS]; 4],
+                [[0.0; MAX_ROTORS]; 4],
+                Authority::None,
+            ),
+        },
+    };
+    Masked {
+        pinv: clean(pinv),
+        desat: clean(desat),
+        authority,
     }
-    if let Some(p) = p3 {
-        return one(p, Authority::NoYaw);
-    }
-    // Thrust alone.
-    let row = gs.row(0);
-    let n2 = row.norm_squared();
-    if n2 > 0.0 && n2.is_finite() {
-        let mut p = PseudoInverse::zeros();
-        p.set_column(0, &(row.transpose() * (d[0] / n2)));
-        if finite(&p) {
-            return one(p, Authority::ThrustOnly);
-        }
-    }
-    one(PseudoInverse::zeros(), Authority::None)
 }
 
 #[cfg(test)]
 mod eigen_tests {
     use super::*;
+    use nalgebra::{Matrix3, Matrix4};
 
-    /// Jacobi eigenvalues match nalgebra's SymmetricEigen (sorted) within rounding.
+    fn small<const N: usize>(m: &nalgebra::SMatrix<Real, N, N>) -> Small {
+        core::array::from_fn(|i| {
+            core::array::from_fn(|j| if i < N && j < N { m[(i, j)] } else { 0.0 })
+        })
+    }
+
+    /// The Jacobi rank test agrees with nalgebra's SymmetricEigen on full-rank and rank-deficient
+    /// matrices.
     #[test]
-    fn jacobi_eigenvalues_match_nalgebra() {
+    fn jacobi_rank_matches_nalgebra() {
         let a = Matrix4::new(
             4.0, 1.0, -2.0, 0.5, 1.0, 3.0, 0.0, -1.0, -2.0, 0.0, 5.0, 2.0, 0.5, -1.0, 2.0, 1.0,
         );
         let m = a * a.transpose();
-        let mut ours = symmetric_eigenvalues(m);
-        let mut theirs: [Real; 4] = nalgebra::SymmetricEigen::new(m).eigenvalues.into();
-        ours.sort_by(|x, y| x.total_cmp(y));
-        theirs.sort_by(|x, y| x.total_cmp(y));
-        for (o, t) in ours.iter().zip(theirs) {
-            assert!(
-                (o - t).abs() <= 4096.0 * Real::EPSILON * theirs[3],
-                "{ours:?} vs {theirs:?}"
-            );
-        }
-        // Rank 3: one eigenvalue at rounding level.
+        let theirs = nalgebra::SymmetricEigen::new(m).eigenvalues;
+        assert!(theirs.min() > theirs.max() * RANK_TOL);
+        assert!(full_rank(&small(&m), 4));
+        // Rank 2: two eigenvalues at rounding level.
         let g =
             nalgebra::Matrix3x4::new(1.0, 2.0, 3.0, 4.0, 0.5, 1.0, 1.5, 2.0, 1.0, 0.0, 1.0, 0.0);
         let gg3 = g.transpose() * g; // 4x4 of rank 2
-        assert!(!full_rank4(&gg3));
-        assert!(full_rank4(&m));
-        assert!(full_rank3(&Matrix3::new(
-            2.0, 0.1, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0, 0.5
-        )));
+        assert!(!full_rank(&small(&gg3), 4));
+        assert!(full_rank(&small(&gg3), 1));
+        let m3 = Matrix3::new(2.0, 0.1, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0, 0.5);
+        assert!(full_rank(&small(&m3), 3));
+        assert!(!full_rank(&[[0.0; 4]; 4], 2));
+        assert!(!full_rank(&small(&(m * Real::NAN)), 4));
     }
 }
