@@ -181,13 +181,13 @@ fn full_rank(m: &Small, k: usize) -> bool {
 }
 
 /// Minimum-norm right inverse of the first `k` (1..=4) rows of the row-scaled `gs` over `n` rotor
-/// slots, undoing the scaling `d`: `P = gs_k^T (gs_k gs_k^T)^-1 D_k`, returned by columns (column
+/// slots, undoing the scaling `d`: `P = gs_k^T (gs_k gs_k^T)^-1 D_k`, into `out` by columns (column
 /// a is the rotor direction of wrench axis a, (rad/s)^2 per N or N m; columns k.. are zero).
-/// `None` when `gs_k gs_k^T` has lost rank ([`full_rank`]), a pivot is not positive or a value is
-/// not finite. `X = (gs_k gs_k^T)^-1 gs_k` by Gauss-Jordan elimination without pivoting, which is
+/// False (and `out` untouched) when `gs_k gs_k^T` has lost rank ([`full_rank`]), a pivot is not
+/// positive or a value is not finite. `X = (gs_k gs_k^T)^-1 gs_k` by Gauss-Jordan elimination without pivoting, which is
 /// stable on a symmetric positive definite matrix (Golub & Van Loan 4.2); then `P_ja = X_aj d_a`.
 #[inline(never)]
-fn rows_pinv(gs: &Rows, d: &[Real; 4], k: usize, n: usize) -> Option<Rows> {
+fn rows_pinv(gs: &Rows, d: &[Real; 4], k: usize, n: usize, out: &mut Rows) -> bool {
     let k = k.min(4);
     let mut m: Small = [[0.0; 4]; 4];
     for (a, row) in m.iter_mut().enumerate().take(k) {
@@ -196,18 +196,18 @@ fn rows_pinv(gs: &Rows, d: &[Real; 4], k: usize, n: usize) -> Option<Rows> {
         }
     }
     if !full_rank(&m, k) {
-        return None;
+        return false;
     }
     let mut x: Rows = [[0.0; MAX_ROTORS]; 4];
     x[..k].copy_from_slice(&gs[..k]);
     for c in 0..k {
         // Rows by `get` (c < k <= 4): no bounds-check panic path survives in the board build.
         let (Some(mut mc), Some(mut xc)) = (m.get(c).copied(), x.get(c).copied()) else {
-            return None;
+            return false;
         };
         let pivot = mc.get(c).copied().unwrap_or(0.0);
         if !(pivot > 0.0 && pivot.is_finite()) {
-            return None;
+            return false;
         }
         let inv = 1.0 / pivot;
         mc.iter_mut().for_each(|v| *v *= inv);
@@ -227,7 +227,10 @@ fn rows_pinv(gs: &Rows, d: &[Real; 4], k: usize, n: usize) -> Option<Rows> {
     for (xa, da) in x.iter_mut().zip(d) {
         axpy(xa, *da, 0.0, &ZERO, n);
     }
-    finite(&x, n).then_some(x)
+    if finite(&x, n) {
+        *out = x;
+    }
+    finite(&x, n)
 }
 
 /// Entries below this fraction of their column's largest are rounding, set to exactly 0.
@@ -235,9 +238,8 @@ const CLEAN_REL: Real = 1e-10;
 
 /// Rounding residue (e.g. -2e-11 where a rotor's share is exactly 0) set to 0: the desaturation
 /// divides by these entries, and a residue of the wrong sign would read as a huge, false limit.
-/// Returned as the matrix.
 #[inline(never)]
-fn clean(mut p: Rows) -> PseudoInverse {
+fn clean(p: &mut Rows) {
     for col in p.iter_mut() {
         let max = col.iter().fold(0.0 as Real, |m, v| m.max(v.abs()));
         col.iter_mut().for_each(|v| {
@@ -246,28 +248,32 @@ fn clean(mut p: Rows) -> PseudoInverse {
             }
         });
     }
-    let mut m = PseudoInverse::zeros();
-    m.as_mut_slice().copy_from_slice(p.as_flattened());
-    m
 }
 
-/// What [`masked_pseudo_inverse`] computes.
-pub(super) struct Masked {
-    /// Minimum-norm right inverse of the healthy columns (exact solution when inside the box).
-    pub(super) pinv: PseudoInverse,
-    /// Desaturation directions: columns 0..3 the thrust, roll, pitch directions of the
-    /// three-row inverse (they may produce yaw: yaw is given up first), column 3 a healthy-rotor
-    /// direction that changes yaw alone, per N m of yaw (zero when yaw is lost).
-    pub(super) desat: PseudoInverse,
-    /// Axes kept.
-    pub(super) authority: Authority,
+/// The columns of `p` as [`Rows`] (the same storage order), to write in place.
+fn columns_mut(p: &mut PseudoInverse) -> Option<&mut Rows> {
+    let (cols, _) = p.as_mut_slice().as_chunks_mut::<MAX_ROTORS>();
+    cols.try_into().ok()
 }
 
-/// G^+ of the healthy columns of `g` (bit i of `mask` = rotor i healthy; rotors at and beyond
-/// `rotor_count` are never used), the desaturation directions and the axes kept; rows of failed
-/// rotors are zero.
+/// G^+ of the healthy columns of `g` into `pinv` (bit i of `mask` = rotor i healthy; rotors at and
+/// beyond `rotor_count` are never used; rows of failed rotors are zero), the desaturation
+/// directions into `desat`, and the axes kept. `desat`: columns 0..3 the thrust, roll, pitch
+/// directions of the three-row inverse (they may produce yaw: yaw is given up first), column 3 a
+/// healthy-rotor direction that changes yaw alone, per N m of yaw (zero when yaw is lost); `pinv`
+/// itself when there is no such split. Both are written in place (the allocator's own fields:
+/// no 200-byte copies on the start-up stack).
 #[inline(never)]
-pub(super) fn masked_pseudo_inverse(g: &Effectiveness, mask: u16, rotor_count: usize) -> Masked {
+pub(super) fn masked_pseudo_inverse(
+    g: &Effectiveness,
+    mask: u16,
+    rotor_count: usize,
+    pinv: &mut PseudoInverse,
+    desat: &mut PseudoInverse,
+) -> Authority {
+    let (Some(pinv), Some(desat)) = (columns_mut(pinv), columns_mut(desat)) else {
+        return Authority::None;
+    };
     let n = rotor_count.min(MAX_ROTORS);
     // G_m: the healthy columns of G (the others zero), as rows.
     let mut gm: Rows = [[0.0; MAX_ROTORS]; 4];
@@ -286,44 +292,37 @@ pub(super) fn masked_pseudo_inverse(g: &Effectiveness, mask: u16, rotor_count: u
     }
 
     // Thrust, roll, pitch rows (yaw given up first).
-    let p3 = rows_pinv(&gs, &d, 3, n);
-    let (pinv, desat, authority) = match (rows_pinv(&gs, &d, 4, n), p3) {
-        (Some(p), Some(mut desat)) => {
-            // Yaw alone: the yaw row projected on the null space of the thrust/roll/pitch rows
-            // (P3 G3 is the orthogonal projector on their row space), per N m.
-            let yaw_row = &gm[3];
-            let mut null = *yaw_row;
-            for (col, row) in desat.iter().zip(&gm).take(3) {
-                axpy(&mut null, 1.0, -dot(row, yaw_row, n), col, n);
-            }
-            let gain = dot(yaw_row, &null, n);
-            if gain > 0.0 && gain.is_finite() {
-                desat[3] = null;
-                axpy(&mut desat[3], 1.0 / gain, 0.0, &ZERO, n);
-            }
-            if gain > 0.0 && gain.is_finite() && finite(&desat, n) {
-                (p, desat, Authority::Full)
-            } else {
-                (p, p, Authority::Full)
-            }
+    *pinv = [[0.0; MAX_ROTORS]; 4];
+    *desat = *pinv;
+    let has_p3 = rows_pinv(&gs, &d, 3, n, desat);
+    let authority = if rows_pinv(&gs, &d, 4, n, pinv) {
+        // Yaw alone: the yaw row projected on the null space of the thrust/roll/pitch rows
+        // (P3 G3 is the orthogonal projector on their row space), per N m.
+        let yaw_row = &gm[3];
+        let mut null = *yaw_row;
+        for (col, row) in desat.iter().zip(&gm).take(3) {
+            axpy(&mut null, 1.0, -dot(row, yaw_row, n), col, n);
         }
-        (Some(p), None) => (p, p, Authority::Full),
-        (None, Some(p)) => (p, p, Authority::NoYaw),
+        let gain = dot(yaw_row, &null, n);
+        axpy(&mut null, 1.0 / gain, 0.0, &ZERO, n);
+        desat[3] = null;
+        if !(has_p3 && gain > 0.0 && gain.is_finite() && finite(desat, n)) {
+            *desat = *pinv;
+        }
+        Authority::Full
+    } else if has_p3 {
+        *pinv = *desat;
+        Authority::NoYaw
+    } else if rows_pinv(&gs, &d, 1, n, pinv) {
         // Thrust alone.
-        (None, None) => match rows_pinv(&gs, &d, 1, n) {
-            Some(p) => (p, p, Authority::ThrustOnly),
-            None => (
-                [[0.0; MAX_ROTORS]; 4],
-                [[0.0; MAX_ROTORS]; 4],
-                Authority::None,
-            ),
-        },
+        *desat = *pinv;
+        Authority::ThrustOnly
+    } else {
+        Authority::None
     };
-    Masked {
-        pinv: clean(pinv),
-        desat: clean(desat),
-        authority,
-    }
+    clean(pinv);
+    clean(desat);
+    authority
 }
 
 #[cfg(test)]

@@ -113,7 +113,7 @@ pub struct Allocator {
     /// G^+ = G^T (G G^T)^-1, wrench -> w^2 (of the healthy columns).
     g_pinv: PseudoInverse,
     /// Desaturation directions (columns: thrust, roll, pitch, yaw); `g_pinv` with every rotor
-    /// healthy, else see `masked::Masked::desat`.
+    /// healthy, else see `masked::masked_pseudo_inverse`.
     desat: PseudoInverse,
     /// Failed rotors with rank 4 left: the thrust/roll/pitch directions may produce yaw, and the
     /// yaw step corrects what they produced (yaw gives way first).
@@ -193,14 +193,6 @@ impl Allocator {
         let g = airframe.effectiveness();
         let rotor_count = airframe.rotor_count();
         let mask = healthy_mask & all_rotors_mask(rotor_count);
-        let m = masked::masked_pseudo_inverse(&g, mask, rotor_count);
-        let (g_pinv, authority) = (m.pinv, m.authority);
-        // Every rotor healthy: the min-norm inverse's own columns (torque-free collective).
-        let all = mask == all_rotors_mask(rotor_count);
-        let desat = if all { m.pinv } else { m.desat };
-        let yaw_last = !all && authority == Authority::Full;
-        let m_thrust = rotor_column(&desat, 0);
-
         // Airframe's limit fields are public; sanitise rather than trust them. The box
         // [w_lo^2, w_hi^2] is finite (a square that overflows is refused like a non-finite
         // limit), which `finish` relies on (`fastmath::sqrt_of_finite`).
@@ -220,19 +212,31 @@ impl Allocator {
         let mut a = Self {
             airframe: *airframe,
             g,
-            g_pinv,
-            desat,
-            yaw_last,
-            m_thrust,
+            g_pinv: PseudoInverse::zeros(),
+            desat: PseudoInverse::zeros(),
+            yaw_last: false,
+            m_thrust: RotorVec::zeros(),
             rotor_count,
             u_min: w_lo * w_lo,
             u_max: w_hi * w_hi,
             thrust_lo_n: 0.0,
             thrust_hi_n: 0.0,
-            full_rank: authority != Authority::None,
+            full_rank: false,
             mask,
-            authority,
+            authority: Authority::None,
         };
+        let authority =
+            masked::masked_pseudo_inverse(&g, mask, rotor_count, &mut a.g_pinv, &mut a.desat);
+        // Every rotor healthy: the min-norm inverse's own columns (torque-free collective).
+        let all = mask == all_rotors_mask(rotor_count);
+        if all {
+            a.desat = a.g_pinv;
+        }
+        a.yaw_last = !all && authority == Authority::Full;
+        a.m_thrust = rotor_column(&a.desat, 0);
+        a.full_rank = authority != Authority::None;
+        a.authority = authority;
+        let m_thrust = a.m_thrust;
         let (lo, hi) = a.line_interval(&RotorVec::zeros(), &m_thrust);
         a.thrust_lo_n = lo;
         a.thrust_hi_n = hi;
