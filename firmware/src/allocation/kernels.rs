@@ -52,6 +52,26 @@ pub(super) fn into_box(u: Real, lo: Real, hi: Real) -> Real {
     }
 }
 
+/// sqrt of a box-clamped u (finite, >= 0), rad/s: the normal case (every rotor in flight) inline,
+/// 0 and subnormals out of line. The same value as `fastmath::sqrt_of_finite`, whose own test of
+/// the normal case this one replaces (the optimiser folds the two), so the tick does the same
+/// work; its fallback is then not inlined once per rotor slot of each unrolled copy (-1.2 kB,
+/// docs/embedded.md "Flash (H14l)").
+#[inline(always)]
+fn rotor_speed(u: Real) -> Real {
+    if u >= Real::MIN_POSITIVE {
+        crate::fastmath::sqrt_of_finite(u)
+    } else {
+        small_sqrt(u)
+    }
+}
+
+/// [`crate::fastmath::sqrt`] of 0 or a subnormal (the cold branch of [`rotor_speed`]).
+#[inline(never)]
+fn small_sqrt(u: Real) -> Real {
+    crate::fastmath::sqrt(u)
+}
+
 /// G w^2 of `speed(omega_i)` over the first `rotor_count` slots.
 #[inline(always)]
 fn wrench_of_mapped(
@@ -150,7 +170,7 @@ impl Allocator {
         for (i, (omega, u_i)) in slots.take(n) {
             if self.healthy(i) {
                 // max/min, not clamp: no assertion (panic path) on a bad box.
-                *omega = crate::fastmath::sqrt_of_finite(into_box(*u_i, self.u_min, self.u_max));
+                *omega = rotor_speed(into_box(*u_i, self.u_min, self.u_max));
             }
         }
         omega_rad_s

@@ -78,7 +78,13 @@ fn dot(a: &[Real; MAX_ROTORS], b: &[Real; MAX_ROTORS], n: usize) -> Real {
 
 /// `y_j = alpha y_j + beta x_j` over the first `n` rotor slots.
 #[inline(never)]
-fn axpy(y: &mut [Real; MAX_ROTORS], alpha: Real, beta: Real, x: &[Real; MAX_ROTORS], n: usize) {
+pub(super) fn axpy(
+    y: &mut [Real; MAX_ROTORS],
+    alpha: Real,
+    beta: Real,
+    x: &[Real; MAX_ROTORS],
+    n: usize,
+) {
     for (v, x) in y.iter_mut().zip(x).take(n) {
         *v = alpha * *v + beta * x;
     }

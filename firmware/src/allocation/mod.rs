@@ -69,13 +69,13 @@
 //! No heap, no panics.
 
 use crate::airframe::{Airframe, Effectiveness, MAX_ROTORS};
-use crate::fastmath::{max as fmax, min as fmin};
 use crate::state::Wrench;
 use crate::Real;
 use nalgebra::{ComplexField, SMatrix, SVector, Vector4};
 
 mod kernels;
 mod masked;
+mod saturated;
 pub(crate) use masked::RANK_TOL;
 
 use kernels::pinv_rows;
@@ -294,95 +294,8 @@ impl Allocator {
             return self.finish(desired, &u, self.authority != Authority::Full);
         }
 
-        // 1. Thrust alone, clamped into what the collective direction can give.
-        let thrust_n = if self.thrust_lo_n <= self.thrust_hi_n {
-            fmin(fmax(w[0], self.thrust_lo_n), self.thrust_hi_n)
-        } else {
-            w[0]
-        };
-        let base: RotorVec = self.m_thrust * thrust_n;
-
-        // 2. Roll/pitch, scaled by alpha, with the collective shift closest to zero.
-        let rp: RotorVec = self.desat * Vector4::new(0.0, w[1], w[2], 0.0);
-        let shift_range = |alpha: Real| {
-            let trial: RotorVec = base + rp * alpha;
-            self.line_interval(&trial, &self.m_thrust)
-        };
-        let feasible = |alpha: Real| {
-            let (lo, hi) = shift_range(alpha);
-            lo <= hi
-        };
-        let alpha = if feasible(1.0) {
-            1.0
-        } else {
-            // Invariant: `ok` feasible (0 is, up to rounding, after step 1), `bad` not.
-            let (mut ok, mut bad): (Real, Real) = (0.0, 1.0);
-            for _ in 0..Real::MANTISSA_DIGITS {
-                let mid = 0.5 * (ok + bad);
-                if feasible(mid) {
-                    ok = mid;
-                } else {
-                    bad = mid;
-                }
-            }
-            ok
-        };
-        let mut with_rp = base;
-        if alpha > 0.0 {
-            with_rp += rp * alpha;
-        }
-        let (s_lo, s_hi) = shift_range(alpha);
-        let rp_shift = if s_lo <= s_hi {
-            fmin(fmax(0.0, s_lo), s_hi)
-        } else {
-            0.0
-        };
-
-        // 3. Yaw, scaled by beta. Thrust first: the shift closest to zero, between 0 and the
-        //    roll/pitch shift, for which some beta in [0, 1] fits (yaw can make room that
-        //    roll/pitch alone lacked); then the largest beta at that shift.
-        let yaw_dir = rotor_column(&self.desat, 3);
-        let yaw_of = |trial: &RotorVec| -> RotorVec {
-            if self.yaw_last {
-                // Yaw still missing after thrust/roll/pitch (which may have produced some).
-                yaw_dir * (w[3] - self.g.row(3).transpose().dot(trial))
-            } else {
-                yaw_dir * w[3]
-            }
-        };
-        let largest_beta = |shift: Real| {
-            let trial: RotorVec = with_rp + self.m_thrust * shift;
-            let (lo, hi) = self.line_interval(&trial, &yaw_of(&trial));
-            let (lo, hi) = (fmax(lo, 0.0), fmin(hi, 1.0));
-            if lo <= hi {
-                Some(hi)
-            } else {
-                None
-            }
-        };
-        let (shift, beta) = if let Some(beta) = largest_beta(0.0) {
-            (0.0, beta)
-        } else if let Some(beta_at_rp) = largest_beta(rp_shift) {
-            // Invariant: `ok` fits, `bad` does not; the fitting shifts form an interval.
-            let (mut ok, mut bad, mut beta) = (rp_shift, 0.0, beta_at_rp);
-            for _ in 0..Real::MANTISSA_DIGITS {
-                let mid = 0.5 * (ok + bad);
-                match largest_beta(mid) {
-                    Some(b) => (ok, beta) = (mid, b),
-                    None => bad = mid,
-                }
-            }
-            (ok, beta)
-        } else {
-            (rp_shift, 0.0)
-        };
-        let mut u = with_rp;
-        if shift != 0.0 {
-            u += self.m_thrust * shift;
-        }
-        if beta > 0.0 {
-            u += yaw_of(&u) * beta;
-        }
+        // 1.-3. Thrust, roll/pitch, yaw in priority order (module `saturated`).
+        let u = self.desaturate(&w);
 
         // 4. Clamp, sqrt, report.
         self.finish(desired, &u, true)
@@ -414,7 +327,9 @@ impl Allocator {
 
     /// The interval [s_lo, s_hi] of s for which `base + s dir` is within the box (widened by a
     /// rounding tolerance) for every rotor; empty (s_lo > s_hi) if there is none or a value is not
-    /// finite.
+    /// finite. Out of line: it runs on the saturated path and at configure only, never on a
+    /// feasible tick, and inlined it was five copies (docs/embedded.md, "Flash (H14l)").
+    #[inline(never)]
     fn line_interval(&self, base: &RotorVec, dir: &RotorVec) -> (Real, Real) {
         const EMPTY: (Real, Real) = (Real::INFINITY, Real::NEG_INFINITY);
         let tol = BOX_TOL_REL * self.u_max;
