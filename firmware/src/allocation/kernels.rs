@@ -62,13 +62,14 @@ fn rotor_speed(u: Real) -> Real {
     if u >= Real::MIN_POSITIVE {
         crate::fastmath::sqrt_of_finite(u)
     } else {
-        small_sqrt(u)
+        cold_sqrt(u)
     }
 }
 
-/// [`crate::fastmath::sqrt`] of 0 or a subnormal (the cold branch of [`rotor_speed`]).
+/// [`crate::fastmath::sqrt`] out of line: the cold branch of [`rotor_speed`] (0, subnormals) and
+/// the cold code of module `masked` (one copy instead of one per call site).
 #[inline(never)]
-fn small_sqrt(u: Real) -> Real {
+pub(super) fn cold_sqrt(u: Real) -> Real {
     crate::fastmath::sqrt(u)
 }
 

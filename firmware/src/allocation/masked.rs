@@ -15,6 +15,7 @@
 //! Rank is decided on the eigenvalues of `D G_m (D G_m)^T`: an eigenvalue below [`RANK_TOL`]
 //! times the largest counts as zero (the criterion of `Airframe::rank`).
 
+use super::kernels::cold_sqrt;
 use super::PseudoInverse;
 use crate::airframe::{Effectiveness, MAX_ROTORS};
 use crate::Real;
@@ -111,7 +112,7 @@ fn rotate(a: &mut Real, b: &mut Real, c: Real, s: Real) {
 /// norm, the row then unchanged).
 #[inline(never)]
 fn unit_row(row: &mut [Real; MAX_ROTORS], n: usize) -> Real {
-    let norm = crate::fastmath::sqrt(dot(row, row, n));
+    let norm = cold_sqrt(dot(row, row, n));
     let d = if norm > 0.0 && norm.is_finite() {
         1.0 / norm
     } else {
@@ -158,8 +159,8 @@ fn full_rank(m: &Small, k: usize) -> bool {
                 }
                 // The rotation (c, s) that zeroes m[p][q].
                 let theta = (m[q][q] - m[p][p]) / (2.0 * apq);
-                let t = theta.signum() / (theta.abs() + crate::fastmath::sqrt(theta * theta + 1.0));
-                let c = 1.0 / crate::fastmath::sqrt(t * t + 1.0);
+                let t = theta.signum() / (theta.abs() + cold_sqrt(theta * theta + 1.0));
+                let c = 1.0 / cold_sqrt(t * t + 1.0);
                 let s = t * c;
                 // p < q < k <= 4: `get_disjoint_mut` never fails (no panic path either way).
                 for row in m.iter_mut().take(k) {
@@ -190,8 +191,9 @@ fn full_rank(m: &Small, k: usize) -> bool {
 /// slots, undoing the scaling `d`: `P = gs_k^T (gs_k gs_k^T)^-1 D_k`, into `out` by columns (column
 /// a is the rotor direction of wrench axis a, (rad/s)^2 per N or N m; columns k.. are zero).
 /// False (and `out` untouched) when `gs_k gs_k^T` has lost rank ([`full_rank`]), a pivot is not
-/// positive or a value is not finite. `X = (gs_k gs_k^T)^-1 gs_k` by Gauss-Jordan elimination without pivoting, which is
-/// stable on a symmetric positive definite matrix (Golub & Van Loan 4.2); then `P_ja = X_aj d_a`.
+/// positive or a value is not finite. `X = (gs_k gs_k^T)^-1 gs_k` by Gauss-Jordan elimination
+/// without pivoting, which is stable on a symmetric positive definite matrix (Golub & Van Loan
+/// 4.2); then `P_ja = X_aj d_a`.
 #[inline(never)]
 fn rows_pinv(gs: &Rows, d: &[Real; 4], k: usize, n: usize, out: &mut Rows) -> bool {
     let k = k.min(4);

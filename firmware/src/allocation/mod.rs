@@ -361,12 +361,15 @@ impl Allocator {
         (s_lo, s_hi)
     }
 
-    /// A request that cannot be served: all rotors at w_min.
+    /// A request that cannot be served: all rotors at w_min. Out of line (a non-finite request
+    /// or no healthy rotor: never a flying tick).
+    #[inline(never)]
     fn refuse(&self, desired: &Wrench) -> Allocation {
         let mut omega_rad_s = [0.0; MAX_ROTORS];
+        let w_min = ComplexField::sqrt(self.u_min);
         for (i, omega) in omega_rad_s.iter_mut().enumerate().take(self.rotor_count) {
             if self.healthy(i) {
-                *omega = ComplexField::sqrt(self.u_min);
+                *omega = w_min;
             }
         }
         self.report(desired, omega_rad_s, true)
