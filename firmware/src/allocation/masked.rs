@@ -143,9 +143,9 @@ fn full_rank(m: &Small, k: usize) -> bool {
     }
     for _ in 0..32 {
         let mut off = 0.0;
-        for p in 0..k {
-            for q in p + 1..k {
-                off += m[p][q] * m[p][q];
+        for (p, row) in m.iter().enumerate().take(k) {
+            for v in row.iter().take(k).skip(p + 1) {
+                off += v * v;
             }
         }
         if off.is_nan() || off <= Real::EPSILON * Real::EPSILON * scale {
