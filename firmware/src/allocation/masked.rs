@@ -13,7 +13,9 @@
 //!   ([`Authority::None`], every request refused) when no healthy rotor is left.
 //!
 //! Rank is decided on the eigenvalues of `D G_m (D G_m)^T`: an eigenvalue below [`RANK_TOL`]
-//! times the largest counts as zero (the criterion of `Airframe::rank`).
+//! times the largest counts as zero (the criterion of `Airframe::rank`). The 1-, 3- and 4-row
+//! inverses are one routine ([`rows_pinv`], Gauss-Jordan on the normal matrix); they agree with
+//! nalgebra's `try_inverse` products within 1,024 eps (`firmware/tests/allocation_inverse.rs`).
 
 use super::kernels::cold_sqrt;
 use super::PseudoInverse;
