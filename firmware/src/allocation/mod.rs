@@ -69,13 +69,13 @@
 //! No heap, no panics.
 
 use crate::airframe::{Airframe, Effectiveness, MAX_ROTORS};
-use crate::fastmath::{max as fmax, min as fmin};
 use crate::state::Wrench;
 use crate::Real;
-use nalgebra::{ComplexField, SMatrix, SVector, Vector4};
+use nalgebra::{SMatrix, SVector, Vector4};
 
 mod kernels;
 mod masked;
+mod saturated;
 pub(crate) use masked::RANK_TOL;
 
 use kernels::pinv_rows;
@@ -113,7 +113,7 @@ pub struct Allocator {
     /// G^+ = G^T (G G^T)^-1, wrench -> w^2 (of the healthy columns).
     g_pinv: PseudoInverse,
     /// Desaturation directions (columns: thrust, roll, pitch, yaw); `g_pinv` with every rotor
-    /// healthy, else see `masked::Masked::desat`.
+    /// healthy, else see `masked::masked_pseudo_inverse`.
     desat: PseudoInverse,
     /// Failed rotors with rank 4 left: the thrust/roll/pitch directions may produce yaw, and the
     /// yaw step corrects what they produced (yaw gives way first).
@@ -193,14 +193,6 @@ impl Allocator {
         let g = airframe.effectiveness();
         let rotor_count = airframe.rotor_count();
         let mask = healthy_mask & all_rotors_mask(rotor_count);
-        let m = masked::masked_pseudo_inverse(&g, mask, rotor_count);
-        let (g_pinv, authority) = (m.pinv, m.authority);
-        // Every rotor healthy: the min-norm inverse's own columns (torque-free collective).
-        let all = mask == all_rotors_mask(rotor_count);
-        let desat = if all { m.pinv } else { m.desat };
-        let yaw_last = !all && authority == Authority::Full;
-        let m_thrust = rotor_column(&desat, 0);
-
         // Airframe's limit fields are public; sanitise rather than trust them. The box
         // [w_lo^2, w_hi^2] is finite (a square that overflows is refused like a non-finite
         // limit), which `finish` relies on (`fastmath::sqrt_of_finite`).
@@ -220,19 +212,31 @@ impl Allocator {
         let mut a = Self {
             airframe: *airframe,
             g,
-            g_pinv,
-            desat,
-            yaw_last,
-            m_thrust,
+            g_pinv: PseudoInverse::zeros(),
+            desat: PseudoInverse::zeros(),
+            yaw_last: false,
+            m_thrust: RotorVec::zeros(),
             rotor_count,
             u_min: w_lo * w_lo,
             u_max: w_hi * w_hi,
             thrust_lo_n: 0.0,
             thrust_hi_n: 0.0,
-            full_rank: authority != Authority::None,
+            full_rank: false,
             mask,
-            authority,
+            authority: Authority::None,
         };
+        let authority =
+            masked::masked_pseudo_inverse(&g, mask, rotor_count, &mut a.g_pinv, &mut a.desat);
+        // Every rotor healthy: the min-norm inverse's own columns (torque-free collective).
+        let all = mask == all_rotors_mask(rotor_count);
+        if all {
+            a.desat = a.g_pinv;
+        }
+        a.yaw_last = !all && authority == Authority::Full;
+        a.m_thrust = rotor_column(&a.desat, 0);
+        a.full_rank = authority != Authority::None;
+        a.authority = authority;
+        let m_thrust = a.m_thrust;
         let (lo, hi) = a.line_interval(&RotorVec::zeros(), &m_thrust);
         a.thrust_lo_n = lo;
         a.thrust_hi_n = hi;
@@ -290,95 +294,8 @@ impl Allocator {
             return self.finish(desired, &u, self.authority != Authority::Full);
         }
 
-        // 1. Thrust alone, clamped into what the collective direction can give.
-        let thrust_n = if self.thrust_lo_n <= self.thrust_hi_n {
-            fmin(fmax(w[0], self.thrust_lo_n), self.thrust_hi_n)
-        } else {
-            w[0]
-        };
-        let base: RotorVec = self.m_thrust * thrust_n;
-
-        // 2. Roll/pitch, scaled by alpha, with the collective shift closest to zero.
-        let rp: RotorVec = self.desat * Vector4::new(0.0, w[1], w[2], 0.0);
-        let shift_range = |alpha: Real| {
-            let trial: RotorVec = base + rp * alpha;
-            self.line_interval(&trial, &self.m_thrust)
-        };
-        let feasible = |alpha: Real| {
-            let (lo, hi) = shift_range(alpha);
-            lo <= hi
-        };
-        let alpha = if feasible(1.0) {
-            1.0
-        } else {
-            // Invariant: `ok` feasible (0 is, up to rounding, after step 1), `bad` not.
-            let (mut ok, mut bad): (Real, Real) = (0.0, 1.0);
-            for _ in 0..Real::MANTISSA_DIGITS {
-                let mid = 0.5 * (ok + bad);
-                if feasible(mid) {
-                    ok = mid;
-                } else {
-                    bad = mid;
-                }
-            }
-            ok
-        };
-        let mut with_rp = base;
-        if alpha > 0.0 {
-            with_rp += rp * alpha;
-        }
-        let (s_lo, s_hi) = shift_range(alpha);
-        let rp_shift = if s_lo <= s_hi {
-            fmin(fmax(0.0, s_lo), s_hi)
-        } else {
-            0.0
-        };
-
-        // 3. Yaw, scaled by beta. Thrust first: the shift closest to zero, between 0 and the
-        //    roll/pitch shift, for which some beta in [0, 1] fits (yaw can make room that
-        //    roll/pitch alone lacked); then the largest beta at that shift.
-        let yaw_dir = rotor_column(&self.desat, 3);
-        let yaw_of = |trial: &RotorVec| -> RotorVec {
-            if self.yaw_last {
-                // Yaw still missing after thrust/roll/pitch (which may have produced some).
-                yaw_dir * (w[3] - self.g.row(3).transpose().dot(trial))
-            } else {
-                yaw_dir * w[3]
-            }
-        };
-        let largest_beta = |shift: Real| {
-            let trial: RotorVec = with_rp + self.m_thrust * shift;
-            let (lo, hi) = self.line_interval(&trial, &yaw_of(&trial));
-            let (lo, hi) = (fmax(lo, 0.0), fmin(hi, 1.0));
-            if lo <= hi {
-                Some(hi)
-            } else {
-                None
-            }
-        };
-        let (shift, beta) = if let Some(beta) = largest_beta(0.0) {
-            (0.0, beta)
-        } else if let Some(beta_at_rp) = largest_beta(rp_shift) {
-            // Invariant: `ok` fits, `bad` does not; the fitting shifts form an interval.
-            let (mut ok, mut bad, mut beta) = (rp_shift, 0.0, beta_at_rp);
-            for _ in 0..Real::MANTISSA_DIGITS {
-                let mid = 0.5 * (ok + bad);
-                match largest_beta(mid) {
-                    Some(b) => (ok, beta) = (mid, b),
-                    None => bad = mid,
-                }
-            }
-            (ok, beta)
-        } else {
-            (rp_shift, 0.0)
-        };
-        let mut u = with_rp;
-        if shift != 0.0 {
-            u += self.m_thrust * shift;
-        }
-        if beta > 0.0 {
-            u += yaw_of(&u) * beta;
-        }
+        // 1.-3. Thrust, roll/pitch, yaw in priority order (module `saturated`).
+        let u = self.desaturate(&w);
 
         // 4. Clamp, sqrt, report.
         self.finish(desired, &u, true)
@@ -410,7 +327,9 @@ impl Allocator {
 
     /// The interval [s_lo, s_hi] of s for which `base + s dir` is within the box (widened by a
     /// rounding tolerance) for every rotor; empty (s_lo > s_hi) if there is none or a value is not
-    /// finite.
+    /// finite. Out of line: it runs on the saturated path and at configure only, never on a
+    /// feasible tick, and inlined it was five copies (docs/embedded.md, "Flash (H14l)").
+    #[inline(never)]
     fn line_interval(&self, base: &RotorVec, dir: &RotorVec) -> (Real, Real) {
         const EMPTY: (Real, Real) = (Real::INFINITY, Real::NEG_INFINITY);
         let tol = BOX_TOL_REL * self.u_max;
@@ -442,12 +361,15 @@ impl Allocator {
         (s_lo, s_hi)
     }
 
-    /// A request that cannot be served: all rotors at w_min.
+    /// A request that cannot be served: all rotors at w_min. Out of line (a non-finite request
+    /// or no healthy rotor: never a flying tick).
+    #[inline(never)]
     fn refuse(&self, desired: &Wrench) -> Allocation {
         let mut omega_rad_s = [0.0; MAX_ROTORS];
+        let w_min = crate::fastmath::sqrt(self.u_min);
         for (i, omega) in omega_rad_s.iter_mut().enumerate().take(self.rotor_count) {
             if self.healthy(i) {
-                *omega = crate::fastmath::sqrt(self.u_min);
+                *omega = w_min;
             }
         }
         self.report(desired, omega_rad_s, true)
