@@ -8,6 +8,10 @@
 #   step <= 5,000 instructions in flight, tilted, mean, for quad-x and octo-x: always on);
 #   with OCTOLINK_EMBEDDED_TARGETS=enforce, also if issue 14's other budgets are not met (flash
 #   <= 96 KiB at opt-level 3 and <= 64 KiB at "s"): not met yet, see docs/embedded.md.
+# The "core" configuration (`--no-default-features`: no EKF, no mission executor, no geofence,
+# no parameter descriptions; docs/embedded.md, "Flash (H14m)") is built and flown on QEMU too
+# (its flights and its step and stack budgets must pass); its flash is printed against the same
+# budgets, met / NOT MET, not enforced.
 # The board builds use the `embedded` profile (Cargo.toml: release + fat LTO, one codegen unit,
 # abort) and, for the opt-level "s" flash figure and its link-time panic check, `embedded-s`.
 # Flash = .vector_table + .text + .rodata (+ .data's load image) of the link-check build (no panic
@@ -25,6 +29,8 @@ rustup target add thumbv7em-none-eabihf >/dev/null
 
 echo "-- host: the example's flight in f32"
 cargo run --quiet --release -p firmware-f32 --example embedded_flight
+echo "-- host: the example's flight in f32, core configuration (--no-default-features)"
+cargo run --quiet --release -p firmware-f32 --no-default-features --example embedded_flight
 
 echo "-- QEMU mps2-an386 (Cortex-M4F), -icount shift=0, profile embedded (opt-level 3)"
 log="$(mktemp)"
@@ -38,6 +44,18 @@ grep -q "^embedded_flight: flights PASS" "$log" || { echo "embedded flight FAILE
 grep -q "^embedded_flight: enforced budgets .* PASS" "$log" ||
   { echo "an enforced budget (control-loop or start-up stack, or step instructions) is exceeded"; exit 1; }
 
+echo "-- QEMU mps2-an386, profile embedded, core configuration (--no-default-features)"
+core_log="$(mktemp)"
+trap 'rm -f "$log" "$core_log"' EXIT
+set +e
+OCTOLINK_PANIC_REPORT=1 timeout 300 cargo run --quiet --profile embedded -p firmware-f32 \
+  --no-default-features --target thumbv7em-none-eabihf --example embedded_flight | tee "$core_log"
+set -e
+grep -q "^embedded_flight: flights PASS" "$core_log" ||
+  { echo "embedded flight FAILED (core configuration)"; exit 1; }
+grep -q "^embedded_flight: enforced budgets .* PASS" "$core_log" ||
+  { echo "an enforced budget is exceeded (core configuration)"; exit 1; }
+
 # Flash of an ELF, bytes: .vector_table + .text + .rodata + .data (its load image: the static
 # vehicle's initial value, copied to RAM at reset).
 flash_of() {
@@ -48,22 +66,25 @@ flash_of() {
     awk '$1 ~ /^\.(vector_table|text|rodata|data)$/ { print $1, $5 }')
   echo "$total"
 }
-# The additional configuration of a minimal board (default features off: no parameter
-# descriptions); printed, no budget: the headline figures below are the full core (built after
-# it, so the ELFs left in target/ are the full core's).
-echo "-- profile embedded, --no-default-features (a minimal board's configuration)"
-cargo build --quiet --profile embedded --no-default-features -p firmware-f32 \
-  --target thumbv7em-none-eabihf --example embedded_flight ||
-  { echo "a panic path survives in the embedded build without default features"; exit 1; }
-echo "flash (embedded, --no-default-features): $(flash_of \
-  "${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf/embedded/examples/embedded_flight") B (no budget)"
-
 # Flash budgets, bytes (issue 14), per profile. A profile listed in FLASH_ENFORCED fails the run
 # when over its budget; the others are printed (and fail only with OCTOLINK_EMBEDDED_TARGETS=
 # enforce). None is met yet (docs/embedded.md, "Flash"): add a profile here once it is.
 declare -A FLASH_BUDGET_B=([embedded]=$((96 * 1024)) [embedded-s]=$((64 * 1024)))
 FLASH_ENFORCED=""
 flash_unmet=0
+# The core configuration first (printed, not enforced), so that the ELFs left in target/ are the
+# full build's.
+for profile in embedded embedded-s; do
+  echo "-- link-time check, profile $profile, core configuration (--no-default-features)"
+  cargo build --quiet --profile "$profile" --no-default-features -p firmware-f32 \
+    --target thumbv7em-none-eabihf --example embedded_flight ||
+    { echo "a panic path survives in the embedded core build, profile $profile"; exit 1; }
+  elf="${CARGO_TARGET_DIR:-target}/thumbv7em-none-eabihf/$profile/examples/embedded_flight"
+  flash_b=$(flash_of "$elf")
+  budget_b=${FLASH_BUDGET_B[$profile]}
+  if [ "$flash_b" -le "$budget_b" ]; then verdict=met; else verdict="NOT MET"; fi
+  echo "flash ($profile, core): $flash_b B, budget $budget_b B: $verdict (not enforced)"
+done
 for profile in embedded embedded-s; do
   echo "-- link-time check, profile $profile: no panic path may survive (the default panic handler is an undefined symbol)"
   cargo build --quiet --profile "$profile" -p firmware-f32 --target thumbv7em-none-eabihf \

@@ -2,7 +2,8 @@
 //!
 //! The "flight software" of Octolink: control allocation, reference generation, the control stack
 //! ([`control`]: geometric SE(3) and RPY controllers, momentum-based wrench estimator), the
-//! flight-mode commander, missions, parameters, and [`vehicle::Vehicle`] tying them together. It is `#![no_std]`, allocates nothing, and never reads a clock:
+//! flight-mode commander, missions (feature `mission`), the geofence (`geofence`), the onboard
+//! EKF (`ekf`), parameters, and [`vehicle::Vehicle`] tying them together. It is `#![no_std]`, allocates nothing, and never reads a clock:
 //! callers pass `now`/`dt`. It knows nothing of MAVLink or sockets.
 //!
 //! Conventions (see `docs/architecture.md`): world frame NED (z down), body frame FRD, SI units.
@@ -39,9 +40,18 @@ pub mod airframe;
 pub mod allocation;
 pub mod commander;
 pub mod control;
+#[cfg(feature = "ekf")]
 pub mod estimation;
+/// Without the `ekf` feature the estimator is left out: only the pre-flight failure type the
+/// commander's context names stays (never produced: the vehicle flies on the state it is given).
+#[cfg(not(feature = "ekf"))]
+pub mod estimation {
+    mod fail;
+    pub use fail::EstimatorFail;
+}
 pub mod fastmath;
 pub mod geofence;
+#[cfg(feature = "mission")]
 pub mod mission;
 pub mod params;
 pub mod sensors;

@@ -2,20 +2,20 @@
 
 use firmware::commander::*;
 use firmware::params::{ParamId, Params};
-use firmware::Vec3;
 
 mod common;
 use common::commander_sim::Sim;
 use common::DT;
 
 #[test]
+#[cfg(feature = "geofence")]
 fn geofence_breach_holds() {
     let mut p = Params::new();
     p.set_id(ParamId::GfMaxHorDist, 10.0).unwrap();
     let mut s = Sim::with_params(p);
     s.take_off();
     s.request(Request::Reposition {
-        pos_ned_m: Vec3::new(30.0, 0.0, -2.5),
+        pos_ned_m: firmware::Vec3::new(30.0, 0.0, -2.5),
         yaw_rad: None,
         speed_m_s: None,
     })

@@ -1,6 +1,8 @@
 //! The onboard estimator driven directly with synthetic, seeded samples of a known trajectory
 //! (`common::sensor_sim`): convergence with ideal sensors, consistency (NEES), bias
 //! convergence, gating of outliers and NaN samples, GPS and baro loss, determinism.
+// The onboard EKF's tests: built with the feature `ekf` (default on).
+#![cfg(feature = "ekf")]
 
 mod common;
 

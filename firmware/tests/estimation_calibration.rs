@@ -2,6 +2,8 @@
 //! `firmware::estimation::Calibration`, PX4 `src/lib/sensor_calibration`): the correction itself,
 //! the identity that leaves the samples untouched, and the tilt an uncalibrated accelerometer
 //! bias puts into the estimate at rest (issue 18, "Why the attitude target is not met").
+// The onboard EKF's tests: built with the feature `ekf` (default on).
+#![cfg(feature = "ekf")]
 
 use firmware::estimation::{Calibration, Estimation};
 use firmware::params::{ParamType, Params};

@@ -1,6 +1,8 @@
 //! Magnetometer fusion modes (EKF2_MAG_TYPE, `firmware::estimation` `fuse_mag`): on the ground
 //! (automatic) the field corrects the heading only, in the air all three axes correct the tilt
 //! too, and a non-finite sample changes nothing.
+// The onboard EKF's tests: built with the feature `ekf` (default on).
+#![cfg(feature = "ekf")]
 
 use firmware::estimation::Ekf;
 use firmware::params::{ParamId, Params};

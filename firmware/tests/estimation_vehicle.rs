@@ -2,6 +2,8 @@
 //! `common::flight`, with seeded synthetic sensors: pre-arm checks waiting for the estimator,
 //! hover accuracy, and PX4's failsafes on a GPS loss (Hold -> Land, Position -> Altitude or Land
 //! per COM_POSCTL_NAVL), landing on the baro height.
+// The onboard EKF's tests: built with the feature `ekf` (default on).
+#![cfg(feature = "ekf")]
 
 mod common;
 
@@ -218,6 +220,7 @@ fn baro_loss_in_flight_holds_altitude_on_gps_height() {
 }
 
 #[test]
+#[cfg(feature = "mission")]
 fn gps_loss_mid_mission_lands() {
     use common::mission_sim::wp;
     use firmware::mission::{MissionItem, MissionPlan};

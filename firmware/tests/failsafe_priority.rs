@@ -30,13 +30,7 @@ macro_rules! ctx {
                 gcs_heartbeat_s: $s.gcs_heartbeat_s,
                 ..Sensors::default()
             },
-            // GF_MAX_* (no zones), as the vehicle evaluates it each step.
-            geofence: firmware::geofence::Geofence::new().status(
-                &$s.params,
-                $s.c.home_ned_m(),
-                &$s.state.pos_ned_m,
-                &$s.state.vel_ned_m_s,
-            ),
+            geofence: common::commander_sim::fence_status(&$s.params, $s.c.home_ned_m(), &$s.state),
             ..Context::new(&$s.state, &$s.params)
         }
     };
@@ -152,6 +146,7 @@ fn more_severe_action_overrides_a_milder_one() {
 }
 
 #[test]
+#[cfg(feature = "geofence")] // GF_MAX_HOR_DIST, GF_ACTION
 fn user_takeover_then_new_failsafe_applies_again() {
     let mut s = Sim::new(params(&[
         (ParamId::GfMaxHorDist, 10.0),
@@ -177,6 +172,7 @@ fn user_takeover_then_new_failsafe_applies_again() {
 }
 
 #[test]
+#[cfg(feature = "geofence")] // GF_MAX_HOR_DIST, GF_ACTION
 fn no_failsafe_acts_while_disarmed() {
     let mut s = Sim::new(params(&[
         (ParamId::ComLowBatAct, 2.0),

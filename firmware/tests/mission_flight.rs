@@ -1,6 +1,8 @@
 //! Mission executor tests: golden event sequences of whole missions flown through the commander by
 //! a synthetic vehicle that follows the guidance perfectly (tests/common), and the executor's
 //! reactions to mode changes, set-current and clearing.
+// The mission executor's tests: built with the feature `mission` (default on).
+#![cfg(feature = "mission")]
 
 use firmware::commander::*;
 use firmware::mission::*;

@@ -1,6 +1,8 @@
 //! Mission items beyond waypoints (docs/mission-items.md): validation codes of each, and each
 //! flown through the commander by the synthetic vehicle of tests/common (loiter unlimited and to
 //! altitude, CONDITION_DELAY, ROI, DO_SET_HOME, camera triggering, RTL_TYPE 1 via DO_LAND_START).
+// The mission executor's tests: built with the feature `mission` (default on).
+#![cfg(feature = "mission")]
 
 use firmware::commander::*;
 use firmware::mission::*;

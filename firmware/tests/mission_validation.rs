@@ -1,5 +1,7 @@
 //! Mission tests: upload-time validation (which [`ItemError`] each bad item gets; the link's
 //! MAV_MISSION_* codes are tested in `sitl::mavlink::px4`).
+// The mission executor's tests: built with the feature `mission` (default on).
+#![cfg(feature = "mission")]
 
 use firmware::mission::*;
 use firmware::Real;

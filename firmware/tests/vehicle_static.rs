@@ -4,7 +4,8 @@
 //! (quad-x and octo-x), also on a vehicle that flew and held a mission before, and that an
 //! unconfigured static vehicle is usable (steps, commands nothing) until it is configured.
 
-use firmware::commander::{FlightMode, Request};
+use firmware::commander::Request;
+#[cfg(feature = "mission")]
 use firmware::mission::{Altitude, Mission, MissionItem, MissionPlan};
 use firmware::params::ParamId;
 use firmware::state::VehicleState;
@@ -90,6 +91,7 @@ fn empty_then_configure_flies_like_new_quad_and_octo() {
 }
 
 /// A mission of `n` waypoints at 3 m.
+#[cfg(feature = "mission")]
 fn waypoints(n: usize) -> MissionPlan {
     let mut plan = MissionPlan::new();
     for i in 0..n {
@@ -109,6 +111,7 @@ fn waypoints(n: usize) -> MissionPlan {
 }
 
 #[test]
+#[cfg(feature = "mission")]
 fn configure_drops_what_the_vehicle_held_before() {
     // A quad that flew, armed in the air, with a mission loaded; configured again as an octo
     // (estimator on), it must fly exactly like a new octo.
@@ -126,7 +129,7 @@ fn configure_drops_what_the_vehicle_held_before() {
     );
     assert_eq!(v.mission(), &Mission::new());
     assert!(!v.commander().armed());
-    assert_eq!(v.commander().mode(), FlightMode::Hold);
+    assert_eq!(v.commander().mode(), firmware::commander::FlightMode::Hold);
     assert_same_flight(
         flight_with(octo_model(), Vehicle::new(octo_model(), estimator_params())),
         flight_with(octo_model(), v),
@@ -135,6 +138,7 @@ fn configure_drops_what_the_vehicle_held_before() {
 }
 
 #[test]
+#[cfg(feature = "mission")]
 fn mission_reset_equals_a_new_mission() {
     let mut m = Mission::new();
     m.replace(&waypoints(9), 3);
@@ -147,6 +151,7 @@ fn mission_reset_equals_a_new_mission() {
 }
 
 #[test]
+#[cfg(feature = "mission")]
 fn reboot_keeps_the_mission_and_restarts_the_rest() {
     let mut f = Flight::new(quad_model(), params(&[]));
     f.v.mission_mut().replace(&waypoints(3), 11);

@@ -293,10 +293,13 @@ fn main() -> ! {
             " EXCEEDED"
         });
     l.send(&mut console);
-    l.str("stack used by the control loop on the onboard EKF (EKF2_EN = 1, no budget): ")
-        .num(u64::from(ekf_loop_stack_b))
-        .str(" bytes");
-    l.send(&mut console);
+    // No EKF flight in a core built without the EKF (feature `ekf`).
+    if cfg!(feature = "ekf") {
+        l.str("stack used by the control loop on the onboard EKF (EKF2_EN = 1, no budget): ")
+            .num(u64::from(ekf_loop_stack_b))
+            .str(" bytes");
+        l.send(&mut console);
+    }
     l.str("stack used at start-up (Vehicle::configure on the static): ")
         .num(u64::from(init_stack_b))
         .str(" bytes, budget ")

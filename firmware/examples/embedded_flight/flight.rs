@@ -137,9 +137,12 @@ pub fn flight_params(ekf: bool) -> Params {
     // In range by the parameter table; a refusal would show up as a failed hold.
     let _ = p.set_id(ParamId::OctEstEn, 1.0);
     let _ = p.set_id(ParamId::OctEstComp, 1.0);
+    #[cfg(feature = "ekf")]
     if ekf {
         let _ = p.set_id(ParamId::Ekf2En, 1.0);
     }
+    #[cfg(not(feature = "ekf"))]
+    let _ = ekf; // no EKF flight without the feature `ekf` (`crate::flight`)
     p
 }
 

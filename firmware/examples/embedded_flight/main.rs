@@ -27,8 +27,8 @@ use firmware::airframe::Airframe;
 use firmware::vehicle::VehicleModel;
 use firmware::{Mat3, Vec3};
 
-/// How many flights [`flight`] has.
-pub const FLIGHT_COUNT: usize = 3;
+/// How many flights [`flight`] has (the EKF flight only with the feature `ekf`).
+pub const FLIGHT_COUNT: usize = if cfg!(feature = "ekf") { 3 } else { 2 };
 
 /// Flight `i` of the example (name, model, EKF2_EN): PX4's quad-x (the Iris, 1.5 kg) and an
 /// octo-x (2.5 kg) on the true state (issue 14's budgets), then the quad-x on the onboard EKF;
@@ -53,7 +53,9 @@ pub fn flight(i: usize) -> Option<(&'static str, Option<VehicleModel>, bool)> {
             }),
             false,
         )),
-        // Issue 18: the onboard EKF's cost per tick, fed the model's ideal sensor samples.
+        // Issue 18: the onboard EKF's cost per tick, fed the model's ideal sensor samples (a
+        // core built without the EKF, feature `ekf` off, flies the two flights above only).
+        #[cfg(feature = "ekf")]
         2 => Some(("quad-x+ekf2", Some(quad()), true)),
         _ => None,
     }

@@ -19,6 +19,7 @@ mod buffer;
 mod calibration;
 mod checks;
 mod ekf;
+mod fail;
 mod fuse;
 mod fuse_aux;
 mod fuse_gps;
@@ -28,11 +29,12 @@ mod status;
 
 pub use buffer::DELAY_BUFFER_LEN;
 pub use calibration::Calibration;
-pub use checks::{EstimatorFail, PositionValidity, POS_FS_EPH_M};
+pub use checks::{PositionValidity, POS_FS_EPH_M};
 pub use ekf::{
     Cov, Ekf, Nominal, StateVec, GPS_CHECK_PASS_S, I_BA, I_BB, I_BG, I_P, I_TH, I_V,
     NOAID_TIMEOUT_S, N_STATES, PREDICT_PERIOD_S, RESET_TIMEOUT_S,
 };
+pub use fail::EstimatorFail;
 pub use status::{flags, EstimatorStatus, Innovations};
 
 use crate::params::Params;

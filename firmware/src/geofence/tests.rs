@@ -1,6 +1,7 @@
 //! Geometry, builder, status and Return-destination tests.
 
 use super::*;
+use crate::geofence::*;
 use crate::params::Params;
 
 fn v(pts: &[(Real, Real)]) -> [Vec2; 8] {
@@ -115,6 +116,7 @@ fn square(b: &mut GeofenceBuilder, command: u16, c: Vec2, half: Real) -> Result<
 }
 
 #[test]
+#[cfg(feature = "mission")]
 fn builder_refusals_and_codes() {
     use crate::mission::ItemError;
     let mut b = GeofenceBuilder::new();
@@ -302,6 +304,7 @@ fn return_goes_to_the_closest_safe_point() {
 }
 
 #[test]
+#[cfg(feature = "mission")]
 fn mission_feasibility_finds_the_first_item_outside() {
     use crate::mission::{Altitude, MissionItem, MissionPlan};
     let wp = |n: Real, e: Real| MissionItem::Waypoint {

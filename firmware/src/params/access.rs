@@ -5,11 +5,11 @@ use super::{ParamId, Params};
 use crate::{Real, Vec3};
 
 impl Params {
-    fn real(&self, id: ParamId) -> Real {
+    pub(super) fn real(&self, id: ParamId) -> Real {
         self.real_of(id)
     }
 
-    fn int(&self, id: ParamId) -> i32 {
+    pub(super) fn int(&self, id: ParamId) -> i32 {
         self.int_of(id)
     }
 
@@ -153,21 +153,9 @@ impl Params {
     pub fn bat_emergen_thr(&self) -> Real {
         self.real(ParamId::BatEmergenThr)
     }
-    /// GF_ACTION (see its description for the values).
-    pub fn gf_action(&self) -> i32 {
-        self.int(ParamId::GfAction)
-    }
-    /// GF_MAX_HOR_DIST, m; 0 disables.
-    pub fn gf_max_hor_dist_m(&self) -> Real {
-        self.real(ParamId::GfMaxHorDist)
-    }
-    /// GF_MAX_VER_DIST, m; 0 disables.
-    pub fn gf_max_ver_dist_m(&self) -> Real {
-        self.real(ParamId::GfMaxVerDist)
-    }
-    /// GF_PREDICT: test the predicted stopping point instead of the position.
-    pub fn gf_predict(&self) -> bool {
-        self.int(ParamId::GfPredict) != 0
+    /// COM_POSCTL_NAVL: 0 Altitude (Stabilized without height), 1 Land (Terminate without height).
+    pub fn com_posctl_navl(&self) -> i32 {
+        self.real_of(ParamId::ComPosctlNavl) as i32
     }
     /// RTL_TYPE (0 home or closest rally point; see its description).
     pub fn rtl_type(&self) -> i32 {

@@ -1,4 +1,4 @@
-//! Typed access to the onboard estimator's parameters (PX4's EKF2_* and COM_POSCTL_NAVL), in SI
+//! Typed access to the onboard estimator's parameters (PX4's EKF2_*; feature `ekf`), in SI
 //! units. Kept apart from `access` so the estimator work touches only its own file.
 
 use super::{ParamId, Params};
@@ -99,9 +99,5 @@ impl Params {
     /// EKF2_REQ_NSATS, satellites.
     pub fn ekf2_req_nsats(&self) -> u8 {
         self.real_of(ParamId::Ekf2ReqNsats) as u8
-    }
-    /// COM_POSCTL_NAVL: 0 Altitude (Stabilized without height), 1 Land (Terminate without height).
-    pub fn com_posctl_navl(&self) -> i32 {
-        self.real_of(ParamId::ComPosctlNavl) as i32
     }
 }

@@ -38,7 +38,9 @@ use core::fmt;
 mod access;
 mod cal;
 mod def;
+#[cfg(feature = "ekf")]
 mod ekf;
+mod fence;
 mod follow;
 mod table;
 

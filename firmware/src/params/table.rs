@@ -3,25 +3,59 @@
 
 use super::def::{ParamDef, ParamType};
 
+// The rows are normalised first (`@rows`, four or one at a time: the recursion stays far below
+// the default limit): each row gets its group's `cfg` (`#[cfg(feature = "x")] { rows }`: the
+// parameters of a part a board may leave out, docs/embedded.md) or `cfg(all())` (always), then
+// `@emit` writes the enum, the count and the table with each row's `cfg`.
 macro_rules! param_table {
-    ($( $id:ident = $name:literal, $ty:ident, $unit:literal, [$min:expr, $max:expr], $default:expr,
-        $desc:literal; )*) => {
+    (@rows [$($acc:tt)*]) => { param_table!(@emit $($acc)*); };
+    (@rows [$($acc:tt)*] #[$m:meta] { $( $id:ident = $name:literal, $ty:ident, $unit:literal,
+        [$min:expr, $max:expr], $default:expr, $desc:literal; )* } $($rest:tt)*) => {
+        param_table!(@rows [$($acc)* $( [$m] $id = $name, $ty, $unit, [$min, $max], $default,
+            $desc; )*] $($rest)*);
+    };
+    (@rows [$($acc:tt)*]
+        $w:ident = $wn:literal, $wt:ident, $wu:literal, [$wlo:expr, $whi:expr],
+        $wd:expr, $ws:literal;
+        $x:ident = $xn:literal, $xt:ident, $xu:literal, [$xlo:expr, $xhi:expr],
+        $xd:expr, $xs:literal;
+        $y:ident = $yn:literal, $yt:ident, $yu:literal, [$ylo:expr, $yhi:expr],
+        $yd:expr, $ys:literal;
+        $z:ident = $zn:literal, $zt:ident, $zu:literal, [$zlo:expr, $zhi:expr],
+        $zd:expr, $zs:literal;
+        $($rest:tt)*) => {
+        param_table!(@rows [$($acc)*
+            [cfg(all())] $w = $wn, $wt, $wu, [$wlo, $whi], $wd, $ws;
+            [cfg(all())] $x = $xn, $xt, $xu, [$xlo, $xhi], $xd, $xs;
+            [cfg(all())] $y = $yn, $yt, $yu, [$ylo, $yhi], $yd, $ys;
+            [cfg(all())] $z = $zn, $zt, $zu, [$zlo, $zhi], $zd, $zs;
+        ] $($rest)*);
+    };
+    (@rows [$($acc:tt)*]
+        $w:ident = $wn:literal, $wt:ident, $wu:literal, [$wlo:expr, $whi:expr],
+        $wd:expr, $ws:literal; $($rest:tt)*) => {
+        param_table!(@rows [$($acc)* [cfg(all())] $w = $wn, $wt, $wu, [$wlo, $whi], $wd, $ws;]
+            $($rest)*);
+    };
+    (@emit $( [$m:meta] $id:ident = $name:literal, $ty:ident, $unit:literal, [$min:expr, $max:expr],
+        $default:expr, $desc:literal; )*) => {
         /// Typed handle of a parameter; `id as usize` is its index in [`PARAM_DEFS`].
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
         #[repr(u8)]
         pub enum ParamId {
-            $( #[doc = $name] #[doc = ": "] #[doc = $desc] $id, )*
+            $( #[$m] #[doc = $name] #[doc = ": "] #[doc = $desc] $id, )*
         }
 
         impl ParamId {
             /// Every parameter, in table order.
-            pub const ALL: [ParamId; PARAM_COUNT] = [$( ParamId::$id ),*];
+            pub const ALL: [ParamId; PARAM_COUNT] = [$( #[$m] ParamId::$id ),*];
         }
 
         /// Number of parameters (MAVLink `param_count`).
-        pub const PARAM_COUNT: usize = [$( ParamId::$id ),*].len();
+        pub const PARAM_COUNT: usize = [$( #[$m] ParamId::$id ),*].len();
 
         const PARAM_TABLE: [ParamDef; PARAM_COUNT] = [$(
+            #[$m]
             ParamDef {
                 name: $name,
                 ty: ParamType::$ty,
@@ -33,6 +67,7 @@ macro_rules! param_table {
             },
         )*];
     };
+    ($($rows:tt)*) => { param_table!(@rows [] $($rows)*); };
 }
 
 param_table! {
@@ -111,14 +146,16 @@ param_table! {
     BatEmergenThr = "BAT_EMERGEN_THR", F32, "norm", [0.03, 0.1], 0.05,
         "Emergency battery: land (when COM_LOW_BAT_ACT is not 0).";
     // --- Geofence --------------------------------------------------------------------------------
-    GfAction = "GF_ACTION", I32, "", [0.0, 5.0], 2.0,
-        "Geofence breach action: 0 None, 1 Warning, 2 Hold, 3 Return, 4 Terminate, 5 Land.";
-    GfMaxHorDist = "GF_MAX_HOR_DIST", F32, "m", [0.0, 10000.0], 0.0,
-        "Maximum horizontal distance from home; 0 disables.";
-    GfMaxVerDist = "GF_MAX_VER_DIST", F32, "m", [0.0, 10000.0], 0.0,
-        "Maximum altitude above home; 0 disables.";
-    GfPredict = "GF_PREDICT", I32, "", [0.0, 1.0], 0.0,
-        "1: test the predicted stopping point (braking distance at MPC_ACC_HOR plus 0.2 s of travel) instead of the position, so the breach triggers before the fence (PX4, experimental, default off).";
+    #[cfg(feature = "geofence")] {
+        GfAction = "GF_ACTION", I32, "", [0.0, 5.0], 2.0,
+            "Geofence breach action: 0 None, 1 Warning, 2 Hold, 3 Return, 4 Terminate, 5 Land.";
+        GfMaxHorDist = "GF_MAX_HOR_DIST", F32, "m", [0.0, 10000.0], 0.0,
+            "Maximum horizontal distance from home; 0 disables.";
+        GfMaxVerDist = "GF_MAX_VER_DIST", F32, "m", [0.0, 10000.0], 0.0,
+            "Maximum altitude above home; 0 disables.";
+        GfPredict = "GF_PREDICT", I32, "", [0.0, 1.0], 0.0,
+            "1: test the predicted stopping point (braking distance at MPC_ACC_HOR plus 0.2 s of travel) instead of the position, so the breach triggers before the fence (PX4, experimental, default off).";
+    }
     // --- MAVLink ---------------------------------------------------------------------------------
     MavSysId = "MAV_SYS_ID", I32, "", [1.0, 255.0], 1.0,
         "MAVLink system id (the SITL sets 1 + instance).";
@@ -185,52 +222,54 @@ param_table! {
     CaFailureMode = "CA_FAILURE_MODE", I32, "", [0.0, 2.0], 1.0,
         "On a detected motor failure: 0 keep allocating to it (PX4 default), 1 remove it when the other rotors keep thrust, roll, pitch and yaw (hexa, octo), 2 remove it always (a quad gives up yaw).";
     // --- Onboard estimator (PX4 EKF2 names; docs/estimation.md) ----------------------------------
-    Ekf2En = "EKF2_EN", I32, "", [0.0, 1.0], 0.0,
-        "Onboard estimator: 0 fly on the true state (ideal sensors), 1 fly on the EKF estimate built from the raw sensor samples.";
-    Ekf2GyrNoise = "EKF2_GYR_NOISE", F32, "rad/s", [0.0001, 0.1], 0.015,
-        "Rate gyro noise for covariance prediction.";
-    Ekf2AccNoise = "EKF2_ACC_NOISE", F32, "m/s^2", [0.01, 1.0], 0.35,
-        "Accelerometer noise for covariance prediction.";
-    Ekf2GyrBNoise = "EKF2_GYR_B_NOISE", F32, "rad/s^2", [0.0, 0.01], 0.001,
-        "Process noise of the gyro bias random walk.";
-    Ekf2AccBNoise = "EKF2_ACC_B_NOISE", F32, "m/s^3", [0.0, 0.01], 0.003,
-        "Process noise of the accelerometer bias random walk.";
-    Ekf2BaroNoise = "EKF2_BARO_NOISE", F32, "m", [0.01, 15.0], 3.5,
-        "Barometric height measurement noise.";
-    Ekf2BaroGate = "EKF2_BARO_GATE", F32, "SD", [1.0, 10.0], 5.0,
-        "Gate of the barometric height innovation consistency check.";
-    Ekf2GpsPNoise = "EKF2_GPS_P_NOISE", F32, "m", [0.01, 10.0], 0.5,
-        "Lower bound of the GPS position noise (the receiver's eph/epv when larger).";
-    Ekf2GpsVNoise = "EKF2_GPS_V_NOISE", F32, "m/s", [0.01, 5.0], 0.3,
-        "GPS velocity measurement noise.";
-    Ekf2GpsPGate = "EKF2_GPS_P_GATE", F32, "SD", [1.0, 10.0], 5.0,
-        "Gate of the GPS position innovation consistency check.";
-    Ekf2GpsVGate = "EKF2_GPS_V_GATE", F32, "SD", [1.0, 10.0], 5.0,
-        "Gate of the GPS velocity innovation consistency check.";
-    Ekf2HeadNoise = "EKF2_HEAD_NOISE", F32, "rad", [0.01, 1.0], 0.3,
-        "Magnetic heading measurement noise.";
-    Ekf2HdgGate = "EKF2_HDG_GATE", F32, "SD", [1.0, 10.0], 2.6,
-        "Gate of the magnetic heading innovation consistency check.";
-    Ekf2RngNoise = "EKF2_RNG_NOISE", F32, "m", [0.01, 1.0], 0.1,
-        "Rangefinder measurement noise.";
-    Ekf2RngGate = "EKF2_RNG_GATE", F32, "SD", [1.0, 10.0], 5.0,
-        "Gate of the rangefinder innovation consistency check.";
-    Ekf2MagDecl = "EKF2_MAG_DECL", F32, "deg", [-180.0, 180.0], 0.0,
-        "Magnetic declination, used until the board gives the Earth field (SensorFrame.mag_ref_ned_gauss).";
-    Ekf2MagType = "EKF2_MAG_TYPE", I32, "", [0.0, 2.0], 0.0,
-        "Magnetometer fusion: 0 automatic (heading on the ground, 3-axis in the air), 1 heading only, 2 3-axis always (3-axis needs the board's Earth field).";
-    Ekf2MagNoise = "EKF2_MAG_NOISE", F32, "gauss", [0.001, 1.0], 0.05,
-        "Magnetometer 3-axis fusion: measurement noise per axis.";
-    Ekf2MagGate = "EKF2_MAG_GATE", F32, "SD", [1.0, 10.0], 3.0,
-        "Gate of the magnetometer 3-axis innovation consistency check.";
-    Ekf2HgtRef = "EKF2_HGT_REF", I32, "", [0.0, 1.0], 0.0,
-        "Height reference: 0 barometer (GPS height when the baro fails), 1 GPS (baro when the GPS fails).";
-    Ekf2ReqEph = "EKF2_REQ_EPH", F32, "m", [2.0, 100.0], 3.0,
-        "GPS check: largest horizontal accuracy (eph) to start or keep using the GPS.";
-    Ekf2ReqEpv = "EKF2_REQ_EPV", F32, "m", [2.0, 100.0], 5.0,
-        "GPS check: largest vertical accuracy (epv) to start or keep using the GPS.";
-    Ekf2ReqNsats = "EKF2_REQ_NSATS", I32, "", [4.0, 12.0], 6.0,
-        "GPS check: fewest satellites to start or keep using the GPS.";
+    #[cfg(feature = "ekf")] {
+        Ekf2En = "EKF2_EN", I32, "", [0.0, 1.0], 0.0,
+            "Onboard estimator: 0 fly on the true state (ideal sensors), 1 fly on the EKF estimate built from the raw sensor samples.";
+        Ekf2GyrNoise = "EKF2_GYR_NOISE", F32, "rad/s", [0.0001, 0.1], 0.015,
+            "Rate gyro noise for covariance prediction.";
+        Ekf2AccNoise = "EKF2_ACC_NOISE", F32, "m/s^2", [0.01, 1.0], 0.35,
+            "Accelerometer noise for covariance prediction.";
+        Ekf2GyrBNoise = "EKF2_GYR_B_NOISE", F32, "rad/s^2", [0.0, 0.01], 0.001,
+            "Process noise of the gyro bias random walk.";
+        Ekf2AccBNoise = "EKF2_ACC_B_NOISE", F32, "m/s^3", [0.0, 0.01], 0.003,
+            "Process noise of the accelerometer bias random walk.";
+        Ekf2BaroNoise = "EKF2_BARO_NOISE", F32, "m", [0.01, 15.0], 3.5,
+            "Barometric height measurement noise.";
+        Ekf2BaroGate = "EKF2_BARO_GATE", F32, "SD", [1.0, 10.0], 5.0,
+            "Gate of the barometric height innovation consistency check.";
+        Ekf2GpsPNoise = "EKF2_GPS_P_NOISE", F32, "m", [0.01, 10.0], 0.5,
+            "Lower bound of the GPS position noise (the receiver's eph/epv when larger).";
+        Ekf2GpsVNoise = "EKF2_GPS_V_NOISE", F32, "m/s", [0.01, 5.0], 0.3,
+            "GPS velocity measurement noise.";
+        Ekf2GpsPGate = "EKF2_GPS_P_GATE", F32, "SD", [1.0, 10.0], 5.0,
+            "Gate of the GPS position innovation consistency check.";
+        Ekf2GpsVGate = "EKF2_GPS_V_GATE", F32, "SD", [1.0, 10.0], 5.0,
+            "Gate of the GPS velocity innovation consistency check.";
+        Ekf2HeadNoise = "EKF2_HEAD_NOISE", F32, "rad", [0.01, 1.0], 0.3,
+            "Magnetic heading measurement noise.";
+        Ekf2HdgGate = "EKF2_HDG_GATE", F32, "SD", [1.0, 10.0], 2.6,
+            "Gate of the magnetic heading innovation consistency check.";
+        Ekf2RngNoise = "EKF2_RNG_NOISE", F32, "m", [0.01, 1.0], 0.1,
+            "Rangefinder measurement noise.";
+        Ekf2RngGate = "EKF2_RNG_GATE", F32, "SD", [1.0, 10.0], 5.0,
+            "Gate of the rangefinder innovation consistency check.";
+        Ekf2MagDecl = "EKF2_MAG_DECL", F32, "deg", [-180.0, 180.0], 0.0,
+            "Magnetic declination, used until the board gives the Earth field (SensorFrame.mag_ref_ned_gauss).";
+        Ekf2MagType = "EKF2_MAG_TYPE", I32, "", [0.0, 2.0], 0.0,
+            "Magnetometer fusion: 0 automatic (heading on the ground, 3-axis in the air), 1 heading only, 2 3-axis always (3-axis needs the board's Earth field).";
+        Ekf2MagNoise = "EKF2_MAG_NOISE", F32, "gauss", [0.001, 1.0], 0.05,
+            "Magnetometer 3-axis fusion: measurement noise per axis.";
+        Ekf2MagGate = "EKF2_MAG_GATE", F32, "SD", [1.0, 10.0], 3.0,
+            "Gate of the magnetometer 3-axis innovation consistency check.";
+        Ekf2HgtRef = "EKF2_HGT_REF", I32, "", [0.0, 1.0], 0.0,
+            "Height reference: 0 barometer (GPS height when the baro fails), 1 GPS (baro when the GPS fails).";
+        Ekf2ReqEph = "EKF2_REQ_EPH", F32, "m", [2.0, 100.0], 3.0,
+            "GPS check: largest horizontal accuracy (eph) to start or keep using the GPS.";
+        Ekf2ReqEpv = "EKF2_REQ_EPV", F32, "m", [2.0, 100.0], 5.0,
+            "GPS check: largest vertical accuracy (epv) to start or keep using the GPS.";
+        Ekf2ReqNsats = "EKF2_REQ_NSATS", I32, "", [4.0, 12.0], 6.0,
+            "GPS check: fewest satellites to start or keep using the GPS.";
+    }
     ComPosctlNavl = "COM_POSCTL_NAVL", I32, "", [0.0, 1.0], 0.0,
         "Position mode on loss of the position estimate: 0 Altitude (Stabilized without height), 1 Land (Terminate without height).";
     // --- Logging ----------------------------------------------------------------------------------

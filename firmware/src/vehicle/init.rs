@@ -10,9 +10,9 @@ use crate::airframe::{Airframe, MAX_ROTORS};
 use crate::allocation::{all_rotors_mask, Allocator};
 use crate::commander::{Commander, FailureDetector};
 use crate::control::ControlStack;
+#[cfg(feature = "ekf")]
 use crate::estimation::Estimation;
-use crate::geofence::{Geofence, RallyPoints};
-use crate::mission::Mission;
+use crate::geofence::RallyPoints;
 use crate::params::Params;
 use crate::MAT3_IDENTITY;
 
@@ -37,11 +37,13 @@ impl Vehicle {
             model: VehicleModel::UNCONFIGURED,
             params: Params::new(),
             commander: Commander::new(),
-            mission: Mission::new(),
-            geofence: Geofence::new(),
+            #[cfg(feature = "mission")]
+            mission: crate::mission::Mission::new(),
+            #[cfg(feature = "geofence")]
+            geofence: crate::geofence::Geofence::new(),
             rally: RallyPoints::new(),
-            feasibility_key: (0, 0),
-            fence_violation: None,
+            #[cfg(all(feature = "mission", feature = "geofence"))]
+            feasibility: super::parts::FenceFeasibility::NEW,
             allocator: Allocator::UNCONFIGURED,
             control: ControlStack::UNCONFIGURED,
             last_thrust_n: 0.0,
@@ -50,6 +52,7 @@ impl Vehicle {
             last_omega_cmd_rad_s: [0.0; MAX_ROTORS],
             last_step_s: None,
             dt_s: config::DEFAULT_DT_S,
+            #[cfg(feature = "ekf")]
             estimation: Estimation::new(),
         }
     }
@@ -91,15 +94,20 @@ impl Vehicle {
         self.restart_allocator();
         self.restart_control();
         self.commander = Commander::new();
-        self.feasibility_key = (0, 0);
-        self.fence_violation = None;
+        #[cfg(all(feature = "mission", feature = "geofence"))]
+        {
+            self.feasibility = super::parts::FenceFeasibility::NEW;
+        }
         self.last_thrust_n = 0.0;
         self.last_thrust_cmd_n = 0.0;
         self.detector = FailureDetector::new();
         self.last_omega_cmd_rad_s = [0.0; MAX_ROTORS];
         self.last_step_s = None;
         self.dt_s = config::DEFAULT_DT_S;
-        self.estimation = Estimation::new();
+        #[cfg(feature = "ekf")]
+        {
+            self.estimation = Estimation::new();
+        }
     }
 
     /// The allocator of the model's airframe, every rotor healthy.
@@ -126,8 +134,12 @@ impl Vehicle {
     /// No mission, no geofence, no rally points (out of line, like [`Self::restart`]).
     #[inline(never)]
     fn clear_storage(&mut self) {
+        #[cfg(feature = "mission")]
         self.mission.reset();
-        self.geofence = Geofence::new();
+        #[cfg(feature = "geofence")]
+        {
+            self.geofence = crate::geofence::Geofence::new();
+        }
         self.rally = RallyPoints::new();
     }
 }

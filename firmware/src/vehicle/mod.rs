@@ -28,9 +28,9 @@ use crate::commander::{
     Commander, Context, Event, FailureDetector, ManualInput, OffboardSetpoint, Refusal, Request,
 };
 use crate::control::{ControlStack, ControllerParams};
-use crate::estimation::{Estimation, EstimatorStatus};
-use crate::geofence::{FenceStatus, Geofence, RallyPoints};
-use crate::mission::Mission;
+#[cfg(feature = "ekf")]
+use crate::estimation::Estimation;
+use crate::geofence::{FenceStatus, RallyPoints};
 use crate::params::{ParamError, ParamType, ParamValue, Params};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
@@ -39,6 +39,7 @@ use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
 mod config;
 mod failures;
 mod init;
+mod parts;
 pub mod probe;
 mod step;
 
@@ -86,15 +87,17 @@ pub struct Vehicle {
     model: VehicleModel,
     params: Params,
     commander: Commander,
-    mission: Mission,
-    /// The geofence (`crate::geofence`), kept across reboots as PX4's dataman.
-    geofence: Geofence,
+    /// The mission executor (feature `mission`), kept across reboots.
+    #[cfg(feature = "mission")]
+    mission: crate::mission::Mission,
+    /// The geofence (`crate::geofence`, feature `geofence`), kept across reboots as PX4's dataman.
+    #[cfg(feature = "geofence")]
+    geofence: crate::geofence::Geofence,
     /// The rally points, kept across reboots.
     rally: RallyPoints,
-    /// (mission opaque id, fence opaque id) the feasibility below was computed for.
-    feasibility_key: (u32, u32),
-    /// First mission item outside the fence (`Geofence::first_violation`).
-    fence_violation: Option<usize>,
+    /// The mission's first item outside the fence, cached (features `mission` and `geofence`).
+    #[cfg(all(feature = "mission", feature = "geofence"))]
+    feasibility: parts::FenceFeasibility,
     allocator: Allocator,
     control: ControlStack<VEHICLE_MAX_ESTIMATOR_ORDER>,
     last_thrust_n: Real,
@@ -110,7 +113,8 @@ pub struct Vehicle {
     last_step_s: Option<Real>,
     /// Control period measured between the last two steps, s (the estimator's T_s).
     dt_s: Real,
-    /// The onboard state estimator (EKF2_EN) and the estimate the vehicle flies on.
+    /// The onboard state estimator (EKF2_EN, feature `ekf`) and the estimate the vehicle flies on.
+    #[cfg(feature = "ekf")]
     estimation: Estimation,
 }
 
@@ -147,23 +151,6 @@ impl Vehicle {
     /// The control stack (controller kind, estimator configuration, compensation share).
     pub fn control(&self) -> &ControlStack<VEHICLE_MAX_ESTIMATOR_ORDER> {
         &self.control
-    }
-
-    /// The state estimate the flight software flies on (NED relative to home, FRD body): the EKF's
-    /// with EKF2_EN = 1, else the true state of the last step.
-    pub fn estimate(&self) -> &VehicleState {
-        self.estimation.estimate()
-    }
-
-    /// Health of the estimate (ESTIMATOR_STATUS, pre-arm checks); [`EstimatorStatus::ideal`]
-    /// while EKF2_EN = 0.
-    pub fn estimator_status(&self) -> &EstimatorStatus {
-        self.estimation.status()
-    }
-
-    /// The estimator (the filter itself: biases, covariance, alignment), for logs and tests.
-    pub fn estimation(&self) -> &Estimation {
-        &self.estimation
     }
 
     /// Flight termination latched (motors off until [`Self::reboot`]).
@@ -234,8 +221,7 @@ impl Vehicle {
 
     /// Take `p` as the new parameters (refusing an OCT_CTRL or EKF2_EN change in the air).
     fn apply_params(&mut self, p: Params) -> Result<(), ParamError> {
-        let reboot_param =
-            p.oct_ctrl() != self.params.oct_ctrl() || p.ekf2_en() != self.params.ekf2_en();
+        let reboot_param = p.oct_ctrl() != self.params.oct_ctrl() || self.ekf_en_changes(&p);
         if reboot_param && self.in_air() {
             return Err(ParamError::RefusedInFlight);
         }
@@ -260,28 +246,6 @@ impl Vehicle {
         &self.commander
     }
 
-    /// The mission executor (plan, current item, progress).
-    pub fn mission(&self) -> &Mission {
-        &self.mission
-    }
-
-    /// The mission executor, to replace or clear the mission, set the current item and drain
-    /// its progress events (the link's mission protocol).
-    pub fn mission_mut(&mut self) -> &mut Mission {
-        &mut self.mission
-    }
-
-    /// The geofence in force (zones north-east, m, local frame).
-    pub fn geofence(&self) -> &Geofence {
-        &self.geofence
-    }
-
-    /// Replace the geofence (a validated one: `crate::geofence::GeofenceBuilder::finish`); takes
-    /// effect at the next step, in flight too.
-    pub fn set_geofence(&mut self, fence: Geofence) {
-        self.geofence = fence;
-    }
-
     /// The rally points (north-east, m, local frame).
     pub fn rally(&self) -> &RallyPoints {
         &self.rally
@@ -290,27 +254,6 @@ impl Vehicle {
     /// Replace the rally points; the next Return start uses them.
     pub fn set_rally(&mut self, rally: RallyPoints) {
         self.rally = rally;
-    }
-
-    /// The first mission item the fence does not allow (PX4's feasibility check); such a
-    /// mission is not valid. Recomputed when the mission or the fence changed.
-    pub fn mission_fence_violation(&mut self) -> Option<usize> {
-        let key = (self.mission.opaque_id(), self.geofence.opaque_id());
-        if key != self.feasibility_key {
-            self.feasibility_key = key;
-            self.fence_violation = self.geofence.first_violation(self.mission.plan());
-        }
-        self.fence_violation
-    }
-
-    /// The geofence verdict for `state` now (zones, GF_PREDICT, GF_MAX_* about home).
-    pub fn geofence_status(&self, state: &VehicleState) -> crate::geofence::FenceStatus {
-        self.geofence.status(
-            &self.params,
-            self.commander.home_ned_m(),
-            &state.pos_ned_m,
-            &state.vel_ned_m_s,
-        )
     }
 
     /// Next commander event (for STATUSTEXT), oldest first.
@@ -340,13 +283,9 @@ impl Vehicle {
         state: &VehicleState,
         sensors: &Sensors,
     ) -> Result<(), Refusal> {
-        let mission_valid = self.mission.is_valid() && self.mission_fence_violation().is_none();
-        let estimate = *self.estimation.estimate();
-        let state = if self.estimation.enabled() {
-            &estimate
-        } else {
-            state
-        };
+        let mission_valid = self.mission_valid();
+        let flown = self.flown_state(state);
+        let state = &flown;
         let ctx = context(
             &self.params,
             &self.model,
@@ -354,6 +293,7 @@ impl Vehicle {
             state,
             sensors,
             mission_valid,
+            #[cfg(feature = "ekf")]
             &self.estimation,
             self.geofence_status(state),
             &self.rally,
@@ -390,6 +330,9 @@ impl Vehicle {
 /// default context overwritten field by field, which on a board costs a clear and copies of
 /// its ~300 bytes each step). The caller's fields are passed one by one so that it borrows only
 /// the vehicle fields read here.
+/// `estimation` (feature `ekf`) is passed whole and read here: its facts computed by the callers
+/// put the pre-flight checks at each call site (~1.1 kB more flash at opt-level 3, measured).
+/// Without the EKF the position is valid and there is no pre-flight failure (as EKF2_EN = 0).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn context<'a>(
     params: &'a Params,
@@ -398,14 +341,19 @@ pub(super) fn context<'a>(
     state: &'a VehicleState,
     sensors: &Sensors,
     mission_valid: bool,
-    estimation: &Estimation,
+    #[cfg(feature = "ekf")] estimation: &Estimation,
     geofence: FenceStatus,
     rally: &'a RallyPoints,
 ) -> Context<'a> {
+    #[cfg(feature = "ekf")]
+    let (position_valid, estimator_fail) =
+        (estimation.position_valid(), estimation.preflight_fail());
+    #[cfg(not(feature = "ekf"))]
+    let (position_valid, estimator_fail) = (true, None);
     Context {
         state,
         params,
-        position_valid: estimation.position_valid(),
+        position_valid,
         thrust_to_weight: last_thrust_cmd_n / (model.mass_kg * GRAVITY_M_S2),
         hover_thrust: Vehicle::hover_fraction(model),
         // The raw samples and the ESC speeds are the estimators' and the failure detector's
@@ -421,6 +369,6 @@ pub(super) fn context<'a>(
         },
         geofence,
         rally,
-        estimator_fail: estimation.preflight_fail(),
+        estimator_fail,
     }
 }

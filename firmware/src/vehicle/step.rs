@@ -40,32 +40,39 @@ impl Vehicle {
         probe: &mut impl StageProbe,
     ) -> VehicleOutput {
         self.measure_period(now_s);
-        let landed = !self.in_air();
-        probe.enter(Some(Stage::Ekf));
-        self.estimation
-            .step(state, &sensors.raw, &self.params, landed);
-        probe.enter(Some(Stage::Commander));
-        if let (Some(started), true) = (self.estimation.gnss_transition(), self.commander.armed()) {
-            self.commander.report(if started {
-                crate::commander::Event::GnssFusionStarted
-            } else {
-                crate::commander::Event::GnssFusionStopped
-            });
-        }
-        // With EKF2_EN = 1 everything below flies on the estimate (`docs/estimation.md`); with
-        // EKF2_EN = 0 the estimate is `state` itself, flown without a copy.
+        // The onboard EKF (feature `ekf`). With EKF2_EN = 1 everything below flies on the
+        // estimate (`docs/estimation.md`); with EKF2_EN = 0, or without the EKF, on `state`
+        // itself, flown without a copy.
+        #[cfg(feature = "ekf")]
         let estimate;
-        let state = if self.estimation.enabled() {
-            estimate = *self.estimation.estimate();
-            &estimate
-        } else {
-            state
+        #[cfg(feature = "ekf")]
+        let state = {
+            let landed = !self.in_air();
+            probe.enter(Some(Stage::Ekf));
+            self.estimation
+                .step(state, &sensors.raw, &self.params, landed);
+            probe.enter(Some(Stage::Commander));
+            if let (Some(started), true) =
+                (self.estimation.gnss_transition(), self.commander.armed())
+            {
+                self.commander.report(if started {
+                    crate::commander::Event::GnssFusionStarted
+                } else {
+                    crate::commander::Event::GnssFusionStopped
+                });
+            }
+            if self.estimation.enabled() {
+                estimate = *self.estimation.estimate();
+                &estimate
+            } else {
+                state
+            }
         };
-        let mission_valid = self.mission.is_valid() && self.mission_fence_violation().is_none();
+        let mission_valid = self.mission_valid();
         let geofence = self.geofence_status(state);
         // The context borrows the parameters in place (no per-step copy of `Params`); it is
         // built again, identically, where a failure action needs it after `&mut self` calls.
-        // Field by field, so that it borrows only `params`, `model` and `estimation`.
+        // Field by field, so that it borrows only `params`, `model`, `estimation` and `rally`.
         macro_rules! ctx_of {
             ($v:expr) => {
                 context(
@@ -75,6 +82,7 @@ impl Vehicle {
                     state,
                     sensors,
                     mission_valid,
+                    #[cfg(feature = "ekf")]
                     &$v.estimation,
                     geofence,
                     &$v.rally,
@@ -86,6 +94,7 @@ impl Vehicle {
         }
         let guidance = {
             let ctx = ctx_of!(self);
+            #[cfg(feature = "mission")]
             self.mission.update(now_s, &mut self.commander, &ctx);
             let dt_s = self.commander.update_state(now_s, &ctx);
             probe.enter(Some(Stage::Reference));

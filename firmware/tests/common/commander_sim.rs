@@ -25,16 +25,30 @@ macro_rules! ctx {
                 rotor_speed_rad_s: None,
                 raw: Default::default(),
             },
-            // GF_MAX_* (no zones), as the vehicle evaluates it each step.
-            geofence: firmware::geofence::Geofence::new().status(
-                &$s.params,
-                $s.c.home_ned_m(),
-                &$s.state.pos_ned_m,
-                &$s.state.vel_ned_m_s,
-            ),
+            geofence: fence_status(&$s.params, $s.c.home_ned_m(), &$s.state),
             ..Context::new(&$s.state, &$s.params)
         }
     };
+}
+
+/// GF_MAX_* (no zones), as the vehicle evaluates it each step.
+#[cfg(feature = "geofence")]
+pub fn fence_status(
+    p: &Params,
+    home_ned_m: Option<Vec3>,
+    s: &VehicleState,
+) -> firmware::geofence::FenceStatus {
+    firmware::geofence::Geofence::new().status(p, home_ned_m, &s.pos_ned_m, &s.vel_ned_m_s)
+}
+
+/// No breach: the core without the fence (feature `geofence` off).
+#[cfg(not(feature = "geofence"))]
+pub fn fence_status(
+    _: &Params,
+    _: Option<Vec3>,
+    _: &VehicleState,
+) -> firmware::geofence::FenceStatus {
+    firmware::geofence::FenceStatus::default()
 }
 
 /// A commander plus a synthetic vehicle that tracks whatever the guidance says.

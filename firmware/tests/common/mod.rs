@@ -9,6 +9,7 @@
 pub mod allocation;
 pub mod commander_sim;
 pub mod flight;
+#[cfg(feature = "mission")]
 pub mod mission_sim;
 pub mod sensor_sim;
 
