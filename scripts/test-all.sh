@@ -31,6 +31,10 @@ step "embedded example: the f32 core flies quad-x and octo-x on QEMU mps2-an386 
 # OCTOLINK_EMBEDDED_TARGETS=enforce once met (docs/embedded.md says which are not).
 scripts/embedded-qemu.sh
 
+step "the core's optional parts (ekf, mission, geofence): every combination builds for the board; the core without them passes its tests"
+scripts/check-features.sh --quick
+cargo test --release -p firmware --no-default-features --test core_features
+
 step "cargo test (unit, property, closed-loop seed reproductions, CLI)"
 cargo test --workspace --release
 
