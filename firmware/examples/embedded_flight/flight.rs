@@ -63,9 +63,9 @@ impl StageStats {
         self.steps += 1;
     }
 
-    /// Mean of a sum over the measured steps.
+    /// Mean of a sum over the measured steps (rounded down).
     pub fn mean(&self, sum: u64) -> u64 {
-        sum / u64::from(self.steps.max(1))
+        div_rem(sum, self.steps.max(1)).0
     }
 }
 
@@ -316,9 +316,9 @@ impl Line {
         let mut n = n;
         loop {
             i -= 1;
-            let (q, r) = div_rem_10(n);
+            let (q, r) = div_rem(n, 10);
             if let Some(d) = digits.get_mut(i) {
-                *d = b'0' + r;
+                *d = b'0' + r as u8;
             }
             n = q;
             if n == 0 || i == 0 {
@@ -345,11 +345,21 @@ impl Line {
     }
 }
 
-/// (`n / 10`, `n % 10`), out of line: inlined, opt-level 3 unrolled [`Line::num`]'s digit loop
-/// with a 64-bit division by 10 in each pass (1.6 kB).
+/// (`n / d`, `n % d`) for `d` > 0, by shift and subtract on 32-bit halves: the binary has no
+/// 64-bit division routine (compiler_builtins' `u64_div_rem`, 864 B at opt-level "s"; H14n).
+/// Out of line; a few thousand instructions a call, only while the report prints.
 #[inline(never)]
-fn div_rem_10(n: u64) -> (u64, u8) {
-    (n / 10, (n % 10) as u8)
+fn div_rem(n: u64, d: u32) -> (u64, u32) {
+    let (mut q, mut r) = (0u64, 0u64);
+    for bit in (0..64).rev() {
+        r = (r << 1) | ((n >> bit) & 1);
+        q <<= 1;
+        if r >= u64::from(d) {
+            r -= u64::from(d);
+            q |= 1;
+        }
+    }
+    (q, r as u32)
 }
 
 /// Print the figures of `report` for `name`; whether the budgets hold (always true when the

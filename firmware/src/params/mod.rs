@@ -68,11 +68,27 @@ impl ParamValue {
         }
     }
 
+    /// The value of type `ty` whose 32-bit wire value is `bits` (see [`ParamValue::bits`]).
+    pub const fn from_bits(ty: ParamType, bits: u32) -> Self {
+        match ty {
+            ParamType::F32 => ParamValue::F32(f32::from_bits(bits)),
+            ParamType::I32 => ParamValue::I32(bits as i32),
+        }
+    }
+
     /// The value as `f64`, exact (what the link and the table's ranges use).
-    pub fn as_f64(self) -> f64 {
+    pub const fn as_f64(self) -> f64 {
         match self {
             ParamValue::F32(v) => v as f64,
             ParamValue::I32(v) => v as f64,
+        }
+    }
+
+    /// The 32-bit wire value (PX4's `param_value_u`): the bits of the `f32` or of the `i32`.
+    pub fn bits(self) -> u32 {
+        match self {
+            ParamValue::F32(v) => v.to_bits(),
+            ParamValue::I32(v) => v as u32,
         }
     }
 
@@ -82,6 +98,15 @@ impl ParamValue {
         match self {
             ParamValue::F32(v) => v as Real,
             ParamValue::I32(v) => v as Real,
+        }
+    }
+}
+
+impl fmt::Display for ParamValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ParamValue::F32(v) => v.fmt(f),
+            ParamValue::I32(v) => v.fmt(f),
         }
     }
 }
@@ -104,14 +129,6 @@ impl Default for Params {
     }
 }
 
-/// The stored bits of `v`, a value `def.check` accepted (so an `I32` is integral and in range).
-const fn encode(def: &ParamDef, v: f64) -> u32 {
-    match def.ty {
-        ParamType::F32 => (v as f32).to_bits(),
-        ParamType::I32 => (v as i32) as u32,
-    }
-}
-
 impl Params {
     /// All parameters at their defaults.
     /// A `const fn` (a `static` vehicle starts with them, `Vehicle::empty`).
@@ -119,8 +136,7 @@ impl Params {
         let mut bits = [0; PARAM_COUNT];
         let mut i = 0;
         while i < PARAM_COUNT {
-            let d = &PARAM_DEFS[i];
-            bits[i] = encode(d, d.stored_default());
+            bits[i] = PARAM_DEFS[i].default_bits();
             i += 1;
         }
         Self { bits }
@@ -144,10 +160,7 @@ impl Params {
     /// Exact wire value of the parameter at `index`.
     pub fn value(&self, index: usize) -> Option<ParamValue> {
         let (b, d) = (*self.bits.get(index)?, PARAM_DEFS.get(index)?);
-        Some(match d.ty {
-            ParamType::F32 => ParamValue::F32(f32::from_bits(b)),
-            ParamType::I32 => ParamValue::I32(b as i32),
-        })
+        Some(ParamValue::from_bits(d.ty, b))
     }
 
     /// Value of the parameter at `index`, at the core's precision (see [`ParamValue::real`]).
@@ -180,20 +193,18 @@ impl Params {
         ty: ParamType,
     ) -> Result<Real, ParamError> {
         let def = PARAM_DEFS.get(index).ok_or(ParamError::UnknownName)?;
-        // A no-op in the f64 core, a widening in the f32 one.
-        #[allow(clippy::useless_conversion)]
-        let stored = def.check(f64::from(value), ty)?;
-        self.bits[index] = encode(def, stored);
-        Ok(stored as Real)
+        let stored = def.check_as(value, ty)?;
+        self.bits[index] = stored.bits();
+        Ok(stored.real())
     }
 
     /// Set the parameter at `index` from its exact wire value (the link's path: an `I32` beyond
     /// 2^24 stays exact in the f32 core); the same rules as [`Params::set`].
     pub fn set_value(&mut self, index: usize, value: ParamValue) -> Result<ParamValue, ParamError> {
         let def = PARAM_DEFS.get(index).ok_or(ParamError::UnknownName)?;
-        let stored = def.check(value.as_f64(), value.ty())?;
-        self.bits[index] = encode(def, stored);
-        Ok(self.value(index).unwrap_or(value))
+        let stored = def.check_value(value)?;
+        self.bits[index] = stored.bits();
+        Ok(stored)
     }
 
     /// Set the parameter `id` with its own type (scenario files, tests); see [`Params::set`].
@@ -203,8 +214,7 @@ impl Params {
 
     /// Put the parameter `id` back to its default.
     pub fn reset(&mut self, id: ParamId) {
-        let d = id.def();
-        self.bits[id as usize] = encode(d, d.stored_default());
+        self.bits[id as usize] = id.def().default_bits();
     }
 
     /// Put every parameter back to its default.
@@ -215,11 +225,7 @@ impl Params {
     /// An `F32` parameter at the core's precision (an `I32` one read this way is 0: the table
     /// decides the type; the accessors in `access` use the right one).
     fn real_of(&self, id: ParamId) -> Real {
-        let b = self.bits[id as usize];
-        match id.def().ty {
-            ParamType::F32 => f32::from_bits(b) as Real,
-            ParamType::I32 => (b as i32) as Real,
-        }
+        ParamValue::from_bits(id.def().ty, self.bits[id as usize]).real()
     }
 
     /// An `I32` parameter.
@@ -241,11 +247,11 @@ pub fn write_markdown<W: fmt::Write>(w: &mut W) -> fmt::Result {
             "| `{}` | {} | {} | {} | {} | {} | {} |",
             d.name,
             d.ty.name(),
-            d.unit,
-            d.min,
-            d.max,
-            d.default,
-            d.description
+            d.unit(),
+            d.min_value(),
+            d.max_value(),
+            d.default_value(),
+            d.description()
         )?;
     }
     Ok(())
@@ -281,9 +287,9 @@ mod tests {
     fn descriptions_follow_the_feature() {
         for d in PARAM_DEFS.iter() {
             if cfg!(feature = "param-descriptions") {
-                assert!(d.description.len() > 5, "{}", d.name);
+                assert!(d.description().len() > 5, "{}", d.name);
             } else {
-                assert!(d.description.is_empty(), "{}", d.name);
+                assert!(d.description().is_empty(), "{}", d.name);
             }
             assert!(!d.name.is_empty());
         }
@@ -297,7 +303,7 @@ mod tests {
             assert!(v.is_finite());
             // The stored default passes its own check (what a GCS reads, it can write back).
             assert_eq!(d.check(v, d.ty), Ok(v), "{}", d.name);
-            assert!(d.min < d.max, "{}", d.name);
+            assert!(d.min() < d.max(), "{}", d.name);
         }
         assert_eq!(p.get(PARAM_COUNT), None);
     }
@@ -322,7 +328,7 @@ mod tests {
     #[test]
     fn gains_are_positive() {
         for d in PARAM_DEFS.iter().filter(|d| d.name.starts_with("OCT_K")) {
-            assert!(d.min > 0.0 && d.default > 0.0, "{}", d.name);
+            assert!(d.min() > 0.0 && d.stored_default() > 0.0, "{}", d.name);
         }
         let p = Params::new();
         assert!(p.oct_kp().iter().chain(p.oct_kv().iter()).all(|&k| k > 0.0));

@@ -1,7 +1,7 @@
 //! The parameter table: one row per parameter (name, wire type, unit, range, default,
 //! description), the typed handle [`ParamId`], and the compile-time checks of the table.
 
-use super::def::{ParamDef, ParamType};
+use super::def::{str_eq, ParamDef, ParamType};
 
 // The rows are normalised first (`@rows`, four or one at a time: the recursion stays far below
 // the default limit): each row gets its group's `cfg` (`#[cfg(feature = "x")] { rows }`: the
@@ -56,15 +56,7 @@ macro_rules! param_table {
 
         const PARAM_TABLE: [ParamDef; PARAM_COUNT] = [$(
             #[$m]
-            ParamDef {
-                name: $name,
-                ty: ParamType::$ty,
-                unit: $unit,
-                min: $min,
-                max: $max,
-                default: $default,
-                description: if cfg!(feature = "param-descriptions") { $desc } else { "" },
-            },
+            ParamDef::new($name, ParamType::$ty, $unit, $min, $max, $default, $desc),
         )*];
     };
     ($($rows:tt)*) => { param_table!(@rows [] $($rows)*); };
@@ -333,21 +325,6 @@ param_table! {
 /// The table itself, in index order (MAVLink `param_index`).
 pub static PARAM_DEFS: [ParamDef; PARAM_COUNT] = PARAM_TABLE;
 
-const fn str_eq(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    if a.len() != b.len() {
-        return false;
-    }
-    let mut i = 0;
-    while i < a.len() {
-        if a[i] != b[i] {
-            return false;
-        }
-        i += 1;
-    }
-    true
-}
-
 // Compile-time checks of the table: a bad row does not build.
 const _: () = {
     assert!(PARAM_COUNT <= u8::MAX as usize);
@@ -369,17 +346,9 @@ const _: () = {
             k += 1;
         }
         assert!(
-            d.min <= d.default && d.default <= d.max,
+            d.min() <= d.stored_default() && d.stored_default() <= d.max(),
             "default out of range"
         );
-        if let ParamType::I32 = d.ty {
-            assert!(
-                (d.default as i64) as f64 == d.default,
-                "I32 default not integral"
-            );
-            assert!((d.min as i64) as f64 == d.min && (d.max as i64) as f64 == d.max);
-            assert!(d.min >= i32::MIN as f64 && d.max <= i32::MAX as f64);
-        }
         let mut j = i + 1;
         while j < PARAM_COUNT {
             assert!(

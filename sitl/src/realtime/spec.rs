@@ -243,7 +243,9 @@ impl VehicleDescription {
             let d = id.def();
             let now = params.get_id(id);
             if now == d.stored_default() && scale.is_finite() && scale > 0.0 {
-                params.set_id(id, (now * scale).clamp(d.min, d.max)).ok();
+                params
+                    .set_id(id, (now * scale).clamp(d.min(), d.max()))
+                    .ok();
             }
         }
         params

@@ -28,15 +28,7 @@ const fn def(
     max: f64,
     description: &'static str,
 ) -> ParamDef {
-    ParamDef {
-        name,
-        ty,
-        unit,
-        min,
-        max,
-        default: 0.0,
-        description,
-    }
+    ParamDef::new(name, ty, unit, min, max, 0.0, description)
 }
 
 /// Largest wind component accepted, m/s (so |wind| <= 43 m/s, inside the plant's
@@ -106,7 +98,7 @@ pub const MAX_MAG_OFFSET_GAUSS: f64 = 2.0;
 
 /// [`def`] with a default other than 0.
 const fn def_d(d: ParamDef, default: f64) -> ParamDef {
-    ParamDef { default, ..d }
+    d.with_default(default)
 }
 
 /// The SITL's table, in index order (defaults 0: no wind, no payload, no wrench, failure
@@ -162,7 +154,7 @@ impl Default for SimParams {
     fn default() -> Self {
         let mut values = [0.0; SIM_PARAM_COUNT];
         for (v, d) in values.iter_mut().zip(SIM_PARAM_DEFS.iter()) {
-            *v = d.default;
+            *v = d.stored_default();
         }
         Self {
             values,
@@ -295,7 +287,7 @@ mod tests {
             assert!(d.name.len() <= 16 && !d.name.is_empty(), "{}", d.name);
             assert_eq!(SimParams::index_of(d.name), Some(i));
             assert_eq!(Params::index_of(d.name), None, "{} in both", d.name);
-            assert!(d.min <= d.default && d.default <= d.max);
+            assert!(d.min() <= d.stored_default() && d.stored_default() <= d.max());
         }
         for (i, id) in [
             SimParamId::WindN,
