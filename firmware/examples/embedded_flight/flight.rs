@@ -162,6 +162,8 @@ pub fn fly<C: Counter>(
     counter: &mut C,
     ekf: bool,
 ) -> FlightReport {
+    // No EKF flight without the feature `ekf`: the sensor samples then stay out of the binary.
+    let ekf = cfg!(feature = "ekf") && ekf;
     let mut plant = Plant::new(model, Vec3::new(2.0, 0.0, 0.0));
     let mut t_s: Real = 0.0;
     let mut report = FlightReport {
