@@ -15,7 +15,7 @@ use common::flight::{params, quad_model, Flight};
 
 /// Whether a parameter whose name starts with `prefix` is in the table.
 fn has_prefix(prefix: &str) -> bool {
-    PARAM_DEFS.iter().any(|d| d.name.starts_with(prefix))
+    PARAM_DEFS.iter().any(|d| d.name().starts_with(prefix))
 }
 
 #[test]
@@ -38,7 +38,7 @@ fn parameters_are_in_the_table_exactly_with_their_part() {
     }
     // The indices stay dense and in table order (MAVLink param_index).
     for (i, d) in PARAM_DEFS.iter().enumerate() {
-        assert_eq!(Params::index_of(d.name), Some(i));
+        assert_eq!(Params::index_of(d.name()), Some(i));
     }
 }
 

@@ -175,11 +175,11 @@ fn order_and_pole_change_in_flight_without_jump() {
         (ParamId::OctEstPole, 5.0),
     ] {
         let def = id.def();
-        f.v.set_param(def.name, value, def.ty).unwrap();
+        f.v.set_param(def.name(), value, def.ty).unwrap();
         let (dthrust, dforce) = max_jumps(&mut f, 1.0);
-        println!("{} = {value}: max step of thrust {dthrust:e} N, estimate {dforce:e} N (steady {steady_thrust:e}, {steady_force:e})", def.name);
-        assert!(dthrust < 1e-3, "{}: thrust stepped {dthrust} N", def.name);
-        assert!(dforce < 1e-3, "{}: estimate stepped {dforce} N", def.name);
+        println!("{} = {value}: max step of thrust {dthrust:e} N, estimate {dforce:e} N (steady {steady_thrust:e}, {steady_force:e})", def.name());
+        assert!(dthrust < 1e-3, "{}: thrust stepped {dthrust} N", def.name());
+        assert!(dforce < 1e-3, "{}: estimate stepped {dforce} N", def.name());
     }
     let cfg = f.v.control().estimator_config().unwrap();
     assert_eq!((cfg.order, cfg.pole_rad_s), (1, 5.0));

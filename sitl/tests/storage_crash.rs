@@ -22,7 +22,7 @@ fn set(k: f64) -> Params {
     let mut p = Params::new();
     for i in 0..Params::count() {
         let d = Params::def(i).expect("index in range");
-        if d.ty == ParamType::F32 && d.name != "MAV_SYS_ID" {
+        if d.ty == ParamType::F32 && d.name() != "MAV_SYS_ID" {
             let v = d.min() + (d.max() - d.min()) * k / 16.0;
             p.set_index(i, v, d.ty).expect("in range");
         }

@@ -50,8 +50,12 @@ const fn unit_index(unit: &str) -> u8 {
 }
 
 /// `a == b`, usable in constants.
-pub(super) const fn str_eq(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
+const fn str_eq(a: &str, b: &str) -> bool {
+    bytes_eq(a.as_bytes(), b.as_bytes())
+}
+
+/// `a == b`, usable in constants.
+pub(super) const fn bytes_eq(a: &[u8], b: &[u8]) -> bool {
     if a.len() != b.len() {
         return false;
     }
@@ -72,8 +76,9 @@ struct Description(#[cfg(feature = "param-descriptions")] &'static str);
 /// One row of the parameter table. Build it with [`ParamDef::new`]; read it with the accessors.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParamDef {
-    /// Name, ASCII, 1..=16 characters (the MAVLink `param_id` width).
-    pub name: &'static str,
+    /// Name, ASCII, 1..=16 characters (the MAVLink `param_id` width), NUL-padded as on the wire:
+    /// 16 bytes in the row instead of a pointer, a length and the bytes elsewhere.
+    name: [u8; NAME_LEN],
     /// Smallest accepted value (inclusive), wire bits (`f32` bits for `F32`, `i32` for `I32`).
     min: u32,
     /// Largest accepted value (inclusive), wire bits.
@@ -84,7 +89,33 @@ pub struct ParamDef {
     pub ty: ParamType,
     /// Index in [`UNITS`].
     unit: u8,
+    /// Bytes of `name` used, 1..=16.
+    name_len: u8,
     description: Description,
+}
+
+/// Longest parameter name, bytes (MAVLink `param_id`).
+pub const NAME_LEN: usize = 16;
+
+/// `name` as a row stores it: 1..=16 ASCII bytes, NUL-padded (longer, empty or non-ASCII
+/// names do not build).
+const fn name_bytes(name: &str) -> [u8; NAME_LEN] {
+    let b = name.as_bytes();
+    assert!(
+        !b.is_empty() && b.len() <= NAME_LEN,
+        "parameter name empty or longer than 16"
+    );
+    let mut out = [0; NAME_LEN];
+    let mut i = 0;
+    while i < b.len() {
+        assert!(
+            b[i].is_ascii_graphic(),
+            "parameter name not printable ASCII"
+        );
+        out[i] = b[i];
+        i += 1;
+    }
+    out
 }
 
 /// The wire bits of `v` for type `ty` (an `F32` rounded to `f32`, an `I32` truncated: the table
@@ -121,7 +152,8 @@ impl ParamDef {
         #[cfg(not(feature = "param-descriptions"))]
         let _ = description;
         let d = Self {
-            name,
+            name: name_bytes(name),
+            name_len: name.len() as u8,
             min: bits_of(ty, min),
             max: bits_of(ty, max),
             default: 0,
@@ -144,6 +176,25 @@ impl ParamDef {
             default: bits_of(self.ty, default),
             ..self
         }
+    }
+
+    /// Name, ASCII, 1..=16 characters (the MAVLink `param_id` width).
+    pub fn name(&self) -> &str {
+        // ASCII by construction (`name_bytes`), so never "".
+        core::str::from_utf8(self.name_bytes()).unwrap_or("")
+    }
+
+    /// The name's bytes (1..=16, no padding): compare these to look a name up, no UTF-8 check.
+    pub const fn name_bytes(&self) -> &[u8] {
+        match self.name.split_at_checked(self.name_len as usize) {
+            Some((used, _)) => used,
+            None => &self.name,
+        }
+    }
+
+    /// The name as MAVLink's `param_id` carries it: NUL-padded to 16 bytes.
+    pub const fn param_id(&self) -> [u8; NAME_LEN] {
+        self.name
     }
 
     /// Unit ("m", "m/s", "deg", "s", "norm" for 0..1 fractions, "" for enums and counts).
@@ -381,6 +432,10 @@ mod tests {
         assert_eq!(REAL.check(f64::NAN, t), Err(ParamError::NotFinite));
         assert_eq!(REAL.check(0.0, ParamType::I32), Err(ParamError::WrongType));
         assert_eq!(REAL.unit(), "m");
+        assert_eq!((REAL.name(), REAL.name_bytes()), ("T_REAL", &b"T_REAL"[..]));
+        assert_eq!(&REAL.param_id()[..7], b"T_REAL\0");
+        let long = ParamDef::new("SIXTEEN_CHARS_XY", ParamType::F32, "", 0.0, 1.0, 0.0, "");
+        assert_eq!(long.name(), "SIXTEEN_CHARS_XY");
         assert_eq!(REAL.stored_default(), 0.5);
         assert_eq!(REAL.with_default(-1.0).stored_default(), -1.0);
     }

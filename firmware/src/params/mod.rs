@@ -154,7 +154,9 @@ impl Params {
 
     /// Index of the parameter called `name` (exact match, as PX4's `param_find`).
     pub fn index_of(name: &str) -> Option<usize> {
-        PARAM_DEFS.iter().position(|d| d.name == name)
+        PARAM_DEFS
+            .iter()
+            .position(|d| d.name_bytes() == name.as_bytes())
     }
 
     /// Exact wire value of the parameter at `index`.
@@ -245,7 +247,7 @@ pub fn write_markdown<W: fmt::Write>(w: &mut W) -> fmt::Result {
         writeln!(
             w,
             "| `{}` | {} | {} | {} | {} | {} | {} |",
-            d.name,
+            d.name(),
             d.ty.name(),
             d.unit(),
             d.min_value(),
@@ -264,12 +266,15 @@ mod tests {
     #[test]
     fn names_are_short_unique_and_indexed() {
         for (i, d) in PARAM_DEFS.iter().enumerate() {
-            assert!(!d.name.is_empty() && d.name.len() <= 16, "{}", d.name);
-            assert_eq!(Params::index_of(d.name), Some(i));
-            assert_eq!(ParamId::from_index(i).map(|id| id.def().name), Some(d.name));
+            assert!(!d.name().is_empty() && d.name().len() <= 16, "{}", d.name());
+            assert_eq!(Params::index_of(d.name()), Some(i));
+            assert_eq!(
+                ParamId::from_index(i).map(|id| id.def().name()),
+                Some(d.name())
+            );
             assert_eq!(ParamId::ALL[i] as usize, i);
             for e in &PARAM_DEFS[i + 1..] {
-                assert_ne!(d.name, e.name);
+                assert_ne!(d.name(), e.name());
             }
         }
         assert_eq!(Params::count(), PARAM_DEFS.len());
@@ -287,11 +292,11 @@ mod tests {
     fn descriptions_follow_the_feature() {
         for d in PARAM_DEFS.iter() {
             if cfg!(feature = "param-descriptions") {
-                assert!(d.description().len() > 5, "{}", d.name);
+                assert!(d.description().len() > 5, "{}", d.name());
             } else {
-                assert!(d.description().is_empty(), "{}", d.name);
+                assert!(d.description().is_empty(), "{}", d.name());
             }
-            assert!(!d.name.is_empty());
+            assert!(!d.name().is_empty());
         }
     }
 
@@ -302,8 +307,8 @@ mod tests {
             let v = p.value(i).unwrap().as_f64();
             assert!(v.is_finite());
             // The stored default passes its own check (what a GCS reads, it can write back).
-            assert_eq!(d.check(v, d.ty), Ok(v), "{}", d.name);
-            assert!(d.min() < d.max(), "{}", d.name);
+            assert_eq!(d.check(v, d.ty), Ok(v), "{}", d.name());
+            assert!(d.min() < d.max(), "{}", d.name());
         }
         assert_eq!(p.get(PARAM_COUNT), None);
     }
@@ -327,8 +332,8 @@ mod tests {
 
     #[test]
     fn gains_are_positive() {
-        for d in PARAM_DEFS.iter().filter(|d| d.name.starts_with("OCT_K")) {
-            assert!(d.min() > 0.0 && d.stored_default() > 0.0, "{}", d.name);
+        for d in PARAM_DEFS.iter().filter(|d| d.name().starts_with("OCT_K")) {
+            assert!(d.min() > 0.0 && d.stored_default() > 0.0, "{}", d.name());
         }
         let p = Params::new();
         assert!(p.oct_kp().iter().chain(p.oct_kv().iter()).all(|&k| k > 0.0));

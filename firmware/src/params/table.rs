@@ -1,7 +1,7 @@
 //! The parameter table: one row per parameter (name, wire type, unit, range, default,
 //! description), the typed handle [`ParamId`], and the compile-time checks of the table.
 
-use super::def::{str_eq, ParamDef, ParamType};
+use super::def::{bytes_eq, ParamDef, ParamType};
 
 // The rows are normalised first (`@rows`, four or one at a time: the recursion stays far below
 // the default limit): each row gets its group's `cfg` (`#[cfg(feature = "x")] { rows }`: the
@@ -331,11 +331,7 @@ const _: () = {
     let mut i = 0;
     while i < PARAM_COUNT {
         let d = &PARAM_TABLE[i];
-        assert!(
-            !d.name.is_empty() && d.name.len() <= 16,
-            "parameter name longer than 16"
-        );
-        let bytes = d.name.as_bytes();
+        let bytes = d.name_bytes();
         let mut k = 0;
         while k < bytes.len() {
             let c = bytes[k];
@@ -352,7 +348,7 @@ const _: () = {
         let mut j = i + 1;
         while j < PARAM_COUNT {
             assert!(
-                !str_eq(d.name, PARAM_TABLE[j].name),
+                !bytes_eq(d.name_bytes(), PARAM_TABLE[j].name_bytes()),
                 "duplicate parameter name"
             );
             j += 1;
@@ -379,6 +375,6 @@ impl ParamId {
         ParamId::ALL
             .iter()
             .copied()
-            .find(|id| id.def().name == name)
+            .find(|id| id.def().name_bytes() == name.as_bytes())
     }
 }

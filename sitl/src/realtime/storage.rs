@@ -157,7 +157,7 @@ impl VehicleStorage {
                 for i in 0..Params::count() {
                     if params.get(i) != self.saved.get(i) {
                         if let (Some(d), Some(v)) = (Params::def(i), params.get(i)) {
-                            w.parameter(d.name, d.ty == ParamType::I32, v);
+                            w.parameter(d.name(), d.ty == ParamType::I32, v);
                         }
                     }
                 }

@@ -90,7 +90,7 @@ pub fn encode(params: &Params) -> String {
         if defaults.get(i) == Some(v) {
             continue;
         }
-        let _ = writeln!(s, "{} {} {}", def.name, type_name(def.ty), v);
+        let _ = writeln!(s, "{} {} {}", def.name(), type_name(def.ty), v);
     }
     let crc = ::mavlink::calculate_crc(s.as_bytes(), 0);
     let _ = writeln!(s, "crc16 {crc:04x}");

@@ -165,7 +165,7 @@ pub fn param_hash(params: &Params, sim: &SimParams) -> u32 {
                 ParamType::F32 => (v as f32).to_le_bytes(),
                 ParamType::I32 => (v as i32).to_le_bytes(),
             };
-            Some((def.name, bytes))
+            Some((def.name(), bytes))
         })
         .collect();
     entries.sort_by_key(|e| e.0);
@@ -317,7 +317,7 @@ pub fn param_value(params: &Params, sim: &SimParams, index: usize) -> Option<Mav
         param_value,
         param_count: TOTAL_PARAM_COUNT as u16,
         param_index: index as u16,
-        param_id: def.name.into(),
+        param_id: def.name().into(),
         param_type,
     }))
 }

@@ -166,7 +166,7 @@ impl Default for SimParams {
 impl SimParams {
     /// Index in [`SIM_PARAM_DEFS`] of the parameter called `name`.
     pub fn index_of(name: &str) -> Option<usize> {
-        SIM_PARAM_DEFS.iter().position(|d| d.name == name)
+        SIM_PARAM_DEFS.iter().position(|d| d.name() == name)
     }
 
     /// Value at `index` of this table.
@@ -197,7 +197,7 @@ impl SimParams {
         let d = SIM_PARAM_DEFS
             .get(id as usize)
             .ok_or(ParamError::UnknownName)?;
-        self.set(d.name, value, d.ty)
+        self.set(d.name(), value, d.ty)
     }
 
     /// Counts accepted sets: the loop re-applies the disturbance when it moves.
@@ -284,9 +284,9 @@ mod tests {
     #[test]
     fn table_is_well_formed_and_names_unique_across_both_tables() {
         for (i, d) in SIM_PARAM_DEFS.iter().enumerate() {
-            assert!(d.name.len() <= 16 && !d.name.is_empty(), "{}", d.name);
-            assert_eq!(SimParams::index_of(d.name), Some(i));
-            assert_eq!(Params::index_of(d.name), None, "{} in both", d.name);
+            assert!(d.name().len() <= 16 && !d.name().is_empty(), "{}", d.name());
+            assert_eq!(SimParams::index_of(d.name()), Some(i));
+            assert_eq!(Params::index_of(d.name()), None, "{} in both", d.name());
             assert!(d.min() <= d.stored_default() && d.stored_default() <= d.max());
         }
         for (i, id) in [

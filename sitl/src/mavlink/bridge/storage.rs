@@ -76,7 +76,7 @@ fn apply(ctx: &mut LinkCtx, target: &Params) {
             continue;
         };
         if ctx.vehicle.params().get(i) != Some(v) {
-            let _ = ctx.vehicle.set_param(def.name, v, def.ty);
+            let _ = ctx.vehicle.set_param(def.name(), v, def.ty);
         }
     }
 }

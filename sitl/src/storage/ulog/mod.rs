@@ -80,7 +80,7 @@ impl UlogWriter {
             let (Some(def), Some(v)) = (Params::def(i), params.get(i)) else {
                 continue;
             };
-            head.extend(format::parameter(def.name, def.ty == ParamType::I32, v));
+            head.extend(format::parameter(def.name(), def.ty == ParamType::I32, v));
         }
         for t in topics {
             head.extend(msg(MsgType::Format, t.format_string().as_bytes()));
