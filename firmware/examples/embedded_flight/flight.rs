@@ -150,6 +150,19 @@ pub fn flight_params(ekf: bool) -> Params {
 /// Longest wait for arming to be accepted, steps (30 s: the EKF's GPS checks need 10 s).
 const ARM_WAIT_STEPS: u32 = 30_000;
 
+/// Send `req` to `vehicle` at `t_s` with the plant's state and its rotor and range-finder
+/// readings; whether it was accepted. Out of line: inlined at its four call sites it took
+/// ~120 bytes each (H14n).
+#[inline(never)]
+fn request(vehicle: &mut Vehicle, plant: &Plant, t_s: Real, req: Request) -> bool {
+    let sensors = Sensors {
+        alt_above_ground_m: Some(plant.alt_m().max(0.0)),
+        rotor_speed_rad_s: Some(plant.omega_rad_s),
+        ..Sensors::default()
+    };
+    vehicle.request(t_s, req, &plant.state, &sensors).is_ok()
+}
+
 /// A single flight of `vehicle` (built for `model`) against the model, in a 2 N north wind;
 /// with `ekf`, the board gives the model's ideal sensor samples every step
 /// ([`Plant::sensor_frame`]).
@@ -204,15 +217,6 @@ pub fn fly<C: Counter>(
             *t_s += DT_S;
             while vehicle.pop_event().is_some() {}
         };
-    let request = |vehicle: &mut Vehicle, plant: &Plant, t_s: Real, req: Request| {
-        let sensors = Sensors {
-            alt_above_ground_m: Some(plant.alt_m().max(0.0)),
-            rotor_speed_rad_s: Some(plant.omega_rad_s),
-            ..Sensors::default()
-        };
-        vehicle.request(t_s, req, &plant.state, &sensors).is_ok()
-    };
-
     for _ in 0..500 {
         tick(vehicle, &mut plant, &mut t_s, &mut report);
     }
