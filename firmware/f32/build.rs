@@ -6,7 +6,8 @@
 //!
 //! On a bare-metal target it also sets up the link of the embedded example
 //! (`../examples/embedded_flight/`, docs/embedded.md): `memory.x` (QEMU mps2-an386) on the
-//! linker's search path, cortex-m-rt's `link.x` as the script. `OCTOLINK_PANIC_REPORT=1` makes
+//! linker's search path with `device.x` (the board's interrupt handlers, for cortex-m-rt's
+//! `device` feature), cortex-m-rt's `link.x` as the script. `OCTOLINK_PANIC_REPORT=1` makes
 //! the example print a panic instead of failing the link on a panic path (to find the path).
 use std::fmt::Write as _;
 use std::path::Path;
@@ -47,7 +48,9 @@ fn main() {
 /// Link setup of the embedded example (module documentation); nothing on the host.
 fn embedded_example_link() {
     const MEMORY_X: &str = "../examples/embedded_flight/memory.x";
+    const DEVICE_X: &str = "../examples/embedded_flight/device.x";
     println!("cargo::rerun-if-changed={MEMORY_X}");
+    println!("cargo::rerun-if-changed={DEVICE_X}");
     println!("cargo::rerun-if-env-changed=OCTOLINK_PANIC_REPORT");
     println!("cargo::rustc-check-cfg=cfg(octolink_panic_report)");
     if std::env::var_os("OCTOLINK_PANIC_REPORT").is_some_and(|v| v == "1") {
@@ -60,6 +63,7 @@ fn embedded_example_link() {
         let out = std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR");
         let out = Path::new(&out);
         std::fs::copy(MEMORY_X, out.join("memory.x")).expect("the example's memory.x is readable");
+        std::fs::copy(DEVICE_X, out.join("device.x")).expect("the example's device.x is readable");
         println!("cargo::rustc-link-search={}", out.display());
         println!("cargo::rustc-link-arg-examples=-Tlink.x");
     }

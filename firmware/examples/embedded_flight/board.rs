@@ -73,6 +73,23 @@ impl Counter for SysTickCounter {
     }
 }
 
+/// External interrupts of the board: QEMU's mps2-an386 gives its NVIC 32 (`num-irq`, as the
+/// AN386 FPGA image). The vector table holds these, not the 240 (960 B of flash) cortex-m-rt
+/// reserves when no device crate provides them (H14n; cortex-m-rt's `device` feature).
+const IRQ_COUNT: usize = 32;
+
+extern "C" {
+    /// cortex-m-rt's default handler (a loop), `PROVIDE`d by its link.x.
+    fn DefaultHandler();
+}
+
+/// The interrupt part of the vector table, at `ORIGIN(FLASH) + 0x40` (cortex-m-rt's contract
+/// for a device crate's `__INTERRUPTS`). The example enables no interrupt, so every vector is
+/// the default handler.
+#[link_section = ".vector_table.interrupts"]
+#[no_mangle]
+static __INTERRUPTS: [unsafe extern "C" fn(); IRQ_COUNT] = [DefaultHandler; IRQ_COUNT];
+
 struct Semihosting(Option<cortex_m_semihosting::hio::HostStream>);
 
 impl Console for Semihosting {
