@@ -150,6 +150,20 @@ pub fn flight_params(ekf: bool) -> Params {
 /// Longest wait for arming to be accepted, steps (30 s: the EKF's GPS checks need 10 s).
 const ARM_WAIT_STEPS: u32 = 30_000;
 
+/// The raw sensor samples of a step: with `ekf`, the model's ideal ones
+/// ([`Plant::sensor_frame`]), else none. Without the feature `ekf` there is no EKF flight and the
+/// samples' code is not built: a run-time `ekf` captured by the step's closure kept it in the
+/// core's binary (1,284 B at opt-level "s"; H14n).
+#[inline(always)]
+fn raw_samples(plant: &Plant, ekf: bool) -> SensorFrame {
+    #[cfg(feature = "ekf")]
+    if ekf {
+        return plant.sensor_frame(DT_S);
+    }
+    let _ = (plant, ekf);
+    SensorFrame::default()
+}
+
 /// Send `req` to `vehicle` at `t_s` with the plant's state and its rotor and range-finder
 /// readings; whether it was accepted. Out of line: inlined at its four call sites it took
 /// ~120 bytes each (H14n).
@@ -175,8 +189,6 @@ pub fn fly<C: Counter>(
     counter: &mut C,
     ekf: bool,
 ) -> FlightReport {
-    // No EKF flight without the feature `ekf`: the sensor samples then stay out of the binary.
-    let ekf = cfg!(feature = "ekf") && ekf;
     let mut plant = Plant::new(model, Vec3::new(2.0, 0.0, 0.0));
     let mut t_s: Real = 0.0;
     let mut report = FlightReport {
@@ -192,11 +204,7 @@ pub fn fly<C: Counter>(
             let sensors = Sensors {
                 alt_above_ground_m: Some(plant.alt_m().max(0.0)),
                 rotor_speed_rad_s: Some(plant.omega_rad_s),
-                raw: if ekf {
-                    plant.sensor_frame(DT_S)
-                } else {
-                    SensorFrame::default()
-                },
+                raw: raw_samples(plant, ekf),
                 ..Sensors::default()
             };
             let mut probe = CountingProbe {

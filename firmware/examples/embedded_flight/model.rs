@@ -10,6 +10,7 @@ use firmware::airframe::Effectiveness;
 use firmware::airframe::MAX_ROTORS;
 use firmware::allocation::wrench_of_speeds;
 use firmware::fastmath::FastNorm;
+#[cfg(feature = "ekf")]
 use firmware::sensors::{BaroSample, GpsSample, ImuSample, MagSample, SensorFrame};
 use firmware::so3;
 use firmware::state::VehicleState;
@@ -19,6 +20,7 @@ use firmware::{Real, Vec3, GRAVITY_M_S2};
 /// Motor time constant, s.
 const MOTOR_TAU_S: Real = 0.02;
 /// The Earth's field at the model's home, NED, gauss (as `firmware/tests/common/sensor_sim.rs`).
+#[cfg(feature = "ekf")]
 const MAG_NED_GAUSS: Vec3 = Vec3::new(0.21, 0.018, 0.42);
 
 /// The simulated vehicle.
@@ -30,8 +32,10 @@ pub struct Plant {
     /// Constant external force, N, NED (wind).
     pub wind_ned_n: Vec3,
     /// Acceleration of the last step, NED, m/s^2 (0 on the ground): the IMU's specific force.
+    #[cfg_attr(not(feature = "ekf"), allow(dead_code))]
     accel_ned_m_s2: Vec3,
     /// Steps taken (the sensor schedule).
+    #[cfg_attr(not(feature = "ekf"), allow(dead_code))]
     steps: u32,
     mass_kg: Real,
     /// Diagonal of the inertia, FRD, kg m^2 (the example's airframes are symmetric).
@@ -106,8 +110,9 @@ impl Plant {
     }
 
     /// Ideal (noise-free, bias-free, no latency) sensor samples of the present state for the
-    /// onboard EKF: IMU every step (the last step's acceleration as specific force), baro and
+    /// onboard EKF (feature `ekf`: the example's EKF flight): IMU every step (the last step's acceleration as specific force), baro and
     /// mag at 50 Hz, GPS at 10 Hz, the schedule of `firmware/tests/common/sensor_sim.rs`.
+    #[cfg(feature = "ekf")]
     pub fn sensor_frame(&self, dt_s: Real) -> SensorFrame {
         let s = &self.state;
         let to_body = s.rot_frd_to_ned.transpose();
