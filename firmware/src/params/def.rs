@@ -308,7 +308,7 @@ macro_rules! set_float {
                 self as f32
             }
             fn int_part(self) -> Option<(i32, i8)> {
-                if !(self >= -2_147_483_648.0 && self < 2_147_483_648.0) {
+                if !(-2_147_483_648.0..2_147_483_648.0).contains(&self) {
                     return None;
                 }
                 let t = self as i32;
