@@ -63,9 +63,9 @@ impl StageStats {
         self.steps += 1;
     }
 
-    /// Mean of a sum over the measured steps.
+    /// Mean of a sum over the measured steps (rounded down).
     pub fn mean(&self, sum: u64) -> u64 {
-        sum / u64::from(self.steps.max(1))
+        div_rem(sum, self.steps.max(1)).0
     }
 }
 
@@ -150,6 +150,33 @@ pub fn flight_params(ekf: bool) -> Params {
 /// Longest wait for arming to be accepted, steps (30 s: the EKF's GPS checks need 10 s).
 const ARM_WAIT_STEPS: u32 = 30_000;
 
+/// The raw sensor samples of a step: with `ekf`, the model's ideal ones
+/// ([`Plant::sensor_frame`]), else none. Without the feature `ekf` there is no EKF flight and the
+/// samples' code is not built: a run-time `ekf` captured by the step's closure kept it in the
+/// core's binary (1,284 B at opt-level "s"; H14n).
+#[inline(always)]
+fn raw_samples(plant: &Plant, ekf: bool) -> SensorFrame {
+    #[cfg(feature = "ekf")]
+    if ekf {
+        return plant.sensor_frame(DT_S);
+    }
+    let _ = (plant, ekf);
+    SensorFrame::default()
+}
+
+/// Send `req` to `vehicle` at `t_s` with the plant's state and its rotor and range-finder
+/// readings; whether it was accepted. Out of line: inlined at its four call sites it took
+/// ~120 bytes each (H14n).
+#[inline(never)]
+fn request(vehicle: &mut Vehicle, plant: &Plant, t_s: Real, req: Request) -> bool {
+    let sensors = Sensors {
+        alt_above_ground_m: Some(plant.alt_m().max(0.0)),
+        rotor_speed_rad_s: Some(plant.omega_rad_s),
+        ..Sensors::default()
+    };
+    vehicle.request(t_s, req, &plant.state, &sensors).is_ok()
+}
+
 /// A single flight of `vehicle` (built for `model`) against the model, in a 2 N north wind;
 /// with `ekf`, the board gives the model's ideal sensor samples every step
 /// ([`Plant::sensor_frame`]).
@@ -177,11 +204,7 @@ pub fn fly<C: Counter>(
             let sensors = Sensors {
                 alt_above_ground_m: Some(plant.alt_m().max(0.0)),
                 rotor_speed_rad_s: Some(plant.omega_rad_s),
-                raw: if ekf {
-                    plant.sensor_frame(DT_S)
-                } else {
-                    SensorFrame::default()
-                },
+                raw: raw_samples(plant, ekf),
                 ..Sensors::default()
             };
             let mut probe = CountingProbe {
@@ -202,15 +225,6 @@ pub fn fly<C: Counter>(
             *t_s += DT_S;
             while vehicle.pop_event().is_some() {}
         };
-    let request = |vehicle: &mut Vehicle, plant: &Plant, t_s: Real, req: Request| {
-        let sensors = Sensors {
-            alt_above_ground_m: Some(plant.alt_m().max(0.0)),
-            rotor_speed_rad_s: Some(plant.omega_rad_s),
-            ..Sensors::default()
-        };
-        vehicle.request(t_s, req, &plant.state, &sensors).is_ok()
-    };
-
     for _ in 0..500 {
         tick(vehicle, &mut plant, &mut t_s, &mut report);
     }
@@ -316,9 +330,9 @@ impl Line {
         let mut n = n;
         loop {
             i -= 1;
-            let (q, r) = div_rem_10(n);
+            let (q, r) = div_rem(n, 10);
             if let Some(d) = digits.get_mut(i) {
-                *d = b'0' + r;
+                *d = b'0' + r as u8;
             }
             n = q;
             if n == 0 || i == 0 {
@@ -345,11 +359,21 @@ impl Line {
     }
 }
 
-/// (`n / 10`, `n % 10`), out of line: inlined, opt-level 3 unrolled [`Line::num`]'s digit loop
-/// with a 64-bit division by 10 in each pass (1.6 kB).
+/// (`n / d`, `n % d`) for `d` > 0, by shift and subtract on 32-bit halves: the binary has no
+/// 64-bit division routine (compiler_builtins' `u64_div_rem`, 864 B at opt-level "s"; H14n).
+/// Out of line; a few thousand instructions a call, only while the report prints.
 #[inline(never)]
-fn div_rem_10(n: u64) -> (u64, u8) {
-    (n / 10, (n % 10) as u8)
+fn div_rem(n: u64, d: u32) -> (u64, u32) {
+    let (mut q, mut r) = (0u64, 0u64);
+    for bit in (0..64).rev() {
+        r = (r << 1) | ((n >> bit) & 1);
+        q <<= 1;
+        if r >= u64::from(d) {
+            r -= u64::from(d);
+            q |= 1;
+        }
+    }
+    (q, r as u32)
 }
 
 /// Print the figures of `report` for `name`; whether the budgets hold (always true when the

@@ -28,15 +28,7 @@ const fn def(
     max: f64,
     description: &'static str,
 ) -> ParamDef {
-    ParamDef {
-        name,
-        ty,
-        unit,
-        min,
-        max,
-        default: 0.0,
-        description,
-    }
+    ParamDef::new(name, ty, unit, min, max, 0.0, description)
 }
 
 /// Largest wind component accepted, m/s (so |wind| <= 43 m/s, inside the plant's
@@ -106,7 +98,7 @@ pub const MAX_MAG_OFFSET_GAUSS: f64 = 2.0;
 
 /// [`def`] with a default other than 0.
 const fn def_d(d: ParamDef, default: f64) -> ParamDef {
-    ParamDef { default, ..d }
+    d.with_default(default)
 }
 
 /// The SITL's table, in index order (defaults 0: no wind, no payload, no wrench, failure
@@ -162,7 +154,7 @@ impl Default for SimParams {
     fn default() -> Self {
         let mut values = [0.0; SIM_PARAM_COUNT];
         for (v, d) in values.iter_mut().zip(SIM_PARAM_DEFS.iter()) {
-            *v = d.default;
+            *v = d.stored_default();
         }
         Self {
             values,
@@ -174,7 +166,7 @@ impl Default for SimParams {
 impl SimParams {
     /// Index in [`SIM_PARAM_DEFS`] of the parameter called `name`.
     pub fn index_of(name: &str) -> Option<usize> {
-        SIM_PARAM_DEFS.iter().position(|d| d.name == name)
+        SIM_PARAM_DEFS.iter().position(|d| d.name() == name)
     }
 
     /// Value at `index` of this table.
@@ -205,7 +197,7 @@ impl SimParams {
         let d = SIM_PARAM_DEFS
             .get(id as usize)
             .ok_or(ParamError::UnknownName)?;
-        self.set(d.name, value, d.ty)
+        self.set(d.name(), value, d.ty)
     }
 
     /// Counts accepted sets: the loop re-applies the disturbance when it moves.
@@ -292,10 +284,10 @@ mod tests {
     #[test]
     fn table_is_well_formed_and_names_unique_across_both_tables() {
         for (i, d) in SIM_PARAM_DEFS.iter().enumerate() {
-            assert!(d.name.len() <= 16 && !d.name.is_empty(), "{}", d.name);
-            assert_eq!(SimParams::index_of(d.name), Some(i));
-            assert_eq!(Params::index_of(d.name), None, "{} in both", d.name);
-            assert!(d.min <= d.default && d.default <= d.max);
+            assert!(d.name().len() <= 16 && !d.name().is_empty(), "{}", d.name());
+            assert_eq!(SimParams::index_of(d.name()), Some(i));
+            assert_eq!(Params::index_of(d.name()), None, "{} in both", d.name());
+            assert!(d.min() <= d.stored_default() && d.stored_default() <= d.max());
         }
         for (i, id) in [
             SimParamId::WindN,
