@@ -15,6 +15,7 @@ fn main() {
     println!("cargo::rustc-check-cfg=cfg(octolink_f32)");
     println!("cargo::rustc-cfg=octolink_f32");
     println!("cargo::rerun-if-changed=build.rs");
+    size_profile();
     embedded_example_link();
     let manifest = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
     let tests = Path::new(&manifest).join("../tests");
@@ -42,6 +43,17 @@ fn main() {
     let dest =
         Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("shared_tests.rs");
     std::fs::write(dest, out).expect("write shared_tests.rs");
+}
+
+/// `--cfg octolink_size` in a build optimised for size (`opt-level` "s" or "z": the
+/// `embedded-s` profile): the fast paths the core inlines for the opt-3 step budget (the usual
+/// case of a square root, `min`/`max`) become plain calls there (docs/embedded.md, "Flash (H14o)").
+/// Same values either way; only where the instructions live changes.
+fn size_profile() {
+    println!("cargo::rustc-check-cfg=cfg(octolink_size)");
+    if matches!(std::env::var("OPT_LEVEL").as_deref(), Ok("s" | "z")) {
+        println!("cargo::rustc-cfg=octolink_size");
+    }
 }
 
 /// Link setup of the embedded example (module documentation); nothing on the host.

@@ -17,6 +17,7 @@ pub const PI: Real = core::f64::consts::PI as Real;
 /// |angle| <= 4 pi it equals `angle - 2 pi k` rounded once). f32 core: |angle| >= 2 pi is reduced
 /// by [`crate::fastmath::rem_2pi_f32`] (within 4e-7 rad of angle - 2 pi k for |angle| <= 32,768
 /// rad, 2 ulp of the angle beyond; no libm `fmodf`, a software loop on a Cortex-M4F).
+#[cfg_attr(octolink_size, inline(never))]
 pub fn wrap_pi(angle_rad: Real) -> Real {
     let two_pi = 2.0 * PI;
     // |angle| < 2 pi is its own remainder: skip the reduction, same result.

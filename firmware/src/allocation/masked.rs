@@ -251,7 +251,9 @@ const CLEAN_REL: Real = 1e-10;
 #[inline(never)]
 fn clean(p: &mut Rows) {
     for col in p.iter_mut() {
-        let max = col.iter().fold(0.0 as Real, |m, v| crate::fastmath::max(m, v.abs()));
+        let max = col
+            .iter()
+            .fold(0.0 as Real, |m, v| crate::fastmath::max(m, v.abs()));
         col.iter_mut().for_each(|v| {
             if v.abs() <= max * CLEAN_REL {
                 *v = 0.0;

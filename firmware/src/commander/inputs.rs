@@ -100,6 +100,7 @@ pub enum OffboardSetpoint {
     Rates(RatesSetpoint),
 }
 
+#[cfg_attr(octolink_size, inline(never))]
 pub(super) fn vec_finite(v: &Vec3) -> bool {
     v.iter().all(|c| c.is_finite())
 }

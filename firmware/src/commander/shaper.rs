@@ -110,6 +110,7 @@ pub(super) fn clamp_norm(v: Vec2, max: Real) -> Vec2 {
 
 /// The commander's headings: [`so3::wrap_pi`], except that a non-finite angle (NaN from a
 /// non-finite attitude or setpoint) becomes 0, so that references and setpoints stay finite.
+#[cfg_attr(octolink_size, inline(never))]
 pub(super) fn wrap_yaw_or_zero(a: Real) -> Real {
     let w = so3::wrap_pi(a);
     if w.is_nan() {

@@ -25,7 +25,8 @@ pub use trig::{acos_f32, asin_f32, atan2_f32, rem_2pi_f32, sin_cos_f32, tan_f32}
 /// result as `Real::clamp` for `lo <= hi`, without its assertion (a panic path with formatting in
 /// the embedded build, docs/embedded.md). For `lo > hi` or a NaN bound (where `clamp` panics)
 /// the result is `lo` or `hi`, never a panic. Any unit; the bounds carry the unit of `x`.
-#[inline]
+#[cfg_attr(not(octolink_size), inline)]
+#[cfg_attr(octolink_size, inline(never))]
 pub fn clamp(x: Real, lo: Real, hi: Real) -> Real {
     if x < lo {
         lo
@@ -40,7 +41,8 @@ pub fn clamp(x: Real, lo: Real, hi: Real) -> Real {
 /// f32 core: two compares inline (on thumbv7em `f32::max` is a call to compiler_builtins'
 /// `fmaxf`, which makes the caller save its FPU registers around it); f64 core: `Real::max`
 /// itself, so the f64 results are unchanged. Any unit.
-#[inline(always)]
+#[cfg_attr(not(octolink_size), inline(always))]
+#[cfg_attr(octolink_size, inline(never))]
 pub fn max(a: Real, b: Real) -> Real {
     #[cfg(octolink_f32)]
     {
@@ -58,7 +60,8 @@ pub fn max(a: Real, b: Real) -> Real {
 
 /// The smaller of `a` and `b`, with `Real::min`'s NaN rule (a NaN argument gives the other one);
 /// see [`max`]. Any unit.
-#[inline(always)]
+#[cfg_attr(not(octolink_size), inline(always))]
+#[cfg_attr(octolink_size, inline(never))]
 pub fn min(a: Real, b: Real) -> Real {
     #[cfg(octolink_f32)]
     {
@@ -79,7 +82,11 @@ pub fn min(a: Real, b: Real) -> Real {
 /// and the rest a call; f64 core: libm `sqrt`. For the per-tick roots; [`FastNorm`] is the plain call.
 #[inline]
 pub fn sqrt(x: Real) -> Real {
-    #[cfg(octolink_f32)]
+    #[cfg(all(octolink_f32, octolink_size))]
+    {
+        sqrt_f32(x)
+    }
+    #[cfg(all(octolink_f32, not(octolink_size)))]
     {
         if (f32::MIN_POSITIVE..f32::INFINITY).contains(&x) {
             heron3(x)
@@ -210,7 +217,11 @@ pub fn atan(x: Real) -> Real {
 /// clamped into a finite box). Behind a non-finite `x` the f32 result is unspecified.
 #[inline]
 pub fn sqrt_of_finite(x: Real) -> Real {
-    #[cfg(octolink_f32)]
+    #[cfg(all(octolink_f32, octolink_size))]
+    {
+        sqrt_f32(x)
+    }
+    #[cfg(all(octolink_f32, not(octolink_size)))]
     {
         if x >= f32::MIN_POSITIVE {
             heron3(x)

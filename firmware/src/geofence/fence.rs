@@ -19,9 +19,9 @@ pub use circle::Circle;
 pub use predict::{braking_distance_m, test_point_ne_m, GEOFENCE_CHECK_INTERVAL_S};
 
 use super::{FenceStatus, Vec2};
+use crate::fastmath::FastNorm;
 use crate::params::Params;
 use crate::{Real, Vec3};
-use crate::fastmath::FastNorm;
 
 /// Fence items (polygon vertices + circles + return point) one fence holds.
 pub const FENCE_CAPACITY: usize = 64;
