@@ -168,16 +168,21 @@ impl FailureDetector {
         };
         let cmd = input.omega_cmd_rad_s;
         // A constant rotor count for quad and octo, so that the per-rotor loop unrolls (on a
-        // board its loop overhead was most of the detector's cost).
-        report.new_motor_failures = match input.rotor_count {
+        // board its loop overhead was most of the detector's cost); at opt "s" the one loop.
+        #[cfg(not(octolink_size))]
+        let new_failures = match input.rotor_count {
             4 => self.check_motors::<4>(cmd, measured, now, &limits),
             8 => self.check_motors::<8>(cmd, measured, now, &limits),
             n => self.check_motors_n(n, cmd, measured, now, &limits),
         };
+        #[cfg(octolink_size)]
+        let new_failures = self.check_motors_n(input.rotor_count, cmd, measured, now, &limits);
+        report.new_motor_failures = new_failures;
         report
     }
 
     /// [`Self::check_motors_n`] for a constant count `N`.
+    #[cfg(not(octolink_size))]
     #[inline(always)]
     fn check_motors<const N: usize>(
         &mut self,
@@ -192,7 +197,7 @@ impl FailureDetector {
     /// The motor check of the first `n` rotors (at most [`MAX_ROTORS`]): a healthy rotor whose
     /// measured speed is off its command for the timeout is declared failed (latched). Returns
     /// the new failures (bit i = rotor i).
-    #[inline(always)]
+    #[cfg_attr(not(octolink_size), inline(always))]
     fn check_motors_n(
         &mut self,
         n: usize,
@@ -257,6 +262,7 @@ fn pitch_beyond(rot: &Mat3, limit_rad: Real, sin_limit: Real) -> bool {
 }
 
 /// Rising-edge hysteresis: true once `bad` has held for `time_s` (`since` keeps the start).
+#[cfg_attr(octolink_size, inline(never))]
 fn hysteresis(since: &mut Option<Real>, bad: bool, now_s: Real, time_s: Real) -> bool {
     if !bad {
         *since = None;

@@ -385,6 +385,7 @@ impl Commander {
 }
 
 /// Stick deadzone: 0 inside |u| <= dz, rescaled to reach +-1 at full stick.
+#[cfg_attr(octolink_size, inline(never))]
 fn deadzone(u: Real, dz: Real) -> Real {
     let a = ComplexField::abs(u);
     if a <= dz || dz >= 1.0 {

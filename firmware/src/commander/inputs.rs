@@ -282,6 +282,7 @@ impl Commander {
         }
     }
 
+    #[cfg_attr(octolink_size, inline(never))]
     pub(super) fn manual_fresh(&self, now_s: Real, p: &Params) -> Option<ManualInput> {
         match self.manual {
             Some((t, m)) if now_s - t <= p.com_rc_loss_t_s() => Some(m),

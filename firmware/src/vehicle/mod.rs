@@ -342,6 +342,7 @@ impl Vehicle {
 /// put the pre-flight checks at each call site (~1.1 kB more flash at opt-level 3, measured).
 /// Without the EKF the position is valid and there is no pre-flight failure (as EKF2_EN = 0).
 #[allow(clippy::too_many_arguments)]
+#[cfg_attr(octolink_size, inline(never))]
 pub(super) fn context<'a>(
     params: &'a Params,
     model: &VehicleModel,

@@ -66,6 +66,7 @@ pub struct ControllerParams {
 
 impl ControllerParams {
     /// The geometric controller's parameters (seed eq. 50, 60).
+    #[cfg_attr(octolink_size, inline(never))]
     pub fn geometric(&self) -> GeometricParams {
         GeometricParams {
             mass_kg: self.mass_kg,
