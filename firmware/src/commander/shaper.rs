@@ -87,6 +87,7 @@ impl Limits {
 }
 
 /// Speed towards a goal `d` away that can still brake at `a` (linear below a/k^2).
+#[cfg_attr(octolink_size, inline(never))]
 pub(super) fn approach_speed(d: Real, a: Real, k: Real) -> Real {
     let d_lin = a / (k * k);
     if d <= d_lin {

@@ -37,6 +37,7 @@ pub struct EtaTrig {
 
 impl EtaTrig {
     /// Of the angles eta = [phi, theta, psi], rad (one sin and one cos per angle).
+    #[cfg_attr(octolink_size, inline(never))]
     pub fn of_angles(eta_rad: &Vec3) -> Self {
         let (sin_roll, cos_roll) = sin_cos(eta_rad.x);
         let (sin_pitch, cos_pitch) = sin_cos(eta_rad.y);
@@ -134,6 +135,7 @@ impl EtaTrig {
     }
 
     /// dQ/dt along `eta_dot_rad_s`, 1/s ([`crate::control::rpy::q_dot_matrix`]).
+    #[cfg_attr(octolink_size, inline(never))]
     pub fn q_dot(&self, eta_dot_rad_s: &Vec3) -> Mat3 {
         let (sf, cf) = (self.sin_roll, self.cos_roll);
         let (st, ct) = (self.sin_pitch, self.cos_pitch);

@@ -62,6 +62,7 @@ impl core::fmt::Display for RpyError {
     }
 }
 
+#[cfg_attr(octolink_size, inline(never))]
 fn finite3(v: &Vec3) -> bool {
     v.iter().all(|x| x.is_finite())
 }
