@@ -41,6 +41,17 @@ pub fn wrap_pi(angle_rad: Real) -> Real {
     a
 }
 
+/// The body z-axis in the world, z_b = R e3 (the third column of R), and its rate along the body
+/// rate w (rad/s, body frame), z_b' = R (w x e3) = w_y R e1 - w_x R e2: the same values as the
+/// products, without the terms multiplied by e3's zeros. R maps body to world (FRD -> NED).
+pub fn body_z_and_rate(rot: &Mat3, rate_body_rad_s: &Vec3) -> (Vec3, Vec3) {
+    let w = rate_body_rad_s;
+    (
+        rot.column(2).into_owned(),
+        rot.column(0) * w.y - rot.column(1) * w.x,
+    )
+}
+
 /// Heading of an attitude: the yaw of R = Rz(yaw) Ry(pitch) Rx(roll), rad, in [-pi, pi]; the
 /// same as `euler_zyx(rot).z`. NaN for a non-finite R.
 pub fn yaw_of(rot: &Mat3) -> Real {

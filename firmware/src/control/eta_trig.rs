@@ -168,13 +168,13 @@ impl EtaTrig {
     }
 
     /// C(eta, eta_dot) = Q^T I_b Q_dot - Q^T S(I_b Q eta_dot) Q, kg m^2/s
-    /// ([`crate::control::rpy::coriolis_matrix`]).
+    /// ([`crate::control::rpy::coriolis_matrix`]), as Q^T (I_b Q_dot - S(I_b w) Q) with w = Q
+    /// eta_dot: Q^T factored out, three 3x3 products instead of four (H14o; equal within rounding).
     pub fn coriolis_matrix(&self, eta_dot_rad_s: &Vec3, inertia_frd_kgm2: &Mat3) -> Mat3 {
         let q = self.q();
         let qd = self.q_dot(eta_dot_rad_s);
         let w = q * eta_dot_rad_s;
-        let qt = q.transpose();
-        qt * inertia_frd_kgm2 * qd - qt * hat(&(inertia_frd_kgm2 * w)) * q
+        q.tr_mul(&(inertia_frd_kgm2 * qd - hat(&(inertia_frd_kgm2 * w)) * q))
     }
 }
 

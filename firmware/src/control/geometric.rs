@@ -14,7 +14,7 @@
 //! with the seed's gains and inertia that loop is unstable (docs/geometric-control.md).
 
 use crate::fastmath::{norm3, sin_cos};
-use crate::so3::{rot_from_z_and_yaw, vee};
+use crate::so3::{body_z_and_rate, rot_from_z_and_yaw, vee};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
 use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
@@ -229,9 +229,7 @@ impl GeometricController {
         if let Some(tilt) = p.max_tilt_rad {
             f = limit_tilt(f, self.tan_of_tilt(tilt), m);
         }
-        // R e3 is the third column of R; R (w x e3) = w_y R e1 - w_x R e2 (same values as the
-        // products, without the terms multiplied by zero).
-        let z_b: Vec3 = r.column(2).into_owned();
+        let (z_b, z_b1) = body_z_and_rate(&r, &w);
         let thrust_raw = -f.dot(&z_b);
         let thrust = crate::fastmath::max(thrust_raw, 0.0);
 
@@ -249,7 +247,6 @@ impl GeometricController {
         let e_a = acc - reference.acc_ned_m_s2;
         let f1 =
             -gk.kp.component_mul(&e_v) - gk.kv.component_mul(&e_a) + reference.jerk_ned_m_s3 * m;
-        let z_b1: Vec3 = r.column(0) * w.y - r.column(1) * w.x;
         let thrust1 = if thrust_raw > 0.0 {
             -f1.dot(&z_b) - f.dot(&z_b1)
         } else {

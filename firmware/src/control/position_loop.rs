@@ -32,7 +32,7 @@
 use crate::fastmath::FastNorm;
 use crate::state::VehicleState;
 use crate::trajectory::FlatOutput;
-use crate::{Mat3, Real, Vec3, GRAVITY_M_S2};
+use crate::{Real, Vec3, GRAVITY_M_S2};
 
 /// Smallest vertical thrust acceleration the outer loop asks for, as a fraction of g.
 pub const MIN_VERTICAL_THRUST_ACCEL_G: Real = 0.1;
@@ -108,14 +108,15 @@ fn sqrt_d2(u: [Real; 3]) -> [Real; 3] {
 /// the seed's eq. 18 for ZYX angles. Returns `[phi; 3]`, `[theta; 3]`.
 pub fn roll_pitch_from_thrust_direction(a: [Vec3; 3], yaw: [Real; 3]) -> ([Real; 3], [Real; 3]) {
     let (s, c) = (crate::fastmath::sin(yaw[0]), crate::fastmath::cos(yaw[0]));
-    let rzt = Mat3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
-    // d/dt Rz^T = psi_dot J Rz^T with J = [[0,1,0],[-1,0,0],[0,0,0]].
-    let j = Mat3::new(0.0, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    let b0 = rzt * a[0];
-    let ra1 = rzt * a[1];
-    let b1 = ra1 + j * b0 * yaw[1];
+    // Rz^T v = (c v_x + s v_y, c v_y - s v_x, v_z), without the products by Rz's zeros.
+    let rzt = |v: &Vec3| Vec3::new(c * v.x + s * v.y, c * v.y - s * v.x, v.z);
+    // d/dt Rz^T = psi_dot J Rz^T with J = [[0,1,0],[-1,0,0],[0,0,0]]: J v = (v_y, -v_x, 0).
+    let j = |v: &Vec3| Vec3::new(v.y, -v.x, 0.0);
+    let b0 = rzt(&a[0]);
+    let ra1 = rzt(&a[1]);
+    let b1 = ra1 + j(&b0) * yaw[1];
     // b'' = Rz^T a'' + psi' J Rz^T a' + psi'' J b + psi' J b'
-    let b2 = rzt * a[2] + j * ra1 * yaw[1] + j * b0 * yaw[2] + j * b1 * yaw[1];
+    let b2 = rzt(&a[2]) + j(&ra1) * yaw[1] + j(&b0) * yaw[2] + j(&b1) * yaw[1];
     let theta = atan2_d2([b0.x, b1.x, b2.x], [b0.z, b1.z, b2.z]);
     let d = [
         b0.x * b0.x + b0.z * b0.z,
@@ -173,14 +174,13 @@ pub fn position_loop(
     let (a1, a2) = if limited || a_norm <= Real::MIN_POSITIVE {
         (Vec3::zeros(), Vec3::zeros())
     } else {
-        let z_b = state.rot_frd_to_ned * e3;
+        let (z_b, z_b1) = crate::so3::body_z_and_rate(&state.rot_frd_to_ned, &state.rate_frd_rad_s);
         let acc = e3 * GRAVITY_M_S2 - z_b * (thrust / m) + ext_force_ned_n / m;
         let e_a = acc - reference.acc_ned_m_s2;
         let mu1 = reference.jerk_ned_m_s3
             - (params.kp.component_mul(&e_v) + params.kv.component_mul(&e_a)) / m;
         let a1 = -mu1;
         let thrust1 = m * a.dot(&a1) / a_norm;
-        let z_b1 = state.rot_frd_to_ned * state.rate_frd_rad_s.cross(&e3);
         let jerk = -(z_b * thrust1 + z_b1 * thrust) / m;
         let e_j = jerk - reference.jerk_ned_m_s3;
         let mu2 = reference.snap_ned_m_s4
