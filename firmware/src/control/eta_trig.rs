@@ -167,6 +167,24 @@ impl EtaTrig {
         q.transpose() * inertia_frd_kgm2 * q
     }
 
+    /// M(eta) v = Q^T (I_b (Q v)) (kg m^2 times the unit of `v`): matrix-vector products only,
+    /// without M itself ([`Self::inertia_matrix`]; equal within rounding).
+    pub fn inertia_times(&self, inertia_frd_kgm2: &Mat3, v: &Vec3) -> Vec3 {
+        let q = self.q();
+        q.tr_mul(&(inertia_frd_kgm2 * (q * v)))
+    }
+
+    /// C(eta, eta_dot) v = Q^T (I_b (Q_dot v) + (Q v) x (I_b w)), w = Q eta_dot (kg m^2/s
+    /// times the unit of `v`), from C = Q^T I_b Q_dot - Q^T S(I_b w) Q and S(a) b = a x b:
+    /// matrix-vector products only, without C itself ([`Self::coriolis_matrix`]; equal within
+    /// rounding). The RPY controllers' C eta_dot and C eta_dot_r (seed eq. 14, 25).
+    pub fn coriolis_times(&self, eta_dot_rad_s: &Vec3, inertia_frd_kgm2: &Mat3, v: &Vec3) -> Vec3 {
+        let q = self.q();
+        let iw = inertia_frd_kgm2 * (q * eta_dot_rad_s);
+        let a = inertia_frd_kgm2 * (self.q_dot(eta_dot_rad_s) * v) + (q * v).cross(&iw);
+        q.tr_mul(&a)
+    }
+
     /// C(eta, eta_dot) = Q^T I_b Q_dot - Q^T S(I_b Q eta_dot) Q, kg m^2/s
     /// ([`crate::control::rpy::coriolis_matrix`]), as Q^T (I_b Q_dot - S(I_b w) Q) with w = Q
     /// eta_dot: Q^T factored out, three 3x3 products instead of four (H14o; equal within rounding).

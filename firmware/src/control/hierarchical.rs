@@ -21,9 +21,7 @@
 //! NaN.
 
 use super::position_loop::{position_loop, PositionLoopOutput, PositionLoopParams, RpyReference};
-use crate::control::rpy::{
-    body_torque_from_generalized, coriolis_matrix, q_matrix, RpyError, RpyState,
-};
+use crate::control::rpy::{body_torque_from_generalized_trig, q_matrix, RpyError, RpyState};
 use crate::so3::{attitude_error, rot_from_euler_zyx, wrap_pi};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
@@ -164,15 +162,16 @@ impl HierarchicalController {
         let p = &self.params;
         let outer = position_loop(&p.position, state, reference, ext_force_ned_n);
         let err = inner_errors(state, &outer.attitude)?;
-        let eta = &err.rpy.eta_rad;
         let eta_dot = &err.rpy.eta_dot_rad_s;
         let tau_tilde = outer.attitude.eta_ddot_rad_s2
             - p.gains.kd.component_mul(&err.e_dot)
             - p.gains.ko.component_mul(&err.e);
-        let c = coriolis_matrix(eta, eta_dot, &p.inertia_frd_kgm2);
-        let q = q_matrix(eta);
-        let tau = p.inertia_frd_kgm2 * q * tau_tilde
-            + body_torque_from_generalized(eta, &(c * eta_dot - ext_torque_rpy_nm))?;
+        // C eta_dot, Q tau_tilde and Q^-T from the state's own sines and cosines (no matrix
+        // products, no trigonometry).
+        let trig = &err.rpy.trig;
+        let c_eta_dot = trig.coriolis_times(eta_dot, &p.inertia_frd_kgm2, eta_dot);
+        let tau = p.inertia_frd_kgm2 * (trig.q() * tau_tilde)
+            + body_torque_from_generalized_trig(trig, &(c_eta_dot - ext_torque_rpy_nm))?;
         finish(state, &outer, &err, tau)
     }
 }

@@ -22,9 +22,7 @@
 
 use crate::control::hierarchical::{finish, inner_errors, RpyOutput};
 use crate::control::position_loop::{position_loop, PositionLoopParams};
-use crate::control::rpy::{
-    body_torque_from_generalized, coriolis_matrix, inertia_matrix, RpyError,
-};
+use crate::control::rpy::{body_torque_from_generalized_trig, RpyError};
 use crate::state::VehicleState;
 use crate::trajectory::FlatOutput;
 use crate::{Mat3, Real, Vec3};
@@ -85,19 +83,21 @@ impl PassivityController {
         let g = &p.gains;
         let outer = position_loop(&p.position, state, reference, ext_force_ned_n);
         let err = inner_errors(state, &outer.attitude)?;
-        let eta = &err.rpy.eta_rad;
         let eta_dot = &err.rpy.eta_dot_rad_s;
         let d = &outer.attitude;
         let eta_dot_r = d.eta_dot_rad_s - err.e * g.nu;
         let eta_ddot_r = d.eta_ddot_rad_s2 - err.e_dot * g.nu;
         let v = eta_dot - eta_dot_r;
-        let m = inertia_matrix(eta, &p.inertia_frd_kgm2);
-        let c = coriolis_matrix(eta, eta_dot, &p.inertia_frd_kgm2);
-        let tau_eta = m * eta_ddot_r + c * eta_dot_r
+        // M eta_ddot_r, C eta_dot_r and Q^-T from the state's own sines and cosines (no matrix
+        // products, no trigonometry).
+        let trig = &err.rpy.trig;
+        let inertia = &p.inertia_frd_kgm2;
+        let tau_eta = trig.inertia_times(inertia, &eta_ddot_r)
+            + trig.coriolis_times(eta_dot, inertia, &eta_dot_r)
             - ext_torque_rpy_nm
             - g.d_o.component_mul(&v)
             - g.ko.component_mul(&err.e);
-        let tau = body_torque_from_generalized(eta, &tau_eta)?;
+        let tau = body_torque_from_generalized_trig(trig, &tau_eta)?;
         finish(state, &outer, &err, tau)
     }
 }

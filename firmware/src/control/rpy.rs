@@ -150,6 +150,18 @@ pub fn body_torque_from_generalized(eta_rad: &Vec3, tau_eta_nm: &Vec3) -> Result
     Ok(q_inverse(eta_rad)?.transpose() * tau_eta_nm)
 }
 
+/// [`body_torque_from_generalized`] from the sines and cosines of eta (those of an
+/// [`RpyState`], no trigonometry); the errors of [`q_inverse_trig`].
+pub fn body_torque_from_generalized_trig(
+    trig: &EtaTrig,
+    tau_eta_nm: &Vec3,
+) -> Result<Vec3, RpyError> {
+    if !finite3(tau_eta_nm) {
+        return Err(RpyError::NonFinite);
+    }
+    Ok(q_inverse_trig(trig)?.tr_mul(tau_eta_nm))
+}
+
 /// A body torque (N m, FRD) as the generalized torque `Q^T tau_b` (N m, conjugate to eta).
 pub fn generalized_from_body_torque(eta_rad: &Vec3, tau_frd_nm: &Vec3) -> Vec3 {
     q_matrix(eta_rad).transpose() * tau_frd_nm
