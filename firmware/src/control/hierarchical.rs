@@ -180,6 +180,7 @@ impl HierarchicalController {
 mod tests {
     use super::*;
     use crate::control::position_loop::state_on_reference;
+    use crate::control::rpy::coriolis_matrix;
     use crate::trajectory::{LineTrajectory, TimeLaw};
     use crate::{Real, GRAVITY_M_S2};
 

@@ -106,7 +106,7 @@ impl PassivityController {
 mod tests {
     use super::*;
     use crate::control::position_loop::state_on_reference;
-    use crate::control::rpy::q_matrix;
+    use crate::control::rpy::{coriolis_matrix, inertia_matrix, q_matrix};
     use crate::so3::rot_from_euler_zyx;
     use crate::trajectory::{LineTrajectory, TimeLaw};
     use crate::GRAVITY_M_S2;

@@ -309,6 +309,37 @@ mod tests {
         assert!((lhs - rhs).norm() < tol, "{lhs} vs {rhs}");
     }
 
+    /// The matrix-free products of the RPY controllers are the matrices' products (H14o), and
+    /// the Q^-T of a state's sines and cosines is the one of its angles.
+    #[test]
+    fn matrix_free_products_are_the_matrix_products() {
+        let j = inertia();
+        let eta = Vec3::new(-0.4, 0.6, 2.0);
+        let eta_dot = Vec3::new(0.3, 0.9, -0.5);
+        let v = Vec3::new(-1.1, 0.7, 2.3);
+        let trig = EtaTrig::of_angles(&eta);
+        let tol = if F32 { 64.0 * Real::EPSILON } else { 1e-13 };
+        let c = coriolis_matrix(&eta, &eta_dot, &j) * v;
+        let e = (trig.coriolis_times(&eta_dot, &j, &v) - c).norm();
+        assert!(e < tol * c.norm(), "{e}");
+        let m = inertia_matrix(&eta, &j) * v;
+        let e = (trig.inertia_times(&j, &v) - m).norm();
+        assert!(e < tol * m.norm(), "{e}");
+        let b = body_torque_from_generalized(&eta, &v).unwrap();
+        let e = (body_torque_from_generalized_trig(&trig, &v).unwrap() - b).norm();
+        assert!(e < tol * b.norm(), "{e}");
+        let singular =
+            EtaTrig::of_angles(&Vec3::new(0.0, core::f64::consts::FRAC_PI_2 as Real, 0.0));
+        assert!(matches!(
+            body_torque_from_generalized_trig(&singular, &v),
+            Err(RpyError::Singular { .. })
+        ));
+        assert_eq!(
+            body_torque_from_generalized_trig(&trig, &Vec3::new(Real::NAN, 0.0, 0.0)),
+            Err(RpyError::NonFinite)
+        );
+    }
+
     /// f32 bound: Q^T tau and Q^-T g (cond(Q) ~1.3 at these angles), about 11 roundings of
     /// values up to |tau_b| = 0.37: 5 eps, below 16 eps.
     #[test]
