@@ -105,17 +105,9 @@ pub fn euler_zyx(rot: &Mat3) -> Vec3 {
 
 /// R = Rz(yaw) Ry(pitch) Rx(roll) from ZYX Euler angles (rad).
 pub fn rot_from_euler_zyx(roll_rad: Real, pitch_rad: Real, yaw_rad: Real) -> Mat3 {
-    rot_from_sin_cos_zyx(
-        (
-            crate::fastmath::sin(roll_rad),
-            crate::fastmath::cos(roll_rad),
-        ),
-        (
-            crate::fastmath::sin(pitch_rad),
-            crate::fastmath::cos(pitch_rad),
-        ),
-        (crate::fastmath::sin(yaw_rad), crate::fastmath::cos(yaw_rad)),
-    )
+    // One `sin_cos` per angle (the same values as `sin` and `cos`, in both scalars).
+    use crate::fastmath::sin_cos;
+    rot_from_sin_cos_zyx(sin_cos(roll_rad), sin_cos(pitch_rad), sin_cos(yaw_rad))
 }
 
 /// R = Rz(yaw) Ry(pitch) Rx(roll) (FRD -> NED) from the (sin, cos) pair of each ZYX angle

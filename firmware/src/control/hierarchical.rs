@@ -21,8 +21,9 @@
 //! NaN.
 
 use super::position_loop::{position_loop, PositionLoopOutput, PositionLoopParams, RpyReference};
-use crate::control::rpy::{body_torque_from_generalized_trig, q_matrix, RpyError, RpyState};
-use crate::so3::{attitude_error, rot_from_euler_zyx, wrap_pi};
+use crate::control::eta_trig::EtaTrig;
+use crate::control::rpy::{body_torque_from_generalized_trig, RpyError, RpyState};
+use crate::so3::{attitude_error, wrap_pi};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
 use crate::{Mat3, Vec3};
@@ -83,8 +84,10 @@ pub(crate) fn finish(
         return Err(RpyError::NonFinite);
     }
     let d = &outer.attitude;
-    let rot_d = rot_from_euler_zyx(d.eta_rad.x, d.eta_rad.y, d.eta_rad.z);
-    let w_d = q_matrix(&d.eta_rad) * d.eta_dot_rad_s;
+    // R(eta_d) and Q(eta_d) from one set of sines and cosines.
+    let trig_d = EtaTrig::of_angles(&d.eta_rad);
+    let rot_d = trig_d.rotation();
+    let w_d = trig_d.q() * d.eta_dot_rad_s;
     let r = state.rot_frd_to_ned;
     Ok(RpyOutput {
         wrench: Wrench {
@@ -98,7 +101,7 @@ pub(crate) fn finish(
         pos_err_ned_m: outer.pos_err_ned_m,
         vel_err_ned_m_s: outer.vel_err_ned_m_s,
         att_err: attitude_error(&rot_d, &r),
-        rate_err_frd_rad_s: state.rate_frd_rad_s - r.transpose() * rot_d * w_d,
+        rate_err_frd_rad_s: state.rate_frd_rad_s - r.tr_mul(&(rot_d * w_d)),
         rate_desired_rad_s: w_d,
     })
 }
@@ -180,7 +183,8 @@ impl HierarchicalController {
 mod tests {
     use super::*;
     use crate::control::position_loop::state_on_reference;
-    use crate::control::rpy::coriolis_matrix;
+    use crate::control::rpy::{coriolis_matrix, q_matrix};
+    use crate::so3::rot_from_euler_zyx;
     use crate::trajectory::{LineTrajectory, TimeLaw};
     use crate::{Real, GRAVITY_M_S2};
 
