@@ -17,6 +17,7 @@ pub const PI: Real = core::f64::consts::PI as Real;
 /// |angle| <= 4 pi it equals `angle - 2 pi k` rounded once). f32 core: |angle| >= 2 pi is reduced
 /// by [`crate::fastmath::rem_2pi_f32`] (within 4e-7 rad of angle - 2 pi k for |angle| <= 32,768
 /// rad, 2 ulp of the angle beyond; no libm `fmodf`, a software loop on a Cortex-M4F).
+#[cfg_attr(octolink_size, inline(never))]
 pub fn wrap_pi(angle_rad: Real) -> Real {
     let two_pi = 2.0 * PI;
     // |angle| < 2 pi is its own remainder: skip the reduction, same result.
@@ -38,6 +39,17 @@ pub fn wrap_pi(angle_rad: Real) -> Real {
         a += two_pi;
     }
     a
+}
+
+/// The body z-axis in the world, z_b = R e3 (the third column of R), and its rate along the body
+/// rate w (rad/s, body frame), z_b' = R (w x e3) = w_y R e1 - w_x R e2: the same values as the
+/// products, without the terms multiplied by e3's zeros. R maps body to world (FRD -> NED).
+pub fn body_z_and_rate(rot: &Mat3, rate_body_rad_s: &Vec3) -> (Vec3, Vec3) {
+    let w = rate_body_rad_s;
+    (
+        rot.column(2).into_owned(),
+        rot.column(0) * w.y - rot.column(1) * w.x,
+    )
 }
 
 /// Heading of an attitude: the yaw of R = Rz(yaw) Ry(pitch) Rx(roll), rad, in [-pi, pi]; the
@@ -93,17 +105,9 @@ pub fn euler_zyx(rot: &Mat3) -> Vec3 {
 
 /// R = Rz(yaw) Ry(pitch) Rx(roll) from ZYX Euler angles (rad).
 pub fn rot_from_euler_zyx(roll_rad: Real, pitch_rad: Real, yaw_rad: Real) -> Mat3 {
-    rot_from_sin_cos_zyx(
-        (
-            crate::fastmath::sin(roll_rad),
-            crate::fastmath::cos(roll_rad),
-        ),
-        (
-            crate::fastmath::sin(pitch_rad),
-            crate::fastmath::cos(pitch_rad),
-        ),
-        (crate::fastmath::sin(yaw_rad), crate::fastmath::cos(yaw_rad)),
-    )
+    // One `sin_cos` per angle (the same values as `sin` and `cos`, in both scalars).
+    use crate::fastmath::sin_cos;
+    rot_from_sin_cos_zyx(sin_cos(roll_rad), sin_cos(pitch_rad), sin_cos(yaw_rad))
 }
 
 /// R = Rz(yaw) Ry(pitch) Rx(roll) (FRD -> NED) from the (sin, cos) pair of each ZYX angle

@@ -100,6 +100,7 @@ pub enum OffboardSetpoint {
     Rates(RatesSetpoint),
 }
 
+#[cfg_attr(octolink_size, inline(never))]
 pub(super) fn vec_finite(v: &Vec3) -> bool {
     v.iter().all(|c| c.is_finite())
 }
@@ -281,6 +282,7 @@ impl Commander {
         }
     }
 
+    #[cfg_attr(octolink_size, inline(never))]
     pub(super) fn manual_fresh(&self, now_s: Real, p: &Params) -> Option<ManualInput> {
         match self.manual {
             Some((t, m)) if now_s - t <= p.com_rc_loss_t_s() => Some(m),

@@ -37,6 +37,7 @@ pub struct EtaTrig {
 
 impl EtaTrig {
     /// Of the angles eta = [phi, theta, psi], rad (one sin and one cos per angle).
+    #[cfg_attr(octolink_size, inline(never))]
     pub fn of_angles(eta_rad: &Vec3) -> Self {
         let (sin_roll, cos_roll) = sin_cos(eta_rad.x);
         let (sin_pitch, cos_pitch) = sin_cos(eta_rad.y);
@@ -134,6 +135,7 @@ impl EtaTrig {
     }
 
     /// dQ/dt along `eta_dot_rad_s`, 1/s ([`crate::control::rpy::q_dot_matrix`]).
+    #[cfg_attr(octolink_size, inline(never))]
     pub fn q_dot(&self, eta_dot_rad_s: &Vec3) -> Mat3 {
         let (sf, cf) = (self.sin_roll, self.cos_roll);
         let (st, ct) = (self.sin_pitch, self.cos_pitch);
@@ -165,14 +167,32 @@ impl EtaTrig {
         q.transpose() * inertia_frd_kgm2 * q
     }
 
+    /// M(eta) v = Q^T (I_b (Q v)) (kg m^2 times the unit of `v`): matrix-vector products only,
+    /// without M itself ([`Self::inertia_matrix`]; equal within rounding).
+    pub fn inertia_times(&self, inertia_frd_kgm2: &Mat3, v: &Vec3) -> Vec3 {
+        let q = self.q();
+        q.tr_mul(&(inertia_frd_kgm2 * (q * v)))
+    }
+
+    /// C(eta, eta_dot) v = Q^T (I_b (Q_dot v) + (Q v) x (I_b w)), w = Q eta_dot (kg m^2/s
+    /// times the unit of `v`), from C = Q^T I_b Q_dot - Q^T S(I_b w) Q and S(a) b = a x b:
+    /// matrix-vector products only, without C itself ([`Self::coriolis_matrix`]; equal within
+    /// rounding). The RPY controllers' C eta_dot and C eta_dot_r (seed eq. 14, 25).
+    pub fn coriolis_times(&self, eta_dot_rad_s: &Vec3, inertia_frd_kgm2: &Mat3, v: &Vec3) -> Vec3 {
+        let q = self.q();
+        let iw = inertia_frd_kgm2 * (q * eta_dot_rad_s);
+        let a = inertia_frd_kgm2 * (self.q_dot(eta_dot_rad_s) * v) + (q * v).cross(&iw);
+        q.tr_mul(&a)
+    }
+
     /// C(eta, eta_dot) = Q^T I_b Q_dot - Q^T S(I_b Q eta_dot) Q, kg m^2/s
-    /// ([`crate::control::rpy::coriolis_matrix`]).
+    /// ([`crate::control::rpy::coriolis_matrix`]), as Q^T (I_b Q_dot - S(I_b w) Q) with w = Q
+    /// eta_dot: Q^T factored out, three 3x3 products instead of four (H14o; equal within rounding).
     pub fn coriolis_matrix(&self, eta_dot_rad_s: &Vec3, inertia_frd_kgm2: &Mat3) -> Mat3 {
         let q = self.q();
         let qd = self.q_dot(eta_dot_rad_s);
         let w = q * eta_dot_rad_s;
-        let qt = q.transpose();
-        qt * inertia_frd_kgm2 * qd - qt * hat(&(inertia_frd_kgm2 * w)) * q
+        q.tr_mul(&(inertia_frd_kgm2 * qd - hat(&(inertia_frd_kgm2 * w)) * q))
     }
 }
 

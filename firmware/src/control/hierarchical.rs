@@ -21,10 +21,9 @@
 //! NaN.
 
 use super::position_loop::{position_loop, PositionLoopOutput, PositionLoopParams, RpyReference};
-use crate::control::rpy::{
-    body_torque_from_generalized, coriolis_matrix, q_matrix, RpyError, RpyState,
-};
-use crate::so3::{attitude_error, rot_from_euler_zyx, wrap_pi};
+use crate::control::eta_trig::EtaTrig;
+use crate::control::rpy::{body_torque_from_generalized_trig, RpyError, RpyState};
+use crate::so3::{attitude_error, wrap_pi};
 use crate::state::{VehicleState, Wrench};
 use crate::trajectory::FlatOutput;
 use crate::{Mat3, Vec3};
@@ -85,8 +84,10 @@ pub(crate) fn finish(
         return Err(RpyError::NonFinite);
     }
     let d = &outer.attitude;
-    let rot_d = rot_from_euler_zyx(d.eta_rad.x, d.eta_rad.y, d.eta_rad.z);
-    let w_d = q_matrix(&d.eta_rad) * d.eta_dot_rad_s;
+    // R(eta_d) and Q(eta_d) from one set of sines and cosines.
+    let trig_d = EtaTrig::of_angles(&d.eta_rad);
+    let rot_d = trig_d.rotation();
+    let w_d = trig_d.q() * d.eta_dot_rad_s;
     let r = state.rot_frd_to_ned;
     Ok(RpyOutput {
         wrench: Wrench {
@@ -100,7 +101,7 @@ pub(crate) fn finish(
         pos_err_ned_m: outer.pos_err_ned_m,
         vel_err_ned_m_s: outer.vel_err_ned_m_s,
         att_err: attitude_error(&rot_d, &r),
-        rate_err_frd_rad_s: state.rate_frd_rad_s - r.transpose() * rot_d * w_d,
+        rate_err_frd_rad_s: state.rate_frd_rad_s - r.tr_mul(&(rot_d * w_d)),
         rate_desired_rad_s: w_d,
     })
 }
@@ -164,15 +165,16 @@ impl HierarchicalController {
         let p = &self.params;
         let outer = position_loop(&p.position, state, reference, ext_force_ned_n);
         let err = inner_errors(state, &outer.attitude)?;
-        let eta = &err.rpy.eta_rad;
         let eta_dot = &err.rpy.eta_dot_rad_s;
         let tau_tilde = outer.attitude.eta_ddot_rad_s2
             - p.gains.kd.component_mul(&err.e_dot)
             - p.gains.ko.component_mul(&err.e);
-        let c = coriolis_matrix(eta, eta_dot, &p.inertia_frd_kgm2);
-        let q = q_matrix(eta);
-        let tau = p.inertia_frd_kgm2 * q * tau_tilde
-            + body_torque_from_generalized(eta, &(c * eta_dot - ext_torque_rpy_nm))?;
+        // C eta_dot, Q tau_tilde and Q^-T from the state's own sines and cosines (no matrix
+        // products, no trigonometry).
+        let trig = &err.rpy.trig;
+        let c_eta_dot = trig.coriolis_times(eta_dot, &p.inertia_frd_kgm2, eta_dot);
+        let tau = p.inertia_frd_kgm2 * (trig.q() * tau_tilde)
+            + body_torque_from_generalized_trig(trig, &(c_eta_dot - ext_torque_rpy_nm))?;
         finish(state, &outer, &err, tau)
     }
 }
@@ -181,6 +183,8 @@ impl HierarchicalController {
 mod tests {
     use super::*;
     use crate::control::position_loop::state_on_reference;
+    use crate::control::rpy::{coriolis_matrix, q_matrix};
+    use crate::so3::rot_from_euler_zyx;
     use crate::trajectory::{LineTrajectory, TimeLaw};
     use crate::{Real, GRAVITY_M_S2};
 
