@@ -24,6 +24,13 @@ pub type Vec3 = nalgebra::Vector3<Real>;
 /// A 3x3 matrix of [`Real`].
 pub type Mat3 = nalgebra::Matrix3<Real>;
 
+/// True if every component of `v` is finite (the one home of this check: commander inputs, the
+/// RPY controllers, the EKF's GPS gate). Out of line in the opt-level "s" build (`octolink_size`).
+#[cfg_attr(octolink_size, inline(never))]
+pub fn vec3_finite(v: &Vec3) -> bool {
+    v.iter().all(|c| c.is_finite())
+}
+
 /// The zero `R x C` matrix of [`Real`], usable in `const` items (nalgebra's `zeros()` is not a
 /// `const fn`); the constructors of `Vehicle::empty` use it.
 pub const fn const_zeros<const R: usize, const C: usize>() -> nalgebra::SMatrix<Real, R, C> {

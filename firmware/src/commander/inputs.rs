@@ -100,10 +100,7 @@ pub enum OffboardSetpoint {
     Rates(RatesSetpoint),
 }
 
-#[cfg_attr(octolink_size, inline(never))]
-pub(super) fn vec_finite(v: &Vec3) -> bool {
-    v.iter().all(|c| c.is_finite())
-}
+pub(super) use crate::vec3_finite as vec_finite;
 
 pub(super) fn opt_vec_ok(v: &Option<Vec3>) -> bool {
     v.as_ref().is_none_or(vec_finite)

@@ -62,14 +62,9 @@ impl core::fmt::Display for RpyError {
     }
 }
 
-#[cfg_attr(octolink_size, inline(never))]
-fn finite3(v: &Vec3) -> bool {
-    v.iter().all(|x| x.is_finite())
-}
-
 /// `Ok` when eta is finite and away from the singularity (|cos theta| >= [`MIN_COS_PITCH`]).
 pub fn check(eta_rad: &Vec3) -> Result<(), RpyError> {
-    if !finite3(eta_rad) {
+    if !crate::vec3_finite(eta_rad) {
         return Err(RpyError::NonFinite);
     }
     check_cos_pitch(crate::fastmath::cos(eta_rad.y), eta_rad.y)
@@ -123,7 +118,7 @@ pub fn q_inverse_trig(trig: &EtaTrig) -> Result<Mat3, RpyError> {
 
 /// Angle rates eta_dot (rad/s) of the body angular velocity `w_frd_rad_s` at attitude eta.
 pub fn eta_dot_from_body_rate(eta_rad: &Vec3, w_frd_rad_s: &Vec3) -> Result<Vec3, RpyError> {
-    if !finite3(w_frd_rad_s) {
+    if !crate::vec3_finite(w_frd_rad_s) {
         return Err(RpyError::NonFinite);
     }
     Ok(q_inverse(eta_rad)? * w_frd_rad_s)
@@ -144,7 +139,7 @@ pub fn coriolis_matrix(eta_rad: &Vec3, eta_dot_rad_s: &Vec3, inertia_frd_kgm2: &
 /// A generalized torque (N m, conjugate to eta) as the body torque (N m, FRD) that does the same
 /// work: `tau_b = Q^-T tau_eta`. [`RpyError::Singular`] at the singularity.
 pub fn body_torque_from_generalized(eta_rad: &Vec3, tau_eta_nm: &Vec3) -> Result<Vec3, RpyError> {
-    if !finite3(tau_eta_nm) {
+    if !crate::vec3_finite(tau_eta_nm) {
         return Err(RpyError::NonFinite);
     }
     Ok(q_inverse(eta_rad)?.transpose() * tau_eta_nm)
@@ -156,7 +151,7 @@ pub fn body_torque_from_generalized_trig(
     trig: &EtaTrig,
     tau_eta_nm: &Vec3,
 ) -> Result<Vec3, RpyError> {
-    if !finite3(tau_eta_nm) {
+    if !crate::vec3_finite(tau_eta_nm) {
         return Err(RpyError::NonFinite);
     }
     Ok(q_inverse_trig(trig)?.tr_mul(tau_eta_nm))
@@ -201,7 +196,7 @@ impl RpyState {
             return Err(RpyError::NonFinite);
         }
         let trig = EtaTrig::of_rotation(&state.rot_frd_to_ned);
-        if !finite3(&state.rate_frd_rad_s) {
+        if !crate::vec3_finite(&state.rate_frd_rad_s) {
             return Err(RpyError::NonFinite);
         }
         Ok((trig, q_inverse_trig(&trig)? * state.rate_frd_rad_s))

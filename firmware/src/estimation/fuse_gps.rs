@@ -8,7 +8,7 @@ use super::fuse::{gate, Scalar};
 use crate::fastmath::max;
 use crate::params::Params;
 use crate::sensors::GpsSample;
-use crate::{Real, Vec3};
+use crate::Real;
 use nalgebra::ComplexField;
 
 /// GPS check failure bits ([`super::Ekf`] `gps_check_fail`), PX4 `GPS_CHECK_FAIL_*` order.
@@ -25,15 +25,11 @@ pub mod gps_fail {
     pub const INVALID: u8 = 16;
 }
 
-fn finite(v: &Vec3) -> bool {
-    v.iter().all(|c| c.is_finite())
-}
-
 /// The failing checks of `g` (0 = all pass).
 pub(super) fn gps_check(g: &GpsSample, p: &Params) -> u8 {
     let mut f = 0;
-    if !(finite(&g.pos_ned_m)
-        && finite(&g.vel_ned_m_s)
+    if !(crate::vec3_finite(&g.pos_ned_m)
+        && crate::vec3_finite(&g.vel_ned_m_s)
         && g.eph_m.is_finite()
         && g.epv_m.is_finite()
         && g.age_s.is_finite()
