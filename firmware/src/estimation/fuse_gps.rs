@@ -9,7 +9,6 @@ use crate::fastmath::max;
 use crate::params::Params;
 use crate::sensors::GpsSample;
 use crate::Real;
-use nalgebra::ComplexField;
 
 /// GPS check failure bits ([`super::Ekf`] `gps_check_fail`), PX4 `GPS_CHECK_FAIL_*` order.
 pub mod gps_fail {
