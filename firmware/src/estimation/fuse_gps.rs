@@ -9,6 +9,9 @@ use crate::fastmath::max;
 use crate::params::Params;
 use crate::sensors::GpsSample;
 use crate::Real;
+// `powi` on the board: core has no inherent f32::powi there (std does, so the host does not use it).
+#[allow(unused_imports)]
+use nalgebra::ComplexField;
 
 /// GPS check failure bits ([`super::Ekf`] `gps_check_fail`), PX4 `GPS_CHECK_FAIL_*` order.
 pub mod gps_fail {
