@@ -181,9 +181,25 @@ fn a_static_unconfigured_vehicle_is_usable() {
     let mut v = UNCONFIGURED.clone();
     assert_eq!(v.model(), &VehicleModel::UNCONFIGURED);
     assert_eq!(v.model().airframe.rotor_count(), 0);
+    // It steps and commands nothing, armed or not (no rotors: the allocator refuses every wrench).
+    assert_commands_nothing(&mut v);
+    // Configured in place, it is a new vehicle (whole state) and flies like one.
+    v.configure(&quad_model(), &params(&[]));
+    assert_eq!(
+        format!("{v:?}"),
+        format!("{:?}", Vehicle::new(quad_model(), params(&[])))
+    );
+    assert_same_flight(
+        flight_with(quad_model(), Vehicle::new(quad_model(), params(&[]))),
+        flight_with(quad_model(), v),
+        "static quad-x",
+    );
+}
+
+/// Armed and told to take off, an unconfigured vehicle commands 0 rad/s for 2,000 steps.
+fn assert_commands_nothing(v: &mut Vehicle) {
     let s = VehicleState::at_rest(Vec3::zeros());
     let sensors = Sensors::default();
-    // It steps and commands nothing, armed or not (no rotors: the allocator refuses every wrench).
     let _ = v.request(0.0, Request::Arm { force: true }, &s, &sensors);
     let _ = v.request(
         0.0,
@@ -201,17 +217,6 @@ fn a_static_unconfigured_vehicle_is_usable() {
             out.omega_cmd_rad_s
         );
     }
-    // Configured in place, it is a new vehicle (whole state) and flies like one.
-    v.configure(&quad_model(), &params(&[]));
-    assert_eq!(
-        format!("{v:?}"),
-        format!("{:?}", Vehicle::new(quad_model(), params(&[])))
-    );
-    assert_same_flight(
-        flight_with(quad_model(), Vehicle::new(quad_model(), params(&[]))),
-        flight_with(quad_model(), v),
-        "static quad-x",
-    );
 }
 
 /// A vehicle of zero bits, as a board's zero-initialised (`.bss`) static holds it at reset
@@ -226,25 +231,7 @@ fn zeroed_vehicle() -> Vehicle {
 fn a_zeroed_vehicle_commands_nothing_until_configured() {
     let mut v = zeroed_vehicle();
     assert_eq!(v.model().airframe.rotor_count(), 0);
-    let s = VehicleState::at_rest(Vec3::zeros());
-    let sensors = Sensors::default();
-    let _ = v.request(0.0, Request::Arm { force: true }, &s, &sensors);
-    let _ = v.request(
-        0.0,
-        Request::Takeoff {
-            altitude_above_home_m: None,
-        },
-        &s,
-        &sensors,
-    );
-    for k in 0..2_000 {
-        let out = v.step(k as firmware::Real * 1e-3, &s, &sensors);
-        assert!(
-            out.omega_cmd_rad_s.iter().all(|w| *w == 0.0),
-            "step {k}: {:?}",
-            out.omega_cmd_rad_s
-        );
-    }
+    assert_commands_nothing(&mut v);
     // Configured in place (as the board does), it is a new vehicle, whole state, and flies like
     // one; also straight from zero bits, without the steps.
     for mut v in [v, zeroed_vehicle()] {
