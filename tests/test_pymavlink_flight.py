@@ -190,15 +190,30 @@ def test_takeoff_offboard_square_land_autodisarm(sitl, api):
 def test_telemetry_contents_and_rates(sitl, api):
     """The default stream at PX4-like rates, with fields a GCS shows taken at face value."""
     api.wait_position_valid()
-    c0 = dict(api.counts)
-    t0 = time.monotonic()
-    api.pump(4.0)
-    dt = time.monotonic() - t0
+    arrivals: dict[str, list[float]] = {}
+
+    def arrived(m):
+        arrivals.setdefault(m.get_type(), []).append(m._t)
+
+    api.hooks.append(arrived)
+    try:
+        c0 = dict(api.counts)
+        t0 = time.monotonic()
+        api.pump(4.0)
+        dt = time.monotonic() - t0
+        # BATTERY_STATUS (PX4 Onboard 0.5 Hz): a 4 s window holds one or two of them, depending on
+        # its phase and the scheduling jitter, so its rate is taken from the interval between
+        # consecutive ones (the true rate: a 0.25 Hz stream still fails).
+        api.wait_until(lambda: len(arrivals.get("BATTERY_STATUS", [])) >= 2, timeout=6.0, what="two BATTERY_STATUS")
+    finally:
+        api.hooks.remove(arrived)
     rate = {t: (api.counts.get(t, 0) - c0.get(t, 0)) / dt for t in api.counts}
+    battery = arrivals["BATTERY_STATUS"]
+    rate["BATTERY_STATUS"] = (len(battery) - 1) / (battery[-1] - battery[0])
     want = {  # minimum rates, Hz (PX4 SITL: ATTITUDE 50-100, LOCAL 30-50, GLOBAL 50, SYS_STATUS 5, ...)
         "HEARTBEAT": 0.7, "SYS_STATUS": 3, "EXTENDED_SYS_STATE": 3, "ATTITUDE": 40, "ATTITUDE_QUATERNION": 25,
         "LOCAL_POSITION_NED": 25, "GLOBAL_POSITION_INT": 25, "GPS_RAW_INT": 3, "ALTITUDE": 3,
-        # BATTERY_STATUS: PX4 Onboard 0.5 Hz, i.e. 2 in the 4 s window (a little over 4 s measured).
+        # BATTERY_STATUS: PX4 Onboard 0.5 Hz (measured by its interval, above).
         "BATTERY_STATUS": 0.4, "HIL_STATE_QUATERNION": 3, "HOME_POSITION": 0.2,
     }
     slow = {t: round(rate.get(t, 0.0), 1) for t, r in want.items() if rate.get(t, 0.0) < r}
